@@ -210,3 +210,85 @@ def test_builder_registry_is_what_problem_files_accept() -> None:
         text = f'[problem]\nname = "x"\n[model]\nbuilder = "{name}"\nparams = {{ nonsense = 1 }}\n'
         with pytest.raises(ProblemFileError, match=f"builder '{name}' has no parameter 'nonsense'"):
             parse_problem(text)
+
+
+# --------------------------------------------------------------------------- hostile values
+# Each case was an internal error (exit 5) or an unnamed key before the loader checked it;
+# (case, text, key, line, fragment of the message).
+_HEAD = '[problem]\nname = "x"\n'
+_SYS = '[system]\nA = [[-1.0, 0.0], [1.0, -2.0]]\nC = [[1.0, 0.0]]\n'
+_MODEL = '[model]\nbuilder = "{}"\nparams = {{ {} }}\n'
+_HOSTILE = [
+    # tomllib accepts integers of any size; TOML 1.0 allows 64 bits (was OverflowError)
+    ("integer-beyond-int64-tolerance", _HEAD + _SYS + "[tolerances]\nrank_rtol = " + "9" * 400 + "\n",
+     "tolerances.rank_rtol", 7, "integer with 400 digits is outside the 64-bit range"),
+    ("integer-beyond-int64-matrix", _HEAD + "[system]\nA = [[18446744073709551615]]\nC = [[1]]\n",
+     "system.A", 4, "integer (entry [0][0]) 18446744073709551615 is outside the 64-bit range"),
+    ("integer-beyond-int64-parameter", _HEAD + _MODEL.format("sins16", "angles = [0, 1, " + "9" * 31 + "]"),
+     "model.params.angles", 5, "integer (entry [2]) with 31 digits"),
+    ("integer-beyond-int64-expect", _HEAD + _SYS + "[expect]\nmin_decay_rate = -" + "9" * 40 + "\n",
+     "expect.min_decay_rate", 7, "outside the 64-bit range"),
+    # an integer literal beyond Python's text-to-int limit: tomllib raised a bare ValueError
+    ("integer-literal-too-long", _HEAD + _SYS + "[certify]\ndecay_rate = " + "1" * 5000 + "\n",
+     "certify.decay_rate", 7, "TOML value cannot be read"),
+    # nesting beyond tomllib's recursion (was RecursionError)
+    ("deep-array", _HEAD + _SYS + "[expect]\nnote = " + "[" * 3000 + "]" * 3000 + "\n",
+     "expect.note", 7, "nested too deeply"),
+    ("deep-inline-table", _HEAD + _MODEL.format("ned15", "latitude = " + "{a = " * 3000 + "1" + "}" * 3000),
+     "model.params", 5, "nested too deeply"),
+    # a nested array as a builder parameter: numpy's message named no parameter
+    ("nested-parameter", _HEAD + _MODEL.format("sins16", "angles = [[1, 2], [3]]"),
+     "model.params.angles", 5, "must be a number, a string, a boolean or a flat array of them"),
+    # overflow inside a builder: a RuntimeWarning on stderr (an error under pytest)
+    ("builder-overflow", _HEAD + _MODEL.format("ned15", "latitude = 0.1, velocity = [1e200, 1e200, 1e200]"),
+     "model.params", 5, "cannot evaluate these parameter values in binary64 arithmetic"),
+    # [certify] decay_rate was only checked by certify_detectability: no key, no line
+    ("certify-decay-rate-negative", _HEAD + _SYS + "[certify]\ndecay_rate = -1\n",
+     "certify.decay_rate", 7, "must be finite and >= 0, found -1.0"),
+    ("certify-decay-factor-above-one", _HEAD + _SYS + "dt = 0.1\n[certify]\ndecay_rate = 2\n",
+     "certify.decay_rate", 8, "factor rho in (0, 1], found 2.0"),
+    ("certify-decay-rate-nan", _HEAD + _SYS + "[certify]\ndecay_rate = nan\n",
+     "certify.decay_rate", 7, "found nan"),
+    # [expect] values that could never hold were reported as a failed expectation (exit 1)
+    ("expect-rank-negative", _HEAD + _SYS + "[expect]\nrank = -3\n",
+     "expect.rank", 7, "must be between 0 and n = 2"),
+    ("expect-rank-above-n", _HEAD + _SYS + "[expect]\nrank = 3\n", "expect.rank", 7, "found 3"),
+    ("expect-min-decay-rate-nan", _HEAD + _SYS + "[expect]\nmin_decay_rate = nan\n",
+     "expect.min_decay_rate", 7, "found nan"),
+    # [synthesize] values accepted at load and refused only by `obscert synthesize`
+    ("region-disk-negative-radius", _HEAD + _SYS + "[synthesize.region]\ndisk = [0, -1]\n",
+     "synthesize.region.disk", 7, "disk radius must be positive"),
+    ("region-sector-too-wide", _HEAD + _SYS + "[synthesize.region]\nsector = 2.0\n",
+     "synthesize.region.sector", 7, "0 <= theta < pi/2"),
+    ("max-gain-norm-zero", _HEAD + _SYS + "[synthesize]\nmax_gain_norm = 0\n",
+     "synthesize.max_gain_norm", 7, "must be a positive finite number"),
+    # a blank name printed as an empty problem name
+    ("blank-name", '[problem]\nname = "  "\n' + _SYS, "problem.name", 2, "must be a non-empty string"),
+]
+
+
+@pytest.mark.parametrize(("text", "key", "line", "fragment"), [c[1:] for c in _HOSTILE],
+                         ids=[c[0] for c in _HOSTILE])
+def test_hostile_values_are_problem_file_errors(tmp_path: Path, text: str, key: str, line: int,
+                                                fragment: str) -> None:
+    path = tmp_path / "hostile.toml"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(ProblemFileError) as info:
+        load_problem(path)
+    exc = info.value
+    assert (exc.file, exc.key, exc.line) == (str(path), key, line)
+    assert fragment in str(exc)
+    assert len(str(exc)) < 600  # a huge value is described, not printed
+
+
+def test_problem_error_names_the_key_the_message_mentions(tmp_path: Path) -> None:
+    from obscert.errors import ModelError
+    from obscert.problems import problem_error
+
+    path = tmp_path / "s.toml"
+    path.write_text(_HEAD + _SYS + "[synthesize]\nobjective = \"decay\"\ndecay_rate = -5\n", encoding="utf-8")
+    prob = load_problem(path)
+    exc = problem_error(prob, "synthesize", ModelError("decay_rate must be finite and >= 0"))
+    assert (exc.file, exc.key, exc.line) == (str(path), "synthesize.decay_rate", 8)
+    exc = problem_error(prob, "synthesize", ModelError("no key of the table mentioned"))
+    assert (exc.key, exc.line) == ("synthesize", 6)

@@ -5,12 +5,18 @@ this module holds the table it checks against (``_SCHEMA``: table -> key -> type
 the required keys, the allowed choices (:data:`VERDICTS`, :data:`OBJECTIVES`,
 :data:`CERTIFY_METHODS`), the type tests behind the tags, the short descriptions of a
 found value used in messages, and the best-effort search for the line of a dotted key
-(:func:`_find_line`).
+(:func:`_find_line`), and the document-wide checks that the TOML parser leaves to its
+caller: integers outside the 64-bit range (:func:`_oversized_integer`), builder parameter
+values (:func:`_is_param_value`), and where a too deeply nested value or an overlong
+integer sits when the parser gives up without a position (:func:`_parser_limit_site`).
 """
 
 from __future__ import annotations
 
+import math
 import re
+import reprlib
+import sys
 from typing import Any
 
 __all__ = ["VERDICTS", "OBJECTIVES", "CERTIFY_METHODS"]
@@ -63,6 +69,52 @@ _TYPE_TESTS = {
 }
 
 
+#: TOML 1.0, "Integer": 64-bit signed integers must be handled losslessly and a parser must
+#: reject any other; :mod:`tomllib` accepts integers of any size, so the loader checks.
+_INT64_MIN, _INT64_MAX = -(2**63), 2**63 - 1
+
+
+def _is_scalar(v: Any) -> bool:
+    return isinstance(v, (str, bool, int, float))
+
+
+def _is_param_value(v: Any) -> bool:
+    """A builder keyword value: a number, string or boolean, or a flat array of them
+    (every builder of :data:`obscert.models.BUILDERS` takes nothing else)."""
+    return _is_scalar(v) or (isinstance(v, list) and all(_is_scalar(x) for x in v))
+
+
+def _oversized_integer(doc: dict[str, Any]) -> tuple[str, str, int] | None:
+    """The first integer of ``doc`` (document order) outside ``[-2**63, 2**63 - 1]``.
+
+    Returns ``(dotted key, entry index inside the key's array or "", value)`` or ``None``.
+    The walk is iterative: the depth of ``doc`` is whatever the parser accepted.
+    """
+    stack: list[tuple[str, str, Any]] = [("", "", doc)]
+    while stack:
+        key, index, value = stack.pop()
+        if isinstance(value, dict):
+            prefix = key + index
+            stack.extend((f"{prefix}.{k}" if prefix else str(k), "", v)
+                         for k, v in reversed(list(value.items())))
+        elif isinstance(value, list):
+            stack.extend((key, f"{index}[{i}]", v) for i, v in reversed(list(enumerate(value))))
+        elif (isinstance(value, int) and not isinstance(value, bool)
+              and not _INT64_MIN <= value <= _INT64_MAX):
+            return key, index, value
+    return None
+
+
+def _int_text(value: int) -> str:
+    """A (possibly huge) integer for messages: its digits up to 30 of them, else their
+    count (never converted to text in full, which Python limits)."""
+    if -(10**30) < value < 10**30:
+        return str(value)
+    digits = math.floor(math.log10(abs(value))) + 1  # log10 may round either way near 10**k
+    digits += (10**digits <= abs(value)) - (10 ** (digits - 1) > abs(value))
+    return f"with {digits} digits"
+
+
 def _has_type(value: Any, want: str) -> bool:
     return bool(_TYPE_TESTS[want](value))
 
@@ -81,8 +133,17 @@ def _kind(value: Any) -> str:
     return type(value).__name__
 
 
+_SHORT_REPR = reprlib.Repr()
+_SHORT_REPR.maxlevel = 4
+
+
 def _short(value: Any) -> str:
-    text = repr(value)
+    if isinstance(value, int) and not isinstance(value, bool) and not -(10**30) < value < 10**30:
+        return f"<an integer {_int_text(value)}>"
+    try:
+        text = repr(value)
+    except RecursionError:  # nested deeper than the interpreter's stack allows
+        text = _SHORT_REPR.repr(value)
     return text if len(text) <= 40 else text[:37] + "..."
 
 
@@ -117,3 +178,42 @@ def _find_line(text: str, key: str) -> int | None:
         if len(current) < len(parts) - 1 and current == parts[: len(current)] and nested.search(line):
             return number
     return fallback
+
+
+def _parser_limit_site(text: str, depth_limit: int) -> tuple[int | None, str | None]:
+    """Line and dotted key of a value the parser gave up on without saying where.
+
+    The first line whose brackets/braces (outside strings and comments) open deeper than
+    ``depth_limit``, or failing that the first line with an integer literal longer than
+    Python's limit for converting text to ``int`` (:func:`sys.get_int_max_str_digits`).  The key is that of the last
+    assignment at the top nesting level on or before the line, under its table header.
+    Returns ``(None, None)`` when neither is found.
+    """
+    most = sys.get_int_max_str_digits()
+    long_int = re.compile(rf"\d{{{most + 1},}}" if most else r"(?!)")
+    header = re.compile(r"^\s*\[\[?\s*([^\]]+?)\s*\]\]?\s*$")
+    assign = re.compile(r"^\s*([A-Za-z0-9_\-\"'.]+?)\s*=")
+    table: list[str] = []
+    key: str | None = None
+    depth = 0
+    digits_line: tuple[int, str | None] | None = None
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = re.sub(r"\"(?:[^\"\\]|\\.)*\"|'[^']*'", '""', raw).split("#")[0]
+        m = header.match(line) if depth == 0 else None
+        if m:
+            table = [s.strip().strip("\"'") for s in m.group(1).split(".")]
+            continue
+        if depth == 0:
+            a = assign.match(line)
+            if a:
+                key = ".".join([*table, *(s.strip().strip("\"'") for s in a.group(1).split("."))])
+        for ch in line:
+            if ch in "[{":
+                depth += 1
+                if depth > depth_limit:
+                    return number, key
+            elif ch in "]}":
+                depth = max(depth - 1, 0)
+        if digits_line is None and long_int.search(raw):
+            digits_line = (number, key)
+    return digits_line if digits_line is not None else (None, None)

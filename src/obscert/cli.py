@@ -36,7 +36,15 @@ import numpy as np
 
 from ._arrays import json_safe
 from .errors import ModelError, ProblemFileError
-from .problems import OBJECTIVES, Problem, discover, evaluate_problem, load_problem
+from .problems import (
+    OBJECTIVES,
+    Problem,
+    ProblemOutcome,
+    discover,
+    evaluate_problem,
+    load_problem,
+    problem_error,
+)
 
 __all__ = ["run", "main", "build_parser", "format_summary", "EXIT_CODES"]
 
@@ -183,7 +191,7 @@ def main() -> None:
 # --------------------------------------------------------------------------- certify
 def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
     problem = load_problem(args.file)
-    outcome = evaluate_problem(problem, exact=True if args.exact else None)
+    outcome = _evaluate(problem, exact=True if args.exact else None)
     cert, report = outcome.certificate, outcome.report
     if args.json:
         payload = {"problem": problem.name, "file": str(problem.path),
@@ -194,6 +202,16 @@ def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
     else:
         console.out(format_summary(cert, report, problem))
     return _VERDICT_EXIT[str(cert.verdict)]
+
+
+def _evaluate(problem: Problem, exact: bool | None = None) -> ProblemOutcome:
+    """:func:`evaluate_problem`, with a bad ``[certify]`` value reported against the file."""
+    try:
+        return evaluate_problem(problem, exact=exact)
+    except ProblemFileError:
+        raise
+    except ModelError as exc:
+        raise problem_error(problem, "certify", exc) from None
 
 
 def format_summary(certificate: Any, report: Any = None, problem: Problem | None = None) -> str:
@@ -274,7 +292,12 @@ def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
                          f"{opts.objective!r}; [synthesize] keys not used by {objective}: "
                          + ", ".join(ignored))
         kwargs = {k: v for k, v in kwargs.items() if k in OBJECTIVE_KEYWORDS[objective]}
-    design = synthesize_observer(problem.system, objective=objective, **kwargs)
+    try:
+        design = synthesize_observer(problem.system, objective=objective, **kwargs)
+    except ProblemFileError:
+        raise
+    except ModelError as exc:  # a [synthesize] value the objective cannot use
+        raise problem_error(problem, "synthesize", exc) from None
     evidence = bool(design.verify())
     verdict = str(design.verdict)
     to_stdout = args.export is not None and not args.output
@@ -360,7 +383,7 @@ def _cmd_check(args: argparse.Namespace, console: _Console) -> int:
 def _check_one(path: Path, console: _Console) -> tuple[str, str]:
     try:
         problem = load_problem(path)
-        outcome = evaluate_problem(problem)
+        outcome = _evaluate(problem)
     except (ProblemFileError, ModelError) as exc:
         named = isinstance(exc, ProblemFileError) and exc.file is not None
         return (f"INVALID {exc}" if named else f"INVALID {path}: {exc}"), "invalid"

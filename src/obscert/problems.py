@@ -54,6 +54,7 @@ Module layout.  The schema table, its type tests and the line search are in
 
 from __future__ import annotations
 
+import math
 import re
 import tomllib
 from collections.abc import Iterable, Mapping
@@ -76,8 +77,12 @@ from ._problem_schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-expor
     VERDICTS,
     _find_line,
     _has_type,
+    _int_text,
     _is_number,
+    _is_param_value,
     _kind,
+    _oversized_integer,
+    _parser_limit_site,
     _short,
 )
 from .errors import ModelError, ProblemFileError
@@ -93,6 +98,7 @@ from .tolerances import Tolerances
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
     "ProblemOutcome", "load_problem", "parse_problem", "discover", "check_expectations",
+    "problem_error",
     "evaluate_problem",
     "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
 ]
@@ -207,8 +213,19 @@ def load_problem(path: str | Path) -> Problem:
     return parse_problem(text, path=p)
 
 
+#: Brackets and braces nested deeper than this are reported as the site of a parser
+#: recursion failure (no schema value nests deeper than 3).
+_REPORTED_DEPTH = 64
+
+
 def parse_problem(text: str, path: str | Path | None = None) -> Problem:
-    """Validate the TOML ``text`` of a problem file; ``path`` is used in messages."""
+    """Validate the TOML ``text`` of a problem file; ``path`` is used in messages.
+
+    Besides :mod:`tomllib`'s syntax errors, three limits of the parser are turned into
+    :class:`~obscert.errors.ProblemFileError`: nesting too deep for its recursion, integer
+    literals longer than Python converts (``ValueError``), and integers outside TOML's
+    64-bit range, which :mod:`tomllib` accepts although TOML 1.0 requires their rejection.
+    """
     where = None if path is None else str(path)
     try:
         doc = tomllib.loads(text)
@@ -216,7 +233,23 @@ def parse_problem(text: str, path: str | Path | None = None) -> Problem:
         m = re.search(r"at line (\d+)", str(exc))
         raise ProblemFileError(f"TOML syntax error: {exc}", file=where,
                                line=int(m.group(1)) if m else None) from None
-    return _Loader(doc, text, where, None if path is None else Path(path)).problem()
+    except RecursionError:
+        line, key = _parser_limit_site(text, _REPORTED_DEPTH)
+        raise ProblemFileError("arrays or inline tables nested too deeply for the TOML parser "
+                               "(problem files need at most 3 levels)",
+                               file=where, key=key, line=line) from None
+    except ValueError as exc:  # an integer literal beyond Python's text-to-int limit
+        line, key = _parser_limit_site(text, _REPORTED_DEPTH)
+        raise ProblemFileError(f"TOML value cannot be read ({exc})", file=where, key=key,
+                               line=line) from None
+    loader = _Loader(doc, text, where, None if path is None else Path(path))
+    big = _oversized_integer(doc)
+    if big is not None:
+        key, index, value = big
+        entry = f" (entry {index})" if index else ""
+        raise loader.fail(key, f"integer{entry} {_int_text(value)} is outside the 64-bit range "
+                          "TOML allows (-2**63 .. 2**63 - 1); write large values as floats")
+    return loader.problem()
 
 
 class _Loader:
@@ -244,6 +277,9 @@ class _Loader:
                             f"exactly one of [model] (a builder) and [system] (explicit matrices) "
                             f"is required, found {what}")
         meta = self.doc["problem"]
+        if not meta["name"].strip():
+            raise self.fail("problem.name", "must be a non-empty string (it names the problem in "
+                            "reports and check output)")
         builder, params = None, MappingProxyType({})
         if has_model:
             builder = self.doc["model"]["builder"]
@@ -255,7 +291,7 @@ class _Loader:
             name=meta["name"], source=meta.get("source", ""),
             description=meta.get("description", ""), path=self.path, system=system,
             builder=builder, params=params, tolerances=self.tolerances(),
-            certify=self.certify_options(),
+            certify=self.certify_options(system),
             synthesize=self.synthesize(builder, dict(params)),
             expect=self.expectation(system), raw=MappingProxyType(self.doc),
         )
@@ -282,20 +318,28 @@ class _Loader:
         if builder not in BUILDERS:
             raise self.fail("model.builder", f"unknown builder {builder!r}; known builders: {sorted(BUILDERS)}")
         accepted = builder_parameters(builder).parameters
-        for key in params:
+        for key, value in params.items():
             if key not in accepted:
                 raise self.fail(f"{where}.{key}", f"builder {builder!r} has no parameter '{key}'; "
                                 f"accepted: {list(accepted)}")
+            if not _is_param_value(value):
+                raise self.fail(f"{where}.{key}", "a builder parameter must be a number, a string, "
+                                f"a boolean or a flat array of them, found {_kind(value)} {_short(value)}")
         missing = [k for k, prm in accepted.items()
                    if prm.default is prm.empty and k not in params]
         if missing:
             raise self.fail(where, f"builder {builder!r} needs parameter(s) {missing}")
         try:
-            return BUILDERS[builder](**params)
+            # overflow or NaN while building means values beyond binary64, not a model
+            with np.errstate(over="raise", invalid="raise", divide="raise"):
+                return BUILDERS[builder](**params)
         except (ModelError, TypeError, ValueError) as exc:  # bad values from the file
             m = re.search(r"parameter (\w+)", str(exc))
             key = f"{where}.{m.group(1)}" if m and m.group(1) in params else where
             raise self.fail(key, str(exc)) from None
+        except ArithmeticError as exc:  # FloatingPointError, OverflowError
+            raise self.fail(where, f"builder {builder!r} cannot evaluate these parameter values in "
+                            f"binary64 arithmetic ({exc})") from None
 
     def explicit_system(self, table: dict[str, Any]) -> LinearSystem:
         try:
@@ -325,6 +369,7 @@ class _Loader:
         region = table.pop("region", None)
         if region is not None:
             out["region"] = MappingProxyType({k: self.region_part(k, v) for k, v in region.items()})
+            self.check_region(out["region"])
         vertices = table.pop("vertices", [])
         if vertices and builder is None:
             raise self.fail("synthesize.vertices", "vertices need a [model] builder (their tables "
@@ -335,6 +380,9 @@ class _Loader:
         for key in ("decay_rate", "max_gain_norm"):
             if key in table:
                 table[key] = float(table[key])
+        bound = table.get("max_gain_norm")
+        if bound is not None and not (math.isfinite(bound) and bound > 0.0):
+            raise self.fail("synthesize.max_gain_norm", f"must be a positive finite number, found {bound!r}")
         return SynthesizeOptions(**table, **out)
 
     def region_part(self, kind: str, value: Any) -> float | tuple[float, float]:
@@ -348,10 +396,26 @@ class _Loader:
             raise self.fail(key, f"must be {'a list of 2 numbers' if pair else 'a number'}, found {_short(value)}")
         return (float(value[0]), float(value[1])) if pair else float(value)
 
-    def certify_options(self) -> CertifyOptions:
+    def check_region(self, parts: Mapping[str, float | tuple[float, float]]) -> None:
+        """Build each region part with :mod:`obscert.lmi.regions`, which owns their rules."""
+        from .lmi import regions
+
+        for kind, value in parts.items():
+            try:
+                getattr(regions, kind)(*(value if isinstance(value, tuple) else (value,)))
+            except ModelError as exc:
+                raise self.fail(f"synthesize.region.{kind}", str(exc)) from None
+
+    def certify_options(self, system: LinearSystem) -> CertifyOptions:
+        from .certify import _requested_rate  # the rule certify_detectability applies
+
         table = dict(self.doc.get("certify", {}))
         if "decay_rate" in table:
             table["decay_rate"] = float(table["decay_rate"])
+            try:
+                _requested_rate(table["decay_rate"], system.discrete)
+            except ModelError as exc:
+                raise self.fail("certify.decay_rate", str(exc)) from None
         return CertifyOptions(**table)
 
     def expectation(self, system: LinearSystem) -> Expectation:
@@ -364,10 +428,36 @@ class _Loader:
                                 f"{unknown} are not state names of the system; states: "
                                 f"{list(system.state_names)}")
             table["unobservable_states"] = frozenset(names)
+        rank = table.get("rank")
+        if rank is not None and not 0 <= rank <= system.n:
+            raise self.fail("expect.rank", f"must be between 0 and n = {system.n} (the number of "
+                            f"states), found {rank}")
         if "min_decay_rate" in table:
             table["min_decay_rate"] = float(table["min_decay_rate"])
+            if math.isnan(table["min_decay_rate"]):
+                raise self.fail("expect.min_decay_rate", "must be a number, found nan (a comparison "
+                                "with nan never holds)")
         return Expectation(**table)
 
+
+
+def problem_error(problem: Problem, table: str, exc: Exception) -> ProblemFileError:
+    """A :class:`~obscert.errors.ModelError` raised while running a loaded problem (its
+    ``[certify]`` or ``[synthesize]`` settings), as a :class:`ProblemFileError` that names
+    the problem's file and the key of ``table`` that the message mentions first (the table
+    itself when it mentions none), with the line where found."""
+    message = str(exc)
+    spots = [(m.start(), key) for key in _SCHEMA[table]
+             if (m := re.search(rf"\b{re.escape(key)}\b", message))]
+    key = f"{table}.{min(spots)[1]}" if spots else table
+    line = None
+    if problem.path is not None:
+        try:
+            line = _find_line(problem.path.read_text(encoding="utf-8"), key)
+        except (OSError, UnicodeDecodeError):
+            line = None
+    file = None if problem.path is None else str(problem.path)
+    return ProblemFileError(message, file=file, key=key, line=line)
 
 
 # --------------------------------------------------------------------------- discovery
