@@ -260,6 +260,8 @@ _HOSTILE = [
      "synthesize.region.disk", 7, "disk radius must be positive"),
     ("region-sector-too-wide", _HEAD + _SYS + "[synthesize.region]\nsector = 2.0\n",
      "synthesize.region.sector", 7, "0 <= theta < pi/2"),
+    ("synthesize-decay-rate-negative", _HEAD + _SYS + "[synthesize]\ndecay_rate = -5\n",
+     "synthesize.decay_rate", 7, "must be finite and >= 0, found -5.0"),
     ("max-gain-norm-zero", _HEAD + _SYS + "[synthesize]\nmax_gain_norm = 0\n",
      "synthesize.max_gain_norm", 7, "must be a positive finite number"),
     # a blank name printed as an empty problem name
@@ -286,7 +288,7 @@ def test_problem_error_names_the_key_the_message_mentions(tmp_path: Path) -> Non
     from obscert.problems import problem_error
 
     path = tmp_path / "s.toml"
-    path.write_text(_HEAD + _SYS + "[synthesize]\nobjective = \"decay\"\ndecay_rate = -5\n", encoding="utf-8")
+    path.write_text(_HEAD + _SYS + "[synthesize]\nobjective = \"decay\"\ndecay_rate = 0.5\n", encoding="utf-8")
     prob = load_problem(path)
     exc = problem_error(prob, "synthesize", ModelError("decay_rate must be finite and >= 0"))
     assert (exc.file, exc.key, exc.line) == (str(path), "synthesize.decay_rate", 8)

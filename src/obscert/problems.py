@@ -30,6 +30,15 @@ builder keywords that override the ``[model]`` parameters: one more operating po
 one-gain design; the ``[model]`` system itself is the nominal operating point and is always
 among the vertices.
 
+Values.  Integers must lie in TOML's 64-bit range (TOML 1.0 requires parsers to reject the
+others; :mod:`tomllib` does not, so the loader does).  Builder parameters are numbers,
+strings, booleans or flat arrays of them; a builder whose arithmetic overflows on them is
+refused.  ``decay_rate`` of ``[certify]`` and ``[synthesize]`` obeys the rule of
+:func:`obscert.certify_detectability` for the system's time domain, ``max_gain_norm`` is
+positive and finite, every ``[synthesize.region]`` part is built once to check it,
+``[expect] rank`` lies in ``0..n`` and ``min_decay_rate`` is not NaN, and ``name`` is not
+blank.
+
 Decay rates.  ``[certify] decay_rate`` is passed unchanged to
 :func:`obscert.certify_detectability` (continuous time: the rate ``a >= 0``; discrete time:
 the factor ``0 < rho <= 1``).  ``[expect] min_decay_rate`` is always a rate per unit time:
@@ -38,7 +47,8 @@ the certified rate must be at least this large, and in discrete time the certifi
 
 Errors.  Every violation raises :class:`~obscert.errors.ProblemFileError` naming the file
 and the dotted key.  TOML syntax errors carry the line reported by
-:mod:`tomllib`; for the other errors the line is found *best effort* by scanning the text
+:mod:`tomllib` (and no key); nesting too deep for the parser and overlong integer literals
+are located by scanning the text; for the other errors the line is found *best effort* by scanning the text
 for the key under its table header (inline tables and dotted keys on one line are found;
 for an ambiguous key the first plausible occurrence is reported, and when the key itself is
 absent the line of its table header).
@@ -292,7 +302,7 @@ class _Loader:
             description=meta.get("description", ""), path=self.path, system=system,
             builder=builder, params=params, tolerances=self.tolerances(),
             certify=self.certify_options(system),
-            synthesize=self.synthesize(builder, dict(params)),
+            synthesize=self.synthesize(system, builder, dict(params)),
             expect=self.expectation(system), raw=MappingProxyType(self.doc),
         )
 
@@ -357,7 +367,10 @@ class _Loader:
             m = re.search(r"tolerance (\w+)", str(exc))
             raise self.fail(f"tolerances.{m.group(1)}" if m else "tolerances", str(exc)) from None
 
-    def synthesize(self, builder: str | None, base: dict[str, Any]) -> SynthesizeOptions:
+    def synthesize(self, system: LinearSystem, builder: str | None,
+                   base: dict[str, Any]) -> SynthesizeOptions:
+        from ._verify_input import time_domain  # the rule the observer designs apply
+
         table = dict(self.doc.get("synthesize", {}))
         out: dict[str, Any] = {}
         for key in ("Q", "R", "G", "N", "weight", "E"):
@@ -380,6 +393,11 @@ class _Loader:
         for key in ("decay_rate", "max_gain_norm"):
             if key in table:
                 table[key] = float(table[key])
+        if "decay_rate" in table:
+            try:
+                time_domain(system.dt, table["decay_rate"])
+            except ModelError as exc:
+                raise self.fail("synthesize.decay_rate", str(exc)) from None
         bound = table.get("max_gain_norm")
         if bound is not None and not (math.isfinite(bound) and bound > 0.0):
             raise self.fail("synthesize.max_gain_norm", f"must be a positive finite number, found {bound!r}")
