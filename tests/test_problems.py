@@ -70,6 +70,16 @@ def test_syntax_error_line_comes_from_tomllib() -> None:
     assert str(info.value).startswith("TOML syntax error")
 
 
+def test_syntax_error_at_end_of_document_names_the_last_line() -> None:
+    # tomllib reports "(at end of document)" without a line; the error had none
+    with pytest.raises(ProblemFileError) as info:
+        parse_problem('[problem]\nname = "x"\n[model]\nbuilder =')
+    assert info.value.line == 4 and "at end of document" in str(info.value)
+    with pytest.raises(ProblemFileError) as info:
+        parse_problem('[problem]\nname = "x\n')
+    assert info.value.line == 2
+
+
 def test_wrong_matrix_shape_against_other_matrices() -> None:
     text = '[problem]\nname = "x"\n[system]\nA = [[0.0]]\nC = [[1.0]]\nB = [[1.0, 2.0]]\nD = [[1.0]]\n'
     with pytest.raises(ProblemFileError) as info:

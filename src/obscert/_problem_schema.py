@@ -97,8 +97,9 @@ def _oversized_integer(doc: dict[str, Any]) -> tuple[str, str, int] | None:
             prefix = key + index
             stack.extend((f"{prefix}.{k}" if prefix else str(k), "", v)
                          for k, v in reversed(list(value.items())))
-        elif isinstance(value, list):
-            stack.extend((key, f"{index}[{i}]", v) for i, v in reversed(list(enumerate(value))))
+        elif isinstance(value, list):  # floats cannot be oversized: skip them (long rows)
+            stack.extend((key, f"{index}[{i}]", v) for i, v in reversed(list(enumerate(value)))
+                         if type(v) is not float)
         elif (isinstance(value, int) and not isinstance(value, bool)
               and not _INT64_MIN <= value <= _INT64_MAX):
             return key, index, value
@@ -163,7 +164,7 @@ def _find_line(text: str, key: str) -> int | None:
     fallback: int | None = None
     depth = 0
     for number, raw in enumerate(text.splitlines(), start=1):
-        line = re.sub(r"\"(?:[^\"\\]|\\.)*\"|'[^']*'", '""', raw).split("#")[0]
+        line = re.sub(r"\"(?:[^\"\\]++|\\.)*+\"|'[^']*'", '""', raw).split("#")[0]
         m = header.match(line) if depth == 0 else None
         if m:
             current = [s.strip().strip("\"'") for s in m.group(1).split(".")]
@@ -198,7 +199,7 @@ def _parser_limit_site(text: str, depth_limit: int) -> tuple[int | None, str | N
     depth = 0
     digits_line: tuple[int, str | None] | None = None
     for number, raw in enumerate(text.splitlines(), start=1):
-        line = re.sub(r"\"(?:[^\"\\]|\\.)*\"|'[^']*'", '""', raw).split("#")[0]
+        line = re.sub(r"\"(?:[^\"\\]++|\\.)*+\"|'[^']*'", '""', raw).split("#")[0]
         m = header.match(line) if depth == 0 else None
         if m:
             table = [s.strip().strip("\"'") for s in m.group(1).split(".")]

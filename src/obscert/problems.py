@@ -241,8 +241,9 @@ def parse_problem(text: str, path: str | Path | None = None) -> Problem:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         m = re.search(r"at line (\d+)", str(exc))
-        raise ProblemFileError(f"TOML syntax error: {exc}", file=where,
-                               line=int(m.group(1)) if m else None) from None
+        # "(at end of document)": the last line that has text
+        line = int(m.group(1)) if m else (len(text.splitlines()) or 1)
+        raise ProblemFileError(f"TOML syntax error: {exc}", file=where, line=line) from None
     except RecursionError:
         line, key = _parser_limit_site(text, _REPORTED_DEPTH)
         raise ProblemFileError("arrays or inline tables nested too deeply for the TOML parser "
@@ -317,7 +318,7 @@ class _Loader:
                 raise self.fail(dotted, f"must be {want}, found {_kind(value)} {_short(value)}")
             choices = _CHOICES.get((table, key))
             if choices is not None and value not in choices:
-                raise self.fail(dotted, f"must be one of {list(choices)}, found {value!r}")
+                raise self.fail(dotted, f"must be one of {list(choices)}, found {_short(value)}")
         for key in _REQUIRED.get(table, ()):
             if key not in values:
                 raise self.fail(table, f"[{table}] needs the key '{key}'")
@@ -326,7 +327,8 @@ class _Loader:
         from .models import BUILDERS, builder_parameters
 
         if builder not in BUILDERS:
-            raise self.fail("model.builder", f"unknown builder {builder!r}; known builders: {sorted(BUILDERS)}")
+            raise self.fail("model.builder", f"unknown builder {_short(builder)}; known builders: "
+                            f"{sorted(BUILDERS)}")
         accepted = builder_parameters(builder).parameters
         for key, value in params.items():
             if key not in accepted:
