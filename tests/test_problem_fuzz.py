@@ -445,9 +445,10 @@ def test_cli_answers_exit_4_with_file_and_key(c: Case) -> None:
         with pytest.raises(ProblemFileError) as info:
             load_problem(path)
         message = str(info.value)
-        code, out, err = call(["certify", str(path)])
-        assert code == 4, (c.label, err)
-        assert err == f"obscert: error: {message}\n"
+        for command in ("certify", "synthesize"):
+            code, out, err = call([command, str(path)])
+            assert code == 4, (command, c.label, err)
+            assert err == f"obscert: error: {message}\n" and out == ""
         code, out, err = call(["check", str(path)])
         assert code == 4 and "Traceback" not in err, c.label
         assert f"INVALID {message}\n" in out
@@ -521,3 +522,15 @@ def test_subprocess_stderr_names_file_and_key_without_traceback(tmp_path: Path) 
     assert proc.stdout == ""
     assert proc.stderr == (f"obscert: error: {path}:{line}, key 'expect.note': arrays or inline tables "
                            "nested too deeply for the TOML parser (problem files need at most 3 levels)\n")
+
+
+def test_synthesize_refusal_names_file_and_key(tmp_path: Path) -> None:
+    # a [synthesize] key the objective does not use was reported without file or key
+    path = tmp_path / "unused.toml"
+    doc = explicit()
+    doc["synthesize"] = {"objective": "decay", "Q": [[1.0, 0.0], [0.0, 1.0]]}
+    path.write_text(toml_text(doc), encoding="utf-8")
+    code, out, err = call(["synthesize", str(path)])
+    assert code == 4 and out == ""
+    assert err.startswith(f"obscert: error: {path}:13, key 'synthesize.objective': objective 'decay' "
+                          "does not use Q")
