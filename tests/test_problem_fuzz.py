@@ -184,8 +184,11 @@ def hostile_matrices(draw: st.DrawFn) -> Case:
     table, key = draw(st.sampled_from([("system", k) for k in "ACBD"] +
                                       [("synthesize", k) for k in ("Q", "R", "G", "N", "weight", "E")]))
     doc = explicit()
-    doc.setdefault(table, {})[key] = draw(bad_matrices)
-    return case(doc, f"{table}.{key}", f"{table}.{key} bad matrix")
+    value = draw(bad_matrices)
+    doc.setdefault(table, {})[key] = value
+    # without inputs, B (n x 0) and D (p x 0) are legitimately empty
+    valid_empty = key in "BD" and value in ([[]], [[], []])
+    return case(doc, f"{table}.{key}", f"{table}.{key} bad matrix", invalid=not valid_empty)
 
 
 @st.composite
@@ -364,7 +367,7 @@ def corrupted(draw: st.DrawFn) -> Case:
 
 ALWAYS_INVALID = st.one_of(wrong_types(), hostile_matrices(), wrong_shapes(), huge_integers(),
                            non_finite_numbers(), unknown_keys(), deep_nesting(), long_lines(),
-                           bad_choices().filter(lambda c: c.invalid), duplicates(), undecodable())
+                           bad_choices(), duplicates(), undecodable()).filter(lambda c: c.invalid)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -427,7 +430,7 @@ def test_hostile_files_raise_problem_file_error(c: Case) -> None:
 
 
 @FUZZ
-@given(st.one_of(corrupted(), bad_choices()))
+@given(st.one_of(corrupted(), bad_choices(), hostile_matrices()))
 def test_random_edits_load_or_raise_problem_file_error(c: Case) -> None:
     with written(c) as path:
         try:

@@ -181,14 +181,14 @@ def _find_line(text: str, key: str) -> int | None:
     return fallback
 
 
-def _parser_limit_site(text: str, depth_limit: int) -> tuple[int | None, str | None]:
+def _parser_limit_site(text: str, *, nesting: bool) -> tuple[int | None, str | None]:
     """Line and dotted key of a value the parser gave up on without saying where.
 
-    The first line whose brackets/braces (outside strings and comments) open deeper than
-    ``depth_limit``, or failing that the first line with an integer literal longer than
-    Python's limit for converting text to ``int`` (:func:`sys.get_int_max_str_digits`).  The key is that of the last
-    assignment at the top nesting level on or before the line, under its table header.
-    Returns ``(None, None)`` when neither is found.
+    ``nesting=True``: the first line where the brackets/braces (outside strings and
+    comments) reach their deepest level; ``nesting=False``: the first line with an integer
+    literal longer than Python converts to ``int`` (:func:`sys.get_int_max_str_digits`).
+    The key is that of the last assignment at the top nesting level on or before the line,
+    under its table header.  ``(None, None)`` when there is no such line.
     """
     most = sys.get_int_max_str_digits()
     long_int = re.compile(rf"\d{{{most + 1},}}" if most else r"(?!)")
@@ -196,25 +196,25 @@ def _parser_limit_site(text: str, depth_limit: int) -> tuple[int | None, str | N
     assign = re.compile(r"^\s*([A-Za-z0-9_\-\"'.]+?)\s*=")
     table: list[str] = []
     key: str | None = None
-    depth = 0
-    digits_line: tuple[int, str | None] | None = None
+    depth = deepest = 0
+    site: tuple[int | None, str | None] = (None, None)
     for number, raw in enumerate(text.splitlines(), start=1):
         line = re.sub(r"\"(?:[^\"\\]++|\\.)*+\"|'[^']*'", '""', raw).split("#")[0]
         m = header.match(line) if depth == 0 else None
         if m:
             table = [s.strip().strip("\"'") for s in m.group(1).split(".")]
             continue
-        if depth == 0:
-            a = assign.match(line)
-            if a:
-                key = ".".join([*table, *(s.strip().strip("\"'") for s in a.group(1).split("."))])
+        if depth == 0 and (a := assign.match(line)):
+            key = ".".join([*table, *(s.strip().strip("\"'") for s in a.group(1).split("."))])
+        if not nesting:
+            if long_int.search(raw):
+                return number, key
+            continue
         for ch in line:
             if ch in "[{":
                 depth += 1
-                if depth > depth_limit:
-                    return number, key
+                if depth > deepest:
+                    deepest, site = depth, (number, key)
             elif ch in "]}":
                 depth = max(depth - 1, 0)
-        if digits_line is None and long_int.search(raw):
-            digits_line = (number, key)
-    return digits_line if digits_line is not None else (None, None)
+    return site

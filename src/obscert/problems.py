@@ -46,12 +46,12 @@ the certified rate must be at least this large, and in discrete time the certifi
 ``rho`` is compared as ``-ln(rho) / dt``.
 
 Errors.  Every violation raises :class:`~obscert.errors.ProblemFileError` naming the file
-and the dotted key.  TOML syntax errors carry the line reported by
-:mod:`tomllib` (and no key); nesting too deep for the parser and overlong integer literals
-are located by scanning the text; for the other errors the line is found *best effort* by scanning the text
-for the key under its table header (inline tables and dotted keys on one line are found;
-for an ambiguous key the first plausible occurrence is reported, and when the key itself is
-absent the line of its table header).
+and the dotted key.  TOML syntax errors carry the line reported by :mod:`tomllib` (and no
+key); nesting too deep for the parser and overlong integer literals are located by
+scanning the text; for the other errors the line is found *best effort* by scanning the
+text for the key under its table header (inline tables and dotted keys on one line are
+found; for an ambiguous key the first plausible occurrence is reported, and when the key
+itself is absent the line of its table header).
 
 Module layout.  The schema table, its type tests and the line search are in
 :mod:`obscert._problem_schema`; the ``[expect]`` checks and the certify-and-check run in
@@ -223,11 +223,6 @@ def load_problem(path: str | Path) -> Problem:
     return parse_problem(text, path=p)
 
 
-#: Brackets and braces nested deeper than this are reported as the site of a parser
-#: recursion failure (no schema value nests deeper than 3).
-_REPORTED_DEPTH = 64
-
-
 def parse_problem(text: str, path: str | Path | None = None) -> Problem:
     """Validate the TOML ``text`` of a problem file; ``path`` is used in messages.
 
@@ -245,12 +240,12 @@ def parse_problem(text: str, path: str | Path | None = None) -> Problem:
         line = int(m.group(1)) if m else (len(text.splitlines()) or 1)
         raise ProblemFileError(f"TOML syntax error: {exc}", file=where, line=line) from None
     except RecursionError:
-        line, key = _parser_limit_site(text, _REPORTED_DEPTH)
+        line, key = _parser_limit_site(text, nesting=True)
         raise ProblemFileError("arrays or inline tables nested too deeply for the TOML parser "
                                "(problem files need at most 3 levels)",
                                file=where, key=key, line=line) from None
     except ValueError as exc:  # an integer literal beyond Python's text-to-int limit
-        line, key = _parser_limit_site(text, _REPORTED_DEPTH)
+        line, key = _parser_limit_site(text, nesting=False)
         raise ProblemFileError(f"TOML value cannot be read ({exc})", file=where, key=key,
                                line=line) from None
     loader = _Loader(doc, text, where, None if path is None else Path(path))
