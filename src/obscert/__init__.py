@@ -33,10 +33,14 @@ from .max_rate import MaxDecayRate, max_decay_rate
 from .observer import DesignVerdict, ObserverDesign, synthesize_observer
 from .riccati import KalmanFilter, RiccatiError, kalman_filter
 from .structure import (
+    DegreeOfObservability,
     ExactObservability,
+    IntervalObservability,
     KalmanDecomposition,
     Mode,
+    degree_of_observability,
     exact_observability,
+    interval_observability,
     ObservabilityReport,
     observability,
     observability_gramian,
@@ -59,6 +63,10 @@ __all__ = [
     "exact_observability",
     "ExactObservability",
     "observability_gramian",
+    "interval_observability",
+    "IntervalObservability",
+    "degree_of_observability",
+    "DegreeOfObservability",
     "ObservabilityReport",
     "KalmanDecomposition",
     "Mode",

@@ -37,6 +37,7 @@ __all__ = [
     "ZERO_FLOOR", "DPI",
     "draw_staircase", "draw_eigenvalues", "draw_combinations",
     "plot_staircase", "plot_eigenvalues", "plot_combinations", "plot_case",
+    "draw_degree_of_observability", "draw_rank_growth", "plot_degree_of_observability",
 ]
 
 #: Relative singular values at or below this are drawn on the floor of the log axis
@@ -276,4 +277,53 @@ def plot_case(report: Any, state_names: Sequence[str], path: str | Path, *,
     draw_staircase(axes[0], report)
     draw_eigenvalues(axes[1], report)
     draw_combinations(axes[2], report, state_names)
+    return _save(fig, path, title)
+
+
+# --------------------------------------------------------------------------- flights
+def draw_degree_of_observability(ax: Any, degree: Any) -> None:
+    """Ratio of posterior to prior standard deviation of every state against time.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    degree : obscert.structure.DegreeOfObservability
+        1: nothing learned about the state, 0: known (Ham and Brown 1983).
+    """
+    hist = np.asarray(degree.ratio_history)
+    for j, name in enumerate(degree.states):
+        ax.plot(degree.times, hist[:, j], lw=1.2, label=name)
+    ax.set_ylim(-0.02, 1.05)
+    ax.set_xlabel("step" if degree.discrete else "time")
+    ax.set_ylabel("posterior / prior std")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=6, ncol=max(1, len(degree.states) // 8), loc="lower left")
+
+
+def draw_rank_growth(ax: Any, interval: Any) -> None:
+    """Rank of the Gramian over ``[t0, t]`` against ``t`` (a step function).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+    interval : obscert.structure.IntervalObservability
+    """
+    ax.step(interval.rank_times, interval.rank_growth, where="post", color=_OBS)
+    ax.axhline(interval.n, color=_STABLE, lw=0.8, ls="--")
+    ax.set_ylim(0, interval.n + 1)
+    ax.set_xlabel("step" if interval.discrete else "time")
+    ax.set_ylabel("rank over [t0, t]")
+    ax.grid(True, alpha=0.3)
+
+
+def plot_degree_of_observability(degree: Any, path: str | Path, *, interval: Any = None,
+                                 title: str | None = None) -> Path:
+    """Write the ratio-per-state panel (and the rank growth when ``interval`` is given)."""
+    if interval is None:
+        fig, (ax,) = _figure(7.0, 4.2, 1)
+        draw_degree_of_observability(ax, degree)
+    else:
+        fig, axes = _figure(12.0, 4.2, 2)
+        draw_rank_growth(axes[0], interval)
+        draw_degree_of_observability(axes[1], degree)
     return _save(fig, path, title)

@@ -15,6 +15,7 @@ from typing import Any
 
 from ..errors import ModelError
 from ..system import LinearSystem
+from .flight import FlightProfile, accelerate_then_turn, flight_system, stationary, two_position
 from .markov import gauss_markov_augment, rates_from_taus
 from .ned15 import ned15
 from .seed import single_channel, single_channel_augmented, sins16
@@ -23,6 +24,7 @@ __all__ = [
     "BUILDERS", "builder_parameters", "build_model",
     "single_channel", "single_channel_augmented", "sins16", "ned15",
     "gauss_markov_augment", "rates_from_taus",
+    "FlightProfile", "flight_system", "stationary", "two_position", "accelerate_then_turn",
 ]
 
 BUILDERS: Mapping[str, Callable[..., LinearSystem]] = MappingProxyType({

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 from .balance import Balancing, balance_pair
 from .decomposition import FourPartDecomposition, KalmanDecomposition
+from .degree import DegreeOfObservability, degree_of_observability
 from .exact import ExactObservability, exact_observability
+from .intervals import IntervalObservability, interval_observability
 from .named import Combination
 from .observability import ObservabilityReport, RankEvidence, observability
 from .pbh import Mode, pbh_modes
@@ -26,4 +28,8 @@ __all__ = [
     "SegmentObservability",
     "segment_observability",
     "observability_gramian",
+    "IntervalObservability",
+    "interval_observability",
+    "DegreeOfObservability",
+    "degree_of_observability",
 ]
