@@ -105,8 +105,8 @@ class FlightProfile:
         bad = np.flatnonzero(np.diff(t) <= 0)
         if bad.size:
             i = int(bad[0])
-            raise ModelError(f"profile times must be strictly increasing, found t[{i}] = {t[i]!r} "
-                             f">= t[{i + 1}] = {t[i + 1]!r}")
+            raise ModelError(f"profile times must be strictly increasing, found t[{i}] = {float(t[i])!r} "
+                             f">= t[{i + 1}] = {float(t[i + 1])!r}")
         if self.interpolation not in INTERPOLATIONS:
             raise ModelError(f"profile interpolation must be one of {list(INTERPOLATIONS)}, "
                              f"found {self.interpolation!r}")
