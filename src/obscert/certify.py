@@ -16,6 +16,12 @@ Decision procedure (DESIGN.md, verdict rules):
    time-scaled data (:mod:`obscert.lmi.detectability`), verified the same way.
 4. Anything unverified is "inconclusive", with every attempt and its outcome in the reason.
 
+A rank decided within ``Tolerances.gap_warn`` of its threshold (``rank_evidence.fragile``)
+is named in ``notes`` (and in the reason of an inconclusive verdict) with the rank of the
+neighbouring decision; it never changes a verified verdict, which rests on its own evidence.
+When the neighbouring decision puts a mode on or beyond the boundary, step 1 treats the
+structure as near the boundary (the exact procedure runs for small ``n``).
+
 The certified decay rate is then pushed up to what the verified (P, L) actually proves
 (one more verification; the requested rate is kept if that fails).
 """
@@ -263,6 +269,8 @@ def certify_detectability(
     notes: list[str] = []
 
     def result(verdict: Verdict, reason: str = "", **kw: Any) -> DetectabilityCertificate:
+        if fragile and verdict is Verdict.INCONCLUSIVE:
+            reason = f"{reason}; {fragile}"
         solver = SolverRecord(kw.pop("route", attempts[-1].split(":")[0] if attempts else "structure"),
                               tuple(attempts), kw.pop("raw_status", ""), time.perf_counter() - t0)
         return DetectabilityCertificate(verdict=verdict, reason=reason, system=sys,
@@ -277,6 +285,13 @@ def certify_detectability(
     if rep.rank_evidence.weak and rep.rank < rep.n:
         near = True
         notes.append(rep.reason or "weak rank evidence")
+    fragile = rep.rank_evidence.describe(rep.rank, tol.gap_warn)
+    if fragile:
+        # a verified verdict stands on its own evidence; the note says what it was computed on
+        notes.append(fragile)
+        alt = [stability_of(_shift_eig(complex(z), rate, sys.discrete), rep.stability_margin,
+                            sys.discrete) for z in rep.rank_evidence.alternative_eigenvalues]
+        near = near or any(c is not True for c in alt)
 
     # exact structure: when asked for, or automatically near the boundary (small n)
     ex = None

@@ -214,6 +214,9 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
         state = "observable" if rep.observable else "not observable"
         gap = "" if math.isinf(ev.gap) else f"; singular-value gap {ev.gap:.3g}" + (" (weak)" if ev.weak else "")
         lines.append(f"rank:         {rep.rank} of {rep.n} ({state}{gap})")
+        if ev.fragile:
+            lines.append(f"fragile rank: decided within a factor {ev.deciding_ratio:.3g} of the "
+                         f"threshold; the neighbouring decision gives rank {ev.alternative_rank}")
         if not rep.observable:
             lines.append("unobservable states: " + (", ".join(rep.unobservable_states) or "(none)"))
             lines.append("unobservable directions:")

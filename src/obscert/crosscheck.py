@@ -17,6 +17,11 @@ Side by side, on the same ``(A, C)``:
   noise; both solve ``min trace X_L`` (Anderson & Moore, "Optimal Filtering", 1979, ch. 5),
   so the gains and ``trace X`` must agree (relative differences).
 
+A mode that the staircase counts as observable while its PBH ``sigma_min`` is at most the
+same threshold (``rank_rtol`` relative to the balanced data; ``Mode.pbh_conflict``) is a
+disagreement of structure and PBH whatever the verdicts, listed with the rank, the modes,
+their ``sigma_min`` and the threshold.
+
 Definite verdicts that differ are a :class:`Disagreement`, listed with the numbers and a
 likely cause found from the structure: an unobservable mode within ``BOUNDARY_FACTOR``
 stability margins of the boundary, a weak rank gap (``Tolerances.gap_warn``), exact and
@@ -161,6 +166,39 @@ def _h2_items(sys: LinearSystem, kf: KalmanFilter, Q: Any, R: Any, G: Any, N: An
     return items, dis
 
 
+def _pbh_conflict(rep: Any, items: list[CheckItem], tol: Tolerances, cause: str
+                  ) -> Disagreement | None:
+    """Modes the staircase counts as observable but the PBH test finds unobservable.
+
+    Both tests judge zero by the same threshold (``rank_rtol`` relative to the balanced
+    data), so such a mode contradicts the rank: the staircase's rank says no unobservable
+    mode at that eigenvalue, ``sigma_min([A - lambda I; C]) <= rank_rtol`` says a
+    perturbation that small makes one (Hautus 1969).
+    """
+    bad = sorted((m for m in rep.modes if m.pbh_conflict), key=lambda m: m.sigma_min)
+    if not bad:
+        return None
+    ev = rep.rank_evidence
+    values: dict[str, Any] = {
+        "rank": rep.rank,
+        "pbh_unobservable_modes": [m.value for m in bad],
+        "sigma_min": [m.sigma_min for m in bad],
+        "threshold": tol.rank_rtol,
+        "stable": [m.stable for m in bad],
+        "fragile": ev.fragile, "deciding_ratio": ev.deciding_ratio,
+        "alternative_rank": ev.alternative_rank,
+        **{i.name: i.verdict for i in items if i.verdict is not None},
+    }
+    where = "unit circle" if rep.discrete else "imaginary axis"
+    position = {True: "stable", False: "unstable", None: f"marginal: on the {where} within "
+                f"the stability margin {rep.stability_margin:.3g}"}
+    kinds = ", ".join(f"{format_complex(m.value)} ({position[m.stable]}, sigma_min "
+                      f"{m.sigma_min:.3g} <= threshold {m.threshold:.3g})" for m in bad[:6])
+    return Disagreement(
+        f"structure vs PBH: the staircase rank {rep.rank} counts mode(s) {kinds} as "
+        "observable, the PBH test finds them unobservable", values, cause)
+
+
 # --------------------------------------------------------------------------- main entry
 def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike | None = None,
                 G: ArrayLike | None = None, N: ArrayLike | None = None,
@@ -219,6 +257,9 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
         disagreements.append(Disagreement(
             "the floating-point tests reach different verdicts",
             {**{i.name: i.verdict for i in items}, **causes.numbers}, causes.text("float")))
+    conflict = _pbh_conflict(rep, items, tol, causes.text("float"))
+    if conflict is not None:
+        disagreements.append(conflict)
     explained: list[Disagreement] = []
     if ex is not None and floats and any(v != ex.verdict for v in floats.values()):
         values = {**{i.name: i.verdict for i in items}, **causes.numbers}
@@ -246,6 +287,8 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
                     f"{it.name} is inconclusive without a reason while other tests are definite",
                     {i.name: i.verdict for i in items}, causes.text("float")))
     notes.extend(causes.evidence)
+    if rep.rank_evidence.fragile and rep.verdict in _DEFINITE:
+        notes.append(f"decomposition: {causes.found['fragile']}")
     if "rounding" in causes.found and not any("exact" in d.what for d in disagreements):
         notes.append(causes.found["rounding"]
                      + (f"; exact verdict {ex.verdict}, floating-point verdicts "

@@ -5,6 +5,8 @@ A disagreement of definite verdicts is explained, where the numbers allow, by
 * ``boundary``: an unobservable mode within :data:`BOUNDARY_FACTOR` stability margins of
   the imaginary axis (unit circle): tests with different margins decide it differently;
 * ``rank_gap``: a weak rank gap ``sigma_r / sigma_(r+1) < Tolerances.gap_warn``;
+* ``fragile``: a rank decided within a factor ``gap_warn`` of its threshold
+  (``RankEvidence.fragile``), with the rank of the neighbouring decision;
 * ``rounding``: exact and tolerance-based ranks that differ.  Data that went through
   floating-point arithmetic generically lose their exact structure, so the exact rank of
   the binary64 data exceeds the tolerance-based rank; the exact verdict is about the
@@ -46,8 +48,8 @@ class Causes:
     numbers: dict[str, Any]
     evidence: list[str]
 
-    _ORDER = {"float": ("boundary", "rank_gap", "weak_mode", "solver"),
-              "exact": ("rounding", "boundary", "rank_gap")}
+    _ORDER = {"float": ("boundary", "fragile", "rank_gap", "weak_mode", "solver"),
+              "exact": ("rounding", "boundary", "fragile", "rank_gap")}
 
     def text(self, kind: str) -> str:
         parts = [self.found[k] for k in self._ORDER[kind] if k in self.found]
@@ -76,8 +78,8 @@ def likely_causes(sys: LinearSystem, rep: ObservabilityReport, ex: Any, certs: t
     Returns
     -------
     Causes
-        ``found`` by kind (``boundary``, ``rank_gap``, ``rounding``, ``weak_mode``,
-        ``solver``), the numbers behind them, and PBH evidence worth a note.
+        ``found`` by kind (``boundary``, ``fragile``, ``rank_gap``, ``rounding``,
+        ``weak_mode``, ``solver``), the numbers behind them, and PBH evidence worth a note.
     """
     found: dict[str, str] = {}
     evidence: list[str] = []
@@ -98,6 +100,10 @@ def likely_causes(sys: LinearSystem, rep: ObservabilityReport, ex: Any, certs: t
         found["rank_gap"] = (f"weak rank gap: sigma_r / sigma_(r+1) = {ev.gap:.3g} < gap_warn "
                              f"{tol.gap_warn:g} at rank {rep.rank}: the rank depends on scaling "
                              "and on rank_rtol")
+    if ev.fragile:
+        numbers["deciding_ratio"] = ev.deciding_ratio
+        numbers["alternative_rank"] = ev.alternative_rank
+        found["fragile"] = ev.describe(rep.rank, tol.gap_warn)
     if ex is not None:
         numbers["exact_rank"] = ex.rank
         if ex.rank > rep.rank:

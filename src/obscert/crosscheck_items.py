@@ -3,7 +3,9 @@
 * ``decomposition``: the Kalman decomposition ``T' A T = [[A11, 0], [A21, A22]]`` and the
   spectrum of ``A22`` (seed paper eq. 8-11; :func:`obscert.observability`);
 * ``pbh``: the Popov-Belevitch-Hautus evidence per mode (Hautus 1969): detectable iff every
-  unobservable mode is strictly stable; ``value`` is the smallest relative
+  unobservable mode (of ``A22``, or with ``sigma_min`` at most the staircase's threshold
+  ``rank_rtol``; :class:`obscert.structure.pbh.Mode`) is strictly stable; ``value`` is the
+  smallest relative
   ``sigma_min([A - lambda I; C])`` over the modes that are not clearly stable, a distance
   estimate to non-detectability at the computed eigenvalues;
 * ``riccati``: a stabilising solution of the filter Riccati equation with ``G = I``,
@@ -40,7 +42,10 @@ def decomposition_item(rep: ObservabilityReport) -> CheckItem:
     """The decomposition item: the report's verdict, its rank and the spectrum of ``A22``."""
     ev = rep.rank_evidence
     eigs = ", ".join(format_complex(z) for z in rep.unobservable_eigenvalues) or "none"
-    detail = (f"rank {rep.rank} of {rep.n} (gap {ev.gap:.3g}{', weak' if ev.weak else ''}); "
+    fragile = (f", fragile: deciding ratio {ev.deciding_ratio:.3g}, neighbouring rank "
+               f"{ev.alternative_rank}" if ev.fragile else "")
+    detail = (f"rank {rep.rank} of {rep.n} (gap {ev.gap:.3g}{', weak' if ev.weak else ''}"
+              f"{fragile}); "
               f"eig(A22): {eigs}; stability margin {rep.stability_margin:.3g}")
     if rep.reason:
         detail += f"; {rep.reason}"
@@ -55,8 +60,11 @@ def pbh_item(rep: ObservabilityReport) -> CheckItem:
     dist = min((m.sigma_min for m in watch), default=None)
     watch.sort(key=lambda m: (m.observable, m.sigma_min))
     listed = "; ".join(f"{format_complex(m.value)}: "
-                       f"{'observable' if m.observable else 'UNOBSERVABLE'}, "
-                       f"sigma_min {m.sigma_min + 0.0:.3g}" for m in watch[:6])
+                       f"{'observable' if m.observable else 'UNOBSERVABLE'}"
+                       f"{' (PBH; the staircase kept it)' if m.pbh_conflict else ''}, "
+                       f"sigma_min {m.sigma_min + 0.0:.3g}"
+                       f"{f' <= threshold {m.threshold:.3g}' if m.pbh_conflict else ''}"
+                       for m in watch[:6])
     listed = (listed + (f"; ({len(watch) - 6} more)" if len(watch) > 6 else "")
               if watch else "every mode strictly stable")
     if bad:

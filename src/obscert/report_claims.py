@@ -284,7 +284,8 @@ def compare(case: Case, siblings: Sequence[Case]) -> tuple[bool | None, str]:
 
 # --------------------------------------------------------------------------- rows
 def finds(rep: ObservabilityReport, cert: DetectabilityCertificate) -> str:
-    """The "obscert finds" cell: rank, observability, verdict, unobservable eigenvalues.
+    """The "obscert finds" cell: rank (and whether it is fragile), observability, verdict,
+    unobservable eigenvalues.
 
     Parameters
     ----------
@@ -297,6 +298,8 @@ def finds(rep: ObservabilityReport, cert: DetectabilityCertificate) -> str:
     """
     verdict = str(cert.verdict).replace("_", " ")
     text = f"rank {rep.rank} of {rep.n}, {'observable, ' if rep.observable else ''}{verdict}"
+    if rep.rank_evidence.fragile:
+        text += f" (fragile rank: the neighbouring decision gives {rep.rank_evidence.alternative_rank})"
     if not rep.observable:
         text += f"; unobservable eigenvalues {fmt_eigs(rep.unobservable_eigenvalues, rep.stability_margin)}"
     return text

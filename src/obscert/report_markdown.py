@@ -163,7 +163,9 @@ def case_md(c: Case, level: str = "####") -> list[str]:
             f"- **{'Paper says' if c.claim else 'File expects'}:** {c.ref.text}",
             f"- **Rank:** {rep.rank} of {rep.n} (orthogonal staircase on balanced data; singular "
             f"values relative to the scale {fmt(ev.scale)}: smallest kept {ev.smallest_kept:.1e}, "
-            f"{gap}; threshold {fmt(ev.threshold / ev.scale if ev.scale else 0.0)}); rank [A; C] = {rank_AC(rep)}."]
+            f"{gap}; threshold {fmt(ev.threshold / ev.scale if ev.scale else 0.0)}); rank [A; C] = {rank_AC(rep)}."
+            + (f" Fragile: decided within a factor {fmt(ev.deciding_ratio, 2)} of the threshold; the "
+               f"neighbouring decision gives rank {ev.alternative_rank}." if ev.fragile else "")]
     if not rep.observable:
         dirs = "; ".join(f"`{x}`" for x in rep.combinations)
         out += [f"- **Unobservable:** states {compress_names(rep.unobservable_states)}; directions {dirs}; "

@@ -100,7 +100,10 @@ def test_pbh_modes_classification_and_margins():
         assert np.linalg.norm(C @ m.vector) < 1e-14
         assert np.linalg.norm(m.vector) == pytest.approx(1.0)
     d = modes[0].to_dict()
-    assert set(d) == {"value", "sigma_min", "observable", "stable"}
+    assert set(d) == {"value", "sigma_min", "observable", "structural_observable", "threshold",
+                      "stable"}
+    assert [m.structural_observable for m in modes] == [m.observable for m in modes]
+    assert not any(m.pbh_conflict for m in modes)
     # discrete: the same spectrum read against the unit circle
     dm = {round(m.value.real, 12): m.stable for m in pbh_modes(A, C, dt=1.0)}
     assert dm == {-1.0: None, -2.0: False, 0.5: True}

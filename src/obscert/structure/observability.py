@@ -35,7 +35,7 @@ from .decomposition import (
     kalman_decomposition,
 )
 from .named import Combination, coordinate_presence, reduced_directions
-from .pbh import Mode, pbh_sigma_min, stability_of
+from .pbh import Mode, coincides, pbh_sigma_min, stability_of
 from .staircase import StaircaseStep, controllability_staircase
 
 __all__ = ["RankEvidence", "ObservabilityReport", "observability", "COORDINATE_ATOL"]
@@ -64,6 +64,20 @@ class RankEvidence:
         ``smallest_kept / largest_dropped`` (``inf`` when nothing was dropped).
     weak : bool
         True when ``gap < Tolerances.gap_warn``: the rank depends on the tolerance.
+    deciding_ratio : float
+        How far the closest decision is from the threshold ``t``:
+        ``min(sigma_kept_min / t, t / sigma_dropped_max)`` over all steps (absolute values;
+        ``inf`` when nothing was kept or dropped, or ``t = 0``).
+    fragile : bool
+        True when ``deciding_ratio < Tolerances.gap_warn``: a change of the threshold by
+        that factor changes the rank.
+    alternative_rank : int or None
+        The rank the neighbouring decision gives (the closest kept value dropped, or the
+        closest dropped value kept, and the staircase run again); ``None`` unless fragile.
+    alternative_eigenvalues : ndarray (complex)
+        The unobservable spectrum of that neighbouring decision (empty unless fragile).
+    alternative_verdict : str or None
+        The structural verdict of the neighbouring decision; ``None`` unless fragile.
     """
 
     steps: tuple[StaircaseStep, ...]
@@ -73,12 +87,34 @@ class RankEvidence:
     largest_dropped: float
     gap: float
     weak: bool
+    deciding_ratio: float = float("inf")
+    fragile: bool = False
+    alternative_rank: int | None = None
+    alternative_eigenvalues: NDArray[np.complex128] = field(
+        default_factory=lambda: frozen(np.zeros(0, complex)))
+    alternative_verdict: str | None = None
+
+    def describe(self, rank: int, gap_warn: float) -> str:
+        """One sentence on a fragile decision (empty when the evidence is not fragile)."""
+        if not self.fragile:
+            return ""
+        eigs = ", ".join(_fmt(z) for z in self.alternative_eigenvalues) or "none"
+        return (f"fragile rank: the observable dimension {rank} was decided within a factor "
+                f"{self.deciding_ratio:.3g} of the threshold {self.threshold:.3g} (below gap_warn "
+                f"{gap_warn:g}); the neighbouring decision gives rank "
+                f"{self.alternative_rank} (unobservable eigenvalues: {eigs}; structural verdict "
+                f"{self.alternative_verdict})")
 
     def to_dict(self) -> dict:
         return {
             "threshold": self.threshold, "scale": self.scale,
             "smallest_kept": self.smallest_kept, "largest_dropped": self.largest_dropped,
             "gap": self.gap, "weak": self.weak,
+            "deciding_ratio": self.deciding_ratio, "fragile": self.fragile,
+            "alternative_rank": self.alternative_rank,
+            "alternative_eigenvalues": [[z.real, z.imag] for z in
+                                        np.asarray(self.alternative_eigenvalues, complex)],
+            "alternative_verdict": self.alternative_verdict,
             "steps": [{"singular_values": s.singular_values.tolist(), "rank": s.rank,
                        "gap": s.gap} for s in self.steps],
         }
@@ -113,7 +149,9 @@ class ObservabilityReport:
     verdict : str
         "detectable", "not_detectable" or "inconclusive" (structural, tolerance-based).
     reason : str
-        Empty for a clear verdict; otherwise why it is inconclusive.
+        Empty when there is nothing to say; otherwise why the verdict is inconclusive
+        and, for fragile rank evidence (``rank_evidence.fragile``), how close the decision
+        was and what the neighbouring decision gives.
     balancing : Balancing
     discrete : bool
     """
@@ -168,6 +206,30 @@ class ObservabilityReport:
         })
 
 
+def _fmt(z: complex) -> str:
+    z = complex(z)
+    return f"{z.real + 0.0:.4g}" if z.imag == 0 else f"{z.real + 0.0:.4g}{z.imag:+.4g}j"
+
+
+def _deciding_ratio(steps: tuple[StaircaseStep, ...], threshold: float) -> tuple[float, float]:
+    """``(ratio, alternative threshold)`` of the decision closest to ``threshold``.
+
+    The ratio is ``min(kept / threshold, threshold / dropped)`` over every singular value of
+    every step; the alternative threshold makes the neighbouring decision: the closest kept
+    value counts as zero (threshold equal to it), or the closest dropped one as nonzero
+    (threshold just below it).
+    """
+    if not threshold > 0:
+        return float("inf"), threshold
+    kept = min((st.smallest_kept for st in steps if st.rank > 0), default=float("inf"))
+    dropped = max((st.largest_dropped for st in steps), default=0.0)
+    up = kept / threshold
+    down = threshold / dropped if dropped > 0 else float("inf")
+    if up <= down:
+        return up, kept
+    return down, float(np.nextafter(dropped, 0.0))
+
+
 def _structural_verdict(eigs: NDArray, margin: float, discrete: bool) -> tuple[str, str]:
     if eigs.size == 0:
         return "detectable", ""
@@ -208,19 +270,21 @@ class _Deferred:
 
     def modes(self) -> tuple[Mode, ...]:
         As, Cs, bal, dt_discrete = self.bal.A, self.bal.C, self.bal, self.sys.discrete
+        limit = self.tol.rank_rtol  # the staircase's threshold, relative to self.ref
         out: list[Mode] = []
         for lam in self.eig_obs:
             s, v = pbh_sigma_min(As, Cs, complex(lam))
             x = bal.states_to_original(v)
-            out.append(Mode(complex(lam), s / self.ref, True,
+            pbh_zero = s / self.ref <= limit and not coincides(lam, self.eig_unobs, self.ref)
+            out.append(Mode(complex(lam), s / self.ref, not pbh_zero,
                             stability_of(complex(lam), self.margin, dt_discrete),
-                            frozen(x / np.linalg.norm(x))))
+                            frozen(x / np.linalg.norm(x)), True, limit))
         for j, lam in enumerate(self.eig_unobs):
             s, _ = pbh_sigma_min(As, Cs, complex(lam))
             x = bal.states_to_original(self.Z2 @ self.w_unobs[:, j])
             out.append(Mode(complex(lam), s / self.ref, False,
                             stability_of(complex(lam), self.margin, dt_discrete),
-                            frozen(x / np.linalg.norm(x))))
+                            frozen(x / np.linalg.norm(x)), False, limit))
         return tuple(out)
 
     def four_part(self) -> FourPartDecomposition | None:
@@ -280,8 +344,21 @@ def observability(
     if r == n and not any(st.rank < st.singular_values.size for st in sc.steps):
         largest_dropped = 0.0
     gap = float("inf") if largest_dropped == 0 else smallest_kept / largest_dropped
+    margin = tol.stability_margin(nA_s, sys.discrete)
+    ratio, alt_threshold = _deciding_ratio(sc.steps, threshold)
+    alternative: dict = {}
+    if ratio < tol.gap_warn:
+        # the neighbouring decision, run to the end: later steps may change with it
+        alt = controllability_staircase(As.T, Cs.T, alt_threshold)
+        Z2a = alt.Z[:, alt.rank:]
+        alt_eigs = (np.linalg.eigvals(Z2a.T @ As @ Z2a) if alt.rank < n
+                    else np.zeros(0, complex)).astype(complex)
+        alternative = dict(fragile=True, alternative_rank=alt.rank,
+                           alternative_eigenvalues=frozen(alt_eigs),
+                           alternative_verdict=_structural_verdict(alt_eigs, margin,
+                                                                   sys.discrete)[0])
     evidence = RankEvidence(sc.steps, threshold, scale, smallest_kept, largest_dropped, gap,
-                            bool(gap < tol.gap_warn))
+                            bool(gap < tol.gap_warn), deciding_ratio=ratio, **alternative)
 
     # unobservable basis in original coordinates, re-orthonormalised
     V_orig = bal.states_to_original(Z2)
@@ -295,7 +372,6 @@ def observability(
     eig_obs = np.linalg.eigvals(K_obs) if r else np.zeros(0, complex)
     eig_unobs, w_unobs = (np.linalg.eig(K_unobs) if r < n
                           else (np.zeros(0, complex), np.zeros((0, 0))))
-    margin = tol.stability_margin(nA_s, sys.discrete)
     ref = scale if scale > 0 else 1.0
     deferred = _Deferred(sys, bal, Z2, eig_obs, eig_unobs, w_unobs, V_orig, margin, ref,
                          nA_s, tol)
@@ -310,6 +386,14 @@ def observability(
             f"the observable dimension {r} rests on a weak singular-value gap "
             f"({evidence.gap:.3g} < {tol.gap_warn:.3g}); the rank depends on the tolerance"
         )
+    if evidence.fragile:
+        note = evidence.describe(r, tol.gap_warn)
+        if verdict != "inconclusive" and evidence.alternative_verdict != verdict:
+            verdict, reason = "inconclusive", (
+                f"{note}; the two decisions reach different verdicts, so the structural "
+                "verdict depends on rank_rtol")
+        else:
+            reason = f"{reason}; {note}" if reason else note
     return ObservabilityReport(
         n=n, rank=r, observable=(r == n), tol=tol, rank_evidence=evidence,
         unobservable_basis=frozen(V_orig), unobservable_states=unobs_states,

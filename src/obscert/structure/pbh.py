@@ -9,11 +9,22 @@ systems", Indag. Math. 31, 1969).  Its smallest singular value
 is the size of the smallest perturbation of (A, C) that makes ``lambda`` an exactly
 unobservable eigenvalue with that eigenvector: a distance, not a yes/no.
 
-The *classification* of a mode as observable or not is taken from the orthogonal staircase
-(:mod:`obscert.structure.staircase`), not from a threshold on ``sigma_min`` at a computed
-eigenvalue: for a defective eigenvalue (integrator chains of INS models) the computed value
-is off by ``eps^(1/k)`` and ``sigma_min`` there is no smaller than that error.
-``sigma_min`` is reported as evidence beside the structural answer.
+Classification of a mode combines both tests on the balanced pair, with the threshold of
+the staircase (:mod:`obscert.tolerances`: ``rank_rtol`` relative to
+``max(||A_bal||, ||C_bal||)``):
+
+* the orthogonal staircase (:mod:`obscert.structure.staircase`) puts the eigenvalues of
+  ``A22`` in the unobservable part.  A threshold on ``sigma_min`` at a computed eigenvalue
+  cannot overrule it: for a defective eigenvalue (integrator chains of INS models) the
+  computed value is off by ``eps^(1/k)`` and ``sigma_min`` there is no smaller than that;
+* an eigenvalue of the observable block whose relative ``sigma_min`` is at most
+  ``rank_rtol`` is unobservable too: a perturbation of that relative size makes it exactly
+  unobservable, the same size the staircase treats as zero.  Exception: an eigenvalue
+  that coincides with one of ``A22`` (within :func:`coincides`) shares its PBH kernel,
+  which the staircase has already counted.
+
+``Mode.structural_observable`` keeps the staircase's answer, so that a disagreement of the
+two (a rank decided on a hair) can be reported.
 """
 
 from __future__ import annotations
@@ -25,7 +36,7 @@ from numpy.typing import NDArray
 
 from .._arrays import frozen
 
-__all__ = ["Mode", "pbh_sigma_min", "stability_of", "pbh_modes"]
+__all__ = ["Mode", "pbh_sigma_min", "coincides", "stability_of", "pbh_modes"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,8 +55,19 @@ class Mode:
         Strictly inside the stable region by more than the stability margin (True),
         outside by more than the margin (False), or within the margin (None).
     vector : ndarray, shape (n,)
-        Unit vector in original coordinates: an eigenvector in ker C for an unobservable
-        mode; the PBH minimising vector for an observable one.
+        Unit vector in original coordinates: an eigenvector in ker C for a mode of
+        ``A22``; the PBH minimising vector for one of the observable block.
+    structural_observable : bool
+        The staircase's answer alone: True when the eigenvalue belongs to ``A11``.
+    threshold : float
+        The relative PBH threshold (``rank_rtol``): ``sigma_min <= threshold`` is zero.
+
+    Notes
+    -----
+    ``observable`` is False when the staircase puts the eigenvalue in ``A22``, or when
+    ``sigma_min <= threshold`` and no eigenvalue of ``A22`` coincides with it (see the
+    module docstring).  ``pbh_conflict`` marks the second case: the staircase kept a
+    direction that the PBH test finds unobservable.
     """
 
     value: complex
@@ -53,6 +75,13 @@ class Mode:
     observable: bool
     stable: bool | None
     vector: NDArray[np.complex128]
+    structural_observable: bool
+    threshold: float
+
+    @property
+    def pbh_conflict(self) -> bool:
+        """The staircase calls the mode observable, the PBH test unobservable."""
+        return self.structural_observable and not self.observable
 
     def to_dict(self) -> dict:
         """JSON-ready summary (no vector)."""
@@ -60,6 +89,8 @@ class Mode:
             "value": [self.value.real, self.value.imag],
             "sigma_min": self.sigma_min,
             "observable": self.observable,
+            "structural_observable": self.structural_observable,
+            "threshold": self.threshold,
             "stable": self.stable,
         }
 
@@ -70,6 +101,16 @@ def pbh_sigma_min(A: NDArray, C: NDArray, lam: complex) -> tuple[float, NDArray]
     M = np.vstack([A - lam * np.eye(n), C.astype(complex)])
     _, s, vh = np.linalg.svd(M)
     return float(s[-1]), vh[-1].conj()
+
+
+def coincides(lam: complex, others, scale: float) -> bool:
+    """Whether ``lam`` equals one of ``others`` to the accuracy of a computed eigenvalue.
+
+    Distance at most ``sqrt(eps) * max(scale, 1)``: the splitting of a double eigenvalue
+    by rounding (a defective pair computes to ``lam +- sqrt(eps ||A||)``).
+    """
+    close = float(np.sqrt(np.finfo(float).eps)) * max(float(scale), 1.0)
+    return any(abs(complex(lam) - complex(z)) <= close for z in others)
 
 
 def stability_of(lam: complex, margin: float, discrete: bool) -> bool | None:
