@@ -234,3 +234,27 @@ def test_bad_discrete_rate():
         oc.certify_detectability(sys, decay_rate=1.5)
     with pytest.raises(TypeError):
         oc.certify_detectability(np.eye(2))
+
+
+# ----------------------------------------------------------------------------- fragile rank
+def test_certificate_on_a_fragile_rank_says_so_and_keeps_its_verified_verdict():
+    # x1 reaches y only through c = 1.5e-9, 1.5 x the rank threshold: a fragile rank 2
+    sys = oc.LinearSystem([[-1.0, 1.5e-9], [1.5e-9, -0.5]], [[1.0, 0.0]])
+    cert = oc.certify_detectability(sys)
+    assert cert.structure.rank_evidence.fragile
+    assert any(n.startswith("fragile rank") and "rank 1" in n for n in cert.notes)
+    # the same certificate without the warning: same verdict, same certified rate
+    calm = oc.certify_detectability(sys, tol=oc.Tolerances(gap_warn=1.2))
+    assert not calm.structure.rank_evidence.fragile and calm.notes == ()
+    assert cert.verdict == calm.verdict == Verdict.DETECTABLE and cert.verify()
+    assert cert.decay_rate == calm.decay_rate and cert.reason == calm.reason == ""
+    assert cert.to_dict()["notes"] == list(cert.notes)
+
+
+def test_inconclusive_certificate_on_a_fragile_rank_names_it_in_the_reason():
+    # issue 8: discrete n = 59, one mode planted at 1, spread 1.7e4 (structure route only:
+    # the LMI at n = 59 takes minutes)
+    pl = planted_system(59, [1.0], p=3, spread=1.7e4, dt=0.1, rng=np.random.default_rng(0))
+    cert = oc.certify_detectability(pl.system, method="lyapunov")
+    assert cert.verdict == Verdict.INCONCLUSIVE
+    assert "fragile rank" in cert.reason and any(n.startswith("fragile rank") for n in cert.notes)

@@ -417,3 +417,26 @@ R = [[0.1]]
     # the same objective as the file: nothing is set aside
     code, out, _ = _run(capsys, "synthesize", str(path), "--objective", "h2")
     assert code == 0 and "not used by" not in out
+
+
+FRAGILE = """
+[problem]
+name = "fragile-rank"
+source = "tests: hand-built, a coupling 1.5 x the rank threshold"
+[system]
+A = [[-1.0, 1.5e-9], [1.5e-9, -0.5]]
+C = [[1.0, 0.0]]
+"""
+
+
+def test_certify_text_names_a_fragile_rank_on_one_line(capsys, tmp_path: Path) -> None:
+    path = tmp_path / "fragile.toml"
+    path.write_text(FRAGILE, encoding="utf-8")
+    code, out, _ = _run(capsys, "certify", str(path))
+    assert code == 0
+    lines = [ln for ln in out.splitlines() if ln.startswith("fragile rank:")]
+    assert len(lines) == 1 and "neighbouring decision gives rank 1" in lines[0]
+    calm = tmp_path / "calm.toml"
+    calm.write_text(FRAGILE.replace("1.5e-9", "1e-3"), encoding="utf-8")
+    code, out, _ = _run(capsys, "certify", str(calm))
+    assert code == 0 and "neighbouring decision" not in out

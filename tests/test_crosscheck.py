@@ -206,3 +206,62 @@ def test_result_and_cause_names_are_re_exported_from_crosscheck():
     for name in ("CheckItem", "Disagreement", "CrossCheck"):
         assert getattr(cc, name) is getattr(result, name)
     assert cc.BOUNDARY_FACTOR is causes.BOUNDARY_FACTOR
+
+
+# ----------------------------------------------------------------------------- fragile rank, PBH
+def test_rank_kept_on_a_hair_against_a_pbh_unobservable_mode_is_inconsistent():
+    # x1 (unstable, 0.5) reaches y only through c = 1.5e-9: the staircase keeps it (1.5 x the
+    # threshold 1e-9), PBH finds sigma_min(0.5) ~ 0.55 c below that threshold
+    sys = oc.LinearSystem([[-1.0, 1.5e-9], [1.5e-9, 0.5]], [[1.0, 0.0]])
+    chk = cross_check(sys, h2=False)
+    _serialisable(chk)
+    assert not chk.consistent
+    assert chk.item("pbh").verdict == "not_detectable"
+    assert chk.item("decomposition").verdict == "inconclusive"
+    assert "fragile" in chk.item("decomposition").detail
+    (dis,) = [d for d in chk.disagreements if d.what.startswith("structure vs PBH")]
+    v = dis.values
+    assert v["rank"] == 2 and v["alternative_rank"] == 1 and v["fragile"] is True
+    assert v["threshold"] == oc.DEFAULT_TOLERANCES.rank_rtol
+    assert v["pbh_unobservable_modes"] == [pytest.approx(0.5)]
+    assert v["sigma_min"][0] <= v["threshold"] and v["stable"] == [False]
+    assert v["deciding_ratio"] == pytest.approx(1.5, rel=1e-6)
+    assert "fragile rank" in dis.likely_cause and "rank 1" in dis.likely_cause
+    assert "structure vs PBH" in str(chk)
+
+
+def test_fragile_rank_with_agreeing_verdicts_is_a_note_not_a_disagreement():
+    sys = oc.LinearSystem([[-1.0, 1.5e-9], [1.5e-9, -0.5]], [[1.0, 0.0]])
+    chk = cross_check(sys, h2=False)
+    assert chk.item("decomposition").verdict == "detectable"
+    assert not any(d.what.startswith("structure vs PBH") for d in chk.disagreements)
+    assert any(n.startswith("decomposition: fragile rank") for n in chk.notes), chk.notes
+
+
+def test_planted_n59_marginal_mode_structure_and_pbh_items():
+    """Issue 8: the planted discrete n = 59 case (mode at 1, spread 1.7e4).
+
+    The items and the structure/PBH comparison of :func:`cross_check`, built from the same
+    report; the full cross_check also solves an n = 59 LMI (minutes), so its wiring is
+    tested on the 2-state case above.
+    """
+    from obscert.crosscheck_causes import likely_causes
+    from obscert.crosscheck_items import decomposition_item, pbh_item
+
+    pl = planted_system(59, [1.0], p=3, spread=1.7e4, dt=0.1, rng=np.random.default_rng(0))
+    rep = oc.observability(pl.system)
+    tol = oc.DEFAULT_TOLERANCES
+    dec, pbh = decomposition_item(rep), pbh_item(rep)
+    assert dec.verdict == "inconclusive" and "fragile" in dec.detail
+    assert pbh.verdict == "inconclusive" and "UNOBSERVABLE" in pbh.detail   # marginal mode at 1
+    causes = likely_causes(pl.system, rep, None, (), None, tol)
+    assert "fragile" in causes.found
+    conflict = cc._pbh_conflict(rep, [dec, pbh], tol, causes.text("float"))
+    if rep.rank == pl.rank + 1:   # the staircase kept the rounding-level coupling
+        assert conflict is not None and conflict.values["rank"] == 59
+        assert conflict.values["alternative_rank"] == 58
+        assert conflict.values["sigma_min"][0] <= conflict.values["threshold"]
+        assert conflict.values["stable"] == [None]
+        assert "marginal" in conflict.what and "fragile rank" in conflict.likely_cause
+    else:                         # the staircase found the planted rank itself
+        assert rep.rank == pl.rank and conflict is None

@@ -312,3 +312,32 @@ def test_text_helpers() -> None:
     assert fmt_eig(complex(-0.5, 2.0), 0.0) == "-0.5 + 2i"
     assert fmt_eigs(np.zeros(3, dtype=complex), 0.0) == "0 (x3)"
     assert md_table(("a", "b"), [("x|y", "z\nw")]) == ["| a | b |", "|---|---|", "| x\\|y | z w |", ""]
+
+
+FRAGILE = """\
+[problem]
+name = "fragile-explicit"
+source = "test: a coupling 1.5 x the rank threshold"
+
+[system]
+A = [[-1.0, 1.5e-9], [1.5e-9, -0.5]]
+C = [[1.0, 0.0]]
+"""
+
+
+def test_report_case_facts_name_a_fragile_rank(tmp_path: Path, monkeypatch) -> None:
+    (tmp_path / "mine").mkdir()
+    (tmp_path / "mine" / "fragile.toml").write_text(FRAGILE, encoding="utf-8")
+    (tmp_path / "mine" / "calm.toml").write_text(FRAGILE.replace("1.5e-9", "1e-3").replace(
+        "fragile-explicit", "calm-explicit"), encoding="utf-8")
+    monkeypatch.chdir(tmp_path)
+    result = build_report(["mine"], "out")
+    md = (tmp_path / "out" / "mine.md").read_text(encoding="utf-8")
+    rows = {r.file: r for r in result.rows}
+    assert "fragile rank: the neighbouring decision gives 1" in rows["mine/fragile.toml"].finds
+    assert "fragile" not in rows["mine/calm.toml"].finds
+    section = md[md.index("fragile-explicit"):]
+    assert "Fragile: decided within a factor 1.5 of the threshold; the neighbouring decision gives rank 1." in section
+    calm = md[md.index("### calm-explicit"):md.index("### fragile-explicit")] if md.index(
+        "### calm-explicit") < md.index("### fragile-explicit") else md[md.index("### calm-explicit"):]
+    assert "Fragile" not in calm

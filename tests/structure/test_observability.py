@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -184,3 +187,76 @@ def test_output_free_states_are_named_and_pattern_survives_scaling():
 def test_rejects_non_system():
     with pytest.raises(TypeError, match="LinearSystem"):
         observability(np.eye(2))
+
+
+# ----------------------------------------------------------------------------- fragile rank
+def _weak_pair(c: float, a2: float) -> oc.LinearSystem:
+    """y = x0; x1 reaches y only through the symmetric coupling c (balancing keeps it c)."""
+    return oc.LinearSystem([[-1.0, c], [c, a2]], [[1.0, 0.0]])
+
+
+def test_rank_decided_on_a_hair_is_fragile_with_the_neighbouring_rank():
+    rep = observability(_weak_pair(1.5e-9, -0.5))
+    ev = rep.rank_evidence
+    assert ev.threshold == pytest.approx(1e-9, rel=1e-6)
+    assert rep.rank == 2 and ev.fragile and ev.alternative_rank == 1
+    assert ev.deciding_ratio == pytest.approx(1.5, rel=1e-6)   # smallest kept / threshold
+    assert ev.alternative_eigenvalues.real == pytest.approx([-0.5], rel=1e-6)
+    # both decisions give "detectable": the verdict stands, the reason says it was close
+    assert ev.alternative_verdict == "detectable" and rep.verdict == "detectable"
+    assert "fragile rank" in rep.reason and "rank 1" in rep.reason
+    # the other side: a coupling just below the threshold is dropped, keeping it gives 2
+    low = observability(_weak_pair(0.5e-9, -0.5)).rank_evidence
+    assert low.fragile and low.alternative_rank == 2
+    assert low.deciding_ratio == pytest.approx(2.0, rel=1e-6)  # threshold / largest dropped
+    clear = observability(_weak_pair(1e-3, -0.5))
+    assert not clear.rank_evidence.fragile and clear.rank_evidence.alternative_rank is None
+    assert clear.rank_evidence.alternative_verdict is None and clear.reason == ""
+    for r in (rep, clear):
+        d = json.loads(json.dumps(r.to_dict(), allow_nan=False))
+        assert d["rank_evidence"]["fragile"] is r.rank_evidence.fragile
+        assert d["rank_evidence"]["alternative_rank"] == r.rank_evidence.alternative_rank
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        ev.fragile = False
+    with pytest.raises(ValueError):
+        ev.alternative_eigenvalues[...] = 0.0
+
+
+def test_fragile_rank_whose_neighbour_changes_the_verdict_is_inconclusive():
+    rep = observability(_weak_pair(1.5e-9, 0.5))       # x1 unstable, seen only through c
+    ev = rep.rank_evidence
+    assert rep.rank == 2 and ev.fragile and ev.alternative_verdict == "not_detectable"
+    assert rep.verdict == "inconclusive" and "different verdicts" in rep.reason
+    # PBH with the staircase's threshold: sigma_min at 0.5 is about 0.55 c < threshold
+    (m,) = [m for m in rep.modes if abs(m.value - 0.5) < 1e-6]
+    assert m.structural_observable and not m.observable and m.pbh_conflict
+    assert m.sigma_min <= m.threshold == rep.tol.rank_rtol
+    # a looser gap_warn makes the same decision unremarkable
+    rep2 = observability(_weak_pair(1.5e-9, 0.5), oc.Tolerances(gap_warn=1.2))
+    assert not rep2.rank_evidence.fragile and rep2.verdict == "detectable"
+
+
+def _planted_n59():
+    """Issue 8: discrete time, one unobservable mode planted at 1, ill-scaling 1.7e4."""
+    return planted_system(59, [1.0], p=3, spread=1.7e4, dt=0.1, rng=np.random.default_rng(0))
+
+
+def test_planted_marginal_mode_n59_is_never_silently_observable():
+    pl = _planted_n59()
+    rep = observability(pl.system)
+    ev = rep.rank_evidence
+    # the last staircase step is decided within a factor ~1 of the threshold, whichever way
+    # rounding tips it on this machine: fragile, and the two decisions are 58 and 59
+    assert ev.fragile and ev.deciding_ratio < 10.0
+    assert {rep.rank, ev.alternative_rank} == {pl.rank, pl.rank + 1}
+    # the decision giving the planted rank finds the planted eigenvalue
+    eigs = rep.unobservable_eigenvalues if rep.rank == pl.rank else ev.alternative_eigenvalues
+    assert np.abs(np.asarray(eigs) - 1.0).max() < 1e-8
+    # one decision is "detectable", the other marginal: the structure cannot say
+    assert rep.verdict == "inconclusive" and "fragile rank" in rep.reason
+    # the mode at 1 is unobservable in the modes, by the staircase or by PBH
+    near = [m for m in rep.modes if abs(m.value - 1.0) < 1e-8]
+    assert near and all(not m.observable and m.stable is None for m in near)
+    if rep.rank == pl.rank + 1:
+        (m,) = near
+        assert m.pbh_conflict and m.sigma_min <= m.threshold
