@@ -40,7 +40,10 @@ class Tolerances:
         before balancing becomes O(1e-3) or larger after it).
     gap_warn
         A rank decision whose gap ``sigma_r / sigma_(r+1)`` is below this ratio is flagged
-        as weak evidence in the report (``ObservabilityReport.rank_evidence``).
+        as weak evidence in the report (``ObservabilityReport.rank_evidence.weak``); one
+        whose deciding ratio (smallest kept singular value over the threshold, or the
+        threshold over the largest dropped one) is below it is flagged as fragile
+        (``rank_evidence.fragile``, with the rank of the neighbouring decision).
     stability_rtol
         Relative stability margin (fraction of ``||A||_2`` in continuous time; absolute
         distance to the unit circle in discrete time).
