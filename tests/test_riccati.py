@@ -326,21 +326,72 @@ def test_non_stabilising_solution_is_rejected(monkeypatch):
 
 
 def test_inaccurate_solution_is_rejected(monkeypatch):
+    """Checked as the solver delivered it (no Newton steps), an inaccurate X fails."""
     sys, Q, R = _scalar()
     monkeypatch.setattr(sla, "solve_continuous_are",
                         lambda *a, **k: np.array([[1.0 + np.sqrt(2.0) + 1e-5]]))
-    err = _raises_riccati("not_verified", sys, Q, R)
+    err = _raises_riccati("not_verified", sys, Q, R, max_newton_steps=0)
     assert "relative Riccati residual" in str(err)
-    kf = kalman_filter(sys, Q, R, throw=False)
+    kf = kalman_filter(sys, Q, R, throw=False, max_newton_steps=0)
     assert kf.stable and kf.residual > RICCATI_RTOL and not kf.ok
+    assert kf.newton_steps == 0 and kf.solver_residual == kf.residual
+
+
+@pytest.mark.parametrize("method", ["scipy", "control"])
+def test_inaccurate_solution_is_refined_by_newton_steps(monkeypatch, method):
+    """2 X - X^2 + 1 = 0: from X = 1 + sqrt(2) + 1e-5 (stabilising gain, residual about
+    1e-5) Newton steps reach the root 1 + sqrt(2); the result says how many."""
+    sys, Q, R = _scalar()
+    if method == "scipy":
+        monkeypatch.setattr(sla, "solve_continuous_are",
+                            lambda *a, **k: np.array([[1.0 + np.sqrt(2.0) + 1e-5]]))
+    else:
+        import control
+
+        monkeypatch.setattr(control, "lqe", lambda *a, **k: (
+            np.array([[1.0 + np.sqrt(2.0) + 1e-5]]), np.array([[1.0 + np.sqrt(2.0) + 1e-5]]),
+            None))
+    kf = kalman_filter(sys, Q, R, method=method)
+    assert kf.ok and kf.solver_residual > RICCATI_RTOL and kf.residual <= 1e-15
+    assert 1 <= kf.newton_steps <= 5
+    assert abs(kf.X[0, 0] - (1.0 + np.sqrt(2.0))) <= 4e-16 * (1.0 + np.sqrt(2.0))
+    assert abs(kf.L[0, 0] - kf.X[0, 0]) == 0.0  # L = X C' R^-1 from the refined X
+    assert json.loads(json.dumps(kf.to_dict()))["newton_steps"] == kf.newton_steps
+
+
+def test_newton_steps_cannot_rescue_a_non_stabilising_solution(monkeypatch):
+    sys, Q, R = _scalar()
+    monkeypatch.setattr(sla, "solve_continuous_are",
+                        lambda *a, **k: np.array([[1.0 - np.sqrt(2.0) - 1e-3]]))
+    kf = kalman_filter(sys, Q, R, throw=False)
+    assert not kf.ok and kf.newton_steps == 0
+    assert "Newton refinement: 0 Newton step(s)" in kf.reason
+    assert "does not make A - L C stable" in kf.reason
+
+
+def test_accurate_solutions_are_not_refined():
+    for seed, n in CASES:
+        sys, Q, R, G, N = random_problem(seed, n, discrete=seed % 2 == 1, correlated=True)
+        kf = kalman_filter(sys, Q, R, G, N)
+        assert kf.newton_steps == 0 and kf.solver_residual == kf.residual <= 1e-12
+
+
+@pytest.mark.parametrize("bad", [True, 1.5, -1])
+def test_max_newton_steps_must_be_a_count(bad):
+    sys, Q, R = _scalar()
+    with pytest.raises(ModelError, match="max_newton_steps must be a non-negative integer"):
+        kalman_filter(sys, Q, R, max_newton_steps=bad)
 
 
 def test_asymmetric_solution_is_rejected(monkeypatch):
     sys = LinearSystem(-np.eye(2), np.eye(2))
     monkeypatch.setattr(sla, "solve_continuous_are", lambda *a, **k: np.array([[1.0, 0.1],
                                                                                [0.0, 1.0]]))
-    kf = kalman_filter(sys, np.eye(2), np.eye(2), throw=False)
+    kf = kalman_filter(sys, np.eye(2), np.eye(2), throw=False, max_newton_steps=0)
     assert "X is not symmetric" in kf.reason
+    refined = kalman_filter(sys, np.eye(2), np.eye(2))  # from its symmetric part
+    assert refined.ok and refined.newton_steps >= 1
+    assert rel(refined.X, (np.sqrt(2.0) - 1.0) * np.eye(2)) < 1e-15
 
 
 @pytest.mark.parametrize("value", [np.linalg.LinAlgError("boom"), None])

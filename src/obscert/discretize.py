@@ -50,11 +50,55 @@ def rel_asymmetry(M: NDArray[np.float64]) -> float:
     return 0.0 if scale == 0.0 else float(np.max(np.abs(M - M.T))) / scale
 
 
-def noise_input_matrix(sys: LinearSystem, G: ArrayLike | None) -> NDArray[np.float64]:
-    """Process-noise input matrix: ``G`` if given (n rows), else ``sys.B`` or the identity."""
-    if G is None:
-        return np.array(sys.B) if sys.m > 0 else np.eye(sys.n)
-    return as_real_matrix("G", G, (sys.n, None))
+def noise_input_matrix(sys: LinearSystem, G: ArrayLike | None,
+                       Q: ArrayLike | None = None) -> NDArray[np.float64]:
+    """Process-noise input matrix ``G``: the one default of every noise model.
+
+    :func:`obscert.kalman_filter`, :func:`obscert.discretize` and the ``"h2"`` and
+    ``"hinf"`` objectives of :func:`obscert.synthesize_observer` all take ``G`` from here,
+    so that the same call means the same noise model everywhere.
+
+    Parameters
+    ----------
+    sys : LinearSystem
+    G : array_like, shape (n, g), or None
+        Given: checked to have ``n`` rows and returned.
+    Q : array_like or None
+        The covariance (spectral density) of the noise ``w`` in ``G w``; only its shape is
+        used here, to choose the default.
+
+    Returns
+    -------
+    ndarray, shape (n, g)
+        ``G`` if given; else ``sys.B`` when ``Q`` is ``m x m`` (noise on the ``m`` inputs),
+        the identity when ``Q`` is ``n x n`` (noise on every state); without ``Q`` (the
+        ``"hinf"`` disturbance input) ``sys.B``, or the identity when the system has no
+        inputs.  ``sys.B`` wins when ``m == n``.
+
+    Raises
+    ------
+    ModelError
+        ``G`` without ``n`` rows, or (``G`` omitted) a ``Q`` that is neither ``m x m`` nor
+        ``n x n``; the message names ``Q``'s shape and the two that would do.
+    """
+    if G is not None:
+        return as_real_matrix("G", G, (sys.n, None))
+    n, m = sys.n, sys.m
+    if Q is None:
+        return np.array(sys.B) if m > 0 else np.eye(n)
+    shape = as_real_matrix("Q", Q, (None, None), allow_empty=True).shape
+    if m > 0 and shape == (m, m):
+        return np.array(sys.B)
+    if shape == (n, n):
+        return np.eye(n)
+    g = shape[0] if len(set(shape)) == 1 else "g"
+    need = f"a {shape[0]} x {shape[1]} Q needs the noise input matrix G ({n} x {g})"
+    if m > 0:
+        raise ModelError(f"matrix Q must have shape ({m}, {m}) or ({n}, {n}), found {shape}: "
+                         f"without G, a {m} x {m} Q is noise on the {m} inputs (G = B) and an "
+                         f"{n} x {n} Q noise on every state (G = I); {need}")
+    raise ModelError(f"matrix Q must have shape ({n}, {n}), found {shape}: the system has no B, "
+                     f"so without G the noise enters every state (G = I); {need}")
 
 
 def as_covariance(name: str, value: ArrayLike, size: int, *, definite: bool = False,
@@ -108,7 +152,8 @@ def discretize(sys: LinearSystem, dt: float, Q: ArrayLike | None = None, *,
     Q : array_like, shape (g, g), optional
         Spectral density of the continuous white process noise (``Q >= 0``).
     G : array_like, shape (n, g), optional
-        Noise input matrix; default ``sys.B`` when the system has inputs, else ``I``.
+        Noise input matrix; default (:func:`noise_input_matrix`) ``sys.B`` when ``Q`` is
+        ``m x m``, the identity when ``Q`` is ``n x n``.
 
     Returns
     -------
@@ -138,7 +183,7 @@ def discretize(sys: LinearSystem, dt: float, Q: ArrayLike | None = None, *,
     n, m = sys.n, sys.m
     Qd = None
     if Q is not None:
-        G_ = noise_input_matrix(sys, G)
+        G_ = noise_input_matrix(sys, G, Q)
         g = G_.shape[1]
         Q_ = as_covariance("Q", Q, g, what=f"process noise spectral density, {g} x {g} for G "
                            f"with {g} columns")

@@ -153,11 +153,12 @@ def synthesize_observer(
         inside the unit circle.
     Q, R, G, N, weight
         ``"h2"``: noise covariances ``Q`` (process), ``R`` (measurement), input ``G``
-        (default ``sys.B``), cross covariance ``N``, cost weight ``W``.
+        (default, as in :func:`obscert.kalman_filter`: ``sys.B`` when ``Q`` is ``m x m``,
+        the identity when ``Q`` is ``n x n``), cross covariance ``N``, cost weight ``W``.
     E : array_like
         ``"hinf"``: performance output ``z = E e`` (default the identity).  The disturbance
         is ``d = [w; v]``: ``B_w = [G, 0]``, ``D_w = [0, I]`` (process noise through ``G``,
-        default ``sys.B``, and noise on every measurement).
+        default ``sys.B``, or the identity without inputs, and noise on every measurement).
     vertices : sequence of LinearSystem, optional
         One gain and one common ``P`` for all (``"decay"``, ``"region"``).
     max_gain_norm : float, optional

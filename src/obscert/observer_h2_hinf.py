@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ._arrays import frozen, frozen_or_none
+from .discretize import noise_input_matrix
 from .errors import ModelError
 from .observer_design import DesignVerdict, ObserverDesign
 from .system import LinearSystem
@@ -96,7 +97,9 @@ def h2_design(sys: LinearSystem, *, Q: Any, R: Any, G: Any, N: Any, weight: Any,
     Q, R : array_like
         Process and measurement noise covariances (both required).
     G : array_like or None
-        Noise input matrix; default ``sys.B``.
+        Noise input matrix; default (:func:`obscert.discretize.noise_input_matrix`, as in
+        :func:`obscert.kalman_filter`) ``sys.B`` when ``Q`` is ``m x m``, the identity when
+        ``Q`` is ``n x n``.
     N, weight : array_like or None
         Cross covariance and cost weight ``W``.
     settings : ClarabelSettings or None
@@ -109,16 +112,14 @@ def h2_design(sys: LinearSystem, *, Q: Any, R: Any, G: Any, N: Any, weight: Any,
     Raises
     ------
     ModelError
-        Without ``Q`` or ``R``, or without ``G`` on a system that has no ``B``.
+        Without ``Q`` or ``R``, or without ``G`` for a ``Q`` that is neither ``m x m`` nor
+        ``n x n``.
     """
     from .lmi.h2 import h2_observer_lmi
 
     if Q is None or R is None:
         raise ModelError("objective 'h2' needs the noise covariances Q and R")
-    if G is None:
-        if sys.m == 0:
-            raise ModelError("objective 'h2' needs the noise input matrix G (the system has no B)")
-        G = sys.B
+    G = noise_input_matrix(sys, G, Q)
     res = h2_observer_lmi(sys.A, sys.C, G, Q, R, N, discrete=sys.discrete, weight=weight,
                           settings=settings)
     noise = {"G": np.asarray(G, float), "Q": np.asarray(Q, float), "R": np.asarray(R, float)}
@@ -139,7 +140,8 @@ def hinf_design(sys: LinearSystem, *, G: Any, E: Any, settings: Any) -> Observer
     ----------
     sys : LinearSystem
     G : array_like or None
-        Disturbance input matrix; default ``sys.B``.
+        Disturbance input matrix; default (:func:`obscert.discretize.noise_input_matrix`)
+        ``sys.B``, or the identity when the system has no inputs.
     E : array_like or None
         Performance output; default the identity.
     settings : ClarabelSettings or None
@@ -154,18 +156,12 @@ def hinf_design(sys: LinearSystem, *, G: Any, E: Any, settings: Any) -> Observer
     Raises
     ------
     ModelError
-        Without ``G`` on a system that has no ``B``, or for a ``G`` of the wrong shape.
+        For a ``G`` of the wrong shape.
     """
     from .lmi.hinf import hinf_observer_lmi
     from .norms import error_system, verify_gamma
 
-    if G is None:
-        if sys.m == 0:
-            raise ModelError("objective 'hinf' needs the disturbance input matrix G (the system has no B)")
-        G = sys.B
-    g = np.asarray(G, dtype=float)
-    if g.ndim != 2 or g.shape[0] != sys.n:
-        raise ModelError(f"matrix G must have shape ({sys.n}, *), found {g.shape}")
+    g = noise_input_matrix(sys, G)
     e = np.eye(sys.n) if E is None else np.asarray(E, dtype=float)
     Bw = np.hstack([g, np.zeros((sys.n, sys.p))])
     Dw = np.hstack([np.zeros((sys.p, g.shape[1])), np.eye(sys.p)])

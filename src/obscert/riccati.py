@@ -26,13 +26,23 @@ equations in optimal filtering of nonstabilizable systems having singular state 
 matrices", IEEE TAC 31(9), 1986).  Nothing a solver returns is trusted: ``X`` must be
 symmetric positive semidefinite, the relative residual (recomputed here) small and
 ``A - L C`` stable by more than the margin of :class:`~obscert.Tolerances`; such a solution
-proves existence.  When the solver raises or its answer fails, the existence conditions are
-tested with :func:`obscert.structure.pbh.pbh_modes` and the error names the offending mode
-(so their rank tolerance can never veto a solution that verifies).
+proves existence.
+
+A solver answer whose residual exceeds :data:`NEWTON_TRIGGER_RTOL`, or that fails a
+check, but whose gain stabilises ``A - L C``, is refined by
+Newton (Kleinman / Hewer) steps, :func:`obscert.riccati_newton.newton_refine`, before
+the checks decide; ``newton_steps`` of the result says how many were taken.  The checks
+themselves stay as strict as for an unrefined answer.  When the solver raises or its answer
+(refined or not) fails, the existence conditions are tested with
+:func:`obscert.structure.pbh.pbh_modes` and the error names the offending mode (so their
+rank tolerance can never veto a solution that verifies).  A verified stabilising solution
+whose closed loop keeps a mode within the stability margin is refused, and the error gives
+that margin.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -44,17 +54,23 @@ from numpy.typing import ArrayLike, NDArray
 from ._arrays import frozen, frozen_or_none, matrix_to_json
 from .discretize import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
 from .errors import ModelError, ObscertError
+from .riccati_newton import NEWTON_MAX_STEPS, newton_refine
 from .structure.balance import balance_pair
 from .structure.pbh import pbh_modes
 from .system import LinearSystem, as_real_matrix
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
 
-__all__ = ["RICCATI_RTOL", "RiccatiError", "KalmanFilter", "KalmanComparison",
+__all__ = ["RICCATI_RTOL", "NEWTON_TRIGGER_RTOL", "RiccatiError", "KalmanFilter", "KalmanComparison",
            "kalman_filter", "compare_kalman_methods"]
 
 RICCATI_RTOL = 1e-8
 """A computed ``X`` is accepted when its relative residual, relative asymmetry and most
 negative eigenvalue relative to ``||X||_2`` each stay below this."""
+
+NEWTON_TRIGGER_RTOL = 1e-10
+"""A solver's ``X`` with a larger relative residual is refined by Newton steps (so that an
+accepted solution has a residual at most this, or has been refined as far as rounding
+allows); typical solver answers stay near ``1e-15`` and are left as they are."""
 
 Method = Literal["scipy", "control"]
 
@@ -95,7 +111,7 @@ class _Noise:
 
 def _noise(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | None,
            N: ArrayLike | None) -> _Noise:
-    G_ = noise_input_matrix(sys, G)
+    G_ = noise_input_matrix(sys, G, Q)
     g, p = G_.shape[1], sys.p
     Q_ = as_covariance("Q", Q, g, what=f"process noise covariance, {g} x {g} as G has {g} columns")
     R_ = as_covariance("R", R, p, definite=True, what=f"measurement noise covariance, {p} x {p}")
@@ -224,6 +240,10 @@ class KalmanFilter:
         Discrete time only: ``P[k|k-1] = X`` and ``P[k|k] = (I - M C) X``.
     reason : str
         Empty when every post-solve check passed, else what failed.
+    newton_steps : int
+        Newton (Kleinman / Hewer) steps that refined the solver's ``X`` (0: none).
+    solver_residual : float
+        Relative residual of the solver's own ``X`` (equal to ``residual`` without steps).
     """
 
     L: NDArray[np.float64]
@@ -240,6 +260,8 @@ class KalmanFilter:
     prior_covariance: NDArray[np.float64] | None
     posterior_covariance: NDArray[np.float64] | None
     reason: str
+    newton_steps: int
+    solver_residual: float
 
     @property
     def ok(self) -> bool:
@@ -253,12 +275,14 @@ class KalmanFilter:
         for key in ("L", "X", "filter_gain", "posterior_covariance", "closed_loop_eigenvalues"):
             out[key] = matrix_to_json(getattr(self, key))
         out.update({key: getattr(self, key) for key in
-                    ("residual", "stable", "stability_margin", "required_margin", "reason")})
+                    ("residual", "stable", "stability_margin", "required_margin", "reason",
+                     "newton_steps", "solver_residual")})
         return out
 
 
 def _assemble(sys: LinearSystem, noise: _Noise, X_raw: NDArray, L_solver: NDArray | None,
-              method: str, tol: Tolerances) -> KalmanFilter:
+              method: str, tol: Tolerances, *, newton_steps: int = 0,
+              solver_residual: float | None = None) -> KalmanFilter:
     """Gains from ``X`` and the post-solve checks, all on the original data."""
     A, C, R = sys.A, sys.C, noise.R
     failures, asym = [], rel_asymmetry(X_raw)
@@ -285,7 +309,12 @@ def _assemble(sys: LinearSystem, noise: _Noise, X_raw: NDArray, L_solver: NDArra
     margin = (1.0 - float(np.max(np.abs(eigs)))) if sys.discrete else -float(np.max(eigs.real))
     required = tol.stability_margin(float(np.linalg.norm(balance_pair(A, C).A, 2)), sys.discrete)
     what = "1 - max|eig|" if sys.discrete else "-max Re(eig)"
-    if not margin > required:
+    if not margin > required and margin > 0.0 and residual <= RICCATI_RTOL:
+        edge = "unit circle" if sys.discrete else "imaginary axis"
+        failures.append(f"the stabilising solution leaves a closed-loop mode within the "
+                        f"stability margin of the {edge} ({what} = {margin:.3g}, required > "
+                        f"{required:.3g}): A - L C is stable but not by the margin")
+    elif not margin > required:
         failures.append(f"A - L C is not stable with margin ({what} = {margin:.3g}, "
                         f"required > {required:.3g}): a non-stabilising solution")
     L_, X_ = frozen(L), frozen(X)
@@ -294,12 +323,43 @@ def _assemble(sys: LinearSystem, noise: _Noise, X_raw: NDArray, L_solver: NDArra
         stable=bool(margin > required), stability_margin=margin, required_margin=required,
         method=method, dt=sys.dt, predictor_gain=L_ if sys.discrete else None,
         filter_gain=frozen_or_none(M), prior_covariance=X_ if sys.discrete else None,
-        posterior_covariance=frozen_or_none(P_post), reason="; ".join(failures))
+        posterior_covariance=frozen_or_none(P_post), reason="; ".join(failures),
+        newton_steps=newton_steps,
+        solver_residual=residual if solver_residual is None else solver_residual)
+
+
+def _refine(sys: LinearSystem, noise: _Noise, kf: KalmanFilter, method: str, tol: Tolerances,
+            max_steps: int) -> KalmanFilter:
+    """Newton steps from the solver's ``X`` when it failed a check or its residual is large.
+
+    The steps run on the decorrelated data (``A_bar``, ``G Q_bar G'``) in the balanced
+    coordinates of ``(A_bar, C)`` (an exact power-of-two diagonal scaling ``D``:
+    ``A_b = D^-1 A_bar D``, ``C_b = C D``, ``W_b = D^-1 W D^-1``, ``X_b = D^-1 X D^-1``);
+    every iterate is judged by its residual on the original data.  Returns ``kf`` itself
+    when no refinement is called for or no step was accepted (then with the reason why
+    appended when ``kf`` failed a check); else the refined filter, checked afresh by
+    :func:`_assemble`.
+    """
+    if max_steps <= 0 or (kf.ok and kf.residual <= NEWTON_TRIGGER_RTOL):
+        return kf
+    d = np.asarray(balance_pair(noise.A_bar, sys.C).state_scale, dtype=float)
+    dd = d[:, None] * d[None, :]
+    W = noise.G @ noise.Q_bar @ noise.G.T
+    ref = newton_refine((noise.A_bar * d[None, :]) / d[:, None], sys.C * d[None, :],
+                        0.5 * (W + W.T) / dd, noise.R, np.asarray(kf.X) / dd, sys.discrete,
+                        lambda Xb: _residual(sys, noise, Xb * dd), max_steps=max_steps)
+    if ref.steps == 0:
+        if kf.ok:
+            return kf
+        return dataclasses.replace(kf, reason=f"{kf.reason}; Newton refinement: {ref.note}")
+    return _assemble(sys, noise, ref.X * dd, None, method, tol, newton_steps=ref.steps,
+                     solver_residual=kf.residual)
 
 
 def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | None = None,
                   N: ArrayLike | None = None, *, method: Method = "scipy",
-                  tol: Tolerances | None = None, throw: bool = True) -> KalmanFilter:
+                  tol: Tolerances | None = None, throw: bool = True,
+                  max_newton_steps: int = NEWTON_MAX_STEPS) -> KalmanFilter:
     """Steady-state Kalman filter of a continuous- or discrete-time system.
 
     Parameters
@@ -311,7 +371,9 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
     R : array_like, shape (p, p)
         Measurement noise covariance, ``R > 0``.
     G : array_like, shape (n, g), optional
-        Noise input matrix; default ``sys.B`` when the system has inputs, else ``I``.
+        Noise input matrix; default (:func:`obscert.discretize.noise_input_matrix`, shared
+        with the ``"h2"`` and ``"hinf"`` observers) ``sys.B`` when ``Q`` is ``m x m``, the
+        identity when ``Q`` is ``n x n``.
     N : array_like, shape (g, p), optional
         Cross covariance ``E[w v']``; ``[[Q, N], [N', R]] >= 0`` is required.
     method : {"scipy", "control"}
@@ -323,6 +385,10 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
     throw : bool
         A solution that fails a post-solve check (while the existence conditions appear
         to hold) raises by default; ``False`` returns it with ``reason`` saying what failed.
+    max_newton_steps : int
+        Upper limit of the Newton steps that refine a solver answer whose relative
+        residual exceeds :data:`NEWTON_TRIGGER_RTOL` or that fails a check, provided its
+        gain stabilises ``A - L C``; 0 checks the solver's answer as it is.
 
     Returns
     -------
@@ -336,11 +402,26 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
     RiccatiError
         No stabilising solution exists, the solver failed, or (``throw=True``) its
         solution failed verification; ``kind`` says which (see :class:`RiccatiError`).
+        A verified stabilising solution whose closed loop has a mode within the stability
+        margin is refused (``kind="not_verified"``) with the margin in the message.
+
+    Notes
+    -----
+    The benchmark collections CAREX and DAREX (P. Benner, A.J. Laub, V. Mehrmann, "A
+    collection of benchmark examples for the numerical solution of algebraic Riccati
+    equations I: continuous-time case" and "II: discrete-time case", Tech. Reports SPC
+    95_22 and 95_23, TU Chemnitz-Zwickau, 1995) hold cases where SciPy's Schur-method
+    solution has a relative residual of order ``1e-4``; run on the dual pair
+    ``(A', B')`` they are refined here to rounding level.
     """
     if not isinstance(sys, LinearSystem):
         raise ModelError(f"kalman_filter expects a LinearSystem, found {type(sys).__name__}")
     if method not in ("scipy", "control"):
         raise ModelError(f"method must be 'scipy' or 'control', found {method!r}")
+    if (isinstance(max_newton_steps, bool) or not isinstance(max_newton_steps, (int, np.integer))
+            or max_newton_steps < 0):
+        raise ModelError(f"max_newton_steps must be a non-negative integer, found "
+                         f"{max_newton_steps!r}")
     tol_ = DEFAULT_TOLERANCES if tol is None else tol
     noise = _noise(sys, Q, R, G, N)
     try:
@@ -350,7 +431,8 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
         raise RiccatiError(f"{exc}; the existence conditions appear to hold, so the problem "
                            "is probably badly scaled or close to their boundary",
                            kind="solver_failed") from exc
-    kf = _assemble(sys, noise, X, L_solver, method, tol_)
+    kf = _refine(sys, noise, _assemble(sys, noise, X, L_solver, method, tol_), method, tol_,
+                 int(max_newton_steps))
     if not kf.ok:
         _diagnose(sys, noise, tol_, kf.reason)
         if throw:

@@ -14,7 +14,9 @@ Starting from the LMI gain, the fixed-point iteration ``L~_(k+1) = L~(X_(L_k))``
 Kleinman, "On an iterative technique for Riccati equation computations", IEEE TAC 13(1),
 1968; discrete: G.A. Hewer, IEEE TAC 16(4), 1971) in its dual (filter) form: a Newton
 method whose iterates stay stabilising with ``X_(k+1) <= X_k``, converging quadratically.
-It solves Lyapunov equations only, never a Riccati equation.  A step is accepted only while
+It solves Lyapunov equations only, never a Riccati equation; the step itself
+(:func:`obscert.riccati_newton.gain_covariance`, :func:`obscert.riccati_newton.
+stationary_gain`) is shared with the refinement of :func:`obscert.kalman_filter`.  A step is accepted only while
 the closed loop stays stable and ``trace X`` decreases (up to the estimated evaluation
 error of the traces, :func:`_cost_error`); the first rejected step ends the iteration.
 
@@ -30,6 +32,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
+from ..riccati_newton import gain_covariance, stationary_gain
 from .h2_scaling import _Scaled
 
 __all__ = ["POLISH_MAX_STEPS", "POLISH_STEP_RTOL", "POLISH_STALL_RTOL"]
@@ -47,28 +50,9 @@ POLISH_STALL_RTOL = 1e-8
 iteration has reached the rounding level of the Lyapunov solves, and polishing stops."""
 
 
-def _stable(F: Array, discrete: bool) -> bool:
-    eig = np.linalg.eigvals(F)
-    return bool(np.max(np.abs(eig)) < 1.0) if discrete else bool(np.max(eig.real) < 0.0)
-
-
 def _covariance(d: _Scaled, Lt: Array, discrete: bool) -> Array | None:
     """``X`` of the gain ``L~`` in scaled coordinates, ``None`` if ``A~ - L~ C`` is unstable."""
-    F = d.A - Lt @ d.C
-    if not (np.all(np.isfinite(F)) and _stable(F, discrete)):
-        return None
-    M = d.Bw @ d.Bw.T + Lt @ d.R @ Lt.T
-    M = 0.5 * (M + M.T)
-    X = sla.solve_discrete_lyapunov(F, M) if discrete else sla.solve_continuous_lyapunov(F, -M)
-    X = 0.5 * (X + X.T)
-    return X if np.all(np.isfinite(X)) else None
-
-
-def _stationary_gain(d: _Scaled, X: Array, discrete: bool) -> Array:
-    if discrete:
-        S = d.C @ X @ d.C.T + d.R
-        return np.linalg.solve(S, d.C @ X @ d.A.T).T
-    return np.linalg.solve(d.R, d.C @ X).T
+    return gain_covariance(d.A, d.C, d.Bw @ d.Bw.T, d.R, Lt, discrete)
 
 
 def _cost_error(d: _Scaled, Lt: Array, X: Array, discrete: bool) -> float:
@@ -111,7 +95,7 @@ def _polish(d: _Scaled, Lt: Array, discrete: bool) -> tuple[Array, int, str]:
     err = _cost_error(d, Lt, X, discrete)
     steps, why, previous = 0, f"step limit {POLISH_MAX_STEPS} reached", math.inf
     for _ in range(POLISH_MAX_STEPS):
-        L_next = _stationary_gain(d, X, discrete)
+        L_next = stationary_gain(d.A, d.C, d.R, X, discrete)
         X_next = _covariance(d, L_next, discrete)
         if X_next is None:
             why = "next step rejected: it does not stabilise the error dynamics"
