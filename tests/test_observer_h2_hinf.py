@@ -59,3 +59,79 @@ def test_hinf_design_confirms_gamma(dt):
     assert d.verdict == "designed" and d.verify() and d.bound > 0
     lower = dataclasses.replace(d, bound=0.5 * d.bound)
     assert not lower.verify()  # half of gamma is below the norm
+
+
+# --------------------------------------------------------------------------- noise input default
+def _noise_default_system():
+    """Continuous, n = 4, p = 2, no B; unstable but observable, so both designs exist."""
+    rng = np.random.default_rng(21)
+    from obscert.system import LinearSystem
+
+    return LinearSystem(rng.standard_normal((4, 4)) + 0.3 * np.eye(4), rng.standard_normal((2, 4)))
+
+
+@pytest.mark.parametrize("with_b", [False, True])
+def test_h2_and_kalman_filter_use_the_same_default_noise_input(with_b):
+    """The same call (no G) means the same noise model: with an n x n Q both take G = I,
+    with an m x m Q (system with B) both take G = B."""
+    from obscert.discretize import noise_input_matrix
+    from obscert.riccati import kalman_filter
+
+    sys = _noise_default_system()
+    if with_b:
+        sys = sys.replace(B=np.random.default_rng(22).standard_normal((4, 3)))
+    Q = np.eye(3) if with_b else np.diag([1.0, 2.0, 0.5, 1.5])
+    R = 0.5 * np.eye(2)
+    G = noise_input_matrix(sys, None, Q)
+    assert np.array_equal(G, sys.B if with_b else np.eye(4))
+    d = synthesize_observer(sys, "h2", Q=Q, R=R)
+    assert d.verdict == "designed", d.reason
+    assert np.array_equal(d.noise["G"], G)
+    kf = kalman_filter(sys, Q, R)
+    explicit = kalman_filter(sys, Q, R, G)
+    assert np.array_equal(kf.X, explicit.X)
+    trace_x = float(np.trace(kf.X))
+    assert abs(d.bound - trace_x) <= 1e-6 * trace_x  # the H2 optimum is the Kalman filter
+
+
+def test_an_n_by_n_q_on_a_system_with_inputs_means_noise_on_every_state():
+    from obscert.riccati import kalman_filter
+
+    sys = _noise_default_system().replace(B=np.ones((4, 1)))
+    Q, R = np.eye(4), np.eye(2)
+    assert np.array_equal(kalman_filter(sys, Q, R).X, kalman_filter(sys, Q, R, np.eye(4)).X)
+    d = synthesize_observer(sys, "h2", Q=Q, R=R)
+    assert np.array_equal(d.noise["G"], np.eye(4))
+
+
+def test_hinf_default_disturbance_input_without_b_is_the_identity():
+    sys = planted_system(4, [-0.4], rng=np.random.default_rng(10)).system
+    assert sys.m == 0
+    d = synthesize_observer(sys, "hinf")
+    assert d.verdict == "designed", d.reason
+    assert np.array_equal(d.noise["B_w"], np.hstack([np.eye(4), np.zeros((4, sys.p))]))
+    assert d.bound == synthesize_observer(sys, "hinf", G=np.eye(4)).bound
+
+
+@pytest.mark.parametrize("with_b, message", [
+    (False, r"matrix Q must have shape \(4, 4\), found \(3, 3\): the system has no B, so "
+            r"without G the noise enters every state \(G = I\); a 3 x 3 Q needs the noise "
+            r"input matrix G \(4 x 3\)"),
+    (True, r"matrix Q must have shape \(1, 1\) or \(4, 4\), found \(3, 3\): without G, a "
+           r"1 x 1 Q is noise on the 1 inputs \(G = B\) and an 4 x 4 Q noise on every state "
+           r"\(G = I\); a 3 x 3 Q needs the noise input matrix G \(4 x 3\)"),
+])
+def test_a_q_that_fits_no_default_is_refused_alike(with_b, message):
+    from obscert.discretize import discretize
+    from obscert.errors import ModelError
+    from obscert.riccati import kalman_filter
+
+    sys = _noise_default_system()
+    if with_b:
+        sys = sys.replace(B=np.ones((4, 1)))
+    Q, R = np.eye(3), np.eye(2)
+    for call in (lambda: kalman_filter(sys, Q, R),
+                 lambda: synthesize_observer(sys, "h2", Q=Q, R=R),
+                 lambda: discretize(sys, 0.1, Q)):
+        with pytest.raises(ModelError, match=message):
+            call()
