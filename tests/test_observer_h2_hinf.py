@@ -114,12 +114,12 @@ def test_hinf_default_disturbance_input_without_b_is_the_identity():
 
 
 @pytest.mark.parametrize("with_b, message", [
-    (False, r"matrix Q must have shape \(4, 4\), found \(3, 3\): the system has no B, so "
-            r"without G the noise enters every state \(G = I\); a 3 x 3 Q needs the noise "
-            r"input matrix G \(4 x 3\)"),
-    (True, r"matrix Q must have shape \(1, 1\) or \(4, 4\), found \(3, 3\): without G, a "
-           r"1 x 1 Q is noise on the 1 inputs \(G = B\) and an 4 x 4 Q noise on every state "
-           r"\(G = I\); a 3 x 3 Q needs the noise input matrix G \(4 x 3\)"),
+    (False, (r"matrix Q must have shape \(4, 4\), found \(3, 3\): the system has no B, so "
+             r"without G the noise enters every state \(G = I\); a 3 x 3 Q needs the noise "
+             r"input matrix G \(4 x 3\)")),
+    (True, (r"matrix Q must have shape \(1, 1\) or \(4, 4\), found \(3, 3\): without G, a "
+            r"1 x 1 Q is noise on the inputs \(G = B\) and a 4 x 4 Q noise on every state "
+            r"\(G = I\); a 3 x 3 Q needs the noise input matrix G \(4 x 3\)")),
 ])
 def test_a_q_that_fits_no_default_is_refused_alike(with_b, message):
     from obscert.discretize import discretize

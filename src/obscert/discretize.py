@@ -95,7 +95,7 @@ def noise_input_matrix(sys: LinearSystem, G: ArrayLike | None,
     need = f"a {shape[0]} x {shape[1]} Q needs the noise input matrix G ({n} x {g})"
     if m > 0:
         raise ModelError(f"matrix Q must have shape ({m}, {m}) or ({n}, {n}), found {shape}: "
-                         f"without G, a {m} x {m} Q is noise on the {m} inputs (G = B) and an "
+                         f"without G, a {m} x {m} Q is noise on the inputs (G = B) and a "
                          f"{n} x {n} Q noise on every state (G = I); {need}")
     raise ModelError(f"matrix Q must have shape ({n}, {n}), found {shape}: the system has no B, "
                      f"so without G the noise enters every state (G = I); {need}")

@@ -52,7 +52,12 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from ._arrays import frozen, frozen_or_none, matrix_to_json
-from .discretize import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
+from .discretize import (
+    COVARIANCE_RTOL,
+    as_covariance,
+    noise_input_matrix,
+    rel_asymmetry,
+)
 from .errors import ModelError, ObscertError
 from .riccati_newton import NEWTON_MAX_STEPS, newton_refine
 from .structure.balance import balance_pair

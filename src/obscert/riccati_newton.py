@@ -52,8 +52,8 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-__all__ = ["NEWTON_MAX_STEPS", "NewtonRefinement", "gain_covariance", "stationary_gain",
-           "riccati_residual", "newton_correction", "newton_refine"]
+__all__ = ["NEWTON_MAX_STEPS", "NewtonRefinement", "gain_covariance", "newton_correction",
+           "newton_refine", "riccati_residual", "stationary_gain"]
 
 Array = NDArray[np.float64]
 
@@ -105,8 +105,8 @@ def stationary_gain(A: Array, C: Array, R: Array, X: Array, discrete: bool) -> A
     """``L(X) = X C' R^-1`` (discrete ``A X C' (C X C' + R)^-1``)."""
     if discrete:
         S = C @ X @ C.T + R
-        return np.linalg.solve(S, C @ X @ A.T).T
-    return np.linalg.solve(R, C @ X).T
+        return np.asarray(np.linalg.solve(S, C @ X @ A.T).T, dtype=np.float64)
+    return np.asarray(np.linalg.solve(R, C @ X).T, dtype=np.float64)
 
 
 def riccati_residual(A: Array, C: Array, W: Array, R: Array, X: Array,
