@@ -52,12 +52,7 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from ._arrays import frozen, frozen_or_none, matrix_to_json
-from .discretize import (
-    COVARIANCE_RTOL,
-    as_covariance,
-    noise_input_matrix,
-    rel_asymmetry,
-)
+from .discretize import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
 from .errors import ModelError, ObscertError
 from .riccati_newton import NEWTON_MAX_STEPS, newton_refine
 from .structure.balance import balance_pair
@@ -65,8 +60,8 @@ from .structure.pbh import pbh_modes
 from .system import LinearSystem, as_real_matrix
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
 
-__all__ = ["RICCATI_RTOL", "NEWTON_TRIGGER_RTOL", "RiccatiError", "KalmanFilter", "KalmanComparison",
-           "kalman_filter", "compare_kalman_methods"]
+__all__ = ["RICCATI_RTOL", "NEWTON_TRIGGER_RTOL", "RiccatiError", "KalmanFilter",
+           "KalmanComparison", "kalman_filter", "compare_kalman_methods"]
 
 RICCATI_RTOL = 1e-8
 """A computed ``X`` is accepted when its relative residual, relative asymmetry and most
