@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 import obscert
-import obscert.certify
-from obscert.certificate import DetectabilityCertificate
+import obscert.certify.detectability
+from obscert.certify.certificate import DetectabilityCertificate
 from obscert.cli import EXIT_CODES, run
 from obscert.problems import load_problem
 
@@ -257,7 +257,7 @@ EXAMPLES = ROOT / "problems" / "examples"
 
 def test_synthesize_designs_verifies_and_exports(capsys, tmp_path: Path) -> None:
     pytest.importorskip("obscert.observer")
-    from obscert.export import load_exported_json
+    from obscert.export.gain import load_exported_json
 
     example = EXAMPLES / "explicit-continuous.toml"
     code, out, _ = _run(capsys, "synthesize", str(example))

@@ -14,11 +14,19 @@ certificate (P, L) for "detectable", an unobservable unstable eigenpair for
 
 from __future__ import annotations
 
-from . import models, verify
-from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
-from .certify import certify_detectability
+from . import models, testing, verify
+from .certify import (
+    CertificateCheck,
+    DetectabilityCertificate,
+    MaxDecayRate,
+    SolverRecord,
+    Verdict,
+    Witness,
+    certify_detectability,
+    max_decay_rate,
+    verify_certificate,
+)
 from .crosscheck import CrossCheck, cross_check
-from .discretize import discretize
 from .errors import (
     ModelError,
     NumericalWarning,
@@ -29,9 +37,8 @@ from .errors import (
     VerificationError,
 )
 from .export import ExportError, RoundingCheck, check_rounding, export_gain, load_exported_json
-from .max_rate import MaxDecayRate, max_decay_rate
+from .filters import KalmanFilter, RiccatiError, discretize, kalman_filter
 from .observer import DesignVerdict, ObserverDesign, synthesize_observer
-from .riccati import KalmanFilter, RiccatiError, kalman_filter
 from .structure import (
     ExactObservability,
     KalmanDecomposition,
@@ -43,11 +50,11 @@ from .structure import (
     segment_observability,
 )
 from .system import LinearSystem
+from .testing import planted
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
 from .verify import robustness_radius, verify_lyapunov, verify_witness
-from .verify_certificate import CertificateCheck, verify_certificate
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "LinearSystem",

@@ -12,7 +12,7 @@ Two decisions are kept strictly apart:
   discrete time: ``||lambda| - 1| <= max(stability_atol, stability_rtol)``.
 
 Verification of certificates uses no tolerance from here: it derives a rigorous bound on
-the rounding error of each evaluation (see :mod:`obscert.verify`) and demands a margin
+the rounding error of each evaluation (see :mod:`obscert.verify.lyapunov`) and demands a margin
 above it.
 """
 

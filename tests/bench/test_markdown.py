@@ -1,11 +1,11 @@
-"""Markdown rendering of benchmark results (obscert.bench_markdown), on hand-built data."""
+"""Markdown rendering of benchmark results (obscert.bench.markdown), on hand-built data."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from obscert.bench import BenchResult, BenchRow, BenchTarget
-from obscert.bench_markdown import render_markdown
+from obscert.bench.runner import BenchResult, BenchRow, BenchTarget
+from obscert.bench.markdown import render_markdown
 
 
 def _result() -> BenchResult:

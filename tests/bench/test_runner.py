@@ -1,4 +1,4 @@
-"""Tests of the benchmark harness (obscert.bench, obscert.bench_cases).
+"""Tests of the benchmark harness (obscert.bench, obscert.bench.cases).
 
 No timing is asserted: the machines are shared and noisy.  What is checked is that a tiny
 run writes both reports with every expected row and ratio column, that every certificate
@@ -14,11 +14,11 @@ import sys as _sys
 import numpy as np
 import pytest
 
-from obscert.bench import BenchmarkError, main, run_benchmarks
-from obscert.bench_cases import (CASES, SINS16_CASES, BenchSystem, Unavailable, bare_care,
+from obscert.bench.runner import BenchmarkError, main, run_benchmarks
+from obscert.bench.cases import (CASES, SINS16_CASES, BenchSystem, Unavailable, bare_care,
                                  pbh_test, planted_bench_system, sins16_bench_system)
 from obscert.errors import ModelError
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 
 SIZES = (4, 20)
 SYSTEMS = ("planted-n4", "planted-n20", "sins16", "sins16-printed")

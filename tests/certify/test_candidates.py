@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from obscert import verify
-from obscert.candidates import decay_headroom, lyapunov_candidate
-from obscert.planted import planted_system
+from obscert.certify.candidates import decay_headroom, lyapunov_candidate
+from obscert.testing.planted import planted_system
 from obscert.structure import observability
 
 
@@ -60,7 +60,7 @@ def test_headroom_of_observable_pairs():
 def test_schur_care_matches_scipy_on_observable_pairs(seed):
     import scipy.linalg as sla
 
-    from obscert.candidates import _filter_care_schur
+    from obscert.certify.candidates import _filter_care_schur
 
     rng = np.random.default_rng(seed)
     n, p = 12, 2
@@ -76,7 +76,7 @@ def test_schur_care_matches_scipy_on_observable_pairs(seed):
 
 
 def test_schur_care_declines_when_there_is_no_stabilising_solution():
-    from obscert.candidates import _filter_care_schur
+    from obscert.certify.candidates import _filter_care_schur
 
     # an unobservable mode on the imaginary axis: the Hamiltonian has eigenvalues on it,
     # so the stable subspace has the wrong dimension and the fallback must take over

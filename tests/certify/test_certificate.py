@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.certificate import (
+from obscert.certify.certificate import (
     CERTIFICATE_FORMAT,
     CERTIFICATE_VERSION,
     DetectabilityCertificate,
@@ -19,8 +19,8 @@ from obscert.certificate import (
     Witness,
 )
 from obscert.models import single_channel_augmented, sins16
-from obscert.planted import planted_system
-from obscert.verify_certificate import verify_certificate
+from obscert.testing.planted import planted_system
+from obscert.certify.stored import verify_certificate
 
 
 def _same_bits(a, b) -> bool:

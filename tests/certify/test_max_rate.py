@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 
 
 def test_max_decay_rate_matches_structure_and_lmi():

@@ -1,13 +1,13 @@
-"""Tests of obscert.crosscheck_causes: a disagreement without a structural cause says so."""
+"""Tests of obscert.crosscheck.causes: a disagreement without a structural cause says so."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from obscert import crosscheck as cc
-from obscert.crosscheck import cross_check
+from obscert.crosscheck import run as cc
+from obscert.crosscheck.run import cross_check
 from obscert.models import single_channel_augmented
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 
 
 def test_contradicting_certificate_is_a_disagreement_with_unexplained_cause(monkeypatch):

@@ -1,4 +1,4 @@
-"""Tests of obscert.crosscheck_items: the Riccati item's boundary and unexcited-mode cases."""
+"""Tests of obscert.crosscheck.items: the Riccati item's boundary and unexcited-mode cases."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.crosscheck import CrossCheck, cross_check
-from obscert.planted import planted_system
+from obscert.crosscheck.run import CrossCheck, cross_check
+from obscert.testing.planted import planted_system
 
 
 def _definite(chk: CrossCheck) -> dict[str, str]:

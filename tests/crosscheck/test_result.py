@@ -1,4 +1,4 @@
-"""Tests of obscert.crosscheck_result: item look-up, the JSON form and the printed table."""
+"""Tests of obscert.crosscheck.result: item look-up, the JSON form and the printed table."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.crosscheck_result import CheckItem, CrossCheck, Disagreement
+from obscert.crosscheck.result import CheckItem, CrossCheck, Disagreement
 
 
 def _check(items, disagreements=(), explained=(), notes=()):

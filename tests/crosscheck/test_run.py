@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert import crosscheck as cc
-from obscert.crosscheck import FLOAT_METHODS, CrossCheck, cross_check
+from obscert.crosscheck import run as cc
+from obscert.crosscheck.run import FLOAT_METHODS, CrossCheck, cross_check
 from obscert.models import single_channel_augmented, sins16
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 
 # seed paper, 16-state model with the Markov rates read as decay rates (seed-notes.md)
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))
@@ -200,8 +200,8 @@ def test_bad_input_raises():
 
 
 def test_result_and_cause_names_are_re_exported_from_crosscheck():
-    import obscert.crosscheck_causes as causes
-    import obscert.crosscheck_result as result
+    import obscert.crosscheck.causes as causes
+    import obscert.crosscheck.result as result
 
     for name in ("CheckItem", "Disagreement", "CrossCheck"):
         assert getattr(cc, name) is getattr(result, name)

@@ -1,4 +1,4 @@
-"""Tests of obscert.export_c: the C header compiles, reproduces the gain, says when forced."""
+"""Tests of obscert.export.c_header: the C header compiles, reproduces the gain, says when forced."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import pytest
 
 import obscert as oc
 from obscert._arrays import frozen
-from obscert.export import ExportError, export_gain, load_exported_json
+from obscert.export.gain import ExportError, export_gain, load_exported_json
 from obscert.models import sins16
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 from obscert.verify import verify_lyapunov
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import obscert as oc
-import obscert.export as export
-from obscert.export import ExportError, export_gain
+import obscert.export.gain as export
+from obscert.export.gain import ExportError, export_gain
 from obscert.models import single_channel_augmented, sins16
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))
@@ -39,8 +39,8 @@ def test_bad_requests_raise(sins_cert):
 
 
 def test_names_are_re_exported_from_export():
-    import obscert.export_json as export_json
-    import obscert.export_rounding as export_rounding
+    import obscert.export.json_document as export_json
+    import obscert.export.rounding as export_rounding
 
     for name in ("ExportError", "RoundingCheck", "check_rounding", "DTYPES"):
         assert getattr(export, name) is getattr(export_rounding, name)

@@ -1,4 +1,4 @@
-"""Tests of obscert.export_json: bit-exact round trip, refusal of edited or foreign documents."""
+"""Tests of obscert.export.json_document: bit-exact round trip, refusal of edited or foreign documents."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.export import ExportError, export_gain, load_exported_json
+from obscert.export.gain import ExportError, export_gain, load_exported_json
 from obscert.models import sins16
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))

@@ -1,4 +1,4 @@
-"""Tests of obscert.export_rounding: the rounded gain re-verified, for certificates and designs."""
+"""Tests of obscert.export.rounding: the rounded gain re-verified, for certificates and designs."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.export import check_rounding, export_gain, load_exported_json
+from obscert.export.gain import check_rounding, export_gain, load_exported_json
 from obscert.models import sins16
-from obscert.observer import synthesize_observer
-from obscert.planted import planted_system
+from obscert.observer.synthesis import synthesize_observer
+from obscert.testing.planted import planted_system
 from obscert.verify import verify_lyapunov
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))

@@ -1,4 +1,4 @@
-"""Tests of obscert.riccati: steady-state Kalman filters (CARE / DARE)."""
+"""Tests of obscert.filters.riccati: steady-state Kalman filters (CARE / DARE)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import scipy.linalg as sla
 
 from obscert._arrays import matrix_from_json
 from obscert.errors import ModelError, ObscertError
-from obscert.riccati import (
+from obscert.filters.riccati import (
     RICCATI_RTOL,
     KalmanFilter,
     RiccatiError,

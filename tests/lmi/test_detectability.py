@@ -1,7 +1,7 @@
 """Tests of obscert.lmi.detectability on planted pairs with known unobservable spectra.
 
 Known answers: the unobservable eigenvalues of a planted pair are the ones planted in its
-block A22 (obscert.planted.planted_system); an observable pair admits any closed-loop
+block A22 (obscert.testing.planted.planted_system); an observable pair admits any closed-loop
 spectrum (pole placement, Wonham 1967), so the supremum of the certifiable decay rate is
 -max Re(lambda_unobs) in continuous time and 1 - max |lambda_unobs| in discrete time.
 """
@@ -22,7 +22,7 @@ from obscert.lmi import (
     plain_detectability_sdp,
 )
 from obscert.lmi.detectability import _Primal
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 
 # Constraint satisfaction: Clarabel's feasibility tolerance is 1e-8 relative; we allow
 # 1e-6 relative to max(1, ||P||) -- two orders above it, far below the O(1) margins.

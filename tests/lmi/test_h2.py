@@ -3,7 +3,7 @@
 Known answer: the steady-state Kalman filter is the H2-optimal observer, its Riccati
 covariance the least achievable error covariance (Anderson & Moore, "Optimal Filtering",
 1979, ch. 4-5; discrete time in predictor form).  The reference is
-:func:`obscert.riccati.kalman_filter` (SciPy's CARE/DARE); the bound must agree to 1e-6
+:func:`obscert.filters.riccati.kalman_filter` (SciPy's CARE/DARE); the bound must agree to 1e-6
 and the gain to 1e-4 (relative), on planted systems n = 4..16, with and without a noise
 cross covariance, and on the seed paper's 16-state SINS model with stable (negative)
 Markov rates (seed notes: the paper's conclusions hold for negative rates) and with the
@@ -20,14 +20,14 @@ import math
 import numpy as np
 import pytest
 
-from obscert.discretize import discretize
+from obscert.filters.discretization import discretize
 from obscert.errors import ModelError
 from obscert.lmi import ClarabelSettings, SolveStatus
 from obscert.lmi.h2 import H2Result, h2_observer_lmi
 from obscert.models import single_channel_augmented, sins16
-from obscert.norms import h2_norm_observer
-from obscert.planted import planted_system
-from obscert.riccati import kalman_filter
+from obscert.filters.norms import h2_norm_observer
+from obscert.testing.planted import planted_system
+from obscert.filters.riccati import kalman_filter
 from obscert.system import LinearSystem
 from obscert.verify import verify_lyapunov
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from obscert.lmi.h2_scaling import observer_scaling
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 
 
 def test_scaling_maps_are_exact_powers_of_two():

@@ -8,7 +8,7 @@ import pytest
 from obscert.errors import ModelError
 from obscert.lmi.rate_bisection import max_rate_lmi
 from obscert.lmi.synthesis import ObserverProblem, decay_parts
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 
 
 def test_max_rate_matches_the_unobservable_bound():

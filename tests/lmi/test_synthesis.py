@@ -15,7 +15,7 @@ import pytest
 from obscert.errors import ModelError
 from obscert.lmi import solve
 from obscert.lmi.regions import decay_region, disk, half_plane, sector, vertical_strip
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 from obscert.lmi.synthesis import (
     GainScaling,
     ObserverProblem,

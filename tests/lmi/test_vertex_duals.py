@@ -9,7 +9,7 @@ import numpy as np
 from obscert.lmi.regions import half_plane
 from obscert.lmi.synthesis import ObserverProblem, region_parts
 from obscert.lmi.vertex_duals import check_dual, infeasible_subset
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 
 
 def _opposite_scalars():
@@ -63,12 +63,15 @@ def test_feasible_vertex_set_has_no_infeasible_subset():
 
 
 
-def test_dual_and_bisection_names_are_re_exported_from_synthesis():
+def test_dual_and_bisection_names_live_in_their_own_modules():
+    """One home per name: synthesis (below both) no longer re-exports them (no cycle)."""
     import obscert.lmi.rate_bisection as rb
     import obscert.lmi.synthesis as syn
     import obscert.lmi.vertex_duals as vd
 
-    for name in ("DualCheck", "check_dual", "infeasible_subset", "DUAL_RTOL", "PAIR_SEARCH_MAX"):
-        assert getattr(syn, name) is getattr(vd, name)
-    for name in ("RateStep", "RateSearch", "max_rate_lmi"):
-        assert getattr(syn, name) is getattr(rb, name)
+    for module, names in ((vd, ("DualCheck", "check_dual", "infeasible_subset", "DUAL_RTOL",
+                                "PAIR_SEARCH_MAX")),
+                          (rb, ("RateStep", "RateSearch", "max_rate_lmi"))):
+        for name in names:
+            assert name in module.__all__
+            assert not hasattr(syn, name), f"obscert.lmi.synthesis still carries {name}"

@@ -1,4 +1,4 @@
-"""Tests of obscert.observer_design: the JSON form of observer designs."""
+"""Tests of obscert.observer.design: the JSON form of observer designs."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from obscert.lmi.regions import half_plane, sector
-from obscert.observer import ObserverDesign, synthesize_observer
-from obscert.planted import planted_system
+from obscert.observer.synthesis import ObserverDesign, synthesize_observer
+from obscert.testing.planted import planted_system
 from obscert.system import LinearSystem
 
 

@@ -1,4 +1,4 @@
-"""Tests of obscert.observer_verify: obstructions, and the region names it re-exports.
+"""Tests of obscert.observer.design_check: obstructions, and the region names it re-exports.
 
 Region residual bounds and region checks are tested in tests/test_region_verify.py; whole
 designs are re-checked throughout tests/test_observer_lmi.py and tests/test_observer_h2_hinf.py.
@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import numpy as np
 
-import obscert.observer_verify as observer_verify
-import obscert.region_verify as region_verify
+import obscert.observer.design_check as observer_verify
+import obscert.observer.region_check as region_verify
 from obscert.lmi.regions import half_plane
-from obscert.observer_verify import find_obstruction
-from obscert.planted import planted_system
+from obscert.observer.design_check import find_obstruction
+from obscert.testing.planted import planted_system
 from obscert.structure import observability
 from obscert.tolerances import DEFAULT_TOLERANCES
 

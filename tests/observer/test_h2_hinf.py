@@ -1,4 +1,4 @@
-"""Tests of obscert.observer_h2_hinf: H2 and H-infinity designs, verified without the solver."""
+"""Tests of obscert.observer.h2_hinf: H2 and H-infinity designs, verified without the solver."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from obscert.models import sins16
-from obscert.observer import ObserverDesign, synthesize_observer
-from obscert.planted import planted_system
+from obscert.observer.synthesis import ObserverDesign, synthesize_observer
+from obscert.testing.planted import planted_system
 
 
 def _tampered(design: ObserverDesign, factor: float = 1.5) -> ObserverDesign:
@@ -28,7 +28,7 @@ def test_h2_design_is_verified_by_recomputing_the_cost(dt):
 def test_h2_design_on_the_printed_sins16_model_matches_kalman():
     # seed paper's default 16-state model: positive Markov rates (unstable modes), an
     # observable pair, so the Kalman filter exists and the H2 LMI is feasible
-    from obscert.riccati import kalman_filter
+    from obscert.filters.riccati import kalman_filter
 
     sys = sins16()
     G, Q, R = np.eye(16), np.eye(16), np.eye(6)

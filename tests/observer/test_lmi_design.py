@@ -1,4 +1,4 @@
-"""Tests of obscert.observer_lmi: decay, region, vertex and gain-bounded designs, solver outcomes."""
+"""Tests of obscert.observer.lmi_design: decay, region, vertex and gain-bounded designs, solver outcomes."""
 
 from __future__ import annotations
 
@@ -11,9 +11,9 @@ import pytest
 import obscert.lmi.synthesis as syn
 from obscert.lmi.regions import disk, half_plane, sector, vertical_strip
 from obscert.models import sins16
-from obscert.observer import ObserverDesign, synthesize_observer
-from obscert.observer_verify import check_design
-from obscert.planted import planted_system
+from obscert.observer.synthesis import ObserverDesign, synthesize_observer
+from obscert.observer.design_check import check_design
+from obscert.testing.planted import planted_system
 from obscert.system import LinearSystem
 
 #: Markov rates < 0 make every 16-state SINS pair detectable (seed paper, section 4 cases).

@@ -1,4 +1,4 @@
-"""Tests of obscert.region_verify: region residual bounds and region checks."""
+"""Tests of obscert.observer.region_check: region residual bounds and region checks."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import pytest
 
 from obscert.errors import ModelError
 from obscert.lmi.regions import decay_region, disk, half_plane, sector
-from obscert.observer import synthesize_observer
-from obscert.planted import planted_system
-from obscert.region_verify import region_residual, region_residual_exact, verify_region
+from obscert.observer.synthesis import synthesize_observer
+from obscert.testing.planted import planted_system
+from obscert.observer.region_check import region_residual, region_residual_exact, verify_region
 from obscert.verify import verify_lyapunov
 
 

@@ -10,12 +10,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import obscert.observer as observer
-import obscert.observer_design as observer_design
+import obscert.observer.synthesis as observer
+import obscert.observer.design as observer_design
 from obscert.errors import ModelError
 from obscert.lmi.regions import half_plane, sector
-from obscert.observer import synthesize_observer
-from obscert.planted import planted_system
+from obscert.observer.synthesis import synthesize_observer
+from obscert.testing.planted import planted_system
 
 
 @pytest.fixture(scope="module")
@@ -71,7 +71,7 @@ def test_design_names_are_re_exported_from_observer():
 def test_objective_keyword_table_names_real_keywords_and_covers_every_objective():
     import inspect
 
-    from obscert.observer import OBJECTIVE_KEYWORDS, OBJECTIVES
+    from obscert.observer.synthesis import OBJECTIVE_KEYWORDS, OBJECTIVES
 
     params = set(inspect.signature(synthesize_observer).parameters)
     assert set(OBJECTIVE_KEYWORDS) == set(OBJECTIVES)

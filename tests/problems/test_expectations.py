@@ -1,16 +1,16 @@
-"""Tests of obscert.expectations: the ``[expect]`` checks and the certify-and-check run."""
+"""Tests of obscert.problems.expectations: the ``[expect]`` checks and the certify-and-check run."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
 
-from obscert.certify import certify_detectability
-from obscert.expectations import check_expectations, evaluate_problem
+from obscert.certify.detectability import certify_detectability
+from obscert.problems.expectations import check_expectations, evaluate_problem
 from obscert.problems import Problem, load_problem, parse_problem
 from obscert.structure import observability
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _problem(expect: str, model: str = 'builder = "single_channel_augmented"\n'
@@ -60,7 +60,7 @@ def test_min_decay_rate_continuous_and_discrete() -> None:
 
 
 def test_expectation_names_are_re_exported_from_problems():
-    import obscert.expectations as expectations
+    import obscert.problems.expectations as expectations
     import obscert.problems as problems
 
     for name in ("ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"):

@@ -13,7 +13,7 @@ import pytest
 
 from obscert.errors import ProblemFileError
 from obscert.models import BUILDERS, sins16, single_channel_augmented
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 from obscert.problems import (
     Expectation,
     check_expectations,
@@ -23,8 +23,8 @@ from obscert.problems import (
 )
 from obscert.structure import observability
 
-ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(__file__).resolve().parent / "data" / "problems"
+ROOT = Path(__file__).resolve().parents[2]
+DATA = Path(__file__).resolve().parents[1] / "data" / "problems"
 INVALID = sorted((DATA / "invalid").glob("*.toml"))
 BUNDLED = sorted((ROOT / "problems").rglob("*.toml"))
 

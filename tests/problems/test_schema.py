@@ -1,4 +1,4 @@
-"""Tests of obscert._problem_schema: the best-effort line of a dotted key in error messages."""
+"""Tests of obscert.problems.schema: the best-effort line of a dotted key in error messages."""
 
 from __future__ import annotations
 

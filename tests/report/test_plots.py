@@ -14,7 +14,7 @@ from matplotlib.patches import Circle
 
 import obscert as oc
 from obscert.models import single_channel
-from obscert.plots import (
+from obscert.report.plots import (
     draw_combinations,
     draw_eigenvalues,
     draw_staircase,
@@ -72,7 +72,7 @@ def test_single_panel_plots_write_pngs(tmp_path: Path) -> None:
 
 def test_plotting_never_imports_pyplot(tmp_path: Path) -> None:
     code = ("import sys, numpy as np, obscert as oc\n"
-            "from obscert.plots import plot_case\n"
+            "from obscert.report.plots import plot_case\n"
             "s = oc.LinearSystem(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[1.0, 0.0]]))\n"
             f"plot_case(oc.observability(s), ['x', 'y'], {str(tmp_path / 'f.png')!r})\n"
             "import matplotlib\n"

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 from obscert.structure.balance import balance_pair
 
 

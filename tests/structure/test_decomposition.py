@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from obscert.planted import planted_system, random_orthogonal
+from obscert.testing.planted import planted_system, random_orthogonal
 from obscert.structure.decomposition import (
     four_part_decomposition,
     kalman_decomposition,

@@ -17,7 +17,7 @@ import pytest
 import scipy.linalg
 
 from obscert import ModelError
-from obscert._rational import mat_mul, rank_exact, to_fractions
+from obscert.verify.rational import mat_mul, rank_exact, to_fractions
 from obscert.structure.exact import ExactObservability, exact_observability
 
 F = Fraction

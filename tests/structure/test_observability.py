@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import obscert as oc
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 from obscert.structure import observability
 
 

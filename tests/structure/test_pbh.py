@@ -8,7 +8,8 @@ import scipy.linalg as sla
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from obscert.structure.pbh import Mode, pbh_modes, pbh_sigma_min, stability_of
+from obscert.structure.observability import pbh_modes
+from obscert.structure.pbh import Mode, pbh_sigma_min, stability_of
 from obscert.tolerances import Tolerances
 
 EPS = np.finfo(float).eps

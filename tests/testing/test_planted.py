@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from obscert.errors import ModelError
-from obscert.planted import PlantedSystem, planted_system, random_orthogonal
+from obscert.testing.planted import PlantedSystem, planted_system, random_orthogonal
 
 EPS = np.finfo(float).eps
 

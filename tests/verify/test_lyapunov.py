@@ -1,7 +1,7 @@
 """Tests of obscert.verify: rigorous-float and exact certificate verification.
 
 Known answers are derived in the test (hand computations) or cited; everything else is a
-property of the result checked against exact rational arithmetic (obscert._rational).
+property of the result checked against exact rational arithmetic (obscert.verify.rational).
 """
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ import scipy.linalg as sla
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from obscert._rational import is_positive_definite_exact, mat_mul, mat_sub, to_fractions, transpose
-from obscert._verify_float import U, norm2_lower, norm2_upper
-from obscert._verify_residual import (
+from obscert.verify.rational import is_positive_definite_exact, mat_mul, mat_sub, to_fractions, transpose
+from obscert.verify.floating import U, norm2_lower, norm2_upper
+from obscert.verify.residual import (
     continuous_residual,
     continuous_residual_exact,
     discrete_residual,

@@ -1,4 +1,4 @@
-"""Exact rational linear algebra (obscert._rational): conversion, definiteness, rank,
+"""Exact rational linear algebra (obscert.verify.rational): conversion, definiteness, rank,
 kernel, characteristic polynomial.
 
 Known answers cite their source; everything else is checked by exact identities
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from obscert import ModelError
-from obscert._rational import (
+from obscert.verify.rational import (
     charpoly_exact,
     common_denominator,
     dyadic_scaling,

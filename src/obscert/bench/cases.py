@@ -2,7 +2,7 @@
 
 Systems
 -------
-* Planted systems (:func:`obscert.planted.planted_system`): ``n`` states, ``p = n // 3``
+* Planted systems (:func:`obscert.testing.planted.planted_system`): ``n`` states, ``p = n // 3``
   outputs, ``n // 4`` unobservable eigenvalues drawn uniformly from ``[-2, -0.5]`` (so the
   pair is detectable but not observable), a random orthogonal basis and, optionally, a
   random diagonal ill-scaling.
@@ -38,10 +38,10 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from .errors import ObscertError
-from .models import sins16
-from .planted import planted_system
-from .system import LinearSystem
+from ..errors import ObscertError
+from ..models import sins16
+from ..testing.planted import planted_system
+from ..system import LinearSystem
 
 __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "Case", "SINS16_PARAMS",
            "OBSERVER_DECAY_RATE", "planted_bench_system", "sins16_bench_system",
@@ -277,7 +277,7 @@ def _sdp_outcome(sol) -> str:
 
 
 def _plain_sdp(bs: BenchSystem) -> Timed:
-    from .lmi.detectability import plain_detectability_sdp
+    from ..lmi.detectability import plain_detectability_sdp
 
     A, C = np.asarray(bs.system.A), np.asarray(bs.system.C)
     return lambda: _sdp_outcome(plain_detectability_sdp(A, C))
@@ -291,7 +291,7 @@ def _require_detectable(cert, what: str) -> None:
 
 def _certify(method: str) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
-        from .certify import certify_detectability
+        from ..certify.detectability import certify_detectability
 
         def run() -> str:
             cert = certify_detectability(bs.system, method=method)
@@ -303,8 +303,8 @@ def _certify(method: str) -> Callable[[BenchSystem], Timed]:
 
 def _verify(mode: str) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
-        from .certify import certify_detectability
-        from .verify import verify_lyapunov
+        from ..certify.detectability import certify_detectability
+        from ..verify import verify_lyapunov
 
         cert = certify_detectability(bs.system)
         _require_detectable(cert, f"{bs.key} certificate for verification")
@@ -327,7 +327,7 @@ def _noise(sys: LinearSystem) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _kalman(bs: BenchSystem) -> Timed:
-    from .riccati import kalman_filter
+    from ..filters.riccati import kalman_filter
 
     Q, R = _noise(bs.system)
 
@@ -340,7 +340,7 @@ def _kalman(bs: BenchSystem) -> Timed:
 def _observer(objective: str) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
         try:
-            from .observer import synthesize_observer
+            from ..observer import synthesize_observer
         except Exception as exc:  # the module is optional until it lands
             raise Unavailable(f"{type(exc).__name__}: {exc}") from exc
         if objective == "h2":
@@ -363,7 +363,7 @@ def _observer(objective: str) -> Callable[[BenchSystem], Timed]:
 
 
 def _plain_decay_sdp(bs: BenchSystem) -> Timed:
-    from .lmi.detectability import plain_detectability_sdp
+    from ..lmi.detectability import plain_detectability_sdp
 
     A = np.asarray(bs.system.A) + OBSERVER_DECAY_RATE * np.eye(bs.n)
     C = np.asarray(bs.system.C)
@@ -387,7 +387,7 @@ SINS16_CASES: tuple[Case, ...] = (
          _verify("rigorous-float")),
     Case("verify_exact", "verify_lyapunov(mode='exact') of the certificate", _verify("exact"),
          baseline="verify_float"),
-    Case("kalman_filter", "obscert.riccati.kalman_filter, Q = I, R = I, G = B", _kalman),
+    Case("kalman_filter", "obscert.filters.riccati.kalman_filter, Q = I, R = I, G = B", _kalman),
     Case("observer_h2", "synthesize_observer(sys, 'h2', Q = I, R = I)", _observer("h2"),
          baseline="kalman_filter"),
     Case("plain_decay_sdp", f"plain SDP at decay rate {OBSERVER_DECAY_RATE} (A + aI)",

@@ -6,10 +6,7 @@ the targets with how each was measured, and one row per case and system.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from .bench import BenchResult
+from .result import BenchResult
 
 __all__ = ["render_markdown"]
 
@@ -24,7 +21,7 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|").replace("\n", " ")
 
 
-def _single_runs(res: "BenchResult") -> str:
+def _single_runs(res: BenchResult) -> str:
     once = [f"{r.case} on {r.system} ({r.median_seconds:.3g} s)" for r in res.rows
             if r.available and r.number == 1 and r.repeats == 1 and r.median_seconds is not None
             and r.median_seconds >= res.config["long_seconds"]]
@@ -35,7 +32,7 @@ def _loads(load: list[float] | None) -> str:
     return ", ".join(f"{x:.2f}" for x in load) if load else "n/a"
 
 
-def render_markdown(res: "BenchResult") -> str:
+def render_markdown(res: BenchResult) -> str:
     """The Markdown report: machine, method, targets, one row per case and system."""
     m, c = res.machine, res.config
     v = m["versions"]

@@ -33,8 +33,8 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from .structure.decomposition import orthonormal_completion
-from .structure.observability import ObservabilityReport
+from ..structure.decomposition import orthonormal_completion
+from ..structure.observability import ObservabilityReport
 
 __all__ = ["Candidate", "lyapunov_candidate", "decay_headroom"]
 

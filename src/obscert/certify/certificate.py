@@ -22,14 +22,17 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from enum import Enum
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ._arrays import frozen_or_none, matrix_from_json, matrix_to_json
-from .errors import VerificationError
-from .system import LinearSystem
+from .. import verify as _verify
+from .._arrays import frozen_or_none, matrix_from_json, matrix_to_json
+from ..errors import ModelError, VerificationError
+from ..system import LinearSystem
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = [
     "Verdict",
@@ -38,6 +41,8 @@ __all__ = [
     "DetectabilityCertificate",
     "CERTIFICATE_FORMAT",
     "CERTIFICATE_VERSION",
+    "CertificateCheck",
+    "check_certificate",
 ]
 
 CERTIFICATE_FORMAT = "obscert-detectability-certificate"
@@ -216,8 +221,6 @@ class DetectabilityCertificate:
         mode
             "rigorous-float" or "exact"; default: the mode the certificate was made with.
         """
-        from .verify_certificate import check_certificate
-
         return check_certificate(self, self.system, mode=mode).ok
 
     # ------------------------------------------------------------------ JSON
@@ -302,3 +305,61 @@ class DetectabilityCertificate:
     def from_json(cls, text: str, system: LinearSystem | None = None) -> "DetectabilityCertificate":
         """Rebuild from :meth:`to_json` text."""
         return cls.from_dict(json.loads(text), system)
+
+
+# ------------------------------------------------------------------ re-checking
+@dataclass(frozen=True)
+class CertificateCheck:
+    """Outcome of re-checking a certificate: ``ok`` and, when not ok, why."""
+
+    ok: bool
+    mode: str
+    reason: str = ""
+
+    def __bool__(self) -> bool:
+        return self.ok
+
+
+def check_certificate(cert: DetectabilityCertificate, sys: LinearSystem, *,
+                      mode: str | None = None, tol: Tolerances | None = None) -> CertificateCheck:
+    """Re-check ``cert`` on ``sys`` (see the module docstring).
+
+    Malformed evidence (an asymmetric ``P``, a zero witness vector, matrices of the wrong
+    shape) fails the check with the defect named in ``reason``; it is never passed.
+    """
+    try:
+        return _check(cert, sys, mode=mode, tol=tol)
+    except ModelError as exc:
+        return CertificateCheck(False, mode or cert.verification, f"malformed evidence: {exc}")
+
+
+def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
+           mode: str | None, tol: Tolerances | None) -> CertificateCheck:
+    tol = DEFAULT_TOLERANCES if tol is None else tol
+    if sys.fingerprint() != cert.system.fingerprint():
+        return CertificateCheck(False, "none", "the certificate is about a different system")
+    mode = mode or (cert.verification if cert.verification in ("exact", "rigorous-float") else "rigorous-float")
+    if cert.verdict is Verdict.DETECTABLE:
+        if cert.P is None or cert.L is None or cert.decay_rate is None:
+            return CertificateCheck(False, mode, "detectable certificate without P, L or decay rate")
+        chk = _verify.verify_lyapunov(sys.A, sys.C, cert.P, cert.L, decay_rate=cert.decay_rate,
+                                      dt=sys.dt, mode=mode)
+        return CertificateCheck(chk.ok, mode, "" if chk.ok else chk.reason)
+    if cert.verdict is Verdict.NOT_DETECTABLE:
+        w = cert.witness
+        if w is None:
+            return CertificateCheck(False, mode, "not_detectable certificate without a witness")
+        rate = cert.requested_rate
+        if w.rational is not None:
+            lam = Fraction(w.rational[0])
+            vec = [Fraction(x) for x in w.rational[1]]
+            plain = rate == (1.0 if sys.discrete else 0.0)
+            if not plain:
+                return CertificateCheck(False, "exact", "exact witnesses are stored for the plain rate only")
+            ok = _verify.verify_witness_exact(sys.A, sys.C, lam, vec, dt=sys.dt)
+            return CertificateCheck(bool(ok), "exact", "" if ok else "exact witness identities fail")
+        margin = 1.0 - rate if sys.discrete else rate
+        chk = _verify.verify_witness(sys.A, sys.C, w.eigenvalue, w.vector, dt=sys.dt,
+                                     margin=margin, tolerances=tol)
+        return CertificateCheck(chk.ok, "rigorous-float", chk.reason)
+    return CertificateCheck(False, "none", "an inconclusive certificate carries nothing to verify")

@@ -10,7 +10,7 @@ Decision procedure (DESIGN.md, verdict rules):
    error is below ``Tolerances.rank_rtol``, the same relative size the rank decision
    treats as zero).  Where the data have exact structure, the exact procedure
    (:mod:`obscert.structure.exact`) gives a rational witness, which is a proof.
-3. Otherwise: candidate (P, L) by the fastest route (:mod:`obscert.candidates`: Riccati
+3. Otherwise: candidate (P, L) by the fastest route (:mod:`obscert.certify.candidates`: Riccati
    on the observable part, then one Lyapunov equation), verified on the original data
    (:func:`obscert.verify.verify_lyapunov`); if that fails, the LMI on balanced,
    time-scaled data (:mod:`obscert.lmi.detectability`), verified the same way.
@@ -30,16 +30,16 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._arrays import frozen
+from .._arrays import frozen
 from .candidates import decay_headroom, lyapunov_candidate
 from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
-from .errors import ModelError
-from .structure.balance import nearest_power_of_two
-from .structure.observability import ObservabilityReport, observability
-from .structure.pbh import stability_of
-from .system import LinearSystem
-from .tolerances import DEFAULT_TOLERANCES, Tolerances
-from . import verify as _verify
+from ..errors import ModelError
+from ..structure.balance import nearest_power_of_two
+from ..structure.observability import ObservabilityReport, observability
+from ..structure.pbh import stability_of
+from ..system import LinearSystem
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .. import verify as _verify
 
 __all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]
 
@@ -119,7 +119,7 @@ class _Verified:
 
 def _lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any) -> tuple[NDArray | None, NDArray | None, str, str]:
     """Solve the detectability LMI on balanced, time-scaled data; map back."""
-    from .lmi.detectability import detectability_lmi
+    from ..lmi.detectability import detectability_lmi
 
     bal = rep.balancing
     As, Cs = np.asarray(bal.A), np.asarray(bal.C)
@@ -282,7 +282,7 @@ def certify_detectability(
     ex = None
     plain_rate = rate == (1.0 if sys.discrete else 0.0)
     if exact or (near and not clearly_bad and sys.n <= EXACT_AUTO_MAX_N):
-        from .structure.exact import exact_observability
+        from ..structure.exact import exact_observability
 
         ex = exact_observability(sys.A, sys.C, sys.dt)
         attempts.append(f"exact-structure: rank {ex.rank}, {ex.verdict}")

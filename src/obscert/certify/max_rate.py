@@ -18,11 +18,11 @@ import numpy as np
 
 from .candidates import decay_headroom
 from .certificate import DetectabilityCertificate, Verdict
-from .certify import certify_detectability
-from .structure.balance import nearest_power_of_two
-from .structure.observability import observability
-from .system import LinearSystem
-from .tolerances import DEFAULT_TOLERANCES, Tolerances
+from .detectability import certify_detectability
+from ..structure.balance import nearest_power_of_two
+from ..structure.observability import observability
+from ..system import LinearSystem
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = ["MaxDecayRate", "max_decay_rate"]
 
@@ -82,7 +82,7 @@ def max_decay_rate(sys: LinearSystem, *, rtol: float = 1e-3, lmi_check: bool = T
     bracket = None
     consistent = True
     if lmi_check and sup != float("inf") and (sys.discrete or sup > 0):
-        from .lmi.detectability import max_decay_rate_lmi
+        from ..lmi.detectability import max_decay_rate_lmi
 
         bal = rep.balancing
         As, Cs = np.asarray(bal.A), np.asarray(bal.C)

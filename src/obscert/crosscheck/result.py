@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from .system import LinearSystem
+from ..system import LinearSystem
 
 __all__ = ["CheckItem", "Disagreement", "CrossCheck"]
 

@@ -9,7 +9,7 @@ Side by side, on the same ``(A, C)``:
 * ``decomposition``, ``pbh``, ``riccati``: the Kalman decomposition and the spectrum of
   ``A22`` (seed paper eq. 8-11), the Popov-Belevitch-Hautus evidence per mode (Hautus 1969)
   and a stabilising solution of the filter Riccati equation with ``G = I``, ``Q = I``,
-  ``R = I`` by default (Kucera 1972); built in :mod:`obscert.crosscheck_items`;
+  ``R = I`` by default (Kucera 1972); built in :mod:`obscert.crosscheck.items`;
 * ``exact``: the exact rational structure of the binary64 data
   (:func:`obscert.structure.exact.exact_observability`) for ``n <= EXACT_MAX_N``;
 * ``h2_gain``, ``h2_bound`` (detectable systems): the H2-optimal observer of
@@ -40,8 +40,8 @@ decomposition and PBH items.
 
 Module layout.  This module runs the tests and compares their answers; the certificate,
 exact and H2 items, which call other obscert entry points, are built here too.  The result
-types are in :mod:`obscert.crosscheck_result`, the decomposition, PBH and Riccati items in
-:mod:`obscert.crosscheck_items`, the likely causes in :mod:`obscert.crosscheck_causes`.
+types are in :mod:`obscert.crosscheck.result`, the decomposition, PBH and Riccati items in
+:mod:`obscert.crosscheck.items`, the likely causes in :mod:`obscert.crosscheck.causes`.
 :class:`CheckItem`, :class:`Disagreement`, :class:`CrossCheck` and :data:`BOUNDARY_FACTOR`
 are re-exported here, so ``from obscert.crosscheck import CheckItem`` keeps working.
 """
@@ -55,19 +55,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .certify import certify_detectability
-from .crosscheck_causes import BOUNDARY_FACTOR, likely_causes
-from .crosscheck_items import decomposition_item, format_complex, pbh_item, riccati_item
-from .crosscheck_result import (  # re-exported: the names importable from here before the split
+from ..certify.detectability import certify_detectability
+from .causes import BOUNDARY_FACTOR, likely_causes
+from .items import decomposition_item, format_complex, pbh_item, riccati_item
+from .result import (  # re-exported: the names importable from here before the split
     CheckItem,
     CrossCheck,
     Disagreement,
 )
-from .errors import ModelError
-from .riccati import KalmanFilter
-from .structure.observability import observability
-from .system import LinearSystem
-from .tolerances import DEFAULT_TOLERANCES, Tolerances
+from ..errors import ModelError
+from ..filters.riccati import KalmanFilter
+from ..structure.observability import observability
+from ..system import LinearSystem
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = ["CheckItem", "Disagreement", "CrossCheck", "cross_check", "EXACT_MAX_N",
            "H2_GAIN_RTOL", "H2_BOUND_RTOL", "BOUNDARY_FACTOR", "FLOAT_METHODS"]
@@ -112,7 +112,7 @@ def _certificate_item(name: str, sys: LinearSystem, method: str, tol: Tolerances
 
 def _exact_item(sys: LinearSystem) -> tuple[CheckItem, Any]:
     """The ``exact`` item: rank and stability of the exact rational structure."""
-    from .structure.exact import exact_observability
+    from ..structure.exact import exact_observability
 
     ex = exact_observability(sys.A, sys.C, sys.dt)
     detail = (f"exact rank {ex.rank} of {ex.n} of the binary64 data; unobservable block "
@@ -132,7 +132,7 @@ def _rel(a: Any, b: Any) -> float:
 def _h2_items(sys: LinearSystem, kf: KalmanFilter, Q: Any, R: Any, G: Any, N: Any,
               tol: Tolerances) -> tuple[list[CheckItem], list[Disagreement]]:
     """The ``h2_gain`` and ``h2_bound`` comparisons of the H2 observer with the filter ``kf``."""
-    from .observer import synthesize_observer
+    from ..observer.synthesis import synthesize_observer
 
     des = synthesize_observer(sys, "h2", Q=Q, R=R, G=G, N=N, tol=tol)
     if not des.designed:

@@ -15,8 +15,8 @@ from __future__ import annotations
 
 import math
 
-from .export_json import _decimal, _provenance
-from .export_rounding import ExportError, RoundingCheck, _rate_text, _Source
+from .json_document import _decimal, _provenance
+from .rounding import ExportError, RoundingCheck, _rate_text, _Source
 
 _C_TYPE = {"float32": "float", "float64": "double"}
 

@@ -3,7 +3,7 @@
 :func:`export_gain` rounds a verified gain to the filter's number format
 (``L_r = fl_dtype(L)``, round to nearest), re-checks the *same* certificate (same ``P``, same
 rate, region or bound) for ``L_r`` on the original binary64 system without any solver
-(:func:`obscert.export_rounding.check_rounding`), and writes the JSON document or the C
+(:func:`obscert.export.rounding.check_rounding`), and writes the JSON document or the C
 header.  A rounded gain that fails the certificate is refused (:class:`ExportError`) unless
 ``force=True``, and a forced export says so in its header.
 
@@ -11,8 +11,8 @@ Decimal values are the shortest strings that round back to the same number of th
 type (Steele-White/Dragon4 shortest round-trip), so a correctly rounding C compiler
 reproduces ``L_r`` bit for bit; the JSON form also stores every value as ``float.hex``.
 
-Module layout.  The rounding check is in :mod:`obscert.export_rounding`, the JSON document
-and its reader in :mod:`obscert.export_json`, the C header in :mod:`obscert.export_c`.
+Module layout.  The rounding check is in :mod:`obscert.export.rounding`, the JSON document
+and its reader in :mod:`obscert.export.json_document`, the C header in :mod:`obscert.export.c_header`.
 :class:`ExportError`, :class:`RoundingCheck`, :func:`check_rounding`,
 :func:`load_exported_json`, :data:`EXPORT_FORMAT`, :data:`EXPORT_VERSION` and :data:`DTYPES`
 are re-exported here, so ``from obscert.export import check_rounding`` keeps working.
@@ -24,14 +24,14 @@ import re
 from pathlib import Path
 from typing import Any
 
-from .export_c import _c_text
-from .export_json import (  # re-exported: the names importable from here before the split
+from .c_header import _c_text
+from .json_document import (  # re-exported: the names importable from here before the split
     EXPORT_FORMAT,
     EXPORT_VERSION,
     _json_text,
     load_exported_json,
 )
-from .export_rounding import (  # re-exported: the names importable from here before the split
+from .rounding import (  # re-exported: the names importable from here before the split
     DTYPES,
     ExportError,
     RoundingCheck,

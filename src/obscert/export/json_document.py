@@ -7,7 +7,7 @@ the shortest decimal string that rounds back to the same number of the chosen ty
 Steele-White/Dragon4 shortest round-trip; :func:`_decimal`), with the system's names and
 time domain, the provenance record (:func:`_provenance`: problem, fingerprints, obscert
 version, objective, certified rate or bound, verification mode) and the
-:class:`~obscert.export_rounding.RoundingCheck`.  :func:`load_exported_json` rebuilds
+:class:`~obscert.export.rounding.RoundingCheck`.  :func:`load_exported_json` rebuilds
 ``L`` and ``P`` bit for bit and refuses a file whose decimal and hex values disagree.
 """
 
@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .export_rounding import DTYPES, ExportError, RoundingCheck, _Source
+from .rounding import DTYPES, ExportError, RoundingCheck, _Source
 
 __all__ = ["load_exported_json", "EXPORT_FORMAT", "EXPORT_VERSION"]
 

@@ -8,7 +8,7 @@ original binary64 system, without any solver:
 * detectability certificate (:class:`obscert.DetectabilityCertificate`):
   :func:`obscert.verify.verify_lyapunov` at the certified rate;
 * observer design (:class:`obscert.observer.ObserverDesign`):
-  :func:`obscert.observer_verify.check_design` of the design with ``L`` replaced by ``L_r``
+  :func:`obscert.observer.design_check.check_design` of the design with ``L`` replaced by ``L_r``
   (Lyapunov/Stein inequality at every vertex for ``"decay"``, the Chilali-Gahinet
   inequality for ``"region"``, stability plus the recomputed cost for ``"h2"``, the
   Hamiltonian test for ``"hinf"``).
@@ -32,10 +32,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._arrays import frozen
-from .certificate import DetectabilityCertificate, Verdict
-from .errors import ObscertError
-from .system import LinearSystem
+from .._arrays import frozen
+from ..certify.certificate import DetectabilityCertificate, Verdict
+from ..errors import ObscertError
+from ..system import LinearSystem
 
 __all__ = ["ExportError", "RoundingCheck", "check_rounding", "DTYPES"]
 
@@ -134,7 +134,7 @@ def _source(obj: Any) -> _Source:
         mode = "exact" if obj.verification == "exact" else "rigorous-float"
         return _Source(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
                        "detectability certificate", obj.decay_rate, mode, obj)
-    from .observer import ObserverDesign
+    from ..observer.synthesis import ObserverDesign
 
     if isinstance(obj, ObserverDesign):
         if not obj.designed or obj.L is None or obj.P is None:
@@ -163,13 +163,13 @@ def _verify_with(src: _Source, L: NDArray[np.float64]) -> tuple[bool, float, flo
     """(ok, margin, residual bound / ||P||, reason, what) of the certificate with gain ``L``."""
     norm_p = float(np.linalg.norm(src.P, 2))
     if isinstance(src.obj, DetectabilityCertificate):
-        from .verify import verify_lyapunov
+        from ..verify import verify_lyapunov
 
         s = src.system
         chk = verify_lyapunov(s.A, s.C, src.P, L, decay_rate=src.rate, dt=s.dt, mode=src.mode)
         return (chk.ok, chk.margin, chk.residual_lower_bound / norm_p, chk.reason,
                 "Lyapunov/Stein inequality at " + _rate_text(src.rate, s.discrete))
-    from .observer_verify import check_design
+    from ..observer.design_check import check_design
 
     dchk = check_design(dataclasses.replace(src.obj, L=frozen(L)), src.mode)
     margin = _smallest([float(v.get("margin", math.nan)) for v in dchk.vertices])

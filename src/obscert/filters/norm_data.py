@@ -1,7 +1,7 @@
 """Shared input checks and exact balancing of the solver-free norms.
 
-Used by :mod:`obscert.norms` (H2 error covariance, observer error systems) and
-:mod:`obscert.hinf_norm` (H-infinity norm): validation of the sample time and of the
+Used by :mod:`obscert.filters.norms` (H2 error covariance, observer error systems) and
+:mod:`obscert.filters.hinf` (H-infinity norm): validation of the sample time and of the
 state-space matrices, the stability test of ``A`` with the stability margin of
 :class:`~obscert.tolerances.Tolerances`, and the exact power-of-two diagonal balancing
 (:func:`scipy.linalg.matrix_balance`), which changes no eigenvalue and no transfer function.
@@ -15,9 +15,9 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import ModelError
-from .system import as_real_matrix
-from .tolerances import Tolerances
+from ..errors import ModelError
+from ..system import as_real_matrix
+from ..tolerances import Tolerances
 
 Array = NDArray[np.float64]
 

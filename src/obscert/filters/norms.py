@@ -3,9 +3,9 @@
 Nothing here calls a conic solver: every number comes from an eigenvalue decomposition or a
 Lyapunov equation, so the results of :mod:`obscert.lmi.h2` can be checked independently.
 The H-infinity norm (Hamiltonian test, level-set iteration, frequency sweep) lives in
-:mod:`obscert.hinf_norm`; :class:`HinfNorm`, :class:`FrequencyPeak`, :func:`hinf_norm`,
+:mod:`obscert.filters.hinf`; :class:`HinfNorm`, :class:`FrequencyPeak`, :func:`hinf_norm`,
 :func:`hinf_lower_bound_sweep`, :func:`verify_gamma` and :data:`CANDIDATE_RTOL` are
-re-exported here, so ``from obscert.norms import hinf_norm`` keeps working.
+re-exported here, so ``from obscert.filters.norms import hinf_norm`` keeps working.
 
 **H2 (error covariance).**  The observer ``x_hat' = A x_hat + L (y - C x_hat)`` of
 ``x' = A x + G w``, ``y = C x + v`` (white noise with ``E[w w'] = Q``, ``E[v v'] = R``,
@@ -28,7 +28,7 @@ norm :mod:`obscert.lmi.hinf` bounds.
 
 All computations start with an exact power-of-two diagonal balancing
 (:func:`scipy.linalg.matrix_balance`), and stability of ``A - L C`` is decided with the
-stability margin of :class:`~obscert.tolerances.Tolerances` (:mod:`obscert._norm_data`).
+stability margin of :class:`~obscert.tolerances.Tolerances` (:mod:`obscert.filters.norm_data`).
 """
 
 from __future__ import annotations
@@ -40,11 +40,11 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from ._arrays import frozen
-from ._norm_data import _balance, _is_stable, _square, _time_step
-from .discretize import COVARIANCE_RTOL, as_covariance
-from .errors import ModelError
-from .hinf_norm import (  # re-exported: the names importable from here before the split
+from .._arrays import frozen
+from .norm_data import _balance, _is_stable, _square, _time_step
+from .discretization import COVARIANCE_RTOL, as_covariance
+from ..errors import ModelError
+from .hinf import (  # re-exported: the names importable from here before the split
     CANDIDATE_RTOL,
     FrequencyPeak,
     HinfNorm,
@@ -52,8 +52,8 @@ from .hinf_norm import (  # re-exported: the names importable from here before t
     hinf_norm,
     verify_gamma,
 )
-from .system import as_real_matrix
-from .tolerances import DEFAULT_TOLERANCES, Tolerances
+from ..system import as_real_matrix
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = [
     "ObserverCovariance",

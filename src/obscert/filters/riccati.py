@@ -27,7 +27,7 @@ matrices", IEEE TAC 31(9), 1986).  Nothing a solver returns is trusted: ``X`` mu
 symmetric positive semidefinite, the relative residual (recomputed here) small and
 ``A - L C`` stable by more than the margin of :class:`~obscert.Tolerances`; such a solution
 proves existence.  When the solver raises or its answer fails, the existence conditions are
-tested with :func:`obscert.structure.pbh.pbh_modes` and the error names the offending mode
+tested with :func:`obscert.structure.pbh_modes` and the error names the offending mode
 (so their rank tolerance can never veto a solution that verifies).
 """
 
@@ -41,13 +41,13 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from ._arrays import frozen, frozen_or_none, matrix_to_json
-from .discretize import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
-from .errors import ModelError, ObscertError
-from .structure.balance import balance_pair
-from .structure.pbh import pbh_modes
-from .system import LinearSystem, as_real_matrix
-from .tolerances import DEFAULT_TOLERANCES, Tolerances
+from .._arrays import frozen, frozen_or_none, matrix_to_json
+from .discretization import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
+from ..errors import ModelError, ObscertError
+from ..structure.balance import balance_pair
+from ..structure.observability import pbh_modes
+from ..system import LinearSystem, as_real_matrix
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = ["RICCATI_RTOL", "RiccatiError", "KalmanFilter", "KalmanComparison",
            "kalman_filter", "compare_kalman_methods"]

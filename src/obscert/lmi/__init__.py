@@ -1,11 +1,8 @@
-"""LMI layer: the one Clarabel interface and the detectability certificates.
+"""LMI layer: the one Clarabel interface, detectability and observer-synthesis LMIs.
 
-Only this subpackage imports cvxpy or clarabel.  :mod:`.solver` runs the solver and
-translates its statuses; :mod:`.detectability` builds the primal and dual (Farkas)
-detectability LMIs and the decay-rate bisection on balanced data.  Observer synthesis:
-:mod:`.regions` (LMI regions), :mod:`.synthesis` (decay / region / common-P vertex LMIs,
-gain bound, common scaling), :mod:`.rate_bisection` (best rate), :mod:`.vertex_duals`
-(Farkas certificates of infeasible vertex sets), :mod:`.h2` and :mod:`.hinf`.
+Public: solve, ClarabelSettings, SolveOutcome, SolveStatus, detectability_lmi,
+detectability_dual, max_decay_rate_lmi, plain_detectability_sdp (observer LMIs: submodules).
+May import: the core, verify, structure, models, filters; the only package importing cvxpy.
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 Data are expected ALREADY BALANCED and time-scaled (entries of order one, see
 :mod:`obscert.structure.balance`); nothing here rescales.  Every result is a *candidate*:
-the certificate is what :mod:`obscert.verify` re-checks on the original data.
+the certificate is what :mod:`obscert.verify.lyapunov` re-checks on the original data.
 
 Primal (observer) form, with ``Y = P L`` so that ``P (A - L C) = P A - Y C``:
 

@@ -13,13 +13,11 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
 
 from ..errors import ModelError
 
-if TYPE_CHECKING:  # annotations only: obscert.lmi.synthesis imports this module
-    from .solver import ClarabelSettings
-    from .synthesis import ObserverLmiSolution, ObserverProblem
+from .solver import ClarabelSettings
+from .synthesis import ObserverLmiSolution, ObserverProblem
 
 __all__ = ["RateStep", "RateSearch", "max_rate_lmi"]
 

@@ -16,7 +16,7 @@ and the congruence ``I_k (x) P`` this is
 
 the form used for observers ``F = A - L C``: with ``Y = P L`` the products
 ``P F = P A - Y C`` are affine in ``(P, Y)`` (built in :mod:`obscert.lmi.synthesis`,
-verified in :mod:`obscert.observer_verify`).
+verified in :mod:`obscert.observer.design_check`).
 
 Constructors (all open sets):
 

@@ -1,8 +1,8 @@
 """Observer-synthesis LMIs: decay rate, LMI regions, common-P vertex sets, gain bound.
 
 Data are the *solver's* coordinates: balanced and (continuous time) time-scaled by the
-caller (:mod:`obscert.observer`) with :func:`common_scaling`; the LMIs themselves do not
-rescale, and every result is a candidate that :mod:`obscert.observer_verify` checks on
+caller (:mod:`obscert.observer.synthesis`) with :func:`common_scaling`; the LMIs themselves do not
+rescale, and every result is a candidate that :mod:`obscert.observer.design_check` checks on
 the original data.
 
 For vertex pairs ``(A_i, C_i)``, ``i = 1..k``, and region parts ``j`` with characteristic
@@ -37,12 +37,10 @@ so it is never more conservative; its own conservatism is the gap between ``L'PL
 (``P = D^{-1} P_s D^{-1}``, ``L = tau D L_s E^{-1}``) it reads ``P_s >= c D^2`` and
 ``Y_s' P_s^{-1} Y_s <= (mu / tau)^2 c E^2``.
 
-Module layout.  The decay-rate bisection is in :mod:`obscert.lmi.rate_bisection`, the
-Farkas certificate of infeasibility and the search for a small infeasible vertex subset in
-:mod:`obscert.lmi.vertex_duals`.  :class:`RateStep`, :class:`RateSearch`,
-:func:`max_rate_lmi`, :class:`DualCheck`, :func:`check_dual`, :func:`infeasible_subset`,
-:data:`DUAL_RTOL` and :data:`PAIR_SEARCH_MAX` are re-exported here, so
-``from obscert.lmi.synthesis import check_dual`` keeps working.
+Module layout.  The decay-rate bisection over these problems is in
+:mod:`obscert.lmi.rate_bisection`, the Farkas certificate of infeasibility and the search
+for a small infeasible vertex subset in :mod:`obscert.lmi.vertex_duals`; both build on this
+module.
 """
 
 from __future__ import annotations
@@ -58,32 +56,16 @@ from numpy.typing import NDArray
 from .._arrays import frozen, frozen_or_none
 from ..errors import ModelError
 from ..structure.balance import nearest_power_of_two
-from .rate_bisection import RateSearch, RateStep, max_rate_lmi  # re-exported
 from .regions import Region
 from .solver import ClarabelSettings, SolveOutcome, solve
-from .vertex_duals import (  # re-exported
-    DUAL_RTOL,
-    PAIR_SEARCH_MAX,
-    DualCheck,
-    check_dual,
-    infeasible_subset,
-)
 
 __all__ = [
     "LmiPart",
     "GainScaling",
     "ObserverLmiSolution",
     "ObserverProblem",
-    "RateStep",
-    "RateSearch",
-    "DualCheck",
     "region_parts",
     "decay_parts",
-    "max_rate_lmi",
-    "check_dual",
-    "infeasible_subset",
-    "DUAL_RTOL",
-    "PAIR_SEARCH_MAX",
     "SolverScaling",
     "common_scaling",
 ]

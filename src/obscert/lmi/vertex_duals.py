@@ -24,14 +24,12 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-if TYPE_CHECKING:  # annotations only: obscert.lmi.synthesis imports this module
-    from .solver import ClarabelSettings
-    from .synthesis import GainScaling, LmiPart, ObserverLmiSolution
+from .solver import ClarabelSettings
+from .synthesis import GainScaling, LmiPart, ObserverLmiSolution, ObserverProblem
 
 __all__ = ["DualCheck", "check_dual", "infeasible_subset", "DUAL_RTOL", "PAIR_SEARCH_MAX"]
 
@@ -136,8 +134,6 @@ def infeasible_subset(
     no subset (not even the full set) is claimed infeasible.  Infeasibility here is the
     solver's claim; :func:`check_dual` checks its certificate.
     """
-    from .synthesis import ObserverProblem  # run time only: synthesis re-exports this module
-
     count = 0
 
     def claim(idx: Sequence[int]) -> ObserverLmiSolution | None:

@@ -1,9 +1,8 @@
 """Error-model builders: the seed paper's models, the standard NED model, Gauss-Markov augmentation.
 
-Each builder returns an :class:`obscert.LinearSystem` with named states, outputs and inputs.
-Problem files name builders by the keys of :data:`BUILDERS`; :func:`builder_parameters`
-lists what a builder accepts, and :func:`build_model` builds one from a parameter mapping,
-rejecting unknown names before calling the builder.
+Public: BUILDERS (problem-file key -> builder), builder_parameters, build_model (unknown
+names rejected before the builder runs), sins16, single_channel(_augmented), ned15,
+gauss_markov_augment, rates_from_taus.  May import: the core, verify, structure.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ closed-loop spectrum of ``A - L C``, the certified bound and the evidence behind
 * ``"inconclusive"``: anything else, with the reason.
 
 :meth:`ObserverDesign.verify` re-checks the evidence without any solver
-(:func:`obscert.observer_verify.check_design`).  :meth:`ObserverDesign.to_dict` is lossless
+(:func:`obscert.observer.design_check.check_design`).  :meth:`ObserverDesign.to_dict` is lossless
 (matrices as ``float.hex``) and carries the format name :data:`DESIGN_FORMAT` and version
 :data:`DESIGN_VERSION`; :meth:`ObserverDesign.from_dict` refuses another format or systems
 whose fingerprints do not match.
@@ -28,14 +28,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json
-from .errors import VerificationError
-from .system import LinearSystem
+from .._arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json
+from ..errors import VerificationError
+from ..system import LinearSystem
 
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
-    from .lmi.regions import Region
-    from .lmi.solver import SolveOutcome
-    from .observer_verify import InfeasibilityWitness
+    from ..lmi.regions import Region
+    from ..lmi.solver import SolveOutcome
+    from .design_check import InfeasibilityWitness
 
 __all__ = ["DesignVerdict", "ObserverDesign", "DESIGN_FORMAT", "DESIGN_VERSION"]
 
@@ -84,7 +84,7 @@ class ObserverDesign:
         A vertex subset that is already infeasible (indices into ``systems``).
     witness : InfeasibilityWitness or None
     verification : dict
-        Mode and the proven numbers per vertex (see :func:`obscert.observer_verify.check_design`).
+        Mode and the proven numbers per vertex (see :func:`obscert.observer.design_check.check_design`).
     outcome : SolveOutcome or None
         The last solver outcome that mattered (not serialised beyond its dictionary).
     steps : tuple of (float, bool, str)
@@ -95,7 +95,7 @@ class ObserverDesign:
     details : object
         The delegated result object (h2/hinf, not serialised), or ``{"duals": W}``: the
         Farkas multipliers ``W[vertex][part]`` of an infeasible vertex subset in the
-        solver's coordinates (:func:`obscert.lmi.synthesis.check_dual`; serialised).
+        solver's coordinates (:func:`obscert.lmi.vertex_duals.check_dual`; serialised).
     """
 
     objective: str
@@ -138,7 +138,7 @@ class ObserverDesign:
         mode
             ``"rigorous-float"`` or ``"exact"``; default the mode used at design time.
         """
-        from .observer_verify import check_design
+        from .design_check import check_design
 
         return check_design(self, mode).ok
 
@@ -177,8 +177,8 @@ class ObserverDesign:
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> "ObserverDesign":
         """Rebuild from :meth:`to_dict` (the solver outcome is not rebuilt: ``None``)."""
-        from .lmi.regions import Region
-        from .observer_verify import InfeasibilityWitness
+        from ..lmi.regions import Region
+        from .design_check import InfeasibilityWitness
 
         if d.get("format") != DESIGN_FORMAT or int(d.get("version", -1)) != DESIGN_VERSION:
             raise VerificationError(f"not an obscert observer design (format {d.get('format')!r}, "

@@ -5,13 +5,13 @@ designs by the Chilali-Gahinet inequality (IEEE TAC 41(3), 1996, Theorem 2.2, ob
 
     R_j = -[L_j (x) P + M_j (x) (P F) + M_j' (x) (F' P)] > 0,      F = A - L C,
 
-in :func:`obscert.region_verify.verify_region` (rigorous-float or exact).  In both cases the
+in :func:`obscert.observer.region_check.verify_region` (rigorous-float or exact).  In both cases the
 computed eigenvalues of ``A - L C`` must lie in the region up to
-:data:`~obscert.region_verify.EIGENVALUE_CONSISTENCY_RTOL` (a consistency check, not a proof).
+:data:`~obscert.observer.region_check.EIGENVALUE_CONSISTENCY_RTOL` (a consistency check, not a proof).
 H2 designs: ``P`` certifies stability and the cost recomputed by
-:func:`obscert.norms.h2_norm_observer` agrees with the stored bound within
+:func:`obscert.filters.norms.h2_norm_observer` agrees with the stored bound within
 :data:`H2_BOUND_RTOL`; H-infinity designs: ``gamma`` is confirmed by
-:func:`obscert.norms.verify_gamma`.
+:func:`obscert.filters.norms.verify_gamma`.
 
 Evidence against a design: an unobservable mode ``A v = lambda v``, ``C v = 0`` outside the
 region (:func:`find_obstruction`) is an eigenvalue of ``A - L C`` for every ``L``
@@ -20,10 +20,10 @@ vertex set, the Farkas certificate of the common-P LMI (:func:`obscert.lmi.synth
 check_dual`).  :func:`check_design` re-checks a whole :class:`obscert.observer.ObserverDesign`.
 
 Module layout.  The region residuals and :func:`verify_region` live in
-:mod:`obscert.region_verify`; :class:`RegionCheck`, :func:`region_residual`,
+:mod:`obscert.observer.region_check`; :class:`RegionCheck`, :func:`region_residual`,
 :func:`region_residual_exact`, :func:`verify_region`, :func:`eigenvalue_depth` and
 :data:`EIGENVALUE_CONSISTENCY_RTOL` are re-exported here, so
-``from obscert.observer_verify import verify_region`` keeps working.
+``from obscert.observer.design_check import verify_region`` keeps working.
 """
 
 from __future__ import annotations
@@ -36,11 +36,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._arrays import frozen, matrix_from_json, matrix_to_json
-from ._verify_float import norm2_upper
-from .errors import ModelError
-from .lmi.regions import Region, decay_region
-from .region_verify import (  # re-exported: the names importable from here before the split
+from .._arrays import frozen, matrix_from_json, matrix_to_json
+from ..verify.floating import norm2_upper
+from ..errors import ModelError
+from ..lmi.regions import Region, decay_region
+from .region_check import (  # re-exported: the names importable from here before the split
     EIGENVALUE_CONSISTENCY_RTOL,
     Array,
     Mode,
@@ -50,9 +50,9 @@ from .region_verify import (  # re-exported: the names importable from here befo
     region_residual_exact,
     verify_region,
 )
-from .system import LinearSystem
-from .tolerances import Tolerances
-from .verify import verify_lyapunov
+from ..system import LinearSystem
+from ..tolerances import Tolerances
+from ..verify import verify_lyapunov
 
 __all__ = ["RegionCheck", "region_residual", "region_residual_exact", "verify_region",
            "eigenvalue_depth", "InfeasibilityWitness", "find_obstruction", "DesignCheck",
@@ -98,7 +98,7 @@ def find_obstruction(systems: tuple[LinearSystem, ...], reports: Sequence[Any], 
     :func:`obscert.verify.verify_witness` and accepted when its real backward error is at
     most ``tol.rank_rtol`` (the level the rank decision treats as zero).
     """
-    from .verify import verify_witness
+    from ..verify import verify_witness
 
     near: list[str] = []
     for i, (s, rep) in enumerate(zip(systems, reports)):
@@ -179,7 +179,7 @@ def check_design_data(
 
     ``"decay"``: :func:`obscert.verify.verify_lyapunov` at ``rate`` (``a`` or ``rho``);
     ``"region"``: :func:`verify_region`.  With ``max_gain_norm``, ``||L||_2`` is bounded
-    above rigorously (:func:`obscert._verify_float.norm2_upper`).
+    above rigorously (:func:`obscert.verify.floating.norm2_upper`).
     """
     if objective not in ("decay", "region"):
         raise ModelError(f"check_design_data handles 'decay' and 'region', found {objective!r}")
@@ -221,8 +221,8 @@ def check_design(design: Any, mode: str | None = None) -> DesignCheck:
 
     ``"designed"``: decay/region certificates at every vertex (:func:`check_design_data`);
     ``"h2"``: ``P`` certifies stability (:func:`obscert.verify.verify_lyapunov`) and the
-    cost recomputed by :func:`obscert.norms.h2_norm_observer` agrees with ``bound`` within
-    :data:`H2_BOUND_RTOL`; ``"hinf"``: ``gamma`` confirmed by :func:`obscert.norms.verify_gamma`.
+    cost recomputed by :func:`obscert.filters.norms.h2_norm_observer` agrees with ``bound`` within
+    :data:`H2_BOUND_RTOL`; ``"hinf"``: ``gamma`` confirmed by :func:`obscert.filters.norms.verify_gamma`.
     ``"infeasible"``: the witness (backward error at most ``rank_rtol``, eigenvalue outside
     the region) or the Farkas check of the breaking vertex subset.  ``"inconclusive"``: not ok.
     """
@@ -244,7 +244,7 @@ def check_design(design: Any, mode: str | None = None) -> DesignCheck:
 
 
 def _check_h2(design: Any, mode: Mode) -> DesignCheck:
-    from .norms import h2_norm_observer
+    from ..filters.norms import h2_norm_observer
 
     sys = design.system
     chk = verify_lyapunov(sys.A, sys.C, design.P, design.L, dt=sys.dt, mode=mode)
@@ -263,7 +263,7 @@ def _check_h2(design: Any, mode: Mode) -> DesignCheck:
 
 
 def _check_hinf(design: Any, mode: Mode) -> DesignCheck:
-    from .norms import error_system, verify_gamma
+    from ..filters.norms import error_system, verify_gamma
 
     sys = design.system
     nz = design.noise
@@ -280,8 +280,8 @@ def _check_hinf(design: Any, mode: Mode) -> DesignCheck:
 
 
 def _check_infeasible(design: Any, mode: Mode) -> DesignCheck:
-    from .tolerances import DEFAULT_TOLERANCES
-    from .verify import verify_witness
+    from ..tolerances import DEFAULT_TOLERANCES
+    from ..verify import verify_witness
 
     w = design.witness
     if w is not None:
@@ -297,7 +297,8 @@ def _check_infeasible(design: Any, mode: Mode) -> DesignCheck:
     duals = design.details.get("duals") if isinstance(design.details, dict) else None
     if duals is None or design.breaking_vertices is None or design.region is None:
         return DesignCheck(False, mode, (), None, "no witness and no Farkas certificate to check")
-    from .lmi.synthesis import check_dual, common_scaling, region_parts
+    from ..lmi.synthesis import common_scaling, region_parts
+    from ..lmi.vertex_duals import check_dual
 
     sc = common_scaling([(s.A, s.C) for s in design.systems], design.system.discrete)
     pairs = [sc.pairs[i] for i in design.breaking_vertices]

@@ -3,16 +3,16 @@
 * ``"h2"``: :func:`obscert.lmi.h2.h2_observer_lmi` minimises ``trace(W X_L)`` of the error
   covariance (Anderson & Moore, "Optimal Filtering", 1979, ch. 5); the design is verified by
   a stability certificate of ``A - L C`` and the cost recomputed from one Lyapunov equation
-  (:func:`obscert.norms.h2_norm_observer`).
+  (:func:`obscert.filters.norms.h2_norm_observer`).
 * ``"hinf"``: :func:`obscert.lmi.hinf.hinf_observer_lmi` bounds the H-infinity norm of the
   error system from ``d = [w; v]`` (``B_w = [G, 0]``, ``D_w = [0, I_p]``) to ``z = E e``
-  (:func:`obscert.norms.error_system`); a level ``gamma`` is kept only when the Hamiltonian
-  test confirms it (:func:`obscert.norms.verify_gamma`).
+  (:func:`obscert.filters.norms.error_system`); a level ``gamma`` is kept only when the Hamiltonian
+  test confirms it (:func:`obscert.filters.norms.verify_gamma`).
 
 The stability certificate is the solver's ``P`` when it verifies
 (:func:`obscert.verify.verify_lyapunov`), else the solution of one Lyapunov (Stein)
 equation of the balanced closed loop.  The whole design is then re-checked by
-:func:`obscert.observer_verify.check_design`; a gain that fails is ``"inconclusive"``.
+:func:`obscert.observer.design_check.check_design`; a gain that fails is ``"inconclusive"``.
 """
 
 from __future__ import annotations
@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._arrays import frozen, frozen_or_none
-from .errors import ModelError
-from .observer_design import DesignVerdict, ObserverDesign
-from .system import LinearSystem
+from .._arrays import frozen, frozen_or_none
+from ..errors import ModelError
+from .design import DesignVerdict, ObserverDesign
+from ..system import LinearSystem
 
 __all__ = ["h2_design", "hinf_design"]
 
@@ -39,8 +39,8 @@ def _stability_certificate(sys: LinearSystem, L: NDArray, P: NDArray | None) -> 
     """
     import scipy.linalg as sla
 
-    from .structure.balance import balance_pair
-    from .verify import verify_lyapunov
+    from ..structure.balance import balance_pair
+    from ..verify import verify_lyapunov
 
     chk = None
     if P is not None:
@@ -68,7 +68,7 @@ def _norm_design(sys: LinearSystem, objective: str, L: Any, P: Any, bound: float
     if L is None or failure:
         return ObserverDesign(verdict=DesignVerdict.INCONCLUSIVE, reason=failure or "no gain",
                               verification={"mode": "rigorous-float"}, **base)
-    from .observer_verify import check_design
+    from .design_check import check_design
 
     L = np.asarray(L, dtype=float)
     P_, _ = _stability_certificate(sys, L, None if P is None else np.asarray(P))
@@ -111,7 +111,7 @@ def h2_design(sys: LinearSystem, *, Q: Any, R: Any, G: Any, N: Any, weight: Any,
     ModelError
         Without ``Q`` or ``R``, or without ``G`` on a system that has no ``B``.
     """
-    from .lmi.h2 import h2_observer_lmi
+    from ..lmi.h2 import h2_observer_lmi
 
     if Q is None or R is None:
         raise ModelError("objective 'h2' needs the noise covariances Q and R")
@@ -147,7 +147,7 @@ def hinf_design(sys: LinearSystem, *, G: Any, E: Any, settings: Any) -> Observer
     Returns
     -------
     ObserverDesign
-        ``bound`` is the first level that :func:`obscert.norms.verify_gamma` confirms among
+        ``bound`` is the first level that :func:`obscert.filters.norms.verify_gamma` confirms among
         the LMI's ``gamma`` and the computed closed-loop norm raised by ``1e-9`` and
         ``1e-6`` (relative).
 
@@ -156,8 +156,8 @@ def hinf_design(sys: LinearSystem, *, G: Any, E: Any, settings: Any) -> Observer
     ModelError
         Without ``G`` on a system that has no ``B``, or for a ``G`` of the wrong shape.
     """
-    from .lmi.hinf import hinf_observer_lmi
-    from .norms import error_system, verify_gamma
+    from ..lmi.hinf import hinf_observer_lmi
+    from ..filters.norms import error_system, verify_gamma
 
     if G is None:
         if sys.m == 0:

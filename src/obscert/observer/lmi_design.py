@@ -7,24 +7,24 @@ For ``x_hat' = A x_hat + L (y - C x_hat)`` the objectives are
   (Stein) inequality (:func:`obscert.verify.verify_lyapunov`);
 * ``"region"``: every eigenvalue in an LMI region (:mod:`obscert.lmi.regions`), certified by
   the Chilali-Gahinet inequality (IEEE TAC 41(3), 1996, Theorem 2.2;
-  :func:`obscert.region_verify.verify_region`).
+  :func:`obscert.observer.region_check.verify_region`).
 
 With several vertices ``(A_i, C_i)`` one gain and one common ``P`` must serve every vertex
 (:mod:`obscert.lmi.synthesis`).  The LMIs are solved on balanced data: one common
 power-of-two diagonal scaling from the elementwise maximum of the vertices
 (:func:`obscert.lmi.synthesis.common_scaling`, :func:`obscert.structure.balance_pair`) and,
 in continuous time, a power-of-two time scale; a candidate is mapped back exactly and
-verified on the original data of every vertex (:func:`obscert.observer_verify.check_design_data`).
+verified on the original data of every vertex (:func:`obscert.observer.design_check.check_design_data`).
 
 Before any solve, an unobservable mode outside the region is looked for
-(:func:`obscert.observer_verify.find_obstruction`): it is an eigenvalue of ``A - L C`` for
+(:func:`obscert.observer.design_check.find_obstruction`): it is an eigenvalue of ``A - L C`` for
 every gain ``L`` (Hautus 1969), so its verified witness makes the design ``"infeasible"``.
 For the same reason the best decay rate any gain allows is ``a* = -max Re lambda``
 (``rho* = max |lambda|``) over the unobservable modes; ``maximize_decay`` bisects on verified
-candidates up to that supremum (:func:`obscert.lmi.synthesis.max_rate_lmi`), stopping at the
+candidates up to that supremum (:func:`obscert.lmi.rate_bisection.max_rate_lmi`), stopping at the
 relative width :data:`DECAY_RTOL`.  When no candidate verifies, an infeasible common-P LMI of
 a vertex subset is confirmed by its Farkas certificate
-(:func:`obscert.lmi.synthesis.check_dual`), else the design is ``"inconclusive"`` with the
+(:func:`obscert.lmi.vertex_duals.check_dual`), else the design is ``"inconclusive"`` with the
 reason and the raw solver status.
 """
 
@@ -35,13 +35,13 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._arrays import frozen
-from .errors import ModelError
-from .observer_design import DesignVerdict, ObserverDesign
-from .system import LinearSystem
+from .._arrays import frozen
+from ..errors import ModelError
+from .design import DesignVerdict, ObserverDesign
+from ..system import LinearSystem
 
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
-    from .lmi.regions import Region
+    from ..lmi.regions import Region
 
 __all__ = ["lmi_design", "DECAY_RTOL"]
 
@@ -64,7 +64,7 @@ class _LmiRun:
 
     def __init__(self, systems: tuple[LinearSystem, ...], objective: str, region: Region,
                  max_gain_norm: float | None, settings: Any) -> None:
-        from .lmi import synthesis as syn
+        from ..lmi import synthesis as syn
 
         self.syn, self.systems, self.objective = syn, systems, objective
         self.discrete = systems[0].discrete
@@ -79,7 +79,7 @@ class _LmiRun:
 
     def evaluate(self, sol: Any, rate: float | None, region: Region) -> tuple[Any, Any, Any]:
         """Map a candidate back and verify it on the original data of every vertex."""
-        from .observer_verify import check_design_data
+        from .design_check import check_design_data
 
         P, L = self.sc.gram_to_original(sol.P), self.sc.gain_to_original(sol.L)
         if not (np.all(np.isfinite(P)) and np.all(np.isfinite(L))):
@@ -98,7 +98,8 @@ class _LmiRun:
 
     def maximize(self, rate: float, reports: list[Any]) -> tuple[Any, Any, float, tuple]:
         """Bisect on verified candidates; ``(solution, found, certified rate, steps)``."""
-        from .lmi.regions import decay_region
+        from ..lmi.rate_bisection import max_rate_lmi
+        from ..lmi.regions import decay_region
 
         lower = 1.0 - rate if self.discrete else rate
         sup = _structural_sup(reports, self.discrete)
@@ -114,8 +115,8 @@ class _LmiRun:
             cache[sol.t] = self.evaluate(sol, r, decay_region(r, self.discrete))
             return cache[sol.t][2] is not None and cache[sol.t][2].ok
 
-        search = self.syn.max_rate_lmi(problem, lower=lower, upper=upper, settings=self.settings,
-                                       tol=DECAY_RTOL * max(abs(upper), abs(lower)), accept=accept)
+        search = max_rate_lmi(problem, lower=lower, upper=upper, settings=self.settings,
+                              tol=DECAY_RTOL * max(abs(upper), abs(lower)), accept=accept)
         steps = tuple((self.rate_of(s.t), s.accepted, s.status) for s in search.steps)
         if search.best is None:
             return search.last, None, rate, steps
@@ -124,15 +125,17 @@ class _LmiRun:
     def explain(self, sol: Any, rate: float | None, notes: list[str], base: dict[str, Any],
                 verification: dict[str, Any]) -> ObserverDesign:
         """The verdict when no candidate verified: a checked Farkas subset, or inconclusive."""
+        from ..lmi.vertex_duals import check_dual, infeasible_subset
+
         syn, out = self.syn, sol.outcome
         if sol.P is not None and sol.L is not None:
             chk = self.evaluate(sol, rate, self.region)[2]
             notes.append("candidate failed verification: " + (chk.reason if chk else "non-finite entries"))
         if out.status.infeasible_like and self.gain is None and len(self.systems) > 1:
             parts = syn.region_parts(self.region, self.sc.time_scale)
-            subset, sub, count = syn.infeasible_subset(list(self.sc.pairs), parts, settings=self.settings)
+            subset, sub, count = infeasible_subset(list(self.sc.pairs), parts, settings=self.settings)
             if subset is not None and sub is not None and sub.duals is not None:
-                dual = syn.check_dual([self.sc.pairs[i] for i in subset], parts, 0.0, sub.duals)
+                dual = check_dual([self.sc.pairs[i] for i in subset], parts, 0.0, sub.duals)
                 verification["dual"] = {"residual_y": dual.residual_y,
                                         "residual_psd": dual.residual_psd, "solves": count}
                 text = (f"no common P exists for vertices {list(subset)}: the common-Lyapunov "
@@ -166,7 +169,7 @@ def lmi_design(systems: tuple[LinearSystem, ...], objective: str, *, decay_rate:
     objective : {"decay", "region"}
     decay_rate : float or None
         ``"decay"``: ``a`` (continuous) or ``rho`` (discrete), checked by
-        :func:`obscert._verify_input.time_domain`; with ``maximize`` the least rate accepted.
+        :func:`obscert.verify.inputs.time_domain`; with ``maximize`` the least rate accepted.
     region : Region or None
         ``"region"``: the region; it must lie in the stability region of the time domain.
     maximize : bool
@@ -187,11 +190,11 @@ def lmi_design(systems: tuple[LinearSystem, ...], objective: str, *, decay_rate:
     ModelError
         For a region that is not provably inside the stability region.
     """
-    from ._verify_input import time_domain
-    from .lmi.regions import decay_region
-    from .observer_verify import find_obstruction
-    from .structure.observability import observability
-    from .tolerances import DEFAULT_TOLERANCES
+    from ..verify.inputs import time_domain
+    from ..lmi.regions import decay_region
+    from .design_check import find_obstruction
+    from ..structure.observability import observability
+    from ..tolerances import DEFAULT_TOLERANCES
 
     tol = DEFAULT_TOLERANCES if tol is None else tol
     discrete = systems[0].discrete

@@ -6,10 +6,10 @@ observer form, see :mod:`obscert.lmi.regions`)
     R_j = -[L_j (x) P + M_j (x) (P F) + M_j' (x) (F' P)] > 0      for every region part j,
 
 together with ``P > 0``, proves that every eigenvalue of ``F`` lies in the region.  Both
-modes of :mod:`obscert.verify` are offered:
+modes of :mod:`obscert.verify.lyapunov` are offered:
 
 * ``"rigorous-float"``: ``R_j`` is evaluated in binary64 with an entrywise bound on its
-  rounding error (model and primitives of :mod:`obscert._verify_float`), and positive
+  rounding error (model and primitives of :mod:`obscert.verify.floating`), and positive
   definiteness of every matrix in that error ball is proven by
   :func:`obscert.verify.certify_positive_definite`;
 * ``"exact"``: ``R_j`` is formed in integer arithmetic from the binary64 data and decided
@@ -18,7 +18,7 @@ modes of :mod:`obscert.verify` are offered:
 The computed eigenvalues of ``F`` inside the region are a consistency check only: they are
 not a proof, and a gross disagreement with a passed inequality is reported as a failure
 (:data:`EIGENVALUE_CONSISTENCY_RTOL`).  Whole designs are checked in
-:mod:`obscert.observer_verify`.
+:mod:`obscert.observer.design_check`.
 """
 
 from __future__ import annotations
@@ -30,8 +30,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._rational import is_positive_definite_exact
-from ._verify_float import (
+from ..verify.rational import is_positive_definite_exact
+from ..verify.floating import (
     abs_matmul_upper,
     add_up,
     down,
@@ -41,11 +41,11 @@ from ._verify_float import (
     symmetrised,
     up,
 )
-from ._verify_input import certificate_data
-from ._verify_residual import _align, _closed_loop_exact, _dyadic, closed_loop
-from .errors import ModelError
-from .lmi.regions import Region, RegionPart
-from .verify import certify_positive_definite
+from ..verify.inputs import certificate_data
+from ..verify.residual import _align, _closed_loop_exact, _dyadic, closed_loop
+from ..errors import ModelError
+from ..lmi.regions import Region, RegionPart
+from ..verify import certify_positive_definite
 
 __all__ = [
     "RegionCheck",
@@ -128,7 +128,7 @@ def region_residual(A: ArrayLike, C: ArrayLike, P: ArrayLike, L: ArrayLike,
                     region: Region) -> list[tuple[Array, Array]]:
     """Per region part: ``(F_j, E_j)`` with ``F_j`` exactly symmetric and ``|F_j - R_j| <= E_j``.
 
-    ``K = fl(A - L C)`` with error ``E_K`` (:func:`obscert._verify_residual.closed_loop`),
+    ``K = fl(A - L C)`` with error ``E_K`` (:func:`obscert.verify.residual.closed_loop`),
     ``Q = fl(P K)`` with ``|Q - P (A - L C)| <= gamma_n |P||K| + |P| E_K + 2 n ETA``.
     """
     a, c, p, l_ = certificate_data(A, C, P, L)

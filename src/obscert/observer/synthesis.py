@@ -7,10 +7,10 @@ Objectives (the gain ``L`` of ``x_hat' = A x_hat + L (y - C x_hat)``):
   ``maximize_decay`` bisects for the best rate, bounded by the unobservable eigenvalues
   (no gain moves them: they are eigenvalues of every ``A - L C``).
 * ``"region"``: every eigenvalue in an LMI region (:mod:`obscert.lmi.regions`), certified by
-  the Chilali-Gahinet inequality (:func:`obscert.region_verify.verify_region`).
+  the Chilali-Gahinet inequality (:func:`obscert.observer.region_check.verify_region`).
 * ``"h2"`` / ``"hinf"``: delegated to :mod:`obscert.lmi.h2` / :mod:`obscert.lmi.hinf`; the
-  H2 cost is recomputed by :func:`obscert.norms.h2_norm_observer`, gamma confirmed by
-  :func:`obscert.norms.verify_gamma`.
+  H2 cost is recomputed by :func:`obscert.filters.norms.h2_norm_observer`, gamma confirmed by
+  :func:`obscert.filters.norms.verify_gamma`.
 
 ``vertices=[sys_1, ..., sys_k]`` asks for ONE gain with ONE common ``P`` valid at every
 vertex (decay and region).  LMIs are solved on balanced data (one common power-of-two
@@ -24,9 +24,9 @@ for a vertex subset), ``"inconclusive"`` (anything else, with the reason and the
 solver status).
 
 Module layout.  This module validates the request and dispatches it.  The result type is
-in :mod:`obscert.observer_design`, the decay and region designs (one LMI run on balanced
-data) in :mod:`obscert.observer_lmi`, the H2 and H-infinity designs in
-:mod:`obscert.observer_h2_hinf`.  :class:`DesignVerdict`, :class:`ObserverDesign`,
+in :mod:`obscert.observer.design`, the decay and region designs (one LMI run on balanced
+data) in :mod:`obscert.observer.lmi_design`, the H2 and H-infinity designs in
+:mod:`obscert.observer.h2_hinf`.  :class:`DesignVerdict`, :class:`ObserverDesign`,
 :data:`DESIGN_FORMAT` and :data:`DESIGN_VERSION` are re-exported here, so
 ``from obscert.observer import ObserverDesign`` keeps working.
 """
@@ -41,21 +41,21 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .errors import ModelError
-from .observer_design import (  # re-exported: the names importable from here before the split
+from ..errors import ModelError
+from .design import (  # re-exported: the names importable from here before the split
     DESIGN_FORMAT,
     DESIGN_VERSION,
     DesignVerdict,
     ObserverDesign,
 )
-from .observer_h2_hinf import h2_design, hinf_design
-from .observer_lmi import lmi_design
-from .system import LinearSystem
+from .h2_hinf import h2_design, hinf_design
+from .lmi_design import lmi_design
+from ..system import LinearSystem
 
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
-    from .lmi.regions import Region
-    from .lmi.solver import ClarabelSettings
-    from .tolerances import Tolerances
+    from ..lmi.regions import Region
+    from ..lmi.solver import ClarabelSettings
+    from ..tolerances import Tolerances
 
 __all__ = ["DesignVerdict", "ObserverDesign", "synthesize_observer", "OBJECTIVES",
            "OBJECTIVE_KEYWORDS",
@@ -196,7 +196,7 @@ def synthesize_observer(
     >>> des.verdict, des.verify()
     (<DesignVerdict.DESIGNED: 'designed'>, True)
     """
-    from .lmi.regions import Region
+    from ..lmi.regions import Region
 
     t0 = time.perf_counter()
     if objective not in OBJECTIVES:

@@ -16,12 +16,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from .system import LinearSystem
-
-if TYPE_CHECKING:  # annotations only: obscert.problems imports this module
-    from .problems import Problem
+from ..system import LinearSystem
+from .loading import Problem
 
 __all__ = ["ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"]
 
@@ -48,7 +46,7 @@ def check_expectations(problem: Problem, report: Any, certificate: Any = None) -
         Its :class:`~obscert.structure.ObservabilityReport` (rank, observable,
         unobservable states, and the structural verdict when no certificate is given).
     certificate
-        Its :class:`~obscert.certificate.DetectabilityCertificate`, or ``None``; needed for
+        Its :class:`~obscert.certify.certificate.DetectabilityCertificate`, or ``None``; needed for
         ``min_decay_rate`` and preferred for ``verdict``.
 
     Returns
@@ -100,7 +98,7 @@ class ProblemOutcome:
 def evaluate_problem(problem: Problem, *, exact: bool | None = None) -> ProblemOutcome:
     """Certify ``problem.system`` with the file's ``[certify]`` and ``[tolerances]`` settings
     (``exact`` overrides ``[certify] exact`` when given) and check its ``[expect]`` table."""
-    from .certify import certify_detectability
+    from ..certify import certify_detectability
 
     opts = problem.certify
     cert = certify_detectability(
@@ -108,7 +106,7 @@ def evaluate_problem(problem: Problem, *, exact: bool | None = None) -> ProblemO
         exact=opts.exact if exact is None else exact, tol=problem.tolerances)
     report = cert.structure
     if report is None:
-        from .structure import observability
+        from ..structure import observability
 
         report = observability(problem.system, problem.tolerances)
     return ProblemOutcome(problem, report, cert, tuple(check_expectations(problem, report, cert)))

@@ -43,13 +43,10 @@ for the key under its table header (inline tables and dotted keys on one line ar
 for an ambiguous key the first plausible occurrence is reported, and when the key itself is
 absent the line of its table header).
 
-Module layout.  The schema table, its type tests and the line search are in
-:mod:`obscert._problem_schema`; the ``[expect]`` checks and the certify-and-check run in
-:mod:`obscert.expectations`.  :data:`VERDICTS`, :data:`OBJECTIVES`, :data:`CERTIFY_METHODS`,
-:class:`~obscert.expectations.ExpectationResult`, :class:`~obscert.expectations.ProblemOutcome`,
-:func:`~obscert.expectations.check_expectations` and
-:func:`~obscert.expectations.evaluate_problem` are re-exported here, so
-``from obscert.problems import evaluate_problem`` keeps working.
+Package layout.  The schema table, its type tests and the line search are in
+:mod:`obscert.problems.schema`; the ``[expect]`` checks and the certify-and-check run in
+:mod:`obscert.problems.expectations`.  The package :mod:`obscert.problems.loading` exports the
+names of all three, so ``from obscert.problems import evaluate_problem`` keeps working.
 """
 
 from __future__ import annotations
@@ -65,8 +62,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ._arrays import frozen
-from ._problem_schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
+from .._arrays import frozen
+from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
     _CHOICES,
     _REGION_KINDS,
     _REQUIRED,
@@ -80,20 +77,13 @@ from ._problem_schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-expor
     _kind,
     _short,
 )
-from .errors import ModelError, ProblemFileError
-from .expectations import (  # re-exported
-    ExpectationResult,
-    ProblemOutcome,
-    check_expectations,
-    evaluate_problem,
-)
-from .system import LinearSystem, as_real_matrix
-from .tolerances import Tolerances
+from ..errors import ModelError, ProblemFileError
+from ..system import LinearSystem, as_real_matrix
+from ..tolerances import Tolerances
 
 __all__ = [
-    "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
-    "ProblemOutcome", "load_problem", "parse_problem", "discover", "check_expectations",
-    "evaluate_problem",
+    "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation",
+    "load_problem", "parse_problem", "discover",
     "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
 ]
 
@@ -277,7 +267,7 @@ class _Loader:
                 raise self.fail(table, f"[{table}] needs the key '{key}'")
 
     def build(self, builder: str, params: dict[str, Any], where: str) -> LinearSystem:
-        from .models import BUILDERS, builder_parameters
+        from ..models import BUILDERS, builder_parameters
 
         if builder not in BUILDERS:
             raise self.fail("model.builder", f"unknown builder {builder!r}; known builders: {sorted(BUILDERS)}")

@@ -1,6 +1,6 @@
 """The schema table of problem files and its checks: key types, choices, error lines.
 
-:mod:`obscert.problems` documents the schema (every table and key) and loads files;
+:mod:`obscert.problems.loading` documents the schema (every table and key) and loads files;
 this module holds the table it checks against (``_SCHEMA``: table -> key -> type tag),
 the required keys, the allowed choices (:data:`VERDICTS`, :data:`OBJECTIVES`,
 :data:`CERTIFY_METHODS`), the type tests behind the tags, the short descriptions of a

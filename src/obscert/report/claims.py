@@ -19,13 +19,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
-from .problems import Problem, ProblemOutcome
-from .report_facts import directions, mode_cause, rank_AC, resolved_params, stable_text, x5_check
-from .report_text import display_path, fmt, fmt_eig, fmt_eigs, params_text
+from ..problems import Problem, ProblemOutcome
+from .facts import directions, mode_cause, rank_AC, resolved_params, stable_text, x5_check
+from .text import display_path, fmt, fmt_eig, fmt_eigs, params_text
 
 if TYPE_CHECKING:
-    from .certificate import DetectabilityCertificate
-    from .structure import ObservabilityReport
+    from ..certify.certificate import DetectabilityCertificate
+    from ..structure import ObservabilityReport
 
 __all__ = ["PAPER_CLAIMS", "CONVENTIONS", "COLUMNS", "ReportRow", "Reference", "Case",
            "claim_id", "reference", "compare", "finds", "certified_by", "with_row",
@@ -289,7 +289,7 @@ def finds(rep: ObservabilityReport, cert: DetectabilityCertificate) -> str:
     Parameters
     ----------
     rep : obscert.structure.ObservabilityReport
-    cert : obscert.certificate.DetectabilityCertificate
+    cert : obscert.certify.certificate.DetectabilityCertificate
 
     Returns
     -------
@@ -308,7 +308,7 @@ def certified_by(rep: ObservabilityReport, cert: DetectabilityCertificate) -> st
     Parameters
     ----------
     rep : obscert.structure.ObservabilityReport
-    cert : obscert.certificate.DetectabilityCertificate
+    cert : obscert.certify.certificate.DetectabilityCertificate
 
     Returns
     -------

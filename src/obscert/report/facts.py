@@ -12,12 +12,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .report_text import compress_names, fmt, fmt_eig, fmt_eigs
+from .text import compress_names, fmt, fmt_eig, fmt_eigs
 
 if TYPE_CHECKING:
-    from .certificate import DetectabilityCertificate
-    from .problems import Problem
-    from .structure import ObservabilityReport
+    from ..certify.certificate import DetectabilityCertificate
+    from ..problems import Problem
+    from ..structure import ObservabilityReport
 
 __all__ = ["resolved_params", "rates", "rank_AC", "directions", "worst_mode", "mode_cause",
            "stable_text", "x5_check"]
@@ -37,7 +37,7 @@ def resolved_params(problem: Problem) -> dict[str, Any]:
     """
     if problem.builder is None:
         return {}
-    from .models import builder_parameters
+    from ..models import builder_parameters
 
     sig = builder_parameters(problem.builder).parameters
     out = {k: p.default for k, p in sig.items() if p.default is not p.empty}
@@ -114,7 +114,7 @@ def worst_mode(rep: ObservabilityReport, cert: DetectabilityCertificate) -> comp
     Parameters
     ----------
     rep : obscert.structure.ObservabilityReport
-    cert : obscert.certificate.DetectabilityCertificate
+    cert : obscert.certify.certificate.DetectabilityCertificate
 
     Returns
     -------
@@ -137,7 +137,7 @@ def mode_cause(problem: Problem, rep: ObservabilityReport, cert: DetectabilityCe
     problem : obscert.problems.Problem
         Its Markov rates name the cause (a positive rate, a zero rate).
     rep : obscert.structure.ObservabilityReport
-    cert : obscert.certificate.DetectabilityCertificate
+    cert : obscert.certify.certificate.DetectabilityCertificate
 
     Returns
     -------

@@ -12,9 +12,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .report_claims import Case
-from .report_facts import rank_AC, rates, resolved_params, worst_mode
-from .report_text import compress_names, fmt, fmt_value
+from .claims import Case
+from .facts import rank_AC, rates, resolved_params, worst_mode
+from .text import compress_names, fmt, fmt_value
 
 __all__ = ["findings_md", "units_md", "case_names"]
 
@@ -154,8 +154,8 @@ def units_md(cases: Sequence[Case]) -> list[str]:
     """
     if not any(c.problem.builder == "sins16" for c in cases):
         return []
-    from .models import sins16
-    from .models.seed import SEED_DATA
+    from ..models import sins16
+    from ..models.seed import SEED_DATA
 
     d = SEED_DATA
     gyro = np.array(d["gyro_error"])

@@ -1,7 +1,7 @@
 """Markdown rendering of a report: header, claims at a glance, summary, conventions, cases.
 
 :func:`markdown` lays out the document from evaluated cases (rows filled in by
-:func:`obscert.report_claims.with_row`).  The Markdown carries no timings and no dates,
+:func:`obscert.report.claims.with_row`).  The Markdown carries no timings and no dates,
 so that it is reproducible.
 """
 
@@ -10,14 +10,14 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
-from .report_claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, convention_groups
-from .report_facts import rank_AC, x5_check
-from .report_findings import case_names, findings_md, units_md
-from .report_text import compress_names, fmt, fmt_eig, fmt_eigs, fmt_value, md_anchor, md_table, params_text
+from .claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, convention_groups
+from .facts import rank_AC, x5_check
+from .findings import case_names, findings_md, units_md
+from .text import compress_names, fmt, fmt_eig, fmt_eigs, fmt_value, md_anchor, md_table, params_text
 
 if TYPE_CHECKING:
-    from .certificate import DetectabilityCertificate
-    from .structure import ObservabilityReport
+    from ..certify.certificate import DetectabilityCertificate
+    from ..structure import ObservabilityReport
 
 __all__ = ["markdown", "glance_md", "conventions_md", "case_md", "certificate_detail"]
 
@@ -32,7 +32,7 @@ def glance_md(cases: Sequence[Case]) -> list[str]:
     Returns
     -------
     list of str
-        Empty when no case reproduces a claim of :data:`~obscert.report_claims.PAPER_CLAIMS`.
+        Empty when no case reproduces a claim of :data:`~obscert.report.claims.PAPER_CLAIMS`.
     """
     rows = []
     for cid, (case, says) in PAPER_CLAIMS.items():
@@ -66,7 +66,7 @@ def conventions_md(cases: Sequence[Case]) -> list[str]:
     groups = convention_groups(cases)
     if not groups:
         return []
-    from .models import builder_parameters
+    from ..models import builder_parameters
 
     out = ["## Conventions the paper leaves open", ""]
     for builder, conv in CONVENTIONS.items():
@@ -112,7 +112,7 @@ def certificate_detail(rep: ObservabilityReport, cert: DetectabilityCertificate)
     Parameters
     ----------
     rep : obscert.structure.ObservabilityReport
-    cert : obscert.certificate.DetectabilityCertificate
+    cert : obscert.certify.certificate.DetectabilityCertificate
 
     Returns
     -------
@@ -238,7 +238,7 @@ def markdown(cases: Sequence[Case], title: str, command: str, versions: Mapping[
             f"`obscert.report.build_report([...], ...)`). Timings are kept out of this file; they "
             "are in the JSON next to it.", ""]
     out += md_table(("package", "version"), sorted(versions.items()))
-    from .tolerances import DEFAULT_TOLERANCES
+    from ..tolerances import DEFAULT_TOLERANCES
 
     tols = sorted({repr(c.problem.tolerances) for c in cases})
     same = all(c.problem.tolerances == DEFAULT_TOLERANCES for c in cases)

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from .problems import Problem
+    from ..problems import Problem
 
 __all__ = ["fmt", "fmt_eig", "fmt_eigs", "fmt_value", "params_text", "compress_names",
            "display_path", "command_line", "md_cell", "md_table", "md_anchor"]

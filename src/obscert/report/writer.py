@@ -2,15 +2,15 @@
 
 :func:`build_report` evaluates every problem file (observability, certificate, ``[expect]``
 checks: :func:`obscert.problems.evaluate_problem`), draws one figure per problem
-(:func:`obscert.plots.plot_case`) and writes, per folder of problem files, a Markdown report
+(:func:`obscert.report.plots.plot_case`) and writes, per folder of problem files, a Markdown report
 and a JSON file with the same rows.  A folder whose files cite the seed paper's claims
 (``(claim C1)`` ... in ``[problem] source``) gives ``<folder>-reproduction.md``, any other
 ``<folder>.md``.
 
 Each row compares what obscert finds with a reference statement: the file's
 ``[expect] paper_claim`` (or, without one, its ``[expect]`` table); the reading of claims
-and the sentence "why they differ" are :mod:`obscert.report_claims`, the Markdown layout
-is :mod:`obscert.report_markdown`.
+and the sentence "why they differ" are :mod:`obscert.report.claims`, the Markdown layout
+is :mod:`obscert.report.markdown`.
 
 The Markdown carries no timings and no dates, so that it is reproducible; the JSON rows
 add the wall time of every certification.  Both name paths as the user types them from the
@@ -31,14 +31,14 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-from .errors import ProblemFileError
-from .problems import Problem, discover, evaluate_problem, load_problem
-from .report_claims import (
+from ..errors import ProblemFileError
+from ..problems import Problem, discover, evaluate_problem, load_problem
+from .claims import (
     COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, ReportRow, claim_id, convention_groups, reference,
     with_row,
 )
-from .report_markdown import markdown
-from .report_text import command_line
+from .markdown import markdown
+from .text import command_line
 
 __all__ = ["ReportRow", "ReportResult", "build_report", "write_reports", "versions", "PAPER_CLAIMS",
            "CONVENTIONS", "COLUMNS", "REPORT_FORMAT"]

@@ -1,4 +1,9 @@
-"""Rank-free observability structure: staircase, Kalman decompositions, PBH, named states."""
+"""Rank-free observability structure: staircase, Kalman decompositions, PBH, named states.
+
+Public: observability, ObservabilityReport, KalmanDecomposition, Mode, pbh_modes,
+balance_pair, exact_observability, segment_observability, observability_gramian.
+May import: the core and verify.
+"""
 
 from __future__ import annotations
 
@@ -6,8 +11,8 @@ from .balance import Balancing, balance_pair
 from .decomposition import FourPartDecomposition, KalmanDecomposition
 from .exact import ExactObservability, exact_observability
 from .named import Combination
-from .observability import ObservabilityReport, RankEvidence, observability
-from .pbh import Mode, pbh_modes
+from .observability import ObservabilityReport, RankEvidence, observability, pbh_modes
+from .pbh import Mode
 from .segments import SegmentObservability, observability_gramian, segment_observability
 
 __all__ = [

@@ -1,7 +1,7 @@
 """Exact observability and detectability of the numbers exactly as given.
 
 ``exact_observability(A, C, dt)`` decides, in rational arithmetic on the binary64 data
-(:mod:`obscert._rational`), the observable dimension, the unobservable subspace ``N``
+(:mod:`obscert.verify.rational`), the observable dimension, the unobservable subspace ``N``
 (the largest A-invariant subspace in ``ker C``), the matrix ``K`` of ``A`` restricted to it
 (``A N = N K``), the characteristic polynomial of ``K`` (that of ``A22`` in the Kalman
 decomposition, seed eq. 10) and whether every root of it is strictly stable.  The verdict
@@ -47,7 +47,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
-from .._rational import (
+from ..verify.rational import (
     content_free,
     charpoly_exact,
     charpoly_integer,

@@ -38,7 +38,7 @@ from .named import Combination, coordinate_presence, reduced_directions
 from .pbh import Mode, pbh_sigma_min, stability_of
 from .staircase import StaircaseStep, controllability_staircase
 
-__all__ = ["RankEvidence", "ObservabilityReport", "observability", "COORDINATE_ATOL"]
+__all__ = ["RankEvidence", "ObservabilityReport", "observability", "pbh_modes", "COORDINATE_ATOL"]
 
 #: A state counts as touched by the unobservable subspace when the row norm of the
 #: orthonormal basis (balanced coordinates) exceeds this; exact structural zeros give
@@ -318,3 +318,14 @@ def observability(
         stability_margin=margin, verdict=verdict, reason=reason,
         balancing=bal, discrete=sys.discrete, _deferred=deferred,
     )
+
+
+def pbh_modes(
+    A: NDArray, C: NDArray, *, dt: float | None = None, tol=None
+) -> tuple["Mode", ...]:
+    """Every eigenvalue of A with its PBH evidence and structural observability.
+
+    Convenience wrapper around :func:`observability`; see
+    :class:`Mode`.
+    """
+    return observability(LinearSystem(A, C, dt=dt), tol=tol).modes

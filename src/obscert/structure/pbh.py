@@ -25,7 +25,7 @@ from numpy.typing import NDArray
 
 from .._arrays import frozen
 
-__all__ = ["Mode", "pbh_sigma_min", "stability_of", "pbh_modes"]
+__all__ = ["Mode", "pbh_sigma_min", "stability_of"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -84,17 +84,3 @@ def stability_of(lam: complex, margin: float, discrete: bool) -> bool | None:
     if x > margin:
         return False
     return None
-
-
-def pbh_modes(
-    A: NDArray, C: NDArray, *, dt: float | None = None, tol=None
-) -> tuple["Mode", ...]:
-    """Every eigenvalue of A with its PBH evidence and structural observability.
-
-    Convenience wrapper around :func:`obscert.structure.observability`; see
-    :class:`Mode`.
-    """
-    from ..system import LinearSystem
-    from .observability import observability
-
-    return observability(LinearSystem(A, C, dt=dt), tol=tol).modes

@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from .._rational import content_free, exact_ratios, lcm_scale
+from ..verify.rational import content_free, exact_ratios, lcm_scale
 from ..errors import ModelError
 
 __all__ = [

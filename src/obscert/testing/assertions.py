@@ -19,8 +19,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from .problems import VERDICTS
-from .system import LinearSystem
+from ..problems import VERDICTS
+from ..system import LinearSystem
 
 __all__ = ["assert_detectable", "assert_observable", "assert_verdict"]
 
@@ -74,7 +74,7 @@ def assert_observable(sys: LinearSystem, **kw: Any) -> Any:
 
     ``kw`` goes to :func:`obscert.structure.observability` (``tol``, ``balance``).
     """
-    from .structure import observability
+    from ..structure import observability
 
     rep = observability(sys, **kw)
     if not rep.observable:
@@ -105,7 +105,7 @@ def assert_verdict(sys: LinearSystem, verdict: str, **kw: Any) -> Any:
 
 
 def _certify(sys: LinearSystem, **kw: Any) -> Any:
-    from .certify import certify_detectability
+    from ..certify.detectability import certify_detectability
 
     return certify_detectability(sys, **kw)
 

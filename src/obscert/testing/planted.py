@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ._arrays import frozen
-from .errors import ModelError
-from .system import LinearSystem
+from .._arrays import frozen
+from ..errors import ModelError
+from ..system import LinearSystem
 
 __all__ = ["PlantedSystem", "planted_system", "random_orthogonal"]
 

@@ -1,9 +1,9 @@
 """Dual (Farkas) certificates of non-detectability and the distance to non-detectability.
 
 Both are backward-error measures: how far ``(A, C)`` is from a pair that is exactly not
-detectable (see :mod:`obscert._verify_witness` for why nothing stronger can be certified
+detectable (see :mod:`obscert.verify.witness` for why nothing stronger can be certified
 in floating point).  The numbers here are floating-point estimates; an eigenvector witness
-checked by :func:`~obscert._verify_witness.verify_witness` carries rigorous bounds.
+checked by :func:`~obscert.verify.witness.verify_witness` carries rigorous bounds.
 """
 
 from __future__ import annotations
@@ -17,8 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import svdvals
 from scipy.optimize import minimize, minimize_scalar
 
-from ._verify_input import state_space, symmetric_matrix, time_domain
-from .tolerances import DEFAULT_TOLERANCES, Tolerances
+from .inputs import state_space, symmetric_matrix, time_domain
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = ["DualCheck", "verify_dual", "DistanceEstimate", "distance_to_non_detectability"]
 
@@ -117,7 +117,7 @@ def verify_dual(
     ----------
     A, C : array_like
     W : array_like, shape (n, n)
-        Symmetric up to :data:`~obscert._verify_input.SYMMETRY_RTOL`.
+        Symmetric up to :data:`~obscert.verify.inputs.SYMMETRY_RTOL`.
     dt, decay_rate
         As in :func:`obscert.verify.verify_lyapunov` (``a``, default 0; ``rho``, default 1).
     tolerances : Tolerances

@@ -27,8 +27,8 @@ from fractions import Fraction
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import ModelError
-from .system import as_real_matrix
+from ..errors import ModelError
+from ..system import as_real_matrix
 
 __all__ = [
     "U",

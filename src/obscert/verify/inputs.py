@@ -1,4 +1,4 @@
-"""Validation of the data handed to the verifiers (:mod:`obscert.verify`).
+"""Validation of the data handed to the verifiers (:mod:`obscert.verify.lyapunov`).
 
 Bad input raises :class:`~obscert.errors.ModelError` naming the matrix and what was
 expected; nothing here decides a verdict.
@@ -11,8 +11,8 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import ModelError
-from .system import as_real_matrix
+from ..errors import ModelError
+from ..system import as_real_matrix
 
 __all__ = ["SYMMETRY_RTOL", "symmetric_matrix", "time_domain", "state_space", "certificate_data"]
 

@@ -16,14 +16,14 @@ and ``rho`` in discrete time (default 1).
 Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers given:
 
 * ``"rigorous-float"``: ``R`` is evaluated in floating point with an entrywise bound on its
-  rounding error (:mod:`obscert._verify_residual`), and positive definiteness of every
+  rounding error (:mod:`obscert.verify.residual`), and positive definiteness of every
   matrix in that error ball is proven by a shifted Cholesky test
   (:func:`certify_positive_definite`).  The test works in diagonally scaled coordinates,
   so ill-scaled data verifies whenever the scaled inequality holds by more than about
   ``n**2 u``.  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using
   standard (non-Strassen) arithmetic, as NumPy does by default.
 * ``"exact"``: ``R`` is formed in integer arithmetic and decided by Sylvester's criterion
-  (:mod:`obscert._rational`): a proof about the numbers given, with no assumption on the
+  (:mod:`obscert.verify.rational`): a proof about the numbers given, with no assumption on the
   floating-point environment.
 
 Evidence of *non*-detectability (witnesses, dual matrices, the distance to
@@ -40,9 +40,9 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._rational import is_positive_definite_exact
-from ._verify_distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
-from ._verify_float import (
+from .rational import is_positive_definite_exact
+from .distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
+from .floating import (
     DefinitenessCheck,
     _certify,
     _row_sum_norm_upper,
@@ -51,16 +51,16 @@ from ._verify_float import (
     norm2_upper,
     up,
 )
-from ._verify_input import SYMMETRY_RTOL, certificate_data, time_domain
-from ._verify_residual import (
+from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
+from .residual import (
     closed_loop,
     continuous_residual,
     continuous_residual_exact,
     discrete_residual,
     discrete_residual_exact,
 )
-from ._verify_witness import WitnessCheck, verify_witness, verify_witness_exact
-from .errors import ModelError
+from .witness import WitnessCheck, verify_witness, verify_witness_exact
+from ..errors import ModelError
 
 __all__ = [
     "SYMMETRY_RTOL",
@@ -246,7 +246,7 @@ def robustness_radius(
       it is enough that ``||P|| (2 ||K|| eps + eps^2) <= lam``:
       ``eps = q / (||K|| + sqrt(||K||^2 + q))`` with ``q = lam / ||P||``.
 
-    Norms are rigorous upper bounds (:func:`~obscert._verify_float.norm2_upper`) and the
+    Norms are rigorous upper bounds (:func:`~obscert.verify.floating.norm2_upper`) and the
     result is rounded down.  The radius is a lower bound on the distance to
     non-detectability (:func:`distance_to_non_detectability`) for the ``"A,C"`` model.
 

@@ -7,10 +7,10 @@ For a gain ``L`` and a symmetric ``P`` the inequality to be verified is ``R > 0`
 
 (Boyd, El Ghaoui, Feron, Balakrishnan, "Linear Matrix Inequalities in System and Control
 Theory", SIAM 1994, sec. 5.1).  The floating-point functions return ``F = fl(R)`` and an
-entrywise bound ``E >= |F - R|`` from the model of :mod:`obscert._verify_float`; the exact
+entrywise bound ``E >= |F - R|`` from the model of :mod:`obscert.verify.floating`; the exact
 functions return an integer matrix ``Z`` with ``R = Z * 2**-e`` for some ``e``, computed
 from the binary64 data without rounding.  ``P`` must be exactly symmetric (the callers
-symmetrise it, see :mod:`obscert._verify_input`).
+symmetrise it, see :mod:`obscert.verify.inputs`).
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ._rational import dyadic_scaling
-from ._verify_float import (
+from .rational import dyadic_scaling
+from .floating import (
     ETA,
     U,
     abs_matmul_upper,
@@ -78,7 +78,7 @@ def discrete_residual(A: Array, C: Array, P: Array, L: Array, rho: float) -> tup
     ``|K'PK - V| <= |K'| E_Q + gamma_n |K'||Q|`` with ``E_Q`` the error of ``Q``, and
     ``|(K+Delta)'P(K+Delta) - K'PK| <= E_K'|P||K| + |K'||P|E_K + E_K'|P|E_K``;
     ``r2 = fl(rho^2)`` and ``T = fl(r2 P)`` err by ``u|T| + (u r2 + ETA)|P| + ETA``; the
-    difference and the final symmetrisation (:func:`~obscert._verify_float.symmetrised`)
+    difference and the final symmetrisation (:func:`~obscert.verify.floating.symmetrised`)
     add one rounding each.
     """
     K, EK = closed_loop(A, C, L)

@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._rational import to_fractions
-from ._verify_float import (
+from .rational import to_fractions
+from .floating import (
     add_up,
     down,
     matmul_error,
@@ -33,9 +33,9 @@ from ._verify_float import (
     vector_norm_lower,
     vector_norm_upper,
 )
-from ._verify_input import state_space, time_domain
-from .errors import ModelError
-from .tolerances import DEFAULT_TOLERANCES, Tolerances
+from .inputs import state_space, time_domain
+from ..errors import ModelError
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = ["WitnessCheck", "verify_witness", "verify_witness_exact"]
 
@@ -156,7 +156,7 @@ def _float_residuals(a: Array, c: Array, al: float, be: float, x: Array, y: Arra
                      ) -> tuple[Array, Array, Array, Array]:
     """Computed ``[A x - (al x - be y); C x]``, ``[A y - (al y + be x); C y]`` and
     entrywise upper bounds of their rounding errors (each product and sum once rounded,
-    ``A u`` and ``C u`` by :func:`~obscert._verify_float.matmul_error`)."""
+    ``A u`` and ``C u`` by :func:`~obscert.verify.floating.matmul_error`)."""
     absA, absC = np.abs(a), np.abs(c)
     parts, errors = [], []
     for u, w, sign in ((x, y, -1.0), (y, x, 1.0)):

@@ -21,7 +21,7 @@ uses ``G = I`` (n x n) and ``Qd``.  A continuous measurement spectral density ``
 about ``R / dt`` for samples averaged over ``dt``; that choice is the user's.
 
 This module also holds the validation of noise descriptions (:func:`noise_input_matrix`,
-:func:`as_covariance`) that :mod:`obscert.riccati` shares.
+:func:`as_covariance`) that :mod:`obscert.filters.riccati` shares.
 """
 
 from __future__ import annotations
@@ -32,9 +32,9 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from ._arrays import frozen
-from .errors import ModelError
-from .system import LinearSystem, as_real_matrix
+from .._arrays import frozen
+from ..errors import ModelError
+from ..system import LinearSystem, as_real_matrix
 
 __all__ = ["COVARIANCE_RTOL", "discretize", "noise_input_matrix", "as_covariance"]
 

@@ -2,7 +2,7 @@
 
 Nothing here calls a conic solver: every number comes from an eigenvalue decomposition or a
 frequency response, so the results of :mod:`obscert.lmi.hinf` can be checked independently
-(on the observer error system of :func:`obscert.norms.error_system`).  :func:`hinf_norm`
+(on the observer error system of :func:`obscert.filters.norms.error_system`).  :func:`hinf_norm`
 computes the norm, :func:`hinf_lower_bound_sweep` a lower bound from frequency responses
 alone, :func:`verify_gamma` decides whether a level bounds the norm.
 
@@ -41,9 +41,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._norm_data import _abcd, _balance, _is_stable, _time_step
-from .errors import ModelError
-from .tolerances import DEFAULT_TOLERANCES, Tolerances
+from .norm_data import _abcd, _balance, _is_stable, _time_step
+from ..errors import ModelError
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = [
     "HinfNorm",

@@ -1,4 +1,4 @@
-"""Tests of obscert.hinf_norm: the solver-free H-infinity norm, sweep and level test.
+"""Tests of obscert.filters.hinf: the solver-free H-infinity norm, sweep and level test.
 
 References: python-control 0.10 (``control.norm``, its own Hamiltonian bisection) on
 random stable systems; textbook closed forms: ``1 / (s + a)`` has H-infinity norm ``1 / a``
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from obscert.errors import ModelError
-from obscert.hinf_norm import hinf_lower_bound_sweep, hinf_norm, verify_gamma
+from obscert.filters.hinf import hinf_lower_bound_sweep, hinf_norm, verify_gamma
 
 
 def stable_ct(rng, n, m, p, feedthrough=True):
