@@ -15,7 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from obscert.verify.rational import is_positive_definite_exact, mat_mul, mat_sub, to_fractions, transpose
-from obscert.verify.floating import U, norm2_lower, norm2_upper
+from obscert.verify.floating import U
+from obscert.verify.definiteness import norm2_lower, norm2_upper
 from obscert.verify.residual import (
     continuous_residual,
     continuous_residual_exact,

@@ -37,7 +37,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, matrix_from_json, matrix_to_json
-from ..verify.floating import norm2_upper
+from ..verify.definiteness import norm2_upper
 from ..errors import ModelError
 from ..lmi.regions import Region, decay_region
 from .region_check import (  # re-exported: the names importable from here before the split
@@ -179,7 +179,7 @@ def check_design_data(
 
     ``"decay"``: :func:`obscert.verify.verify_lyapunov` at ``rate`` (``a`` or ``rho``);
     ``"region"``: :func:`verify_region`.  With ``max_gain_norm``, ``||L||_2`` is bounded
-    above rigorously (:func:`obscert.verify.floating.norm2_upper`).
+    above rigorously (:func:`obscert.verify.definiteness.norm2_upper`).
     """
     if objective not in ("decay", "region"):
         raise ModelError(f"check_design_data handles 'decay' and 'region', found {objective!r}")

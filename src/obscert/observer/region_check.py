@@ -36,11 +36,11 @@ from ..verify.floating import (
     add_up,
     down,
     matmul_error,
-    norm2_upper,
     rounding_error,
     symmetrised,
     up,
 )
+from ..verify.definiteness import norm2_upper
 from ..verify.inputs import certificate_data
 from ..verify.residual import _align, _closed_loop_exact, _dyadic, closed_loop
 from ..errors import ModelError

@@ -8,7 +8,7 @@ May import: the core (system, errors, tolerances, _arrays) only.
 from __future__ import annotations
 
 from .distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
-from .floating import DefinitenessCheck, certify_positive_definite
+from .definiteness import DefinitenessCheck, certify_positive_definite
 from .inputs import SYMMETRY_RTOL
 from .lyapunov import LyapunovCheck, robustness_radius, verify_lyapunov
 from .witness import WitnessCheck, verify_witness, verify_witness_exact

@@ -42,14 +42,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from .rational import is_positive_definite_exact
 from .distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
-from .floating import (
+from .floating import down, up
+from .definiteness import (
     DefinitenessCheck,
     _certify,
     _row_sum_norm_upper,
     certify_positive_definite,
-    down,
     norm2_upper,
-    up,
 )
 from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
 from .residual import (
@@ -246,7 +245,7 @@ def robustness_radius(
       it is enough that ``||P|| (2 ||K|| eps + eps^2) <= lam``:
       ``eps = q / (||K|| + sqrt(||K||^2 + q))`` with ``q = lam / ||P||``.
 
-    Norms are rigorous upper bounds (:func:`~obscert.verify.floating.norm2_upper`) and the
+    Norms are rigorous upper bounds (:func:`~obscert.verify.definiteness.norm2_upper`) and the
     result is rounded down.  The radius is a lower bound on the distance to
     non-detectability (:func:`distance_to_non_detectability`) for the ``"A,C"`` model.
 

@@ -23,16 +23,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .rational import to_fractions
-from .floating import (
-    add_up,
-    down,
-    matmul_error,
-    norm2_lower,
-    rounding_error,
-    up,
-    vector_norm_lower,
-    vector_norm_upper,
-)
+from .floating import add_up, down, matmul_error, rounding_error, up
+from .definiteness import norm2_lower, vector_norm_lower, vector_norm_upper
 from .inputs import state_space, time_domain
 from ..errors import ModelError
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
