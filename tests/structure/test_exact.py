@@ -17,7 +17,8 @@ import pytest
 import scipy.linalg
 
 from obscert import ModelError
-from obscert.verify.rational import mat_mul, rank_exact, to_fractions
+from obscert.verify.rational import mat_mul, to_fractions
+from obscert.verify.elimination import rank_exact
 from obscert.structure.exact import ExactObservability, exact_observability
 
 F = Fraction

@@ -103,7 +103,7 @@ def test_counts_are_given_without_boundary_symmetry() -> None:
 
 
 def test_discrete_tests_agree_on_matrix_charpolys() -> None:
-    from obscert.verify.rational import charpoly_exact
+    from obscert.verify.elimination import charpoly_exact
 
     rng = np.random.default_rng(13)
     for _ in range(20):

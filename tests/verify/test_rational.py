@@ -17,7 +17,6 @@ import pytest
 
 from obscert import ModelError
 from obscert.verify.rational import (
-    charpoly_exact,
     common_denominator,
     dyadic_scaling,
     identity,
@@ -28,13 +27,11 @@ from obscert.verify.rational import (
     mat_mul,
     mat_scale,
     mat_sub,
-    nullspace_exact,
-    rank_exact,
-    rref_exact,
     to_float_array,
     to_fractions,
     transpose,
 )
+from obscert.verify.elimination import charpoly_exact, nullspace_exact, rank_exact, rref_exact
 
 F = Fraction
 

@@ -47,16 +47,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
-from ..verify.rational import (
-    content_free,
+from ..verify.rational import content_free, exact_ratios, lcm_scale, to_float_array
+from ..verify.elimination import (
     charpoly_exact,
     charpoly_integer,
-    exact_ratios,
-    lcm_scale,
     nullspace_integer,
     rank_exact,
     row_integer,
-    to_float_array,
 )
 from ..errors import ModelError
 from .polystab import (
