@@ -134,7 +134,7 @@ def _source(obj: Any) -> _Source:
         mode = "exact" if obj.verification == "exact" else "rigorous-float"
         return _Source(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
                        "detectability certificate", obj.decay_rate, mode, obj)
-    from ..observer.synthesis import ObserverDesign
+    from ..observer.design import ObserverDesign
 
     if isinstance(obj, ObserverDesign):
         if not obj.designed or obj.L is None or obj.P is None:
