@@ -15,7 +15,7 @@ Kleinman, "On an iterative technique for Riccati equation computations", IEEE TA
 1968; discrete: G.A. Hewer, IEEE TAC 16(4), 1971) in its dual (filter) form: a Newton
 method whose iterates stay stabilising with ``X_(k+1) <= X_k``, converging quadratically.
 It solves Lyapunov equations only, never a Riccati equation; the step itself
-(:func:`obscert.riccati_newton.gain_covariance`, :func:`obscert.riccati_newton.
+(:func:`obscert.filters.riccati_newton.gain_covariance`, :func:`obscert.filters.riccati_newton.
 stationary_gain`) is shared with the refinement of :func:`obscert.kalman_filter`.  A step is accepted only while
 the closed loop stays stable and ``trace X`` decreases (up to the estimated evaluation
 error of the traces, :func:`_cost_error`); the first rejected step ends the iteration.
@@ -32,7 +32,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from ..riccati_newton import gain_covariance, stationary_gain
+from ..filters.riccati_newton import gain_covariance, stationary_gain
 from .h2_scaling import _Scaled
 
 __all__ = ["POLISH_MAX_STEPS", "POLISH_STEP_RTOL", "POLISH_STALL_RTOL"]

@@ -1,7 +1,7 @@
 """Exact observability and detectability of the numbers exactly as given.
 
 ``exact_observability(A, C, dt)`` decides, in rational arithmetic on the binary64 data
-(:mod:`obscert._rational`), the observable dimension, the unobservable subspace ``N``
+(:mod:`obscert.verify.rational`), the observable dimension, the unobservable subspace ``N``
 (the largest A-invariant subspace in ``ker C``), the matrix ``K`` of ``A`` restricted to it
 (``A N = N K``), the characteristic polynomial of ``K`` (that of ``A22`` in the Kalman
 decomposition, seed eq. 10) and whether every root of it is strictly stable.  The verdict
@@ -47,16 +47,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
-from .._rational import (
-    content_free,
+from ..verify.rational import content_free, exact_ratios, lcm_scale, to_float_array
+from ..verify.elimination import (
     charpoly_exact,
     charpoly_integer,
-    exact_ratios,
-    lcm_scale,
     nullspace_integer,
     rank_exact,
     row_integer,
-    to_float_array,
 )
 from ..errors import ModelError
 from .polystab import (

@@ -1,0 +1,308 @@
+"""``obscert bench``: timings of certification against the baselines a user would write.
+
+For each benchmark system (:mod:`obscert.bench.cases`) every case is timed and compared,
+in the same run, with a bare SciPy CARE solve and with the plain cvxpy + Clarabel SDP of
+the same system.  Shared machines are noisy, so the report gives
+
+* medians over ``repeats`` repetitions, each the mean of ``number`` back-to-back calls
+  (``number`` chosen so a repetition lasts at least :data:`MIN_BATCH_SECONDS`, as
+  ``timeit`` does); one untimed warm-up call precedes them, except that a case whose
+  first call takes at least ``long_seconds`` is timed by that single call (repeat 1);
+* ratios rather than seconds, and the machine they were measured on;
+* BLAS limited to one thread while measuring (``threadpoolctl``, a dependency):
+  OpenBLAS threads spinning on a busy 2-core machine slowed a 32 x 32 triangular solve
+  from 30 us to 10 ms, which swamps every small-n figure.
+
+Targets (pass/fail from the same run): the 16-state model certified (rigorous-float) in
+at most 3x the time of a bare CARE solve; ``n = 100`` certified in at most 2 % of the
+plain SDP's time; exact verification of the 16-state certificate under 50 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import math
+import statistics
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from .cases import (CASES, SINS16_CASES, TARGETS, BenchmarkError, BenchSystem, Case,
+                          Unavailable, blas_limited, machine_info, planted_bench_system,
+                          sins16_bench_system, sins16_printed_bench_system, warm_up)
+from .markdown import render_markdown
+from .result import BenchResult, BenchRow, BenchTarget
+from ..errors import ModelError
+
+__all__ = ["BenchRow", "BenchTarget", "BenchResult", "BenchmarkError", "run_benchmarks",
+           "machine_info", "render_markdown", "main", "FULL_SIZES", "MIN_BATCH_SECONDS"]
+
+FULL_SIZES = (8, 16, 32, 64, 100)
+"""Planted-system sizes of the full run."""
+FULL_REPEATS, QUICK_REPEATS = 7, 3
+QUICK_SDP_MAX_N = 32
+"""The quick run skips the SDP-sized cases (plain SDP, ``method='lmi'``) above this n."""
+MIN_BATCH_SECONDS = 0.02
+LONG_SECONDS = 2.0
+SEED = 20240501
+
+
+# --------------------------------------------------------------------------- timing
+def _measure(fn: Callable[[], str], repeats: int, long_seconds: float
+             ) -> tuple[tuple[float, ...], int, str]:
+    """Per-call seconds of each repetition, calls per repetition, last outcome."""
+    t0 = time.perf_counter()
+    outcome = fn()
+    first = time.perf_counter() - t0
+    if first >= long_seconds:
+        return (first,), 1, outcome
+    number = 1 if first >= MIN_BATCH_SECONDS else min(
+        1000, math.ceil(MIN_BATCH_SECONDS / max(first, 1e-7)))
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            outcome = fn()
+        times.append((time.perf_counter() - t0) / number)
+    return tuple(times), number, outcome
+
+
+def _run_case(case: Case, bs: BenchSystem, repeats: int, long_seconds: float) -> BenchRow:
+    head = dict(case=case.name, title=case.title, system=bs.key, n=bs.n, p=bs.system.p,
+                baseline=case.baseline)
+    try:
+        fn = case.prepare(bs)
+        times, number, outcome = _measure(fn, repeats, long_seconds)
+    except Unavailable as exc:
+        return BenchRow(available=False, outcome="not available", error=str(exc), **head)
+    return BenchRow(available=True, outcome=outcome, repeats=len(times), number=number,
+                    times=times, median_seconds=statistics.median(times), **head)
+
+
+def _paired_ratio(case: Case, base: Case, bs: BenchSystem, rounds: int) -> tuple[float, int]:
+    """Median over ``rounds`` of (time of ``case`` / time of ``base``), measured back to back.
+
+    Each round times a batch of each case immediately one after the other, so a change of
+    the machine's load between rounds affects both sides alike; the per-round ratios are
+    then robust where two medians taken minutes apart are not.  Returns the median ratio
+    and the number of rounds.
+    """
+    fn, fb = case.prepare(bs), base.prepare(bs)
+
+    def batch_size(f: Callable[[], str]) -> int:
+        t0 = time.perf_counter()
+        f()
+        first = time.perf_counter() - t0
+        return 1 if first >= MIN_BATCH_SECONDS else min(
+            1000, math.ceil(MIN_BATCH_SECONDS / max(first, 1e-7)))
+
+    nf, nb = batch_size(fn), batch_size(fb)
+    ratios = []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        for _ in range(nf):
+            fn()
+        t1 = time.perf_counter()
+        for _ in range(nb):
+            fb()
+        t2 = time.perf_counter()
+        ratios.append(((t1 - t0) / nf) / ((t2 - t1) / nb))
+    return statistics.median(ratios), rounds
+
+
+def _ratio(x: float | None, base: float | None) -> float | None:
+    return None if x is None or base is None or base <= 0 else x / base
+
+
+def _with_ratios(rows: list[BenchRow]) -> list[BenchRow]:
+    med = {(r.system, r.case): r.median_seconds for r in rows}
+
+    def vs(r: BenchRow, case: str | None) -> float | None:
+        return None if case is None else _ratio(r.median_seconds, med.get((r.system, case)))
+    return [replace(r, ratio_care=vs(r, "scipy_care"), ratio_sdp=vs(r, "plain_sdp"),
+                    ratio_baseline=vs(r, r.baseline)) for r in rows]
+
+
+PAIRED_ROUNDS_PER_REPEAT = 5
+"""Back-to-back rounds of a ratio target per repetition of the run."""
+
+_BASE_OF = {"ratio_care": "scipy_care", "ratio_sdp": "plain_sdp"}
+
+
+def _paired_targets(rows: list[BenchRow], systems: Sequence[BenchSystem], repeats: int,
+                    long_seconds: float, say: Callable[[str], None]
+                    ) -> dict[tuple[str, str], float]:
+    """Back-to-back ratios for the ratio targets whose two cases are both fast enough.
+
+    A baseline that takes ``long_seconds`` or more (the plain SDP at n = 100) was timed
+    by single calls; its ratio of medians stands as it is.
+    """
+    by_name = {c.name: c for c in CASES + SINS16_CASES}
+    med = {(r.case, r.system): r.median_seconds for r in rows if r.available}
+    out: dict[tuple[str, str], float] = {}
+    for case, system, quantity, _threshold, _text in TARGETS:
+        base = _BASE_OF.get(quantity)
+        bs = next((b for b in systems if b.key == system), None)
+        m_case, m_base = med.get((case, system)), med.get((base, system))
+        if base is None or bs is None or m_case is None or m_base is None:
+            continue
+        if max(m_case, m_base) >= long_seconds:
+            continue
+        ratio, rounds = _paired_ratio(by_name[case], by_name[base], bs,
+                                      PAIRED_ROUNDS_PER_REPEAT * repeats)
+        out[(case, system)] = ratio
+        say(f"{system:>14} {case:<16} paired against {base}: {ratio:.3g}x ({rounds} rounds)")
+    return out
+
+
+def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None = None
+             ) -> tuple[list[BenchRow], tuple[BenchTarget, ...]]:
+    """Fill the target rows; ``paired`` holds back-to-back ratios that replace the ratio of
+    medians for the ``(case, system)`` they were measured for."""
+    targets = []
+    rows = list(rows)
+    paired = paired or {}
+    for case, system, quantity, threshold, text in TARGETS:
+        idx = next((i for i, r in enumerate(rows) if r.case == case and r.system == system), None)
+        value = None if idx is None else getattr(rows[idx], quantity)
+        how = "median" if quantity == "median_seconds" else "ratio of medians"
+        if idx is not None and value is not None and (case, system) in paired:
+            value, how = paired[(case, system)], "paired"
+        met = None if value is None else bool(value <= threshold)
+        if met and case == "certify_auto" and "rigorous-float" not in rows[idx].outcome:
+            met = False
+        targets.append(BenchTarget(text, case, system, quantity, threshold, value, met,
+                                   how if value is not None else ""))
+        if idx is not None:
+            rows[idx] = replace(rows[idx], target=_target_text(quantity, threshold), met=met)
+    return rows, tuple(targets)
+
+
+def _target_text(quantity: str, threshold: float) -> str:
+    if quantity == "median_seconds":
+        return f"< {threshold * 1e3:g} ms"
+    return f"<= {threshold:g}x {'CARE' if quantity == 'ratio_care' else 'plain SDP'}"
+
+
+# --------------------------------------------------------------------------- entry point
+def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
+                   progress: Callable[[str], None] | None = None,
+                   sizes: Sequence[int] | None = None, repeats: int | None = None,
+                   sdp_max_n: int | None = None, include_sins16: bool = True,
+                   blas_threads: int | None = 1, long_seconds: float = LONG_SECONDS,
+                   seed: int = SEED, spread: float = 1.0) -> BenchResult:
+    """Run the benchmark and write ``benchmarks.md`` and ``benchmarks.json`` to ``out_dir``.
+
+    Parameters
+    ----------
+    quick
+        Fewer repeats (3 instead of 7) and no SDP-sized case above ``n = 32``.
+    out_dir
+        Directory of the two report files (created if missing).
+    progress
+        Called with one line per finished case.
+    sizes, repeats, sdp_max_n
+        Planted sizes (default :data:`FULL_SIZES`), repetitions per case, and the largest
+        ``n`` for the plain SDP and ``method='lmi'`` (default: all for the full run, 32 for
+        quick); they override what ``quick`` chooses.
+    include_sins16
+        Also run the 16-state model (stable Markov rates, with its extra cases) and the
+        paper's printed data (the common cases only).
+    blas_threads
+        BLAS threads while measuring (``None``: leave as is).
+    long_seconds
+        A case whose first call takes at least this long is timed by that call alone.
+    seed, spread
+        Planted systems' seed offset and ill-scaling spread.
+
+    Returns
+    -------
+    BenchResult
+
+    Raises
+    ------
+    BenchmarkError
+        A certificate was not "detectable" or did not verify: the timing would be meaningless.
+    """
+    t_start = time.perf_counter()
+    say = progress or (lambda _msg: None)
+    sizes = tuple(FULL_SIZES if sizes is None else sizes)
+    repeats = (QUICK_REPEATS if quick else FULL_REPEATS) if repeats is None else int(repeats)
+    if sdp_max_n is None:
+        sdp_max_n = QUICK_SDP_MAX_N if quick else max(sizes, default=0)
+    if repeats < 1 or any(int(n) < 2 for n in sizes):
+        raise ModelError(f"repeats must be >= 1 and every size >= 2, found repeats={repeats!r}, "
+                         f"sizes={sizes!r}")
+    systems = [planted_bench_system(int(n), seed=seed, spread=spread) for n in sizes]
+    if include_sins16:
+        systems += [sins16_bench_system(), sins16_printed_bench_system()]
+    with blas_limited(blas_threads) as blas_note:
+        machine = machine_info()
+        machine["blas_threads_during_run"] = blas_note
+        warm_up(seed)
+        rows: list[BenchRow] = []
+        for bs in systems:
+            cases = CASES + (SINS16_CASES if bs.key == "sins16" else ())
+            for case in cases:
+                if case.solver_heavy and bs.n > sdp_max_n:
+                    rows.append(BenchRow(case.name, case.title, bs.key, bs.n, bs.system.p, False,
+                                         "skipped", f"n > sdp_max_n = {sdp_max_n}",
+                                         baseline=case.baseline))
+                    continue
+                row = _run_case(case, bs, repeats, long_seconds)
+                rows.append(row)
+                say(f"{bs.key:>14} {case.name:<16} " + (f"{row.median_seconds:.4g} s"
+                    if row.available else f"not available: {row.error}"))
+        paired = _paired_targets(rows, systems, repeats, long_seconds, say)
+        machine["load_average_end"] = machine_info()["load_average"]
+    rows, targets = _targets(_with_ratios(rows), paired)
+    config = {"quick": quick, "sizes": list(sizes), "repeats": repeats, "sdp_max_n": sdp_max_n,
+              "include_sins16": include_sins16, "blas_threads": blas_threads,
+              "long_seconds": long_seconds, "min_batch_seconds": MIN_BATCH_SECONDS,
+              "paired_rounds": PAIRED_ROUNDS_PER_REPEAT * repeats,
+              "seed": seed, "spread": spread,
+              "systems": {bs.key: bs.description for bs in systems},
+              "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    result = BenchResult(tuple(rows), targets, machine, config, time.perf_counter() - t_start,
+                         out / "benchmarks.md", out / "benchmarks.json")
+    result.json_path.write_text(json.dumps(result.to_dict(), indent=2) + "\n", encoding="utf-8")
+    result.markdown_path.write_text(render_markdown(result), encoding="utf-8")
+    return result
+
+
+def _sizes(text: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(x) for x in text.split(",") if x.strip())
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"sizes must be comma-separated integers, found {text!r}") from exc
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m obscert.bench [--quick] [-o DIR]``; exit 0 when every target is met."""
+    parser = argparse.ArgumentParser(prog="python -m obscert.bench",
+                                     description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats, no SDP above n = 32")
+    parser.add_argument("-o", "--out-dir", default="reports", help="output directory")
+    parser.add_argument("--sizes", type=_sizes, default=None, help="planted sizes, e.g. 8,16")
+    parser.add_argument("--repeats", type=int, default=None, help="repetitions per case")
+    parser.add_argument("--no-sins16", action="store_true", help="skip the 16-state model")
+    args = parser.parse_args(argv)
+    res = run_benchmarks(quick=args.quick, out_dir=args.out_dir, progress=print,
+                         sizes=args.sizes, repeats=args.repeats,
+                         include_sins16=not args.no_sins16)
+    print(f"wrote {res.markdown_path} and {res.json_path} in {res.seconds:.1f} s")
+    for t in res.targets:
+        state = "met" if t.met else "NOT met" if t.met is False else "not measured"
+        print(f"  [{state}] {t.description}")
+    return 0 if res.all_targets_met else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

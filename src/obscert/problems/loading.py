@@ -1,0 +1,486 @@
+"""TOML problem files: schema, loading and discovery.
+
+A problem file names one linear system, either through a model builder of
+:data:`obscert.models.BUILDERS` or by explicit matrices, plus optional settings for
+certification and observer synthesis and optional expectations that turn the file into a
+regression test (``obscert check``).  Schema (every table and key; anything else is an
+error)::
+
+    [problem]     name (str, required), source (str), description (str)
+    [model]       builder (str, required), params (table of builder keywords)
+    [system]      A, C (matrices, required), B, D (matrices), dt (float > 0),
+                  state_names, output_names, input_names (lists of str)
+    [tolerances]  rank_rtol, stability_rtol, stability_atol, gap_warn (floats)
+    [certify]     exact (bool), decay_rate (float), method ("auto" | "lyapunov" | "lmi")
+    [synthesize]  objective ("decay" | "region" | "h2" | "hinf"), decay_rate (float),
+                  maximize_decay (bool), Q, R, G, N, weight, E (matrices), region (table),
+                  max_gain_norm (float), vertices (array of tables of builder keywords)
+    [synthesize.region]  half_plane = alpha, sector = theta, disk = [center, radius],
+                  vertical_strip = [alpha1, alpha2] (several keys: their intersection;
+                  see :mod:`obscert.lmi.regions`)
+    [expect]      rank (int), observable (bool), verdict (str), unobservable_states
+                  (list of str, compared as a set), min_decay_rate (float),
+                  paper_claim (str, not checked), note (str, not checked)
+
+Exactly one of ``[model]`` and ``[system]`` must be present.  A matrix is a TOML array of
+arrays of numbers (integers are accepted wherever a float is expected; ``inf`` is valid
+TOML).  ``[synthesize]`` holds the keywords of :func:`obscert.observer.synthesize_observer`
+(which objective uses which is checked there).  Each ``[[synthesize.vertices]]`` table holds
+builder keywords that override the ``[model]`` parameters: one more operating point of a
+one-gain design; the ``[model]`` system itself is the nominal operating point and is always
+among the vertices.
+
+Values.  Integers must lie in TOML's 64-bit range (TOML 1.0 requires parsers to reject the
+others; :mod:`tomllib` does not, so the loader does).  Builder parameters are numbers,
+strings, booleans or flat arrays of them; a builder whose arithmetic overflows on them is
+refused.  ``decay_rate`` of ``[certify]`` and ``[synthesize]`` obeys the rule of
+:func:`obscert.certify_detectability` for the system's time domain, ``max_gain_norm`` is
+positive and finite, every ``[synthesize.region]`` part is built once to check it,
+``[expect] rank`` lies in ``0..n`` and ``min_decay_rate`` is not NaN, and ``name`` is not
+blank.
+
+Decay rates.  ``[certify] decay_rate`` is passed unchanged to
+:func:`obscert.certify_detectability` (continuous time: the rate ``a >= 0``; discrete time:
+the factor ``0 < rho <= 1``).  ``[expect] min_decay_rate`` is always a rate per unit time:
+the certified rate must be at least this large, and in discrete time the certified factor
+``rho`` is compared as ``-ln(rho) / dt``.
+
+Errors.  Every violation raises :class:`~obscert.errors.ProblemFileError` naming the file
+and the dotted key.  TOML syntax errors carry the line reported by :mod:`tomllib` (and no
+key); nesting too deep for the parser and overlong integer literals are located by
+scanning the text; for the other errors the line is found *best effort* by scanning the
+text for the key under its table header (inline tables and dotted keys on one line are
+found; for an ambiguous key the first plausible occurrence is reported, and when the key
+itself is absent the line of its table header).
+
+Package layout.  The schema table, its type tests and the line search are in
+:mod:`obscert.problems.schema`; the ``[expect]`` checks and the certify-and-check run in
+:mod:`obscert.problems.expectations`.  The package :mod:`obscert.problems.loading` exports the
+names of all three, so ``from obscert.problems import evaluate_problem`` keeps working.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._arrays import frozen
+from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
+    _CHOICES,
+    _REGION_KINDS,
+    _REQUIRED,
+    _SCHEMA,
+    CERTIFY_METHODS,
+    OBJECTIVES,
+    VERDICTS,
+    _find_line,
+    _has_type,
+    _int_text,
+    _is_number,
+    _is_param_value,
+    _kind,
+    _oversized_integer,
+    _parser_limit_site,
+    _short,
+)
+from ..errors import ModelError, ProblemFileError
+from ..system import LinearSystem, as_real_matrix
+from ..tolerances import Tolerances
+
+__all__ = [
+    "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation",
+    "load_problem", "parse_problem", "discover", "problem_error",
+    "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
+]
+
+
+# --------------------------------------------------------------------------- result types
+@dataclass(frozen=True, eq=False)
+class CertifyOptions:
+    """``[certify]``: arguments of :func:`obscert.certify_detectability`."""
+
+    exact: bool = False
+    decay_rate: float | None = None
+    method: str = "auto"
+
+
+@dataclass(frozen=True, eq=False)
+class SynthesizeOptions:
+    """``[synthesize]``: arguments of the observer synthesis (read-only arrays).
+
+    ``vertices`` holds the systems built from ``vertex_params`` (empty: a single system);
+    the nominal ``[model]`` system is not repeated there.
+    """
+
+    objective: str = "decay"
+    decay_rate: float | None = None
+    maximize_decay: bool = False
+    Q: NDArray[np.float64] | None = None
+    R: NDArray[np.float64] | None = None
+    G: NDArray[np.float64] | None = None
+    N: NDArray[np.float64] | None = None
+    weight: NDArray[np.float64] | None = None
+    E: NDArray[np.float64] | None = None
+    region: Mapping[str, float | tuple[float, float]] | None = None
+    max_gain_norm: float | None = None
+    vertex_params: tuple[Mapping[str, Any], ...] = ()
+    vertices: tuple[LinearSystem, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class Expectation:
+    """``[expect]``: what must hold (``None`` / absent keys are not checked)."""
+
+    rank: int | None = None
+    observable: bool | None = None
+    verdict: str | None = None
+    unobservable_states: frozenset[str] | None = None
+    min_decay_rate: float | None = None
+    paper_claim: str = ""
+    note: str = ""
+
+    @property
+    def empty(self) -> bool:
+        """True when nothing is checked."""
+        return all(getattr(self, k) is None for k in _CHECKED)
+
+
+_CHECKED = ("rank", "observable", "verdict", "unobservable_states", "min_decay_rate")
+
+
+@dataclass(frozen=True, eq=False)
+class Problem:
+    """A loaded problem file.
+
+    Attributes
+    ----------
+    name, source, description : str
+    path : Path or None
+    system : LinearSystem
+    builder : str or None
+        The ``[model]`` builder (``None`` for an explicit ``[system]``).
+    params : Mapping
+        The builder keywords (empty for ``[system]``).
+    tolerances : Tolerances
+    certify : CertifyOptions
+    synthesize : SynthesizeOptions
+    expect : Expectation
+    raw : Mapping
+        The parsed TOML document.
+    """
+
+    name: str
+    source: str
+    description: str
+    path: Path | None
+    system: LinearSystem
+    builder: str | None
+    params: Mapping[str, Any]
+    tolerances: Tolerances
+    certify: CertifyOptions
+    synthesize: SynthesizeOptions
+    expect: Expectation
+    raw: Mapping[str, Any] = field(repr=False)
+
+
+
+# --------------------------------------------------------------------------- loading
+def load_problem(path: str | Path) -> Problem:
+    """Read and validate a problem file (see the module docstring for the schema).
+
+    Raises
+    ------
+    ProblemFileError
+        For an unreadable file, a TOML syntax error, or any schema violation; the error
+        names the file, the dotted key and (where found) the line.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ProblemFileError(f"cannot read problem file ({detail})", file=str(p)) from None
+    return parse_problem(text, path=p)
+
+
+def parse_problem(text: str, path: str | Path | None = None) -> Problem:
+    """Validate the TOML ``text`` of a problem file; ``path`` is used in messages.
+
+    Besides :mod:`tomllib`'s syntax errors, three limits of the parser are turned into
+    :class:`~obscert.errors.ProblemFileError`: nesting too deep for its recursion, integer
+    literals longer than Python converts (``ValueError``), and integers outside TOML's
+    64-bit range, which :mod:`tomllib` accepts although TOML 1.0 requires their rejection.
+    """
+    where = None if path is None else str(path)
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        m = re.search(r"at line (\d+)", str(exc))
+        # "(at end of document)": the last line that has text
+        line = int(m.group(1)) if m else (len(text.splitlines()) or 1)
+        raise ProblemFileError(f"TOML syntax error: {exc}", file=where, line=line) from None
+    except RecursionError:
+        line, key = _parser_limit_site(text, nesting=True)
+        raise ProblemFileError("arrays or inline tables nested too deeply for the TOML parser "
+                               "(problem files need at most 3 levels)",
+                               file=where, key=key, line=line) from None
+    except ValueError as exc:  # an integer literal beyond Python's text-to-int limit
+        line, key = _parser_limit_site(text, nesting=False)
+        raise ProblemFileError(f"TOML value cannot be read ({exc})", file=where, key=key,
+                               line=line) from None
+    loader = _Loader(doc, text, where, None if path is None else Path(path))
+    big = _oversized_integer(doc)
+    if big is not None:
+        key, index, value = big
+        entry = f" (entry {index})" if index else ""
+        raise loader.fail(key, f"integer{entry} {_int_text(value)} is outside the 64-bit range "
+                          "TOML allows (-2**63 .. 2**63 - 1); write large values as floats")
+    return loader.problem()
+
+
+class _Loader:
+    """Schema checks with error positions; one instance per file."""
+
+    def __init__(self, doc: dict[str, Any], text: str, file: str | None, path: Path | None):
+        self.doc, self.text, self.file, self.path = doc, text, file, path
+
+    def fail(self, key: str, message: str) -> ProblemFileError:
+        return ProblemFileError(message, file=self.file, key=key, line=_find_line(self.text, key))
+
+    def problem(self) -> Problem:
+        for table, value in self.doc.items():
+            if table not in _SCHEMA:
+                raise self.fail(table, f"unknown table [{table}]; known tables: {sorted(_SCHEMA)}")
+            if not isinstance(value, dict):
+                raise self.fail(table, f"[{table}] must be a table, found {_kind(value)}")
+            self.check_table(table, value)
+        if "problem" not in self.doc:
+            raise self.fail("problem", "missing table [problem] (with at least name = \"...\")")
+        has_model, has_system = "model" in self.doc, "system" in self.doc
+        if has_model == has_system:
+            what = "both" if has_model else "neither"
+            raise self.fail("model" if has_model else "problem",
+                            f"exactly one of [model] (a builder) and [system] (explicit matrices) "
+                            f"is required, found {what}")
+        meta = self.doc["problem"]
+        if not meta["name"].strip():
+            raise self.fail("problem.name", "must be a non-empty string (it names the problem in "
+                            "reports and check output)")
+        builder, params = None, MappingProxyType({})
+        if has_model:
+            builder = self.doc["model"]["builder"]
+            params = MappingProxyType(dict(self.doc["model"].get("params", {})))
+            system = self.build(builder, dict(params), "model.params")
+        else:
+            system = self.explicit_system(self.doc["system"])
+        return Problem(
+            name=meta["name"], source=meta.get("source", ""),
+            description=meta.get("description", ""), path=self.path, system=system,
+            builder=builder, params=params, tolerances=self.tolerances(),
+            certify=self.certify_options(system),
+            synthesize=self.synthesize(system, builder, dict(params)),
+            expect=self.expectation(system), raw=MappingProxyType(self.doc),
+        )
+
+    def check_table(self, table: str, values: dict[str, Any]) -> None:
+        spec = _SCHEMA[table]
+        for key, value in values.items():
+            dotted = f"{table}.{key}"
+            if key not in spec:
+                raise self.fail(dotted, f"unknown key '{key}' in [{table}]; known keys: {sorted(spec)}")
+            want = spec[key]
+            if not _has_type(value, want):
+                raise self.fail(dotted, f"must be {want}, found {_kind(value)} {_short(value)}")
+            choices = _CHOICES.get((table, key))
+            if choices is not None and value not in choices:
+                raise self.fail(dotted, f"must be one of {list(choices)}, found {_short(value)}")
+        for key in _REQUIRED.get(table, ()):
+            if key not in values:
+                raise self.fail(table, f"[{table}] needs the key '{key}'")
+
+    def build(self, builder: str, params: dict[str, Any], where: str) -> LinearSystem:
+        from ..models import BUILDERS, builder_parameters
+
+        if builder not in BUILDERS:
+            raise self.fail("model.builder", f"unknown builder {_short(builder)}; known builders: "
+                            f"{sorted(BUILDERS)}")
+        accepted = builder_parameters(builder).parameters
+        for key, value in params.items():
+            if key not in accepted:
+                raise self.fail(f"{where}.{key}", f"builder {builder!r} has no parameter '{key}'; "
+                                f"accepted: {list(accepted)}")
+            if not _is_param_value(value):
+                raise self.fail(f"{where}.{key}", "a builder parameter must be a number, a string, "
+                                f"a boolean or a flat array of them, found {_kind(value)} {_short(value)}")
+        missing = [k for k, prm in accepted.items()
+                   if prm.default is prm.empty and k not in params]
+        if missing:
+            raise self.fail(where, f"builder {builder!r} needs parameter(s) {missing}")
+        try:
+            # overflow or NaN while building means values beyond binary64, not a model
+            with np.errstate(over="raise", invalid="raise", divide="raise"):
+                return BUILDERS[builder](**params)
+        except (ModelError, TypeError, ValueError) as exc:  # bad values from the file
+            m = re.search(r"parameter (\w+)", str(exc))
+            key = f"{where}.{m.group(1)}" if m and m.group(1) in params else where
+            raise self.fail(key, str(exc)) from None
+        except ArithmeticError as exc:  # FloatingPointError, OverflowError
+            raise self.fail(where, f"builder {builder!r} cannot evaluate these parameter values in "
+                            f"binary64 arithmetic ({exc})") from None
+
+    def explicit_system(self, table: dict[str, Any]) -> LinearSystem:
+        try:
+            return LinearSystem(**table)
+        except ModelError as exc:
+            m = re.match(r"(?:matrix |tolerance )?(\w+)", str(exc))
+            key = f"system.{m.group(1)}" if m and m.group(1) in table else "system"
+            raise self.fail(key, str(exc)) from None
+
+    def tolerances(self) -> Tolerances:
+        given = {k: float(v) for k, v in self.doc.get("tolerances", {}).items()}
+        try:
+            return Tolerances(**given)
+        except ModelError as exc:
+            m = re.search(r"tolerance (\w+)", str(exc))
+            raise self.fail(f"tolerances.{m.group(1)}" if m else "tolerances", str(exc)) from None
+
+    def synthesize(self, system: LinearSystem, builder: str | None,
+                   base: dict[str, Any]) -> SynthesizeOptions:
+        from ._verify_input import time_domain  # the rule the observer designs apply
+
+        table = dict(self.doc.get("synthesize", {}))
+        out: dict[str, Any] = {}
+        for key in ("Q", "R", "G", "N", "weight", "E"):
+            if key in table:
+                try:
+                    out[key] = frozen(as_real_matrix(key, table.pop(key)))
+                except ModelError as exc:
+                    raise self.fail(f"synthesize.{key}", str(exc)) from None
+        region = table.pop("region", None)
+        if region is not None:
+            out["region"] = MappingProxyType({k: self.region_part(k, v) for k, v in region.items()})
+            self.check_region(out["region"])
+        vertices = table.pop("vertices", [])
+        if vertices and builder is None:
+            raise self.fail("synthesize.vertices", "vertices need a [model] builder (their tables "
+                            "are builder parameters); an explicit [system] has none")
+        out["vertex_params"] = tuple(MappingProxyType(dict(v)) for v in vertices)
+        out["vertices"] = tuple(self.build(builder, {**base, **v}, f"synthesize.vertices[{i}]")
+                                for i, v in enumerate(vertices)) if builder else ()
+        for key in ("decay_rate", "max_gain_norm"):
+            if key in table:
+                table[key] = float(table[key])
+        if "decay_rate" in table:
+            try:
+                time_domain(system.dt, table["decay_rate"])
+            except ModelError as exc:
+                raise self.fail("synthesize.decay_rate", str(exc)) from None
+        bound = table.get("max_gain_norm")
+        if bound is not None and not (math.isfinite(bound) and bound > 0.0):
+            raise self.fail("synthesize.max_gain_norm", f"must be a positive finite number, found {bound!r}")
+        return SynthesizeOptions(**table, **out)
+
+    def region_part(self, kind: str, value: Any) -> float | tuple[float, float]:
+        key = f"synthesize.region.{kind}"
+        if kind not in _REGION_KINDS:
+            raise self.fail(key, f"unknown region '{kind}'; known: {list(_REGION_KINDS)}")
+        pair = _REGION_KINDS[kind] == 2
+        ok = (_is_number(value) if not pair else
+              isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value))
+        if not ok:
+            raise self.fail(key, f"must be {'a list of 2 numbers' if pair else 'a number'}, found {_short(value)}")
+        return (float(value[0]), float(value[1])) if pair else float(value)
+
+    def check_region(self, parts: Mapping[str, float | tuple[float, float]]) -> None:
+        """Build each region part with :mod:`obscert.lmi.regions`, which owns their rules."""
+        from .lmi import regions
+
+        for kind, value in parts.items():
+            try:
+                getattr(regions, kind)(*(value if isinstance(value, tuple) else (value,)))
+            except ModelError as exc:
+                raise self.fail(f"synthesize.region.{kind}", str(exc)) from None
+
+    def certify_options(self, system: LinearSystem) -> CertifyOptions:
+        from .certify import _requested_rate  # the rule certify_detectability applies
+
+        table = dict(self.doc.get("certify", {}))
+        if "decay_rate" in table:
+            table["decay_rate"] = float(table["decay_rate"])
+            try:
+                _requested_rate(table["decay_rate"], system.discrete)
+            except ModelError as exc:
+                raise self.fail("certify.decay_rate", str(exc)) from None
+        return CertifyOptions(**table)
+
+    def expectation(self, system: LinearSystem) -> Expectation:
+        table = dict(self.doc.get("expect", {}))
+        if "unobservable_states" in table:
+            names = table["unobservable_states"]
+            unknown = sorted(set(names) - set(system.state_names))
+            if unknown:
+                raise self.fail("expect.unobservable_states",
+                                f"{unknown} are not state names of the system; states: "
+                                f"{list(system.state_names)}")
+            table["unobservable_states"] = frozenset(names)
+        rank = table.get("rank")
+        if rank is not None and not 0 <= rank <= system.n:
+            raise self.fail("expect.rank", f"must be between 0 and n = {system.n} (the number of "
+                            f"states), found {rank}")
+        if "min_decay_rate" in table:
+            table["min_decay_rate"] = float(table["min_decay_rate"])
+            if math.isnan(table["min_decay_rate"]):
+                raise self.fail("expect.min_decay_rate", "must be a number, found nan (a comparison "
+                                "with nan never holds)")
+        return Expectation(**table)
+
+
+
+def problem_error(problem: Problem, table: str, exc: Exception) -> ProblemFileError:
+    """A :class:`~obscert.errors.ModelError` raised while running a loaded problem (its
+    ``[certify]`` or ``[synthesize]`` settings), as a :class:`ProblemFileError` that names
+    the problem's file and the key of ``table`` that the message mentions first (the table
+    itself when it mentions none), with the line where found."""
+    message = str(exc)
+    spots = [(m.start(), key) for key in _SCHEMA[table]
+             if (m := re.search(rf"\b{re.escape(key)}\b", message))]
+    key = f"{table}.{min(spots)[1]}" if spots else table
+    line = None
+    if problem.path is not None:
+        try:
+            line = _find_line(problem.path.read_text(encoding="utf-8"), key)
+        except (OSError, UnicodeDecodeError):
+            line = None
+    file = None if problem.path is None else str(problem.path)
+    return ProblemFileError(message, file=file, key=key, line=line)
+
+
+# --------------------------------------------------------------------------- discovery
+def discover(paths: Iterable[str | Path]) -> list[Path]:
+    """Problem files among ``paths``: files as given, folders searched recursively for
+    ``*.toml``; sorted, duplicates removed.
+
+    Raises
+    ------
+    ProblemFileError
+        For a path that does not exist.
+    """
+    found: set[Path] = set()
+    for item in paths:
+        p = Path(item)
+        if p.is_dir():
+            found.update(q for q in p.rglob("*.toml") if q.is_file())
+        elif p.is_file():
+            found.add(p)
+        else:
+            raise ProblemFileError("no such file or directory", file=str(p))
+    return sorted(found)
