@@ -245,8 +245,8 @@ def test_planted_n59_marginal_mode_structure_and_pbh_items():
     report; the full cross_check also solves an n = 59 LMI (minutes), so its wiring is
     tested on the 2-state case above.
     """
-    from obscert.crosscheck_causes import likely_causes
-    from obscert.crosscheck_items import decomposition_item, pbh_item
+    from obscert.crosscheck.causes import likely_causes
+    from obscert.crosscheck.items import decomposition_item, pbh_item
 
     pl = planted_system(59, [1.0], p=3, spread=1.7e4, dt=0.1, rng=np.random.default_rng(0))
     rep = oc.observability(pl.system)

@@ -371,7 +371,7 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
     R : array_like, shape (p, p)
         Measurement noise covariance, ``R > 0``.
     G : array_like, shape (n, g), optional
-        Noise input matrix; default (:func:`obscert.discretize.noise_input_matrix`, shared
+        Noise input matrix; default (:func:`obscert.filters.discretization.noise_input_matrix`, shared
         with the ``"h2"`` and ``"hinf"`` observers) ``sys.B`` when ``Q`` is ``m x m``, the
         identity when ``Q`` is ``n x n``.
     N : array_like, shape (g, p), optional

@@ -37,7 +37,7 @@ Riccati equations", IEEE TAC 33(7), 1988).  In continuous time the new residual 
 ``Ric(X_(k+1)) = -D C' R^-1 C D`` plus rounding, which is why the iteration is stopped by
 the residual rather than by a fixed step count.
 
-Two users share these functions: :func:`obscert.riccati.kalman_filter` refines the
+Two users share these functions: :func:`obscert.filters.riccati.kalman_filter` refines the
 solver's ``X`` (:func:`newton_refine`), and :mod:`obscert.lmi.h2_polish` polishes the gain
 of the H2 LMI (the same step, with its own acceptance test on ``trace X``).
 """

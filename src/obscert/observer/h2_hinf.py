@@ -97,7 +97,7 @@ def h2_design(sys: LinearSystem, *, Q: Any, R: Any, G: Any, N: Any, weight: Any,
     Q, R : array_like
         Process and measurement noise covariances (both required).
     G : array_like or None
-        Noise input matrix; default (:func:`obscert.discretize.noise_input_matrix`, as in
+        Noise input matrix; default (:func:`obscert.filters.discretization.noise_input_matrix`, as in
         :func:`obscert.kalman_filter`) ``sys.B`` when ``Q`` is ``m x m``, the identity when
         ``Q`` is ``n x n``.
     N, weight : array_like or None
@@ -140,7 +140,7 @@ def hinf_design(sys: LinearSystem, *, G: Any, E: Any, settings: Any) -> Observer
     ----------
     sys : LinearSystem
     G : array_like or None
-        Disturbance input matrix; default (:func:`obscert.discretize.noise_input_matrix`)
+        Disturbance input matrix; default (:func:`obscert.filters.discretization.noise_input_matrix`)
         ``sys.B``, or the identity when the system has no inputs.
     E : array_like or None
         Performance output; default the identity.
