@@ -37,6 +37,7 @@ import numpy as np
 from ._arrays import json_safe
 from .errors import ModelError, ProblemFileError
 from .problems import OBJECTIVES, Problem, discover, evaluate_problem, load_problem
+from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
 
 __all__ = ["run", "main", "build_parser", "format_summary", "EXIT_CODES"]
 
@@ -116,7 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("certify", parents=[common], help="certify detectability of one problem")
     p.add_argument("file", metavar="PROBLEM.toml")
-    p.add_argument("--json", action="store_true", help="print the certificate as JSON")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (verdict, exit_code, problem, file, certificate)")
     p.add_argument("--exact", action="store_true", help="verify in exact rational arithmetic")
     p.set_defaults(func=_cmd_certify)
 
@@ -127,11 +129,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--export", choices=("c", "json"), default=None, help="export the gain")
     p.add_argument("-o", "--output", metavar="FILE", default=None,
                    help="write the export here (default: standard output)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (verdict, exit_code, problem, file, design)")
     p.set_defaults(func=_cmd_synthesize)
 
     p = sub.add_parser("check", parents=[common], help="run every [expect] table (regression gate)")
     p.add_argument("paths", nargs="*", metavar="PATH", default=["problems"],
                    help="problem files or folders (searched for *.toml); default: ./problems")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document with one record per file")
     p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser("report", parents=[common], help="write Markdown/JSON reports")
@@ -169,10 +175,13 @@ def run(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args, console))
     except (ProblemFileError, ModelError) as exc:
         console.error(str(exc))
-        return EXIT_INVALID
+        code, failure = EXIT_INVALID, exc
     except Exception as exc:  # the promised exit 5: class name, message, traceback with -v
         console.internal(exc)
-        return EXIT_INTERNAL
+        code, failure = EXIT_INTERNAL, exc
+    if getattr(args, "json", False):  # --json promises one document on standard output
+        _emit_json(console, _failure_record(args.command, getattr(args, "file", None), code, failure))
+    return code
 
 
 def main() -> None:
@@ -185,21 +194,51 @@ def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
     problem = load_problem(args.file)
     outcome = evaluate_problem(problem, exact=True if args.exact else None)
     cert, report = outcome.certificate, outcome.report
+    code = _VERDICT_EXIT[str(cert.verdict)]
     if args.json:
-        payload = {"problem": problem.name, "file": str(problem.path),
-                   "certificate": cert.to_dict(), "observability": report.to_dict()}
-        console.out(json.dumps(json_safe(payload), indent=1))
+        _emit_json(console, {
+            "command": "certify", "verdict": str(cert.verdict), "exit_code": code,
+            "problem": problem.name, "file": str(args.file),
+            "verification": cert.verification, "reason": cert.reason,
+            "certificate": cert.to_dict(), "observability": report.to_dict()})
     elif console.quiet:
         console.out(f"{problem.name}: {cert.verdict}")
     else:
         console.out(format_summary(cert, report, problem))
-    return _VERDICT_EXIT[str(cert.verdict)]
+    return code
+
+
+def _emit_json(console: _Console, payload: dict[str, Any]) -> None:
+    """One strict JSON document on standard output (no NaN/Infinity literals)."""
+    console.out(json.dumps(json_safe(payload), indent=1, allow_nan=False))
+
+
+def _error_detail(exc: BaseException) -> dict[str, Any]:
+    """What went wrong, for a JSON record: class, message and, for a problem file, key and line."""
+    out: dict[str, Any] = {"type": type(exc).__name__, "message": str(exc)}
+    if isinstance(exc, ProblemFileError):
+        out.update(key=exc.key, line=exc.line)
+    return out
+
+
+def _failure_record(command: str, file: Any, code: int, exc: BaseException) -> dict[str, Any]:
+    """The JSON document of a run that ended in invalid input (4) or an internal error (5)."""
+    return {"command": command, "verdict": None, "exit_code": code, "problem": None,
+            "file": None if file is None else str(file), "error": _error_detail(exc)}
 
 
 def format_summary(certificate: Any, report: Any = None, problem: Problem | None = None) -> str:
-    """Readable multi-line summary of a certificate and its observability report."""
+    """Readable multi-line summary of a certificate and its observability report.
+
+    Nothing in it depends on digits at rounding level (:data:`obscert.tolerances.ROUNDING_LEVEL`):
+    a dropped singular value, an eigenvalue part or a backward error at rounding level is
+    written as such (``"below 1e-12"``, ``"~0"``), proven lower bounds (rate, margins) are
+    rounded down to 3 (2) significant digits, the factor of a discrete-time certificate up,
+    and the solver time is left out (it is in ``--json``).
+    """
     rep = certificate.structure if report is None else report
     sys_ = certificate.system
+    scale = _scale(sys_)
     lines: list[str] = []
     if problem is not None:
         lines.append(f"problem:      {problem.name}" + (f"  ({problem.path})" if problem.path else ""))
@@ -210,30 +249,35 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
     lines.append(f"system:       {sys_.n} states, {outputs}, {domain}")
     lines.append(f"verdict:      {certificate.verdict}")
     if rep is not None:
-        ev = rep.rank_evidence
-        state = "observable" if rep.observable else "not observable"
-        gap = "" if math.isinf(ev.gap) else f"; singular-value gap {ev.gap:.3g}" + (" (weak)" if ev.weak else "")
-        lines.append(f"rank:         {rep.rank} of {rep.n} ({state}{gap})")
+        lines.append(f"rank:         {rep.rank} of {rep.n} ({_rank_text(rep)})")
         if not rep.observable:
             lines.append("unobservable states: " + (", ".join(rep.unobservable_states) or "(none)"))
             lines.append("unobservable directions:")
             lines.extend(f"    {c}" for c in rep.combinations)
             lines.append("unobservable eigenvalues: "
-                         + ", ".join(_fmt_complex(z) for z in rep.unobservable_eigenvalues))
+                         + ", ".join(_fmt_complex(z, scale) for z in rep.unobservable_eigenvalues))
     if str(certificate.verdict) == "detectable":
-        what = "rate a (errors decay like exp(-a t))" if sys_.dt is None else "factor rho (errors decay like rho^k)"
-        lines.append(f"certified decay {what}: {certificate.decay_rate:.6g}")
-        shown = ("margin", "p_lower_bound", "residual_lower_bound", "robustness_radius", "cond_P")
-        margins = [f"{k} {certificate.margins[k]:.3g}" for k in shown if k in certificate.margins]
+        if sys_.dt is None:
+            what = "rate a (errors decay like exp(-a t))"
+            rate = f"at least {fmt_lower(certificate.decay_rate)}"
+        else:
+            what = "factor rho (errors decay like rho^k)"
+            rate = f"at most {fmt_upper(certificate.decay_rate)}"
+        lines.append(f"certified decay {what}: {rate}")
+        shown = ("margin", "p_lower_bound", "residual_lower_bound", "robustness_radius")
+        margins = [f"{k} >= {fmt_lower(certificate.margins[k], 2)}" for k in shown
+                   if k in certificate.margins]
+        if "cond_P" in certificate.margins:
+            margins.append(f"cond_P ~ {fmt_upper(certificate.margins['cond_P'], 2)}")
         if margins:
             lines.append("margins:      " + ", ".join(margins))
     wit = certificate.witness
     if wit is not None:
-        kind = "exact" if wit.exact else f"backward error {wit.backward_error:.3g}"
-        lines.append(f"witness:      eigenvalue {_fmt_complex(wit.eigenvalue)} with A v = lambda v, "
-                     f"C v = 0 ({kind})")
+        kind = "exact" if wit.exact else f"backward error {fmt_small(wit.backward_error)}"
+        lines.append(f"witness:      eigenvalue {_fmt_complex(wit.eigenvalue, 0.0 if wit.exact else scale)} "
+                     f"with A v = lambda v, C v = 0 ({kind})")
     solver = certificate.solver
-    lines.append(f"verified:     {certificate.verification} (route {solver.method}, {solver.seconds:.3g} s)")
+    lines.append(f"verified:     {certificate.verification} (route {solver.method})")
     for note in getattr(certificate, "notes", ()):
         lines.append(f"note:         {note}")
     if certificate.reason:
@@ -241,11 +285,43 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
     return "\n".join(lines)
 
 
-def _fmt_complex(z: complex) -> str:
+def _scale(system: Any) -> float:
+    """``||A||_2`` (at least 1 when ``A = 0``): the scale of eigenvalue parts at rounding level."""
+    norm = float(np.linalg.norm(np.asarray(system.A), 2)) if system.n else 0.0
+    return norm if norm > 0.0 else 1.0
+
+
+def _rank_text(rep: Any) -> str:
+    """Observability and the singular-value gap at the rank decision, without rounding noise.
+
+    When the largest dropped singular value is at rounding level relative to the scale of the
+    staircase, the gap is a ratio to noise: the text says so instead of printing it.
+    """
+    ev = rep.rank_evidence
+    state = "observable" if rep.observable else "not observable"
+    if math.isinf(ev.gap):
+        return state
+    weak = " (weak)" if ev.weak else ""
+    if ev.largest_dropped <= ROUNDING_LEVEL * ev.scale:
+        return (f"{state}; dropped singular values {fmt_small(ev.largest_dropped / ev.scale)} of the "
+                f"scale, smallest kept {ev.smallest_kept / ev.scale:.2g}{weak}")
+    return f"{state}; singular-value gap {ev.gap:.2g}{weak}"
+
+
+def _fmt_complex(z: complex, scale: float = 0.0) -> str:
+    """``z`` with 6 significant digits; a part of magnitude at most ``ROUNDING_LEVEL * scale``
+    is written ``~0`` (an exact zero stays ``0``)."""
     z = complex(z)
-    if z.imag == 0.0:
-        return f"{z.real:.6g}"
-    return f"{z.real:.6g}{'+' if z.imag > 0 else '-'}{abs(z.imag):.6g}j"
+
+    def part(x: float) -> str:
+        if x != 0.0 and abs(x) <= ROUNDING_LEVEL * scale:
+            return "~0"
+        return f"{x:.6g}"
+
+    tiny_imag = z.imag == 0.0 or abs(z.imag) <= ROUNDING_LEVEL * scale
+    if tiny_imag:
+        return part(z.real)
+    return f"{part(z.real)}{'+' if z.imag > 0 else '-'}{abs(z.imag):.6g}j"
 
 
 # --------------------------------------------------------------------------- synthesize
@@ -253,6 +329,9 @@ def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
     from .export import ExportError, export_gain
     from .observer import OBJECTIVE_KEYWORDS, synthesize_observer
 
+    if args.json and args.export is not None and not args.output:
+        console.error("--json and --export both write to standard output; give -o FILE for the export")
+        return EXIT_USAGE
     problem = load_problem(args.file)
     opts = problem.synthesize
     objective = args.objective or opts.objective
@@ -279,25 +358,40 @@ def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
     verdict = str(design.verdict)
     to_stdout = args.export is not None and not args.output
     summary = _design_summary(problem, objective, design, evidence)
-    if not to_stdout:
+    if not to_stdout and not args.json:
         console.info(summary)
+    record: dict[str, Any] = {"command": "synthesize", "verdict": verdict, "verified": evidence,
+                              "exit_code": EXIT_OK, "problem": problem.name, "file": str(args.file),
+                              "objective": objective, "reason": str(design.reason or "")}
+    if args.export is not None:
+        record["export"] = {"format": args.export, "path": args.output, "written": False}
+    code = EXIT_OK
     if verdict != "designed" or not evidence:
         if args.export is not None:
             if to_stdout and not console.quiet:  # standard output is reserved for the export
                 print(summary, file=sys.stderr)
             console.error(f"no verified gain ({verdict}); nothing exported")
-        return EXIT_REFUTED if verdict == "infeasible" and evidence else EXIT_INCONCLUSIVE
-    if args.export is not None:
+            record["export"]["error"] = f"no verified gain ({verdict})"
+        code = EXIT_REFUTED if verdict == "infeasible" and evidence else EXIT_INCONCLUSIVE
+    elif args.export is not None:
         try:
             text = export_gain(design, fmt=args.export, path=args.output, problem=problem.name)
         except ExportError as exc:
             console.error(f"export refused: {exc}")
-            return EXIT_INCONCLUSIVE
-        if to_stdout:
-            console.out(text.rstrip("\n"))
+            record["export"]["error"] = f"export refused: {exc}"
+            code = EXIT_INCONCLUSIVE
         else:
-            console.info(f"wrote the {args.export} export to {args.output}")
-    return EXIT_OK
+            record["export"]["written"] = True
+            if to_stdout:
+                console.out(text.rstrip("\n"))
+            elif not args.json:
+                console.info(f"wrote the {args.export} export to {args.output}")
+    if args.json:
+        record["exit_code"] = code
+        to_dict = getattr(design, "to_dict", None)
+        record["design"] = to_dict() if callable(to_dict) else None
+        _emit_json(console, record)
+    return code
 
 
 def _design_summary(problem: Problem, objective: str, design: Any, evidence: bool) -> str:
@@ -334,46 +428,83 @@ def _cmd_check(args: argparse.Namespace, console: _Console) -> int:
     files = discover(args.paths)
     if not files:
         console.error(f"no problem files (*.toml) found in {', '.join(args.paths)}")
+        if args.json:
+            _emit_json(console, {"command": "check", "exit_code": EXIT_INVALID,
+                                 "counts": {k: 0 for k in _CHECK_EXIT}, "files": [],
+                                 "error": {"type": "ProblemFileError",
+                                           "message": f"no problem files (*.toml) found in "
+                                                      f"{', '.join(args.paths)}"}})
         return EXIT_INVALID
     progress = _Progress(len(files), console)
-    passed = failed = invalid = errors = 0
+    counts = dict.fromkeys(_CHECK_EXIT, 0)
+    records = []
     for i, path in enumerate(files):
         progress.show(i, path.name)
-        line, status = _check_one(path, console)
+        line, record = _check_one(path, console)
         progress.clear()
-        if status != "pass" or not console.quiet:
+        status = record["status"]
+        if not args.json and (status != "pass" or not console.quiet):
             console.out(line)
-        passed += status == "pass"
-        failed += status == "fail"
-        invalid += status == "invalid"
-        errors += status == "error"
+        counts[status] += 1
+        records.append(record)
     progress.clear()
-    console.out(f"check: {len(files)} problem file(s): {passed} passed, {failed} failed, "
-                f"{invalid} invalid, {errors} internal error(s)")
-    if failed:
-        return EXIT_REFUTED
-    if invalid:
-        return EXIT_INVALID
-    return EXIT_INTERNAL if errors else EXIT_OK
+    if counts["fail"]:
+        code = EXIT_REFUTED
+    elif counts["invalid"]:
+        code = EXIT_INVALID
+    else:
+        code = EXIT_INTERNAL if counts["error"] else EXIT_OK
+    if args.json:
+        _emit_json(console, {"command": "check", "exit_code": code, "counts": counts, "files": records})
+    else:
+        console.out(f"check: {len(files)} problem file(s): {counts['pass']} passed, {counts['fail']} "
+                    f"failed, {counts['invalid']} invalid, {counts['error']} internal error(s)")
+    return code
 
 
-def _check_one(path: Path, console: _Console) -> tuple[str, str]:
+#: Status of one file in ``obscert check`` -> its exit code (the run combines them: 1 > 4 > 5 > 0).
+_CHECK_EXIT = {"pass": EXIT_OK, "fail": EXIT_REFUTED, "invalid": EXIT_INVALID, "error": EXIT_INTERNAL}
+
+
+def _expectation_record(result: Any) -> dict[str, Any]:
+    def plain(v: Any) -> Any:  # sets of state names as sorted lists
+        return sorted(v) if isinstance(v, (set, frozenset)) else v
+
+    return {"key": result.key, "expected": plain(result.expected), "found": plain(result.found),
+            "message": result.message}
+
+
+def _check_one(path: Path, console: _Console) -> tuple[str, dict[str, Any]]:
+    """The text line and the JSON record of one problem file under ``obscert check``."""
+    record: dict[str, Any] = {"file": str(path), "problem": None, "status": "", "exit_code": 0,
+                              "verdict": None, "passed": [], "failed": [], "error": None}
+
+    def done(status: str, line: str) -> tuple[str, dict[str, Any]]:
+        record.update(status=status, exit_code=_CHECK_EXIT[status])
+        return line, record
+
     try:
         problem = load_problem(path)
+        record["problem"] = problem.name
         outcome = evaluate_problem(problem)
     except (ProblemFileError, ModelError) as exc:
+        record["error"] = _error_detail(exc)
         named = isinstance(exc, ProblemFileError) and exc.file is not None
-        return (f"INVALID {exc}" if named else f"INVALID {path}: {exc}"), "invalid"
+        return done("invalid", f"INVALID {exc}" if named else f"INVALID {path}: {exc}")
     except Exception as exc:  # collected, reported, and turned into exit 5
         if console.verbose:
             traceback.print_exception(exc, file=sys.stderr)
-        return f"ERROR   {path}: internal error {type(exc).__name__}: {exc}", "error"
+        record["error"] = _error_detail(exc)
+        return done("error", f"ERROR   {path}: internal error {type(exc).__name__}: {exc}")
     verdict = str(outcome.certificate.verdict)
+    record["verdict"] = verdict
     bad = [r for r in outcome.results if not r.ok]
+    record["passed"] = [_expectation_record(r) for r in outcome.results if r.ok]
+    record["failed"] = [_expectation_record(r) for r in bad]
     if bad:
-        return f"FAIL    {problem.name} [{verdict}] {path}: " + "; ".join(r.message for r in bad), "fail"
+        return done("fail", f"FAIL    {problem.name} [{verdict}] {path}: " + "; ".join(r.message for r in bad))
     checked = ", ".join(r.key for r in outcome.results) or "no expectations"
-    return f"PASS    {problem.name} [{verdict}] ({checked})", "pass"
+    return done("pass", f"PASS    {problem.name} [{verdict}] ({checked})")
 
 
 # --------------------------------------------------------------------------- report, bench

@@ -37,6 +37,7 @@ import numpy as np
 
 from ._arrays import frozen
 from .errors import ModelError
+from .tolerances import fmt_small
 from .observer_design import DesignVerdict, ObserverDesign
 from .system import LinearSystem
 
@@ -217,7 +218,7 @@ def lmi_design(systems: tuple[LinearSystem, ...], objective: str, *, decay_rate:
             breaking_vertices=(witness.vertex,) if multi else None, **base,
             reason=(f"{where}the unobservable mode {witness.eigenvalue:.6g} lies outside the region "
                     f"{region.describe()} (depth {witness.depth:.3g}); it is an eigenvalue of A - L C "
-                    f"for every gain L (witness backward error {witness.backward_error:.2e})"))
+                    f"for every gain L (witness backward error {fmt_small(witness.backward_error)})"))
     run = _LmiRun(systems, objective, region, max_gain_norm, settings)
     if maximize:
         assert rate is not None

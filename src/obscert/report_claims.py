@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 from .problems import Problem, ProblemOutcome
 from .report_facts import directions, mode_cause, rank_AC, resolved_params, stable_text, x5_check
 from .report_text import display_path, fmt, fmt_eig, fmt_eigs, params_text
+from .tolerances import fmt_lower, fmt_small, fmt_upper
 
 if TYPE_CHECKING:
     from .certificate import DetectabilityCertificate
@@ -316,8 +317,8 @@ def certified_by(rep: ObservabilityReport, cert: DetectabilityCertificate) -> st
     """
     verdict = str(cert.verdict)
     if verdict == "detectable":
-        bound = (f"factor rho <= {fmt(cert.decay_rate)}" if rep.discrete else
-                 f"decay rate a >= {fmt(cert.decay_rate)}")
+        bound = (f"factor rho <= {fmt_upper(cert.decay_rate)}" if rep.discrete else
+                 f"decay rate a >= {fmt_lower(cert.decay_rate)}")
         return f"{cert.verification}: P > 0 and gain L verified ({cert.solver.method}); {bound}"
     if verdict == "not_detectable" and cert.witness is not None:
         w = cert.witness
@@ -325,7 +326,7 @@ def certified_by(rep: ObservabilityReport, cert: DetectabilityCertificate) -> st
         av = "A v = 0" if lam == "0" else f"A v = ({lam}) v"
         if w.exact:
             return f"exact: rational witness {av}, C v = 0"
-        return f"{cert.verification}: witness {av}, C v = 0, backward error {w.backward_error:.1e}"
+        return f"{cert.verification}: witness {av}, C v = 0, backward error {fmt_small(w.backward_error)}"
     return "not certified"
 
 

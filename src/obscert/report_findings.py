@@ -15,6 +15,7 @@ import numpy as np
 from .report_claims import Case
 from .report_facts import rank_AC, rates, resolved_params, worst_mode
 from .report_text import compress_names, fmt, fmt_value
+from .tolerances import fmt_lower
 
 __all__ = ["findings_md", "units_md", "case_names"]
 
@@ -171,8 +172,8 @@ def units_md(cases: Sequence[Case]) -> list[str]:
     taus = ", ".join(fmt(1.0 / a, 4) for a in d["alpha_gyro"])
     rates_line = (
         f"- Certified decay rates of the observable 16-state readings are small, from "
-        f"{fmt(observable[0].row.decay_rate)} 1/s (`{observable[0].problem.name}`) to "
-        f"{fmt(observable[-1].row.decay_rate)} 1/s (`{observable[-1].problem.name}`). They are "
+        f"{fmt_lower(observable[0].row.decay_rate)} 1/s (`{observable[0].problem.name}`) to "
+        f"{fmt_lower(observable[-1].row.decay_rate)} 1/s (`{observable[-1].problem.name}`). They are "
         "what the verified (P, L) proves, not a limit: an observable pair admits any decay "
         "rate with a suitable gain." if observable else
         "- No 16-state reading here is observable and certified.")

@@ -14,6 +14,7 @@ from .report_claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, convention_
 from .report_facts import rank_AC, x5_check
 from .report_findings import case_names, findings_md, units_md
 from .report_text import compress_names, fmt, fmt_eig, fmt_eigs, fmt_value, md_anchor, md_table, params_text
+from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
 
 if TYPE_CHECKING:
     from .certificate import DetectabilityCertificate
@@ -121,14 +122,19 @@ def certificate_detail(rep: ObservabilityReport, cert: DetectabilityCertificate)
     v = str(cert.verdict)
     if v == "detectable":
         m = cert.margins
-        what = f"factor rho = {fmt(cert.decay_rate)}" if rep.discrete else f"decay rate a = {fmt(cert.decay_rate)}"
-        parts = [what] + [f"{k.replace('_', ' ')} {m[k]:.2e}" for k in
-                          ("p_lower_bound", "residual_lower_bound", "cond_P", "robustness_radius") if k in m]
+        what = (f"factor rho <= {fmt_upper(cert.decay_rate)}" if rep.discrete else
+                f"decay rate a >= {fmt_lower(cert.decay_rate)}")
+        parts = [what] + [f"{k.replace('_', ' ')} >= {fmt_lower(m[k], 2)}" for k in
+                          ("p_lower_bound", "residual_lower_bound", "robustness_radius") if k in m]
+        if "cond_P" in m:
+            parts.append(f"cond P ~ {fmt_upper(m['cond_P'], 2)}")
         return "; ".join(parts) + "."
     if v == "not_detectable" and cert.witness is not None:
         w = cert.witness
         text = (f"witness eigenvalue {fmt_eig(complex(w.eigenvalue), 0.0)}; residuals |Av - lambda v| "
-                f"{w.residual_eig:.1e}, |Cv| {w.residual_output:.1e}; backward error {w.backward_error:.1e}")
+                f"{fmt_small(w.residual_eig, rep.rank_evidence.scale)}, |Cv| "
+                f"{fmt_small(w.residual_output, rep.rank_evidence.scale)}; backward error "
+                f"{fmt_small(w.backward_error)}")
         if w.exact and w.rational is not None:
             text += f"; exact rational eigenvalue {w.rational[0]}"
         return text + "."
@@ -157,12 +163,17 @@ def case_md(c: Case, level: str = "####") -> list[str]:
     out = [f"{level} {p.name}", "", f"File `{row.file}`; {p.source}." if p.source else f"File `{row.file}`.", ""]
     if p.description:
         out += [p.description, ""]
-    gap = "no singular value dropped" if ev.largest_dropped == 0 else (
-        f"largest dropped {ev.largest_dropped:.1e}, gap {ev.gap:.1e}" + (" (weak)" if ev.weak else ""))
+    if ev.largest_dropped == 0:
+        gap = "no singular value dropped"
+    elif ev.largest_dropped <= ROUNDING_LEVEL * ev.scale:  # the gap would be a ratio to noise
+        gap = "largest dropped below 1e-12 (rounding level)" + (" (weak)" if ev.weak else "")
+    else:
+        gap = f"largest dropped {ev.largest_dropped / ev.scale:.1e}, gap {ev.gap:.1e}" + (
+            " (weak)" if ev.weak else "")
     out += [f"- **Model:** {model}; {rep.n} states, {p.system.p} outputs, {kind}.",
             f"- **{'Paper says' if c.claim else 'File expects'}:** {c.ref.text}",
             f"- **Rank:** {rep.rank} of {rep.n} (orthogonal staircase on balanced data; singular "
-            f"values relative to the scale {fmt(ev.scale)}: smallest kept {ev.smallest_kept:.1e}, "
+            f"values relative to the scale {fmt(ev.scale)}: smallest kept {ev.smallest_kept / ev.scale:.1e}, "
             f"{gap}; threshold {fmt(ev.threshold / ev.scale if ev.scale else 0.0)}); rank [A; C] = {rank_AC(rep)}."]
     if not rep.observable:
         dirs = "; ".join(f"`{x}`" for x in rep.combinations)
@@ -172,7 +183,7 @@ def case_md(c: Case, level: str = "####") -> list[str]:
     x5 = x5_check(p, rep)
     if x5 is not None:
         out.append(f"- **Paper's x5** = -(1/g) alpha - (alpha_w/g) d_omega + d_w: relative distance of "
-                   f"its coefficient vector to the unobservable subspace {x5[0]:.1e}; unobservable "
+                   f"its coefficient vector to the unobservable subspace {fmt_small(x5[0])}; unobservable "
                    f"eigenvalue {fmt_eig(x5[1], 0.0)} (paper: dx5/dt = alpha_w x5).")
     out.append(f"- **Certificate:** {row.verdict} ({cert.verification}, {cert.solver.method}). "
                + certificate_detail(rep, cert))

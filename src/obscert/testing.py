@@ -21,6 +21,7 @@ from typing import Any
 
 from .problems import VERDICTS
 from .system import LinearSystem
+from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
 
 __all__ = ["assert_detectable", "assert_observable", "assert_verdict"]
 
@@ -119,9 +120,11 @@ def _explain(headline: str, cert: Any) -> str:
     if cert.witness is not None:
         w = cert.witness
         lines.append(f"  witness: unobservable eigenvalue {_fmt(w.eigenvalue)} "
-                     f"({'exact' if w.exact else f'backward error {w.backward_error:.3g}'})")
+                     f"({'exact' if w.exact else f'backward error {fmt_small(w.backward_error)}'})")
     if cert.decay_rate is not None:
-        lines.append(f"  certified decay rate: {cert.decay_rate:.6g}")
+        discrete = getattr(cert.system, "dt", None) is not None
+        lines.append("  certified decay " + (f"factor: at most {fmt_upper(cert.decay_rate)}" if discrete
+                                             else f"rate: at least {fmt_lower(cert.decay_rate)}"))
     return "\n".join(lines)
 
 
@@ -130,10 +133,19 @@ def _structure_lines(rep: Any) -> list[str]:
     if not rep.observable:
         lines.append("  unobservable states: " + (", ".join(rep.unobservable_states) or "(none)"))
         lines.extend(f"  unobservable direction: {c}" for c in rep.combinations)
-        lines.append("  unobservable eigenvalues: " + ", ".join(_fmt(z) for z in rep.unobservable_eigenvalues))
+        scale = max(float(rep.rank_evidence.scale), 1.0)
+        lines.append("  unobservable eigenvalues: "
+                     + ", ".join(_fmt(z, scale) for z in rep.unobservable_eigenvalues))
     return lines
 
 
-def _fmt(z: complex) -> str:
+def _fmt(z: complex, scale: float = 0.0) -> str:
+    """6 significant digits; a part at rounding level relative to ``scale`` is ``~0``."""
     z = complex(z)
-    return f"{z.real:.6g}" if z.imag == 0 else f"{z.real:.6g}{z.imag:+.6g}j"
+
+    def part(x: float, sign: str = "") -> str:
+        if x != 0.0 and abs(x) <= ROUNDING_LEVEL * scale:
+            return (sign and "+") + "~0"
+        return f"{x:{sign}.6g}"
+
+    return part(z.real) if z.imag == 0 else part(z.real) + part(z.imag, "+") + "j"

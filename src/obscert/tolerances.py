@@ -14,17 +14,30 @@ Two decisions are kept strictly apart:
 Verification of certificates uses no tolerance from here: it derives a rigorous bound on
 the rounding error of each evaluation (see :mod:`obscert.verify`) and demands a margin
 above it.
+
+* **Display** (what shown output may contain): a computed quantity whose exact value is
+  zero comes out of floating point as a number of the size of the rounding error, about
+  ``n * eps * scale`` (Higham 2002, ch. 2-3), whose digits change with the BLAS build and
+  the CPU.  Shown output (CLI text, reports, assertion messages, the README) therefore
+  writes a value ``|x| <= ROUNDING_LEVEL * scale`` as ``"below 1e-12"`` (times its scale),
+  never its digits, and writes proven bounds rounded in the safe direction
+  (:func:`fmt_small`, :func:`fmt_lower`, :func:`fmt_upper`).  ``ROUNDING_LEVEL = 1e-12``
+  is about ``4500 eps``: far above the rounding error of the dimensions obscert handles,
+  far below every rank threshold (``rank_rtol = 1e-9``).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
+from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 
 import numpy as np
 
 from .errors import ModelError
 
-__all__ = ["Tolerances", "DEFAULT_TOLERANCES"]
+__all__ = ["Tolerances", "DEFAULT_TOLERANCES", "ROUNDING_LEVEL", "fmt_small", "fmt_lower",
+           "fmt_upper"]
 
 
 @dataclass(frozen=True)
@@ -78,3 +91,78 @@ class Tolerances:
 
 
 DEFAULT_TOLERANCES = Tolerances()
+
+
+#: Relative size at and below which a computed number is shown as rounding noise.
+ROUNDING_LEVEL = 1e-12
+
+
+def fmt_small(x: float, scale: float = 1.0, digits: int = 2) -> str:
+    """A computed magnitude as shown text: its digits, or ``"below 1e-12"`` at rounding level.
+
+    Parameters
+    ----------
+    x : float
+        The value (a residual, a distance, a backward error, a dropped singular value).
+    scale : float, optional
+        What ``x`` is relative to (``||A||``, a norm of the data); default 1.
+    digits : int, optional
+        Significant digits of a value above rounding level.
+
+    Returns
+    -------
+    str
+        ``f"{x:.{digits}g}"`` when ``|x| > ROUNDING_LEVEL * scale``; otherwise
+        ``"below 1e-12"`` (``scale == 1``) or ``"below 1e-12 * <scale>"``, the same text for
+        every value at rounding level.  ``0.0`` is ``"0"`` (an exact zero).
+    """
+    x, scale = float(x), abs(float(scale))
+    if x == 0.0:
+        return "0"
+    if not math.isfinite(x) or abs(x) > ROUNDING_LEVEL * scale:
+        return f"{x:.{digits}g}"
+    bound = f"{ROUNDING_LEVEL:g}"
+    return f"below {bound}" if scale == 1.0 else f"below {bound} * {fmt_upper(scale, 2)}"
+
+
+def _directed(x: float, digits: int, rounding: str) -> str:
+    x = float(x)
+    if x == 0.0 or not math.isfinite(x):
+        return f"{x:.{digits}g}"
+    d = Decimal(x)  # exact
+    q = d.quantize(Decimal(1).scaleb(d.adjusted() - digits + 1), rounding=rounding)
+    return f"{float(q):.{digits}g}"
+
+
+def fmt_lower(x: float, digits: int = 3) -> str:
+    """A proven lower bound as text: ``x`` rounded *down* to ``digits`` significant digits.
+
+    A bound shown rounded to nearest can claim more than is proven (``a >= 2.78e-06`` for a
+    certified ``2.7754e-06``); rounded down it stays true.  Few digits keep the text stable
+    when the last digits of ``x`` move with the platform.
+
+    Parameters
+    ----------
+    x : float
+    digits : int, optional
+
+    Returns
+    -------
+    str
+    """
+    return _directed(x, digits, ROUND_FLOOR)
+
+
+def fmt_upper(x: float, digits: int = 3) -> str:
+    """A proven upper bound as text: ``x`` rounded *up* to ``digits`` significant digits.
+
+    Parameters
+    ----------
+    x : float
+    digits : int, optional
+
+    Returns
+    -------
+    str
+    """
+    return _directed(x, digits, ROUND_CEILING)
