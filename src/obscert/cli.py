@@ -37,7 +37,7 @@ import numpy as np
 from ._arrays import json_safe
 from .errors import ModelError, ProblemFileError
 from .problems import OBJECTIVES, Problem, discover, evaluate_problem, load_problem
-from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
+from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_rate, fmt_small, fmt_upper
 
 __all__ = ["run", "main", "build_parser", "format_summary", "EXIT_CODES"]
 
@@ -233,7 +233,8 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
     Nothing in it depends on digits at rounding level (:data:`obscert.tolerances.ROUNDING_LEVEL`):
     a dropped singular value, an eigenvalue part or a backward error at rounding level is
     written as such (``"below 1e-12"``, ``"~0"``), proven lower bounds (rate, margins) are
-    rounded down to 3 (2) significant digits, the factor of a discrete-time certificate up,
+    rounded down (the factor of a discrete-time certificate up) to few significant digits
+    (:func:`obscert.tolerances.fmt_rate`),
     and the solver time is left out (it is in ``--json``).
     """
     rep = certificate.structure if report is None else report
@@ -257,18 +258,19 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
             lines.append("unobservable eigenvalues: "
                          + ", ".join(_fmt_complex(z, scale) for z in rep.unobservable_eigenvalues))
     if str(certificate.verdict) == "detectable":
-        if sys_.dt is None:
-            what = "rate a (errors decay like exp(-a t))"
-            rate = f"at least {fmt_lower(certificate.decay_rate)}"
-        else:
-            what = "factor rho (errors decay like rho^k)"
-            rate = f"at most {fmt_upper(certificate.decay_rate)}"
-        lines.append(f"certified decay {what}: {rate}")
-        shown = ("margin", "p_lower_bound", "residual_lower_bound", "robustness_radius")
-        margins = [f"{k} >= {fmt_lower(certificate.margins[k], 2)}" for k in shown
-                   if k in certificate.margins]
-        if "cond_P" in certificate.margins:
-            margins.append(f"cond_P ~ {fmt_upper(certificate.margins['cond_P'], 2)}")
+        what = ("rate (errors decay like exp(-a t))" if sys_.dt is None else
+                "factor (errors decay like rho^k)")
+        lines.append(f"certified decay {what}: "
+                     f"{fmt_rate(certificate.decay_rate, scale, sys_.dt is not None)}")
+        m = certificate.margins
+        margins = [f"{k} >= {fmt_lower(m[k], 1)}" for k in ("margin", "p_lower_bound", "residual_lower_bound")
+                   if k in m]
+        if "robustness_radius" in m:
+            margins.append("robustness_radius " + (
+                f">= {fmt_lower(m['robustness_radius'], 1)}" if m["robustness_radius"] > ROUNDING_LEVEL * scale
+                else fmt_small(m["robustness_radius"], scale, scale_name="||A||")))
+        if "cond_P" in m:
+            margins.append(f"cond_P ~ {fmt_upper(m['cond_P'], 1)}")
         if margins:
             lines.append("margins:      " + ", ".join(margins))
     wit = certificate.witness

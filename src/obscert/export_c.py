@@ -16,13 +16,30 @@ from __future__ import annotations
 import math
 
 from .export_json import _decimal, _provenance
-from .export_rounding import ExportError, RoundingCheck, _rate_text, _Source
+from .export_rounding import ExportError, RoundingCheck, _Source
+from .tolerances import fmt_lower, fmt_upper
 
 _C_TYPE = {"float32": "float", "float64": "double"}
 
 
 def _num(x: float) -> str:
     return f"{x:.6g}" if math.isfinite(x) else "not proven"
+
+
+def _lost(x: float) -> str:
+    """The margin lost by rounding: a difference of nearly equal numbers, so one digit."""
+    return f"{x:.1g}" if math.isfinite(x) else "not proven"
+
+
+def _shown_rate(rate: float | None, discrete: bool) -> str:
+    """The certified rate (factor) rounded in the safe direction to 6 digits: the comment
+    states what is proven without the platform-dependent last digits (the JSON export
+    stores the exact value)."""
+    if rate is None:
+        return "none"
+    if discrete:
+        return f"rho = {fmt_upper(rate, 6)} (|eig(A - L C)| < rho)"
+    return f"a = {fmt_lower(rate, 6)} (Re eig(A - L C) < -a)"
 
 
 def _comment_safe(text: str) -> str:
@@ -42,7 +59,7 @@ def _c_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
              f" * problem: {_comment_safe(problem or '(not given)')}",
              f" * system fingerprint (SHA-256): {prov['system_fingerprint']}",
              f" * objective: {_comment_safe(src.objective)}",
-             f" * certified decay rate: {_rate_text(src.rate, s.discrete)}"]
+             f" * certified decay rate: {_shown_rate(src.rate, s.discrete)}"]
     if prov["bound"] is not None:
         lines.append(f" * certified bound ({'H2 cost' if src.objective == 'h2' else 'gamma'}): "
                      f"{prov['bound']!r}")
@@ -56,7 +73,7 @@ def _c_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
     lines += [f" * re-verified after rounding to {dtype} ({chk.mode}): "
               + ("OK" if chk.ok_after else "FAILED"),
               f" *   margin before {_num(chk.margin_before)}, after {_num(chk.margin_after)} "
-              f"(lost {_num(chk.margin_lost)}); residual bound / ||P|| before "
+              f"(lost {_lost(chk.margin_lost)}); residual bound / ||P|| before "
               f"{_num(chk.residual_before)}, after {_num(chk.residual_after)}",
               f" *   max relative change of L by rounding {chk.max_rel_change:.3g}"]
     if forced and not chk.ok_after:

@@ -19,10 +19,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from .problems import Problem, ProblemOutcome
 from .report_facts import directions, mode_cause, rank_AC, resolved_params, stable_text, x5_check
 from .report_text import display_path, fmt, fmt_eig, fmt_eigs, params_text
-from .tolerances import fmt_lower, fmt_small, fmt_upper
+from .tolerances import fmt_rate, fmt_small
 
 if TYPE_CHECKING:
     from .certificate import DetectabilityCertificate
@@ -317,8 +319,8 @@ def certified_by(rep: ObservabilityReport, cert: DetectabilityCertificate) -> st
     """
     verdict = str(cert.verdict)
     if verdict == "detectable":
-        bound = (f"factor rho <= {fmt_upper(cert.decay_rate)}" if rep.discrete else
-                 f"decay rate a >= {fmt_lower(cert.decay_rate)}")
+        bound = ("factor " if rep.discrete else "decay rate ") + fmt_rate(
+            cert.decay_rate, float(np.linalg.norm(np.asarray(cert.system.A), 2)), rep.discrete)
         return f"{cert.verification}: P > 0 and gain L verified ({cert.solver.method}); {bound}"
     if verdict == "not_detectable" and cert.witness is not None:
         w = cert.witness

@@ -8,6 +8,7 @@ rule, the refuted detectability claims (positive or zero Markov rates), the C6 r
 from __future__ import annotations
 
 import math
+from typing import Any
 from collections.abc import Sequence
 
 import numpy as np
@@ -15,7 +16,7 @@ import numpy as np
 from .report_claims import Case
 from .report_facts import rank_AC, rates, resolved_params, worst_mode
 from .report_text import compress_names, fmt, fmt_value
-from .tolerances import fmt_lower
+from .tolerances import fmt_rate
 
 __all__ = ["findings_md", "units_md", "case_names"]
 
@@ -172,8 +173,8 @@ def units_md(cases: Sequence[Case]) -> list[str]:
     taus = ", ".join(fmt(1.0 / a, 4) for a in d["alpha_gyro"])
     rates_line = (
         f"- Certified decay rates of the observable 16-state readings are small, from "
-        f"{fmt_lower(observable[0].row.decay_rate)} 1/s (`{observable[0].problem.name}`) to "
-        f"{fmt_lower(observable[-1].row.decay_rate)} 1/s (`{observable[-1].problem.name}`). They are "
+        f"{_rate(observable[0])} 1/s (`{observable[0].problem.name}`) to "
+        f"{_rate(observable[-1])} 1/s (`{observable[-1].problem.name}`). They are "
         "what the verified (P, L) proves, not a limit: an observable pair admits any decay "
         "rate with a suitable gain." if observable else
         "- No 16-state reading here is observable and certified.")
@@ -199,3 +200,9 @@ def units_md(cases: Sequence[Case]) -> list[str]:
             f"(ratio {fmt(float(nz.max() / nz.min()))}): obscert balances the states by powers of "
             "two before every rank decision and verifies every certificate on the original data.",
             rates_line, ""]
+
+
+def _rate(case: Any) -> str:
+    """The certified rate of a case as a proven lower bound, digits as in the case section."""
+    scale = float(np.linalg.norm(np.asarray(case.problem.system.A), 2))
+    return fmt_rate(case.row.decay_rate, scale)[len("a >= "):]

@@ -10,11 +10,13 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING
 
+import numpy as np
+
 from .report_claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, convention_groups
 from .report_facts import rank_AC, x5_check
 from .report_findings import case_names, findings_md, units_md
 from .report_text import compress_names, fmt, fmt_eig, fmt_eigs, fmt_value, md_anchor, md_table, params_text
-from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
+from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_rate, fmt_small, fmt_upper
 
 if TYPE_CHECKING:
     from .certificate import DetectabilityCertificate
@@ -122,18 +124,23 @@ def certificate_detail(rep: ObservabilityReport, cert: DetectabilityCertificate)
     v = str(cert.verdict)
     if v == "detectable":
         m = cert.margins
-        what = (f"factor rho <= {fmt_upper(cert.decay_rate)}" if rep.discrete else
-                f"decay rate a >= {fmt_lower(cert.decay_rate)}")
-        parts = [what] + [f"{k.replace('_', ' ')} >= {fmt_lower(m[k], 2)}" for k in
-                          ("p_lower_bound", "residual_lower_bound", "robustness_radius") if k in m]
+        scale = float(np.linalg.norm(np.asarray(cert.system.A), 2))
+        what = ("factor " if rep.discrete else "decay rate ") + fmt_rate(cert.decay_rate, scale, rep.discrete)
+        parts = [what] + [f"{k.replace('_', ' ')} >= {fmt_lower(m[k], 1)}" for k in
+                          ("p_lower_bound", "residual_lower_bound") if k in m]
+        if "robustness_radius" in m:
+            radius = m["robustness_radius"]
+            parts.append("robustness radius " + (f">= {fmt_lower(radius, 1)}" if radius > ROUNDING_LEVEL * scale
+                                                 else f"{fmt_small(radius, scale, scale_name='||A||')} (rounding level)"))
         if "cond_P" in m:
-            parts.append(f"cond P ~ {fmt_upper(m['cond_P'], 2)}")
+            parts.append(f"cond P ~ {fmt_upper(m['cond_P'], 1)}")
         return "; ".join(parts) + "."
     if v == "not_detectable" and cert.witness is not None:
         w = cert.witness
+        scale = float(np.linalg.norm(np.asarray(cert.system.A), 2))
         text = (f"witness eigenvalue {fmt_eig(complex(w.eigenvalue), 0.0)}; residuals |Av - lambda v| "
-                f"{fmt_small(w.residual_eig, rep.rank_evidence.scale)}, |Cv| "
-                f"{fmt_small(w.residual_output, rep.rank_evidence.scale)}; backward error "
+                f"{fmt_small(w.residual_eig, scale, scale_name='||A||')}, |Cv| "
+                f"{fmt_small(w.residual_output, scale, scale_name='||A||')}; backward error "
                 f"{fmt_small(w.backward_error)}")
         if w.exact and w.rational is not None:
             text += f"; exact rational eigenvalue {w.rational[0]}"

@@ -23,7 +23,11 @@ above it.
   never its digits, and writes proven bounds rounded in the safe direction
   (:func:`fmt_small`, :func:`fmt_lower`, :func:`fmt_upper`).  ``ROUNDING_LEVEL = 1e-12``
   is about ``4500 eps``: far above the rounding error of the dimensions obscert handles,
-  far below every rank threshold (``rank_rtol = 1e-9``).
+  far below every rank threshold (``rank_rtol = 1e-9``).  A certified decay rate
+  ``a <= SMALL_RATE * ||A||`` (``SMALL_RATE = 1e-8``, about ``sqrt(eps)``) barely beats
+  zero: the (P, L) that proves it comes from a Riccati solve whose rounding (``eps * cond(P)``,
+  often ``1e-10 .. 1e-8`` relative) moves its leading digits, so it is shown with one
+  significant digit (:func:`fmt_rate`).
 """
 
 from __future__ import annotations
@@ -36,8 +40,8 @@ import numpy as np
 
 from .errors import ModelError
 
-__all__ = ["Tolerances", "DEFAULT_TOLERANCES", "ROUNDING_LEVEL", "fmt_small", "fmt_lower",
-           "fmt_upper"]
+__all__ = ["Tolerances", "DEFAULT_TOLERANCES", "ROUNDING_LEVEL", "SMALL_RATE", "fmt_small",
+           "fmt_lower", "fmt_upper", "fmt_rate"]
 
 
 @dataclass(frozen=True)
@@ -97,7 +101,7 @@ DEFAULT_TOLERANCES = Tolerances()
 ROUNDING_LEVEL = 1e-12
 
 
-def fmt_small(x: float, scale: float = 1.0, digits: int = 2) -> str:
+def fmt_small(x: float, scale: float = 1.0, digits: int = 2, scale_name: str = "") -> str:
     """A computed magnitude as shown text: its digits, or ``"below 1e-12"`` at rounding level.
 
     Parameters
@@ -108,13 +112,15 @@ def fmt_small(x: float, scale: float = 1.0, digits: int = 2) -> str:
         What ``x`` is relative to (``||A||``, a norm of the data); default 1.
     digits : int, optional
         Significant digits of a value above rounding level.
+    scale_name : str, optional
+        How the text names the scale (``"||A||"``); the scale's digits are never shown.
 
     Returns
     -------
     str
         ``f"{x:.{digits}g}"`` when ``|x| > ROUNDING_LEVEL * scale``; otherwise
-        ``"below 1e-12"`` (``scale == 1``) or ``"below 1e-12 * <scale>"``, the same text for
-        every value at rounding level.  ``0.0`` is ``"0"`` (an exact zero).
+        ``"below 1e-12"`` or ``"below 1e-12 * <scale_name>"``, the same text for every value
+        at rounding level.  ``0.0`` is ``"0"`` (an exact zero).
     """
     x, scale = float(x), abs(float(scale))
     if x == 0.0:
@@ -122,7 +128,7 @@ def fmt_small(x: float, scale: float = 1.0, digits: int = 2) -> str:
     if not math.isfinite(x) or abs(x) > ROUNDING_LEVEL * scale:
         return f"{x:.{digits}g}"
     bound = f"{ROUNDING_LEVEL:g}"
-    return f"below {bound}" if scale == 1.0 else f"below {bound} * {fmt_upper(scale, 2)}"
+    return f"below {bound} * {scale_name}" if scale_name else f"below {bound}"
 
 
 def _directed(x: float, digits: int, rounding: str) -> str:
@@ -166,3 +172,31 @@ def fmt_upper(x: float, digits: int = 3) -> str:
     str
     """
     return _directed(x, digits, ROUND_CEILING)
+
+
+#: Relative size (to ``||A||``) of a certified decay rate shown with one significant digit only.
+SMALL_RATE = 1e-8
+
+
+def fmt_rate(rate: float, scale: float, discrete: bool = False) -> str:
+    """A certified decay rate (factor) as a proven bound: ``"a >= 0.308"``, ``"rho <= 0.95"``.
+
+    Parameters
+    ----------
+    rate : float
+        The certified rate ``a`` (continuous time) or factor ``rho`` (discrete time).
+    scale : float
+        ``||A||_2``.
+    discrete : bool, optional
+
+    Returns
+    -------
+    str
+        Continuous time: ``a`` rounded down to 3 significant digits, or to 1 when
+        ``a <= SMALL_RATE * scale`` (see the module notes).  Discrete time: ``rho`` rounded up
+        to 3 significant digits, or to 6 when ``1 - rho <= SMALL_RATE`` would show ``1``.
+    """
+    if discrete:
+        shown = fmt_upper(rate, 3)
+        return f"rho <= {fmt_upper(rate, 6) if float(shown) >= 1.0 > rate else shown}"
+    return f"a >= {fmt_lower(rate, 3 if rate > SMALL_RATE * abs(scale) else 1)}"
