@@ -417,3 +417,90 @@ R = [[0.1]]
     # the same objective as the file: nothing is set aside
     code, out, _ = _run(capsys, "synthesize", str(path), "--objective", "h2")
     assert code == 0 and "not used by" not in out
+
+
+# --------------------------------------------------------------------------- --json at the top level
+def _json_run(*argv: str) -> tuple[int, dict]:
+    """Run the real command in a subprocess: the process exit code and its parsed stdout."""
+    proc = subprocess.run([sys.executable, "-m", "obscert", *argv], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+    return proc.returncode, json.loads(proc.stdout)  # exactly one strict JSON document
+
+
+@pytest.mark.parametrize("path, verdict, code", [
+    (VALID / "hand-written.toml", "detectable", 0),
+    (PAPER / "c2-equal-alphas-paper-sign.toml", "not_detectable", 1),
+    (VALID / "inconclusive.toml", "inconclusive", 3),
+], ids=["detectable", "not-detectable", "inconclusive"])
+def test_certify_json_top_level(path: Path, verdict: str, code: int) -> None:
+    exit_code, doc = _json_run("certify", str(path), "--json")
+    assert exit_code == doc["exit_code"] == code
+    assert {"command", "verdict", "exit_code", "problem", "file", "certificate", "observability"} <= set(doc)
+    assert doc["command"] == "certify" and doc["verdict"] == verdict
+    assert doc["problem"] == load_problem(path).name and doc["file"] == str(path)
+    assert doc["certificate"]["verdict"] == verdict  # the full certificate is kept
+    assert DetectabilityCertificate.from_dict(doc["certificate"]).verify() is (verdict != "inconclusive")
+
+
+def test_certify_and_synthesize_json_on_invalid_input_exit_4() -> None:
+    bad = DATA / "invalid" / "unknown-key.toml"
+    for command in ("certify", "synthesize"):
+        exit_code, doc = _json_run(command, str(bad), "--json")
+        assert exit_code == doc["exit_code"] == 4
+        assert doc["command"] == command and doc["verdict"] is None and doc["file"] == str(bad)
+        assert doc["error"]["type"] == "ProblemFileError" and doc["error"]["key"] == "certify.solver"
+        assert doc["error"]["line"] == 9
+
+
+def test_synthesize_json_top_level(tmp_path: Path) -> None:
+    example = EXAMPLES / "explicit-continuous.toml"
+    exit_code, doc = _json_run("synthesize", str(example), "--json")
+    assert exit_code == doc["exit_code"] == 0
+    assert doc["verdict"] == "designed" and doc["verified"] is True and doc["objective"] == "decay"
+    assert doc["problem"] == "example-explicit-continuous" and doc["file"] == str(example)
+    L = np.array([float.fromhex(h) for h in doc["design"]["L"]["hex"]]).reshape(doc["design"]["L"]["shape"])
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, -0.5]])
+    assert np.max(np.linalg.eigvals(A - L @ np.array([[1.0, 0.0, 0.0]])).real) < -0.4
+    target = tmp_path / "gain.h"
+    exit_code, doc = _json_run("synthesize", str(example), "--json", "--export", "c", "-o", str(target))
+    assert exit_code == doc["exit_code"] == 0 and doc["export"] == {"format": "c", "path": str(target),
+                                                                    "written": True}
+    assert target.read_text(encoding="utf-8").startswith("/* obscert_observer")
+    exit_code, doc = _json_run("synthesize", str(EXAMPLES / "explicit-not-detectable.toml"), "--json")
+    assert exit_code == doc["exit_code"] == 1 and doc["verdict"] == "infeasible" and doc["verified"] is True
+
+
+def test_synthesize_json_with_export_to_stdout_is_a_usage_error(capsys) -> None:
+    code, out, err = _run(capsys, "synthesize", str(EXAMPLES / "explicit-continuous.toml"), "--json",
+                          "--export", "json")
+    assert code == 2 and out == "" and "give -o FILE" in err
+
+
+def test_check_json_one_record_per_file(tmp_path: Path) -> None:
+    failing = _copy_with(tmp_path, PAPER / "c1-single-channel.toml", "rank = 3", "rank = 2")
+    invalid = tmp_path / "z-invalid.toml"
+    shutil.copy(DATA / "invalid" / "unknown-key.toml", invalid)
+    good = VALID / "not-detectable.toml"
+    exit_code, doc = _json_run("check", str(tmp_path), str(good), "--json")
+    assert exit_code == doc["exit_code"] == 1
+    assert doc["command"] == "check" and doc["counts"] == {"pass": 1, "fail": 1, "invalid": 1, "error": 0}
+    records = {Path(r["file"]).name: r for r in doc["files"]}
+    assert [r["file"] for r in doc["files"]] == [str(failing), str(invalid), str(good)]
+    fail, bad, ok = records[failing.name], records[invalid.name], records[good.name]
+    assert (fail["status"], fail["exit_code"], fail["problem"]) == ("fail", 1, "c1-single-channel")
+    assert [f["key"] for f in fail["failed"]] == ["rank"]
+    assert fail["failed"][0]["expected"] == 2 and fail["failed"][0]["found"] == 3
+    assert "observable" in [p["key"] for p in fail["passed"]]
+    assert (bad["status"], bad["exit_code"], bad["problem"]) == ("invalid", 4, None)
+    assert bad["error"]["key"] == "certify.solver" and bad["error"]["line"] == 9
+    assert (ok["status"], ok["exit_code"], ok["verdict"], ok["failed"]) == ("pass", 0, "not_detectable", [])
+    failing.unlink()
+    exit_code, doc = _json_run("check", str(tmp_path), "--json")
+    assert exit_code == doc["exit_code"] == 4 and doc["counts"]["invalid"] == 1
+    exit_code, doc = _json_run("check", str(VALID), "--json")
+    assert exit_code == doc["exit_code"] == 0 and doc["counts"]["pass"] == len(doc["files"]) == 4
+
+
+def test_check_json_with_no_files_is_still_json(tmp_path: Path) -> None:
+    exit_code, doc = _json_run("check", str(tmp_path), "--json")
+    assert exit_code == doc["exit_code"] == 4 and doc["files"] == [] and "no problem files" in doc["error"]["message"]

@@ -139,3 +139,50 @@ def test_exit_code_table_matches_cli() -> None:
     for code, word in ((0, "certified"), (1, "refuted"), (2, "usage"), (3, "inconclusive"),
                        (4, "invalid"), (5, "internal")):
         assert word in meanings[code]
+
+
+def _shown_cli_blocks() -> list[tuple[int, list[str], str]]:
+    """(line, argv, shown output) for every bash block holding one ``obscert certify FILE``
+    command (nothing else) followed directly by a text block."""
+    matches = list(_FENCE.finditer(TEXT))
+    out = []
+    for m, nxt in zip(matches, matches[1:]):
+        if m.group(1) != "bash" or nxt.group(1) != "text" or TEXT[m.end():nxt.start()].strip():
+            continue
+        lines = [ln.split("#")[0].strip() for ln in m.group(2).splitlines() if ln.split("#")[0].strip()]
+        if len(lines) == 1 and re.fullmatch(r"obscert certify \S+\.toml", lines[0]):
+            out.append((TEXT.count("\n", 0, m.start()) + 1, lines[0].split()[1:], nxt.group(2)))
+    return out
+
+
+def test_shown_cli_output_is_what_the_command_prints(capsys: pytest.CaptureFixture[str],
+                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    blocks = _shown_cli_blocks()
+    assert blocks, "the README should show the output of an `obscert certify FILE` run"
+    monkeypatch.chdir(ROOT)
+    for line, argv, shown in blocks:
+        cli.run(argv)
+        out = capsys.readouterr().out
+        assert out.rstrip("\n") == shown.rstrip("\n"), f"README block at line {line} shows another output:\n{out}"
+
+
+def test_shown_output_does_not_depend_on_the_blas_kernels() -> None:
+    """Another CPU runs other BLAS kernels: the shown output must not change.
+
+    OpenBLAS built with DYNAMIC_ARCH (the numpy and scipy wheels) picks its kernels by
+    ``OPENBLAS_CORETYPE``; the generic Prescott kernels give different rounding from the
+    tuned ones (here the largest unobservable eigenvalue of the zero-rate 16-state model
+    moves from 2.6e-20 to 9.7e-21).  The README examples and the shown CLI output are
+    run again under them and must print exactly what the README shows.
+    """
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, OPENBLAS_CORETYPE="Prescott", OPENBLAS_NUM_THREADS="1")
+    proc = subprocess.run(
+        [sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", str(Path(__file__)),
+         "-k", "print_what_is_shown or shown_cli_output"],
+        cwd=ROOT, env=env, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+    assert "2 passed" in proc.stdout

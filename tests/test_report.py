@@ -312,3 +312,63 @@ def test_text_helpers() -> None:
     assert fmt_eig(complex(-0.5, 2.0), 0.0) == "-0.5 + 2i"
     assert fmt_eigs(np.zeros(3, dtype=complex), 0.0) == "0 (x3)"
     assert md_table(("a", "b"), [("x|y", "z\nw")]) == ["| a | b |", "|---|---|", "| x\\|y | z w |", ""]
+
+
+# --------------------------------------------------------------------------- rounding-level digits
+def _stable_part(md: str) -> str:
+    """The report without what legitimately differs between runs: the output folder in the
+    regenerate command and the package versions table."""
+    md = re.sub(r"obscert report (\S+) -o \S+/", r"obscert report \1 -o DIR/", md)
+    return re.sub(r"\| package \| version \|\n(\|.*\|\n)+", "", md)
+
+
+def test_committed_report_is_what_this_machine_computes(paper: _Paper) -> None:
+    """The committed Markdown, regenerated here (other CPU, other BLAS build), is identical:
+    it shows no digit at rounding level.  (Regenerate with the command in its header.)"""
+    committed = (ROOT / "reports" / "paper-reproduction.md").read_text(encoding="utf-8")
+    assert _stable_part(paper.md) == _stable_part(committed)
+    doc = json.loads((ROOT / "reports" / "paper-reproduction.json").read_text(encoding="utf-8"))
+    shown = {r["problem"]: r["cells"] for r in doc["rows"]}
+    assert shown == {name: row["cells"] for name, row in paper.rows.items()}
+
+
+def _perturbed(problem, k: int):
+    """The problem with every entry of A and C multiplied by (1 + k eps) (rounding level)."""
+    import dataclasses
+
+    eps = np.finfo(float).eps
+    sys_ = problem.system
+    return dataclasses.replace(problem, system=sys_.replace(A=np.asarray(sys_.A) * (1 + k * eps),
+                                                            C=np.asarray(sys_.C) * (1 + k * eps)))
+
+
+@pytest.mark.parametrize("name", ["c6-zero-alphas", "c2-equal-alphas-paper-sign", "c4-spatial-manoeuvre",
+                                  "c5-level-stationary"])
+def test_case_text_is_the_same_for_data_perturbed_at_rounding_level(name: str) -> None:
+    from obscert.cli import format_summary
+    from obscert.problems import evaluate_problem
+    from obscert.report_claims import certified_by
+    from obscert.report_markdown import certificate_detail
+
+    problem = load_problem(PAPER / f"{name}.toml")
+    texts = set()
+    for k in (0, 3, -5):
+        p = _perturbed(problem, k) if k else problem
+        outcome = evaluate_problem(p)
+        rep, cert = outcome.report, outcome.certificate
+        texts.add((format_summary(cert, rep), certificate_detail(rep, cert), certified_by(rep, cert)))
+    assert len(texts) == 1, texts
+
+
+def test_number_display_rules() -> None:
+    from obscert.tolerances import fmt_lower, fmt_rate, fmt_small, fmt_upper
+
+    assert fmt_small(5.3e-20) == fmt_small(2.6e-20) == "below 1e-12"
+    assert fmt_small(2.6e-20, 19.6, scale_name="||A||") == "below 1e-12 * ||A||"
+    assert fmt_small(0.0) == "0" and fmt_small(3.1e-5) == "3.1e-05"
+    assert fmt_lower(2.7754e-06) == "2.77e-06" and fmt_upper(2.7714e-06) == "2.78e-06"
+    assert fmt_lower(0.4) == "0.4" and fmt_upper(0.4) == "0.4"
+    assert fmt_rate(6.92e-08, 19.6) == fmt_rate(6.62e-08, 19.6) == "a >= 6e-08"  # barely above 0
+    assert fmt_rate(0.30828, 1.0) == "a >= 0.308"
+    assert fmt_rate(0.95123, 1.0, discrete=True) == "rho <= 0.952"
+    assert fmt_rate(0.9991234, 1.0, discrete=True) == "rho <= 0.999124"  # 3 digits would show 1

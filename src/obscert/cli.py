@@ -37,7 +37,7 @@ import numpy as np
 from ._arrays import json_safe
 from .errors import ModelError, ProblemFileError
 from .problems import OBJECTIVES, Problem, discover, evaluate_problem, load_problem
-from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_rate, fmt_small, fmt_upper
+from .tolerances import ROUNDING_LEVEL, fmt_rate, fmt_small, margin_texts
 
 __all__ = ["run", "main", "build_parser", "format_summary", "EXIT_CODES"]
 
@@ -262,15 +262,8 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
                 "factor (errors decay like rho^k)")
         lines.append(f"certified decay {what}: "
                      f"{fmt_rate(certificate.decay_rate, scale, sys_.dt is not None)}")
-        m = certificate.margins
-        margins = [f"{k} >= {fmt_lower(m[k], 1)}" for k in ("margin", "p_lower_bound", "residual_lower_bound")
-                   if k in m]
-        if "robustness_radius" in m:
-            margins.append("robustness_radius " + (
-                f">= {fmt_lower(m['robustness_radius'], 1)}" if m["robustness_radius"] > ROUNDING_LEVEL * scale
-                else fmt_small(m["robustness_radius"], scale, scale_name="||A||")))
-        if "cond_P" in m:
-            margins.append(f"cond_P ~ {fmt_upper(m['cond_P'], 1)}")
+        norm_p = float(np.linalg.norm(np.asarray(certificate.P), 2)) if certificate.P is not None else 1.0
+        margins = [f"{k} {t}" for k, t in margin_texts(certificate.margins, scale, norm_p).items()]
         if margins:
             lines.append("margins:      " + ", ".join(margins))
     wit = certificate.witness

@@ -16,7 +16,7 @@ from .report_claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, convention_
 from .report_facts import rank_AC, x5_check
 from .report_findings import case_names, findings_md, units_md
 from .report_text import compress_names, fmt, fmt_eig, fmt_eigs, fmt_value, md_anchor, md_table, params_text
-from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_rate, fmt_small, fmt_upper
+from .tolerances import ROUNDING_LEVEL, fmt_rate, fmt_small, margin_texts
 
 if TYPE_CHECKING:
     from .certificate import DetectabilityCertificate
@@ -126,14 +126,9 @@ def certificate_detail(rep: ObservabilityReport, cert: DetectabilityCertificate)
         m = cert.margins
         scale = float(np.linalg.norm(np.asarray(cert.system.A), 2))
         what = ("factor " if rep.discrete else "decay rate ") + fmt_rate(cert.decay_rate, scale, rep.discrete)
-        parts = [what] + [f"{k.replace('_', ' ')} >= {fmt_lower(m[k], 1)}" for k in
-                          ("p_lower_bound", "residual_lower_bound") if k in m]
-        if "robustness_radius" in m:
-            radius = m["robustness_radius"]
-            parts.append("robustness radius " + (f">= {fmt_lower(radius, 1)}" if radius > ROUNDING_LEVEL * scale
-                                                 else f"{fmt_small(radius, scale, scale_name='||A||')} (rounding level)"))
-        if "cond_P" in m:
-            parts.append(f"cond P ~ {fmt_upper(m['cond_P'], 1)}")
+        norm_p = float(np.linalg.norm(np.asarray(cert.P), 2)) if cert.P is not None else 1.0
+        parts = [what] + [f"{k.replace('_', ' ')} {t}" for k, t in margin_texts(m, scale, norm_p).items()
+                          if k != "margin"]
         return "; ".join(parts) + "."
     if v == "not_detectable" and cert.witness is not None:
         w = cert.witness

@@ -41,7 +41,7 @@ import numpy as np
 from .errors import ModelError
 
 __all__ = ["Tolerances", "DEFAULT_TOLERANCES", "ROUNDING_LEVEL", "SMALL_RATE", "fmt_small",
-           "fmt_lower", "fmt_upper", "fmt_rate"]
+           "fmt_lower", "fmt_upper", "fmt_rate", "fmt_bound", "margin_texts"]
 
 
 @dataclass(frozen=True)
@@ -135,6 +135,8 @@ def _directed(x: float, digits: int, rounding: str) -> str:
     x = float(x)
     if x == 0.0 or not math.isfinite(x):
         return f"{x:.{digits}g}"
+    if float(f"{x:.{digits}g}") == x:  # x is that short decimal (to binary64): no direction
+        return f"{x:.{digits}g}"
     d = Decimal(x)  # exact
     q = d.quantize(Decimal(1).scaleb(d.adjusted() - digits + 1), rounding=rounding)
     return f"{float(q):.{digits}g}"
@@ -200,3 +202,52 @@ def fmt_rate(rate: float, scale: float, discrete: bool = False) -> str:
         shown = fmt_upper(rate, 3)
         return f"rho <= {fmt_upper(rate, 6) if float(shown) >= 1.0 > rate else shown}"
     return f"a >= {fmt_lower(rate, 3 if rate > SMALL_RATE * abs(scale) else 1)}"
+
+
+def fmt_bound(x: float, scale: float = 1.0, scale_name: str = "") -> str:
+    """A proven lower bound on a margin as text: ``">= 2e-09"``, or ``"below 1e-12 * ||A||"``
+    when the bound itself is at rounding level relative to ``scale`` (its digits are noise).
+
+    Parameters
+    ----------
+    x : float
+    scale : float, optional
+    scale_name : str, optional
+        As in :func:`fmt_small`.
+
+    Returns
+    -------
+    str
+        One significant digit, rounded down.
+    """
+    if abs(float(x)) <= ROUNDING_LEVEL * abs(float(scale)):
+        return fmt_small(x, scale, scale_name=scale_name)
+    return f">= {fmt_lower(x, 1)}"
+
+
+def margin_texts(margins: dict[str, float], norm_A: float, norm_P: float) -> dict[str, str]:
+    """The shown form of a certificate's margins, each against its own scale.
+
+    ``margin`` and ``p_lower_bound`` are relative to ``||P||`` (so scale 1 and ``||P||``),
+    ``residual_lower_bound`` to ``||P|| ||A||`` (the size of the Lyapunov residual),
+    ``robustness_radius`` to ``||A||``; ``cond_P`` is an estimate, one digit rounded up.
+
+    Parameters
+    ----------
+    margins : dict
+        ``DetectabilityCertificate.margins``.
+    norm_A, norm_P : float
+        ``||A||_2`` and ``||P||_2``.
+
+    Returns
+    -------
+    dict
+        Key -> text, for the keys present, in the order above.
+    """
+    scales = {"margin": (1.0, ""), "p_lower_bound": (norm_P, "||P||"),
+              "residual_lower_bound": (norm_P * norm_A, "||P|| ||A||"),
+              "robustness_radius": (norm_A, "||A||")}
+    out = {k: fmt_bound(margins[k], *scales[k]) for k in scales if k in margins}
+    if "cond_P" in margins:
+        out["cond_P"] = f"~ {fmt_upper(margins['cond_P'], 1)}"
+    return out
