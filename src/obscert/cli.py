@@ -258,8 +258,8 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
             lines.append("unobservable eigenvalues: "
                          + ", ".join(_fmt_complex(z, scale) for z in rep.unobservable_eigenvalues))
     if str(certificate.verdict) == "detectable":
-        what = ("rate (errors decay like exp(-a t))" if sys_.dt is None else
-                "factor (errors decay like rho^k)")
+        what = ("rate a (errors decay like exp(-a t))" if sys_.dt is None else
+                "factor rho (errors decay like rho^k)")
         lines.append(f"certified decay {what}: "
                      f"{fmt_rate(certificate.decay_rate, scale, sys_.dt is not None)}")
         norm_p = float(np.linalg.norm(np.asarray(certificate.P), 2)) if certificate.P is not None else 1.0
