@@ -14,17 +14,34 @@ Two decisions are kept strictly apart:
 Verification of certificates uses no tolerance from here: it derives a rigorous bound on
 the rounding error of each evaluation (see :mod:`obscert.verify.lyapunov`) and demands a margin
 above it.
+
+* **Display** (what shown output may contain): a computed quantity whose exact value is
+  zero comes out of floating point as a number of the size of the rounding error, about
+  ``n * eps * scale`` (Higham 2002, ch. 2-3), whose digits change with the BLAS build and
+  the CPU.  Shown output (CLI text, reports, assertion messages, the README) therefore
+  writes a value ``|x| <= ROUNDING_LEVEL * scale`` as ``"below 1e-12"`` (times its scale),
+  never its digits, and writes proven bounds rounded in the safe direction
+  (:func:`fmt_small`, :func:`fmt_lower`, :func:`fmt_upper`).  ``ROUNDING_LEVEL = 1e-12``
+  is about ``4500 eps``: far above the rounding error of the dimensions obscert handles,
+  far below every rank threshold (``rank_rtol = 1e-9``).  A certified decay rate
+  ``a <= SMALL_RATE * ||A||`` (``SMALL_RATE = 1e-8``, about ``sqrt(eps)``) barely beats
+  zero: the (P, L) that proves it comes from a Riccati solve whose rounding (``eps * cond(P)``,
+  often ``1e-10 .. 1e-8`` relative) moves its leading digits, so it is shown with one
+  significant digit (:func:`fmt_rate`).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
+from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 
 import numpy as np
 
 from .errors import ModelError
 
-__all__ = ["Tolerances", "DEFAULT_TOLERANCES"]
+__all__ = ["Tolerances", "DEFAULT_TOLERANCES", "ROUNDING_LEVEL", "SMALL_RATE", "fmt_small",
+           "fmt_lower", "fmt_upper", "fmt_rate", "fmt_bound", "margin_texts"]
 
 
 @dataclass(frozen=True)
@@ -81,3 +98,159 @@ class Tolerances:
 
 
 DEFAULT_TOLERANCES = Tolerances()
+
+
+#: Relative size at and below which a computed number is shown as rounding noise.
+ROUNDING_LEVEL = 1e-12
+
+
+def fmt_small(x: float, scale: float = 1.0, digits: int = 2, scale_name: str = "") -> str:
+    """A computed magnitude as shown text: its digits, or ``"below 1e-12"`` at rounding level.
+
+    Parameters
+    ----------
+    x : float
+        The value (a residual, a distance, a backward error, a dropped singular value).
+    scale : float, optional
+        What ``x`` is relative to (``||A||``, a norm of the data); default 1.
+    digits : int, optional
+        Significant digits of a value above rounding level.
+    scale_name : str, optional
+        How the text names the scale (``"||A||"``); the scale's digits are never shown.
+
+    Returns
+    -------
+    str
+        ``f"{x:.{digits}g}"`` when ``|x| > ROUNDING_LEVEL * scale``; otherwise
+        ``"below 1e-12"`` or ``"below 1e-12 * <scale_name>"``, the same text for every value
+        at rounding level.  ``0.0`` is ``"0"`` (an exact zero).
+    """
+    x, scale = float(x), abs(float(scale))
+    if x == 0.0:
+        return "0"
+    if not math.isfinite(x) or abs(x) > ROUNDING_LEVEL * scale:
+        return f"{x:.{digits}g}"
+    bound = f"{ROUNDING_LEVEL:g}"
+    return f"below {bound} * {scale_name}" if scale_name else f"below {bound}"
+
+
+def _directed(x: float, digits: int, rounding: str) -> str:
+    x = float(x)
+    if x == 0.0 or not math.isfinite(x):
+        return f"{x:.{digits}g}"
+    if float(f"{x:.{digits}g}") == x:  # x is that short decimal (to binary64): no direction
+        return f"{x:.{digits}g}"
+    d = Decimal(x)  # exact
+    q = d.quantize(Decimal(1).scaleb(d.adjusted() - digits + 1), rounding=rounding)
+    return f"{float(q):.{digits}g}"
+
+
+def fmt_lower(x: float, digits: int = 3) -> str:
+    """A proven lower bound as text: ``x`` rounded *down* to ``digits`` significant digits.
+
+    A bound shown rounded to nearest can claim more than is proven (``a >= 2.78e-06`` for a
+    certified ``2.7754e-06``); rounded down it stays true.  Few digits keep the text stable
+    when the last digits of ``x`` move with the platform.
+
+    Parameters
+    ----------
+    x : float
+    digits : int, optional
+
+    Returns
+    -------
+    str
+    """
+    return _directed(x, digits, ROUND_FLOOR)
+
+
+def fmt_upper(x: float, digits: int = 3) -> str:
+    """A proven upper bound as text: ``x`` rounded *up* to ``digits`` significant digits.
+
+    Parameters
+    ----------
+    x : float
+    digits : int, optional
+
+    Returns
+    -------
+    str
+    """
+    return _directed(x, digits, ROUND_CEILING)
+
+
+#: Relative size (to ``||A||``) of a certified decay rate shown with one significant digit only.
+SMALL_RATE = 1e-8
+
+
+def fmt_rate(rate: float, scale: float, discrete: bool = False) -> str:
+    """A certified decay rate (factor) as a proven bound: ``"a >= 0.308"``, ``"rho <= 0.95"``.
+
+    Parameters
+    ----------
+    rate : float
+        The certified rate ``a`` (continuous time) or factor ``rho`` (discrete time).
+    scale : float
+        ``||A||_2``.
+    discrete : bool, optional
+
+    Returns
+    -------
+    str
+        Continuous time: ``a`` rounded down to 3 significant digits, or to 1 when
+        ``a <= SMALL_RATE * scale`` (see the module notes).  Discrete time: ``rho`` rounded up
+        to 3 significant digits, or to 6 when ``1 - rho <= SMALL_RATE`` would show ``1``.
+    """
+    if discrete:
+        shown = fmt_upper(rate, 3)
+        return f"rho <= {fmt_upper(rate, 6) if float(shown) >= 1.0 > rate else shown}"
+    return f"a >= {fmt_lower(rate, 3 if rate > SMALL_RATE * abs(scale) else 1)}"
+
+
+def fmt_bound(x: float, scale: float = 1.0, scale_name: str = "") -> str:
+    """A proven lower bound on a margin as text: ``">= 2e-09"``, or ``"below 1e-12 * ||A||"``
+    when the bound itself is at rounding level relative to ``scale`` (its digits are noise).
+
+    Parameters
+    ----------
+    x : float
+    scale : float, optional
+    scale_name : str, optional
+        As in :func:`fmt_small`.
+
+    Returns
+    -------
+    str
+        One significant digit, rounded down.
+    """
+    if abs(float(x)) <= ROUNDING_LEVEL * abs(float(scale)):
+        return fmt_small(x, scale, scale_name=scale_name)
+    return f">= {fmt_lower(x, 1)}"
+
+
+def margin_texts(margins: dict[str, float], norm_A: float, norm_P: float) -> dict[str, str]:
+    """The shown form of a certificate's margins, each against its own scale.
+
+    ``margin`` and ``p_lower_bound`` are relative to ``||P||`` (so scale 1 and ``||P||``),
+    ``residual_lower_bound`` to ``||P|| ||A||`` (the size of the Lyapunov residual),
+    ``robustness_radius`` to ``||A||``; ``cond_P`` is an estimate, one digit rounded up.
+
+    Parameters
+    ----------
+    margins : dict
+        ``DetectabilityCertificate.margins``.
+    norm_A, norm_P : float
+        ``||A||_2`` and ``||P||_2``.
+
+    Returns
+    -------
+    dict
+        Key -> text, for the keys present, in the order above.
+    """
+    scales = {"margin": (1.0, ""), "p_lower_bound": (norm_P, "||P||"),
+              "residual_lower_bound": (norm_P * norm_A, "||P|| ||A||"),
+              "robustness_radius": (norm_A, "||A||")}
+    out = {k: fmt_bound(margins[k], *scales[k]) for k in scales if k in margins}
+    if "cond_P" in margins:
+        out["cond_P"] = f"~ {fmt_upper(margins['cond_P'], 1)}"
+    return out

@@ -19,9 +19,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
 from ..problems import Problem, ProblemOutcome
 from .facts import directions, mode_cause, rank_AC, resolved_params, stable_text, x5_check
 from .text import display_path, fmt, fmt_eig, fmt_eigs, params_text
+from ..tolerances import fmt_rate, fmt_small
 
 if TYPE_CHECKING:
     from ..certify.certificate import DetectabilityCertificate
@@ -319,8 +322,8 @@ def certified_by(rep: ObservabilityReport, cert: DetectabilityCertificate) -> st
     """
     verdict = str(cert.verdict)
     if verdict == "detectable":
-        bound = (f"factor rho <= {fmt(cert.decay_rate)}" if rep.discrete else
-                 f"decay rate a >= {fmt(cert.decay_rate)}")
+        bound = ("factor " if rep.discrete else "decay rate ") + fmt_rate(
+            cert.decay_rate, float(np.linalg.norm(np.asarray(cert.system.A), 2)), rep.discrete)
         return f"{cert.verification}: P > 0 and gain L verified ({cert.solver.method}); {bound}"
     if verdict == "not_detectable" and cert.witness is not None:
         w = cert.witness
@@ -328,7 +331,7 @@ def certified_by(rep: ObservabilityReport, cert: DetectabilityCertificate) -> st
         av = "A v = 0" if lam == "0" else f"A v = ({lam}) v"
         if w.exact:
             return f"exact: rational witness {av}, C v = 0"
-        return f"{cert.verification}: witness {av}, C v = 0, backward error {w.backward_error:.1e}"
+        return f"{cert.verification}: witness {av}, C v = 0, backward error {fmt_small(w.backward_error)}"
     return "not certified"
 
 
