@@ -32,6 +32,7 @@ from .export import ExportError, RoundingCheck, check_rounding, export_gain, loa
 from .max_rate import MaxDecayRate, max_decay_rate
 from .observer import DesignVerdict, ObserverDesign, synthesize_observer
 from .riccati import KalmanFilter, RiccatiError, kalman_filter
+from .sweep import SweepResult, sweep
 from .structure import (
     DegreeOfObservability,
     ExactObservability,
@@ -97,6 +98,8 @@ __all__ = [
     "KalmanFilter",
     "RiccatiError",
     "discretize",
+    "sweep",
+    "SweepResult",
     "ObscertError",
     "ModelError",
     "ProblemFileError",

@@ -7,6 +7,11 @@ Subcommands (DESIGN.md, "Command line")::
     obscert check [PATH ...]             (default: problems/)
     obscert report [PATH ...] -o DIR
     obscert bench [--quick] [-o DIR]
+    obscert sweep SWEEP.toml -o DIR [--workers N | --scheduler ADDRESS | --dask-local N] [--csv]
+    obscert sweep-report DIR [-x PARAM] [-y PARAM] [--fix PARAM=K] [-o DIR]
+
+``sweep`` and ``sweep-report`` live in :mod:`obscert.sweep.command` (their exit codes are
+documented there); this module only wires their arguments.
 
 Global options (before or after the subcommand): ``--version``, ``-v/--verbose``
 (traceback of internal errors), ``--quiet`` (no progress bar, no informational lines).
@@ -80,28 +85,28 @@ class _Console:
 
 
 class _Progress:
-    """A one-line progress bar on stderr, drawn only on a terminal and for several items."""
+    """The progress bar (:func:`obscert.sweep.progress.progress_bar`, tqdm) on stderr,
+    drawn only on a terminal and for several items."""
 
     def __init__(self, total: int, console: _Console, stream: TextIO | None = None) -> None:
-        self.stream = sys.stderr if stream is None else stream
-        tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.enabled = tty and not console.quiet and total > 1
-        self.total, self.width = total, 0
+        from .sweep.progress import progress_bar
+
+        self.total = total
+        self.bar = progress_bar(total, enabled=not console.quiet, stream=stream)
+        self.enabled = not self.bar.disable
 
     def show(self, done: int, label: str) -> None:
         if not self.enabled:
             return
-        filled = round(20 * done / self.total)
-        line = f"[{'#' * filled}{'.' * (20 - filled)}] {done}/{self.total} {label}"[:79]
-        self.stream.write("\r" + line.ljust(self.width))
-        self.stream.flush()
-        self.width = len(line)
+        if self.bar.total != self.total:
+            self.bar.total = self.total
+        self.bar.n = done
+        self.bar.set_description_str(label, refresh=False)
+        self.bar.refresh()
 
     def clear(self) -> None:
-        if self.enabled and self.width:
-            self.stream.write("\r" + " " * self.width + "\r")
-            self.stream.flush()
-            self.width = 0
+        if self.enabled:
+            self.bar.clear()
 
 
 # --------------------------------------------------------------------------- parser
@@ -153,6 +158,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", metavar="DIR", default=None,
                    help="output directory (default: the benchmark's own, reports/)")
     p.set_defaults(func=_cmd_bench)
+
+    from .sweep import command as sweep_command
+
+    p = sub.add_parser("sweep", parents=[common], help="certify every point of an envelope sweep")
+    sweep_command.add_arguments(p)
+    p.set_defaults(func=sweep_command.sweep_command)
+    p = sub.add_parser("sweep-report", parents=[common], help="maps and summary of a finished sweep")
+    sweep_command.add_report_arguments(p)
+    p.set_defaults(func=sweep_command.sweep_report_command)
     return parser
 
 
@@ -171,7 +185,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     console = _Console(getattr(args, "quiet", False), getattr(args, "verbose", False))
     if args.command is None:
         parser.print_usage(sys.stderr)
-        console.error("a command is required (certify, synthesize, check, report, bench)")
+        console.error("a command is required (certify, synthesize, check, report, bench, sweep, sweep-report)")
         return EXIT_USAGE
     try:
         return int(args.func(args, console))

@@ -108,7 +108,7 @@ from .tolerances import Tolerances
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
     "ProblemOutcome", "load_problem", "parse_problem", "discover", "check_expectations",
-    "problem_error",
+    "problem_error", "is_sweep_file",
     "evaluate_problem",
     "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
 ]
@@ -478,7 +478,8 @@ def problem_error(problem: Problem, table: str, exc: Exception) -> ProblemFileEr
 # --------------------------------------------------------------------------- discovery
 def discover(paths: Iterable[str | Path]) -> list[Path]:
     """Problem files among ``paths``: files as given, folders searched recursively for
-    ``*.toml``; sorted, duplicates removed.
+    ``*.toml``, skipping sweep files (a top-level ``[sweep]`` table, see
+    :mod:`obscert.sweep.spec`, :func:`is_sweep_file`); sorted, duplicates removed.
 
     Raises
     ------
@@ -489,9 +490,19 @@ def discover(paths: Iterable[str | Path]) -> list[Path]:
     for item in paths:
         p = Path(item)
         if p.is_dir():
-            found.update(q for q in p.rglob("*.toml") if q.is_file())
+            found.update(q for q in p.rglob("*.toml") if q.is_file() and not is_sweep_file(q))
         elif p.is_file():
             found.add(p)
         else:
             raise ProblemFileError("no such file or directory", file=str(p))
     return sorted(found)
+
+
+def is_sweep_file(path: str | Path) -> bool:
+    """True when ``path`` parses as TOML with a top-level ``[sweep]`` table (a sweep file
+    of :mod:`obscert.sweep`, not a problem file)."""
+    try:
+        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
+        return False
+    return isinstance(doc.get("sweep"), dict)

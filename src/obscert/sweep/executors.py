@@ -1,0 +1,169 @@
+"""Who computes the chunks: in this process, in a local process pool, or on a Dask cluster.
+
+Each executor takes the chunk tasks (:data:`~obscert.sweep.rows.ChunkTask`) and yields
+``(task index, rows)`` as chunks finish, in completion order; the caller saves them.  All
+results travel back to the calling process, so Dask workers need no shared file system.
+
+* ``"serial"``: one chunk after another, here.
+* ``"process"``: :class:`concurrent.futures.ProcessPoolExecutor` with ``workers``
+  processes (default: the usable CPUs), BLAS limited to one thread in each, Ctrl-C
+  ignored in the workers (the caller handles it).  At most ``2 * workers`` chunks are in
+  flight.  When a worker process dies, the pool breaks: the unfinished chunks go to a new
+  pool; a chunk that was in flight during :data:`MAX_ATTEMPTS` breaks becomes error rows.
+* a ``dask.distributed.Client``: chunks are submitted as tasks (at most ``4 *`` the
+  cluster's threads in flight); Dask itself reruns a task whose worker died (its
+  ``allowed-failures`` setting), and a task it gives up on (``KilledWorker``) becomes error
+  rows.  :mod:`dask` is imported only here, when such a client is passed.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from collections.abc import Callable, Iterator, Sequence
+from typing import Any
+
+from .rows import ChunkTask, compute_chunk, error_rows
+
+__all__ = ["run_chunks", "MAX_ATTEMPTS", "default_workers", "is_dask_client"]
+
+MAX_ATTEMPTS = 3
+"""Pool breaks a chunk may be caught in before its points become error rows."""
+
+
+def default_workers() -> int:
+    """The CPUs this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def is_dask_client(executor: Any) -> bool:
+    """True for a :class:`dask.distributed.Client` (checked without importing dask)."""
+    cls = type(executor)
+    return cls.__name__ == "Client" and cls.__module__.startswith("distributed")
+
+
+def run_chunks(tasks: Sequence[ChunkTask], executor: Any, workers: int | None = None,
+               log: Callable[[str], None] | None = None) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+    """Yield ``(index into tasks, rows)`` for every task as it finishes (module docstring)."""
+    if executor == "serial":
+        for k, task in enumerate(tasks):
+            yield k, compute_chunk(task)
+    elif executor == "process":
+        yield from _pool(tasks, workers or default_workers())
+    elif is_dask_client(executor):
+        yield from _dask(tasks, executor, log)
+    else:
+        from ..errors import ModelError
+
+        raise ModelError(f"executor must be 'serial', 'process' or a dask.distributed.Client, "
+                         f"found {executor!r}")
+
+
+# --------------------------------------------------------------------------- process pool
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        from threadpoolctl import threadpool_limits
+
+        threadpool_limits(1)
+    except Exception:  # threadpoolctl is a dependency; never fail a worker over it
+        pass
+
+
+def _context() -> Any:
+    import multiprocessing as mp
+
+    # fork: workers inherit the caller's modules (callable builders defined anywhere);
+    # spawn where fork does not exist
+    return mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+
+
+def _pool(tasks: Sequence[ChunkTask], workers: int) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+    from concurrent.futures.process import BrokenProcessPool
+
+    pending = list(range(len(tasks)))[::-1]          # a stack: next task at the end
+    attempts = [0] * len(tasks)
+    window = 2 * workers
+    while pending:
+        pool = ProcessPoolExecutor(max_workers=workers, mp_context=_context(),
+                                   initializer=_worker_init)
+        running: dict[Any, int] = {}
+        broken = False
+        try:
+            while (pending or running) and not broken:
+                while pending and len(running) < window:
+                    k = pending.pop()
+                    running[pool.submit(compute_chunk, tasks[k])] = k
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    k = running.pop(fut)
+                    try:
+                        rows = fut.result()
+                    except BrokenProcessPool:
+                        running[fut] = k
+                        broken = True
+                        continue
+                    yield k, rows
+            if broken:
+                for fut, k in running.items():
+                    if fut.done() and not fut.cancelled() and fut.exception() is None:
+                        yield k, fut.result()
+                        continue
+                    attempts[k] += 1
+                    if attempts[k] >= MAX_ATTEMPTS:
+                        yield k, error_rows(tasks[k][3], f"WorkerDied: a worker process died "
+                                                         f"{attempts[k]} times while computing "
+                                                         "this chunk")
+                    else:
+                        pending.append(k)
+                running.clear()
+        finally:
+            pool.shutdown(wait=not broken and not running, cancel_futures=True)
+
+
+# --------------------------------------------------------------------------- dask
+def _dask(tasks: Sequence[ChunkTask], client: Any,
+          log: Callable[[str], None] | None) -> Iterator[tuple[int, list[dict[str, Any]]]]:
+    from distributed import as_completed
+
+    if log is not None:
+        link = getattr(client, "dashboard_link", None)
+        log(f"Dask dashboard: {link}" if link else "Dask: no dashboard (bokeh not installed)")
+    try:
+        threads = max(1, sum(client.nthreads().values()))
+    except Exception:
+        threads = 2
+    window = 4 * threads
+    queue = list(range(len(tasks)))[::-1]
+    index: dict[str, int] = {}
+
+    def submit() -> Any:
+        k = queue.pop()
+        fut = client.submit(compute_chunk, tasks[k], pure=False)
+        index[fut.key] = k
+        return fut
+
+    first = [submit() for _ in range(min(window, len(queue)))]
+    stream = as_completed(first)
+    live = set(first)
+    try:
+        for fut in stream:
+            live.discard(fut)
+            k = index.pop(fut.key)
+            try:
+                rows = fut.result()
+            except Exception as exc:  # KilledWorker and other scheduler-side failures
+                rows = error_rows(tasks[k][3], f"{type(exc).__name__}: {exc}")
+            fut.release()
+            yield k, rows
+            if queue:
+                new = submit()
+                live.add(new)
+                stream.add(new)
+    finally:
+        if live:
+            client.cancel(list(live))

@@ -1,0 +1,406 @@
+"""What a sweep computes: :class:`SweepSpec`, from the Python API or from a TOML sweep file.
+
+Sweep file schema (every table and key; anything else is an error)::
+
+    [sweep]         name (str, required), builder (str, required: a key of
+                    obscert.models.BUILDERS), source (str), description (str),
+                    fixed (table: builder keywords shared by every point)
+    [sweep.grid]    name = [value, ...]: the cartesian product of these lists
+    [sweep.random]  n (int > 0, required), seed (int, required),
+                    ranges (table, required): name = [lo, hi] or [[lo, ...], [hi, ...]]
+    [sweep.run]     certify (table: keywords of obscert.certify_detectability),
+                    chunk_size (int > 0: points per saved chunk)
+
+Exactly one of ``[sweep.grid]`` and ``[sweep.random]``.  A parameter may appear in only one
+of ``fixed`` and the grid (or ranges), must be a keyword of the builder, and may not be
+named after a result column (:data:`~obscert.sweep.points.RESERVED_COLUMNS`).  The system
+of the first point is built at load time, so a bad parameter value is reported against
+the file.  A file with a top-level ``[sweep]`` table is a sweep file: ``obscert check`` and
+``obscert report`` skip such files when they search a folder.
+
+Every violation raises :class:`~obscert.errors.ProblemFileError` naming the file, the
+dotted key and (best effort, as for problem files) the line.
+
+The **fingerprint** (:attr:`SweepSpec.fingerprint`) is a SHA-256 of what determines the
+rows: the builder, ``fixed``, the certify options and the points (the grid with its key
+order, or the random ranges, ``n`` and ``seed``, or an explicit point list).  The name,
+description and chunk size are not part of it.  Saved chunks are reused only by a sweep
+with the same fingerprint.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import inspect
+import json
+import re
+import tomllib
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from .._problem_schema import _find_line, _is_param_value, _kind, _short
+from ..errors import ModelError, ProblemFileError
+from ..problems import is_sweep_file  # re-exported
+from ..system import LinearSystem
+from .points import column_kind, grid_points, random_points
+
+__all__ = ["SweepSpec", "make_spec", "load_sweep", "parse_sweep", "is_sweep_file",
+           "CERTIFY_KEYS"]
+
+_SWEEP_KEYS = {"name": str, "builder": str, "source": str, "description": str, "fixed": dict,
+               "grid": dict, "random": dict, "run": dict}
+_RANDOM_KEYS = {"n": int, "seed": int, "ranges": dict}
+_RUN_KEYS = {"certify": dict, "chunk_size": int}
+
+
+def _certify_keys() -> tuple[str, ...]:
+    from ..certify import certify_detectability
+
+    params = list(inspect.signature(certify_detectability).parameters)
+    return tuple(p for p in params[1:] if p not in ("tol", "lmi_settings"))
+
+
+CERTIFY_KEYS = _certify_keys()
+"""Keywords of :func:`obscert.certify_detectability` a sweep may set (``[sweep.run] certify``)."""
+
+
+@dataclass(frozen=True, eq=False)
+class SweepSpec:
+    """A sweep: which builder, at which points, certified how.
+
+    Attributes
+    ----------
+    name : str
+    builder : str or callable
+        A key of :data:`obscert.models.BUILDERS`, or a callable returning a
+        :class:`~obscert.LinearSystem` from keyword parameters (it must be picklable,
+        i.e. defined at module level, to run in worker processes).
+    points : tuple of Mapping
+        The parameter values of each point, in point order.
+    parameters : tuple of str
+        The varied parameter names (the columns after ``point``).
+    kinds : Mapping
+        Column kind of each parameter (:func:`~obscert.sweep.points.column_kind`).
+    fixed : Mapping
+        Builder keywords shared by every point.
+    certify : Mapping
+        Keywords of :func:`obscert.certify_detectability`.
+    grid : Mapping or None
+        The grid, when the points are a cartesian product (used by reports).
+    fingerprint : str
+        SHA-256 of what determines the rows (see the module docstring).
+    chunk_size : int or None
+        Points per saved chunk (None: chosen by the run).
+    path : Path or None
+        The sweep file, if loaded from one.
+    """
+
+    name: str
+    builder: str | Callable[..., LinearSystem]
+    points: tuple[Mapping[str, Any], ...]
+    parameters: tuple[str, ...]
+    kinds: Mapping[str, str]
+    fixed: Mapping[str, Any]
+    certify: Mapping[str, Any]
+    grid: Mapping[str, tuple[Any, ...]] | None
+    fingerprint: str
+    chunk_size: int | None = None
+    path: Path | None = None
+    description: str = field(default="", repr=False)
+
+    @property
+    def builder_name(self) -> str:
+        """The builder's registry key, or ``module.qualname`` of a callable."""
+        b = self.builder
+        return b if isinstance(b, str) else f"{getattr(b, '__module__', '?')}.{getattr(b, '__qualname__', repr(b))}"
+
+    def system(self, index: int) -> LinearSystem:
+        """The system of point ``index``."""
+        return build_system(self.builder, {**self.fixed, **self.points[index]})
+
+
+def build_system(builder: str | Callable[..., LinearSystem], params: Mapping[str, Any]) -> LinearSystem:
+    """Build one point's system (a registry name through :func:`obscert.models.build_model`)."""
+    if isinstance(builder, str):
+        from ..models import build_model
+
+        return build_model(builder, params)
+    system = builder(**params)
+    if not isinstance(system, LinearSystem):
+        raise ModelError(f"sweep builder {builder!r} returned {type(system).__name__}, "
+                         "expected a LinearSystem")
+    return system
+
+
+def _plain(value: Any) -> Any:
+    """JSON-ready copy (tuples and arrays as lists, numpy scalars as Python numbers)."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    return value
+
+
+def _fingerprint(builder: str, fixed: Mapping[str, Any], certify: Mapping[str, Any],
+                 source: Any) -> str:
+    doc = {"builder": builder, "fixed": _plain(fixed), "certify": _plain(certify),
+           "points": source}
+    text = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=True)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _accepted(builder: str | Callable[..., LinearSystem]) -> list[str] | None:
+    """Keywords the builder accepts (None: any, for a callable with ``**kwargs``)."""
+    if isinstance(builder, str):
+        from ..models import builder_parameters
+
+        return list(builder_parameters(builder).parameters)
+    try:
+        sig = inspect.signature(builder)
+    except (TypeError, ValueError):
+        return None
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in sig.parameters.values()):
+        return None
+    return list(sig.parameters)
+
+
+def make_spec(builder: str | Callable[..., LinearSystem],
+              grid: Mapping[str, Sequence[Any]] | Sequence[Mapping[str, Any]], *,
+              fixed: Mapping[str, Any] | None = None, certify: Mapping[str, Any] | None = None,
+              name: str = "sweep", chunk_size: int | None = None,
+              random: Mapping[str, Any] | None = None, path: Path | None = None,
+              description: str = "") -> SweepSpec:
+    """Validate the arguments of :func:`obscert.sweep` and make a :class:`SweepSpec`.
+
+    ``grid`` is a mapping of lists (cartesian product) or a sequence of point mappings
+    (explicit points, e.g. from :func:`~obscert.sweep.points.random_points`); ``random``
+    (``{"n", "seed", "ranges"}``) replaces ``grid`` when given (``grid`` must then be None).
+
+    Raises
+    ------
+    ModelError
+        Naming the bad argument and what was expected.
+    """
+    if isinstance(builder, str):
+        from ..models import BUILDERS
+
+        if builder not in BUILDERS:
+            raise ModelError(f"unknown model builder {builder!r}; known builders: {sorted(BUILDERS)}")
+    elif not callable(builder):
+        raise ModelError(f"builder must be a builder name or a callable, found {builder!r}")
+    fixed = dict(fixed or {})
+    certify = dict(certify or {})
+    if random is not None:
+        points = random_points(random["ranges"], random["n"], random["seed"])
+        source: Any = {"random": _plain({"n": random["n"], "seed": random["seed"],
+                                          "ranges": list(random["ranges"].items())})}
+        grid_view = None
+    elif isinstance(grid, Mapping):
+        points = grid_points(grid)
+        source = {"grid": [[k, _plain(v)] for k, v in grid.items()]}
+        grid_view = MappingProxyType({k: tuple(v) for k, v in grid.items()})
+    elif isinstance(grid, Sequence) and not isinstance(grid, str) and grid \
+            and all(isinstance(p, Mapping) for p in grid):
+        points = [dict(p) for p in grid]
+        keys = set(points[0])
+        if any(set(p) != keys for p in points):
+            raise ModelError("explicit sweep points must all set the same parameters")
+        source = {"list": _plain(points)}
+        grid_view = None
+    else:
+        raise ModelError("grid must be a mapping of parameter names to lists or a non-empty "
+                         f"list of point mappings, found {grid!r}")
+    parameters = tuple(points[0])
+    clash = sorted(set(parameters) & set(fixed))
+    if clash:
+        raise ModelError(f"parameter(s) {clash} are both fixed and varied")
+    accepted = _accepted(builder)
+    if accepted is not None:
+        unknown = [k for k in (*fixed, *parameters) if k not in accepted]
+        if unknown:
+            raise ModelError(f"builder {_builder_text(builder)} has no parameter(s) {unknown}; "
+                             f"accepted: {accepted}")
+    unknown = sorted(set(certify) - set(CERTIFY_KEYS))
+    if unknown:
+        raise ModelError(f"certify option(s) {unknown} are not keywords of certify_detectability; "
+                         f"accepted: {list(CERTIFY_KEYS)}")
+    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int)
+                                   or chunk_size <= 0):
+        raise ModelError(f"chunk_size must be a positive integer, found {chunk_size!r}")
+    kinds = MappingProxyType({k: column_kind(k, [p[k] for p in points]) for k in parameters})
+    try:
+        first = build_system(builder, {**fixed, **points[0]})
+    except (ModelError, TypeError, ValueError, ArithmeticError) as exc:
+        raise ModelError(f"point 0 {dict(points[0])!r} cannot be built: {exc}") from None
+    check_certify(certify, first)
+    bname = builder if isinstance(builder, str) else \
+        f"{getattr(builder, '__module__', '?')}.{getattr(builder, '__qualname__', repr(builder))}"
+    return SweepSpec(
+        name=name, builder=builder,
+        points=tuple(MappingProxyType(p) for p in points), parameters=parameters, kinds=kinds,
+        fixed=MappingProxyType(fixed), certify=MappingProxyType(certify), grid=grid_view,
+        fingerprint=_fingerprint(bname, fixed, certify, source), chunk_size=chunk_size,
+        path=path, description=description)
+
+
+def check_certify(certify: Mapping[str, Any], system: LinearSystem) -> None:
+    """Check the certify options' values (``method``, ``exact``, ``decay_rate`` against the
+    time domain of ``system``) by the rules :func:`obscert.certify_detectability` applies.
+
+    Raises
+    ------
+    ModelError
+        Naming the option.
+    """
+    from .._problem_schema import CERTIFY_METHODS
+    from ..certify import _requested_rate
+
+    method = certify.get("method", "auto")
+    if method not in CERTIFY_METHODS:
+        raise ModelError(f"certify method must be one of {list(CERTIFY_METHODS)}, found {method!r}")
+    for key in ("exact", "robust"):
+        if key in certify and not isinstance(certify[key], bool):
+            raise ModelError(f"certify {key} must be a boolean, found {certify[key]!r}")
+    if "decay_rate" in certify:
+        try:
+            _requested_rate(certify["decay_rate"], system.discrete)
+        except ModelError as exc:
+            raise ModelError(f"certify {exc}") from None
+
+
+def _builder_text(builder: Any) -> str:
+    return repr(builder) if isinstance(builder, str) else getattr(builder, "__qualname__", repr(builder))
+
+
+# --------------------------------------------------------------------------- files
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep file (schema in the module docstring).
+
+    Raises
+    ------
+    ProblemFileError
+        Naming the file, the dotted key and (where found) the line.
+    """
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ProblemFileError(f"cannot read sweep file ({detail})", file=str(p)) from None
+    return parse_sweep(text, path=p)
+
+
+def parse_sweep(text: str, path: str | Path | None = None) -> SweepSpec:
+    """Validate the TOML ``text`` of a sweep file; ``path`` is used in messages."""
+    where = None if path is None else str(path)
+
+    def fail(key: str, message: str) -> ProblemFileError:
+        return ProblemFileError(message, file=where, key=key, line=_find_line(text, key))
+
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        m = re.search(r"at line (\d+)", str(exc))
+        line = int(m.group(1)) if m else (len(text.splitlines()) or 1)
+        raise ProblemFileError(f"TOML syntax error: {exc}", file=where, line=line) from None
+    except (RecursionError, ValueError) as exc:
+        raise ProblemFileError(f"TOML value cannot be read ({type(exc).__name__})", file=where) from None
+    extra = sorted(set(doc) - {"sweep"})
+    if "sweep" not in doc or not isinstance(doc["sweep"], dict):
+        raise fail("sweep", "a sweep file needs a [sweep] table")
+    if extra:
+        raise fail(extra[0], f"unknown table [{extra[0]}] in a sweep file; everything lives under [sweep]")
+    table = doc["sweep"]
+    _check_keys(fail, "sweep", table, _SWEEP_KEYS, required=("name", "builder"))
+    if not table["name"].strip():
+        raise fail("sweep.name", "must be a non-empty string")
+    has_grid, has_random = "grid" in table, "random" in table
+    if has_grid == has_random:
+        raise fail("sweep", "exactly one of [sweep.grid] (a cartesian product) and [sweep.random] "
+                            f"(random samples) is required, found {'both' if has_grid else 'neither'}")
+    random = None
+    if has_random:
+        random = table["random"]
+        _check_keys(fail, "sweep.random", random, _RANDOM_KEYS, required=("n", "seed", "ranges"))
+    run = table.get("run", {})
+    _check_keys(fail, "sweep.run", run, _RUN_KEYS, required=())
+    fixed = table.get("fixed", {})
+    for key, value in fixed.items():
+        if not _is_param_value(value):
+            raise fail(f"sweep.fixed.{key}", "a builder parameter must be a number, a string, a "
+                       f"boolean or a flat array of them, found {_kind(value)} {_short(value)}")
+    grid = table.get("grid")
+    if grid is not None:
+        for key, values in grid.items():
+            if not isinstance(values, list) or not values:
+                raise fail(f"sweep.grid.{key}", f"must be a non-empty list of values, found "
+                           f"{_kind(values)} {_short(values)}")
+            for v in values:
+                if not _is_param_value(v):
+                    raise fail(f"sweep.grid.{key}", "each value must be a number, a string, a "
+                               f"boolean or a flat array of them, found {_kind(v)} {_short(v)}")
+    try:
+        spec = make_spec(table["builder"], grid, fixed=fixed, certify=run.get("certify", {}),
+                         name=table["name"], chunk_size=run.get("chunk_size"), random=random,
+                         path=None if path is None else Path(path),
+                         description=table.get("description", ""))
+    except ModelError as exc:
+        raise fail(_key_of(str(exc), table), str(exc)) from None
+    return spec
+
+
+def _check_keys(fail: Callable[[str, str], ProblemFileError], where: str, table: dict[str, Any],
+                spec: Mapping[str, type], required: Sequence[str]) -> None:
+    for key, value in table.items():
+        dotted = f"{where}.{key}"
+        if key not in spec:
+            raise fail(dotted, f"unknown key '{key}' in [{where}]; known keys: {sorted(spec)}")
+        want = spec[key]
+        ok = isinstance(value, want) and not (want is int and isinstance(value, bool))
+        if not ok:
+            words = {str: "a string", int: "an integer", dict: "a table"}[want]
+            raise fail(dotted, f"must be {words}, found {_kind(value)} {_short(value)}")
+        if want is int and value <= 0 and key != "seed":
+            raise fail(dotted, f"must be a positive integer, found {value}")
+    for key in required:
+        if key not in table:
+            raise fail(where, f"[{where}] needs the key '{key}'")
+
+
+def _key_of(message: str, table: Mapping[str, Any]) -> str:
+    """The dotted key a :class:`ModelError` message is about (best effort)."""
+    ranges = (table.get("random") or {}).get("ranges") or {}
+    parts = (("grid", table.get("grid") or {}), ("fixed", table.get("fixed") or {}),
+             ("random.ranges", ranges))
+
+    def param_key(names: Sequence[str]) -> str | None:
+        for name in names:
+            for sub, part in parts:
+                if name in part:
+                    return f"sweep.{sub}.{name}"
+        return None
+
+    if "cannot be built:" in message:
+        detail = message.split("cannot be built:", 1)[1]
+        key = param_key(re.findall(r"parameter[s()]* \[?'?(\w+)", detail)
+                        + re.findall(r"'(\w+)'", detail))
+        return key or ("sweep.grid" if "grid" in table else "sweep.random")
+    if message.startswith("unknown model builder") or "builder must be" in message:
+        return "sweep.builder"
+    if message.startswith("certify"):
+        return "sweep.run.certify"
+    if "chunk_size" in message:
+        return "sweep.run.chunk_size"
+    key = param_key(re.findall(r"'(\w+)'", message))
+    if key is not None:
+        return key
+    if message.startswith("random"):
+        return "sweep.random"
+    return "sweep"
