@@ -163,7 +163,12 @@ def test_check_bundled_problems_exit_0(capsys, monkeypatch) -> None:
     code, out, _ = _run(capsys, "check")  # default: problems/
     lines = out.splitlines()
     assert code == 0, out
-    count = len(sorted((ROOT / "problems").rglob("*.toml")))
+    from obscert.problems import is_sweep_file
+
+    files = sorted((ROOT / "problems").rglob("*.toml"))
+    sweeps = [f for f in files if is_sweep_file(f)]  # sweep files are skipped by check
+    assert [f.parent.name for f in sweeps] == ["sweeps"]
+    count = len(files) - len(sweeps)
     assert lines[-1] == (f"check: {count} problem file(s): {count} passed, 0 failed, 0 invalid, "
                          "0 internal error(s)")
     assert len(lines) == count + 1 and all(line.startswith("PASS") for line in lines[:-1])

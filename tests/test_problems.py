@@ -26,7 +26,7 @@ from obscert.structure import observability
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).resolve().parent / "data" / "problems"
 INVALID = sorted((DATA / "invalid").glob("*.toml"))
-BUNDLED = sorted((ROOT / "problems").rglob("*.toml"))
+BUNDLED = discover([ROOT / "problems"])  # problem files; sweep files are skipped
 
 
 # --------------------------------------------------------------------------- invalid files
@@ -304,3 +304,13 @@ def test_problem_error_names_the_key_the_message_mentions(tmp_path: Path) -> Non
     assert (exc.file, exc.key, exc.line) == (str(path), "synthesize.decay_rate", 8)
     exc = problem_error(prob, "synthesize", ModelError("no key of the table mentioned"))
     assert (exc.key, exc.line) == ("synthesize", 6)
+
+
+def test_discover_skips_sweep_files_in_folders(tmp_path: Path) -> None:
+    (tmp_path / "p.toml").write_text('[problem]\nname = "p"\n[model]\nbuilder = "sins16"\n')
+    sweep = tmp_path / "s.toml"
+    sweep.write_text('[sweep]\nname = "s"\nbuilder = "sins16"\n[sweep.grid]\ng = [9.8]\n')
+    broken = tmp_path / "broken.toml"
+    broken.write_text("[sweep\n")  # not parseable: kept, so check reports it as invalid
+    assert discover([tmp_path]) == [broken, tmp_path / "p.toml"]
+    assert discover([sweep]) == [sweep]  # a file named explicitly is taken as given

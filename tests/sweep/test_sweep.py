@@ -357,3 +357,30 @@ def test_sweep_cli_csv_and_report(tmp_path: Path, capsys) -> None:
     assert run(["sweep-report", str(out), "--fix", "angles=1", "-x", "alpha_gyro"]) == 0
     assert run(["sweep-report", str(out), "-x", "wobble"]) == 4
     assert run(["sweep-report", str(tmp_path)]) == 4  # no sweep there
+
+
+class _FakeTTY:
+    def __init__(self) -> None:
+        self.parts: list[str] = []
+
+    def write(self, text: str) -> int:
+        self.parts.append(text)
+        return len(text)
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_bar_on_a_terminal_only(monkeypatch) -> None:
+    tty = _FakeTTY()
+    monkeypatch.setattr(sys, "stderr", tty)
+    oc.sweep("sins16", {"angles": [ZERO, [0.1, 0.2, 0.1]]}, executor="serial", progress=True)
+    text = "".join(tty.parts)
+    assert "\r[" in text and "/2 " in text and "pt/s" in text and "eta" in text
+    tty = _FakeTTY()
+    monkeypatch.setattr(sys, "stderr", tty)
+    oc.sweep("sins16", {"angles": [ZERO, [0.1, 0.2, 0.1]]}, executor="serial")  # progress off
+    assert tty.parts == []

@@ -9,7 +9,9 @@ results travel back to the calling process, so Dask workers need no shared file 
   processes (default: the usable CPUs), BLAS limited to one thread in each, Ctrl-C
   ignored in the workers (the caller handles it).  At most ``2 * workers`` chunks are in
   flight.  When a worker process dies, the pool breaks: the unfinished chunks go to a new
-  pool; a chunk that was in flight during :data:`MAX_ATTEMPTS` breaks becomes error rows.
+  pool, and each chunk that was in flight then is retried *alone* (nothing else in
+  flight), so a further break is charged to the chunk that caused it; a chunk caught in
+  :data:`MAX_ATTEMPTS` breaks becomes error rows.
 * a ``dask.distributed.Client``: chunks are submitted as tasks (at most ``4 *`` the
   cluster's threads in flight); Dask itself reruns a task whose worker died (its
   ``allowed-failures`` setting), and a task it gives up on (``KilledWorker``) becomes error
@@ -96,7 +98,12 @@ def _pool(tasks: Sequence[ChunkTask], workers: int) -> Iterator[tuple[int, list[
         try:
             while (pending or running) and not broken:
                 while pending and len(running) < window:
-                    k = pending.pop()
+                    if any(attempts[j] for j in running.values()):
+                        break  # a suspect runs alone
+                    k = pending[-1]
+                    if attempts[k] and running:
+                        break  # a suspect waits until it can run alone
+                    pending.pop()
                     running[pool.submit(compute_chunk, tasks[k])] = k
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
                 for fut in done:
