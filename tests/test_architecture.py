@@ -30,6 +30,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("crosscheck",),
     ("export",),
     ("problems",),
+    ("sweep",),
     ("testing",),
     ("report", "bench"),
     ("api",),
@@ -41,6 +42,8 @@ API_MODULES = {"__init__", "__main__", "cli"}
 MAX_TOP_LEVEL_MODULES = 8
 SOLVER_LIBRARIES = {"cvxpy", "clarabel"}
 SOLVER_PACKAGE = "lmi"
+CLUSTER_LIBRARIES = {"dask", "distributed"}
+CLUSTER_PACKAGE = "sweep"
 
 
 def module_files() -> dict[str, Path]:
@@ -183,6 +186,14 @@ def test_only_lmi_imports_the_solver() -> None:
            for module, path in MODULES.items() if package_of(module) != SOLVER_PACKAGE
            for target, line in imports_of(module, path)
            if target.split(".")[0] in SOLVER_LIBRARIES]
+    assert not bad, "\n".join(bad)
+
+
+def test_only_sweep_imports_dask() -> None:
+    bad = [f"{module} imports {target} at line {line}"
+           for module, path in MODULES.items() if package_of(module) != CLUSTER_PACKAGE
+           for target, line in imports_of(module, path)
+           if target.split(".")[0] in CLUSTER_LIBRARIES]
     assert not bad, "\n".join(bad)
 
 

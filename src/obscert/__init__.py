@@ -39,6 +39,7 @@ from .errors import (
 from .export import ExportError, RoundingCheck, check_rounding, export_gain, load_exported_json
 from .filters import KalmanFilter, RiccatiError, discretize, kalman_filter
 from .observer import DesignVerdict, ObserverDesign, synthesize_observer
+from .sweep import SweepResult, sweep
 from .structure import (
     DegreeOfObservability,
     ExactObservability,
@@ -104,6 +105,8 @@ __all__ = [
     "KalmanFilter",
     "RiccatiError",
     "discretize",
+    "sweep",
+    "SweepResult",
     "ObscertError",
     "ModelError",
     "ProblemFileError",

@@ -17,12 +17,13 @@ from .loading import (
     load_problem,
     parse_problem,
     problem_error,
+    is_sweep_file,
 )
 from .schema import CERTIFY_METHODS, OBJECTIVES, VERDICTS
 
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
     "ProblemOutcome", "load_problem", "parse_problem", "discover", "check_expectations",
-    "evaluate_problem", "problem_error",
+    "evaluate_problem", "problem_error", "is_sweep_file",
     "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
 ]

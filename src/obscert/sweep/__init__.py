@@ -1,0 +1,15 @@
+"""Envelope sweeps: certify a model over a grid or random samples of its parameters.
+
+Public: sweep, SweepResult, SweepSpec, run_spec, make_spec, load_sweep, parse_sweep,
+is_sweep_file, grid_points, random_points (serial, process-pool and Dask executors).
+May import: the core up to problems; the only package that imports dask (lazily) and pyarrow.
+"""
+
+from __future__ import annotations
+
+from .points import grid_points, random_points
+from .run import SweepResult, run_spec, sweep
+from .spec import SweepSpec, is_sweep_file, load_sweep, make_spec, parse_sweep
+
+__all__ = ["sweep", "SweepResult", "SweepSpec", "run_spec", "make_spec", "load_sweep",
+           "parse_sweep", "is_sweep_file", "grid_points", "random_points"]
