@@ -8,7 +8,7 @@ import scipy.integrate as si
 
 import obscert as oc
 from obscert.models import ned15, single_channel, single_channel_augmented, sins16
-from obscert.planted import planted_system
+from obscert.testing.planted import planted_system
 from obscert.structure.intervals import interval_observability, propagate
 
 CONSTANT = {

@@ -16,12 +16,13 @@ from .loading import (
     discover,
     load_problem,
     parse_problem,
+    problem_error,
 )
 from .schema import CERTIFY_METHODS, OBJECTIVES, VERDICTS
 
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
     "ProblemOutcome", "load_problem", "parse_problem", "discover", "check_expectations",
-    "evaluate_problem",
+    "evaluate_problem", "problem_error",
     "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
 ]

@@ -355,7 +355,7 @@ class _Loader:
 
     def synthesize(self, system: LinearSystem, builder: str | None,
                    base: dict[str, Any]) -> SynthesizeOptions:
-        from ._verify_input import time_domain  # the rule the observer designs apply
+        from ..verify.inputs import time_domain  # the rule the observer designs apply
 
         table = dict(self.doc.get("synthesize", {}))
         out: dict[str, Any] = {}
@@ -402,7 +402,7 @@ class _Loader:
 
     def check_region(self, parts: Mapping[str, float | tuple[float, float]]) -> None:
         """Build each region part with :mod:`obscert.lmi.regions`, which owns their rules."""
-        from .lmi import regions
+        from ..lmi import regions
 
         for kind, value in parts.items():
             try:
@@ -411,7 +411,7 @@ class _Loader:
                 raise self.fail(f"synthesize.region.{kind}", str(exc)) from None
 
     def certify_options(self, system: LinearSystem) -> CertifyOptions:
-        from .certify import _requested_rate  # the rule certify_detectability applies
+        from ..certify.detectability import _requested_rate  # the rule certify_detectability applies
 
         table = dict(self.doc.get("certify", {}))
         if "decay_rate" in table:
