@@ -1,13 +1,17 @@
 """TOML problem files: the schema, loading and validation, and the [expect] checks.
 
 Public: load_problem, parse_problem, discover, Problem (and its option tables),
-check_expectations, evaluate_problem, ExpectationResult, ProblemOutcome, VERDICTS, OBJECTIVES.
+check_expectations, evaluate_problem, ExpectationResult, ProblemOutcome, VERDICTS, OBJECTIVES;
+for [flight] problems FlightSpec, DegreeInputs, FlightOutcome, evaluate_flight,
+check_flight_expectations, rank_steps, FLIGHT_VERDICTS, MANOEUVRES.
 May import: every package below it (core up to export).
 """
 
 from __future__ import annotations
 
 from .expectations import ExpectationResult, ProblemOutcome, check_expectations, evaluate_problem
+from .flight import DegreeInputs, FlightSpec
+from .flight_check import FlightOutcome, check_flight_expectations, evaluate_flight, rank_steps
 from .loading import (
     CertifyOptions,
     Expectation,
@@ -18,11 +22,13 @@ from .loading import (
     parse_problem,
     problem_error,
 )
-from .schema import CERTIFY_METHODS, OBJECTIVES, VERDICTS
+from .schema import CERTIFY_METHODS, FLIGHT_VERDICTS, MANOEUVRES, OBJECTIVES, VERDICTS
 
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
     "ProblemOutcome", "load_problem", "parse_problem", "discover", "check_expectations",
     "evaluate_problem", "problem_error",
     "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
+    "FlightSpec", "DegreeInputs", "FlightOutcome", "evaluate_flight", "check_flight_expectations",
+    "rank_steps", "FLIGHT_VERDICTS", "MANOEUVRES",
 ]

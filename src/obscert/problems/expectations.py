@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from ..errors import ModelError
 from ..system import LinearSystem
 from .loading import Problem
 
@@ -94,10 +95,28 @@ class ProblemOutcome:
     def passed(self) -> bool:
         return all(r.ok for r in self.results)
 
+    @property
+    def verdict(self) -> str:
+        """The certificate's verdict (``"detectable"``, ``"not_detectable"``, ``"inconclusive"``)."""
+        return str(self.certificate.verdict)
 
-def evaluate_problem(problem: Problem, *, exact: bool | None = None) -> ProblemOutcome:
+
+def evaluate_problem(problem: Problem, *, exact: bool | None = None) -> Any:
     """Certify ``problem.system`` with the file's ``[certify]`` and ``[tolerances]`` settings
-    (``exact`` overrides ``[certify] exact`` when given) and check its ``[expect]`` table."""
+    (``exact`` overrides ``[certify] exact`` when given) and check its ``[expect]`` table.
+
+    A ``[flight]`` problem is analysed over its interval instead
+    (:func:`obscert.problems.flight_check.evaluate_flight`, a
+    :class:`~obscert.problems.flight_check.FlightOutcome`; ``exact`` does not apply to it).
+    Both outcomes have ``verdict``, ``passed``, ``results`` and ``report``.
+    """
+    if problem.flight is not None:
+        if exact:
+            raise ModelError("exact verification applies to time-invariant problems; a [flight] "
+                             "problem has no exact route (drop --exact)")
+        from .flight_check import evaluate_flight
+
+        return evaluate_flight(problem)
     from ..certify import certify_detectability
 
     opts = problem.certify

@@ -76,9 +76,11 @@ from numpy.typing import NDArray
 from .._arrays import frozen
 from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
     _CHOICES,
+    _FLIGHT_ONLY,
     _REGION_KINDS,
     _REQUIRED,
     _SCHEMA,
+    _TIME_INVARIANT_ONLY,
     CERTIFY_METHODS,
     OBJECTIVES,
     VERDICTS,
@@ -95,6 +97,7 @@ from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
 from ..errors import ModelError, ProblemFileError
 from ..system import LinearSystem, as_real_matrix
 from ..tolerances import Tolerances
+from .flight import FlightSpec, parse_flight
 
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation",
@@ -145,6 +148,9 @@ class Expectation:
     verdict: str | None = None
     unobservable_states: frozenset[str] | None = None
     min_decay_rate: float | None = None
+    interval_rank: int | None = None
+    ratio_max: Mapping[str, float] | None = None
+    ratio_min: Mapping[str, float] | None = None
     paper_claim: str = ""
     note: str = ""
 
@@ -154,7 +160,8 @@ class Expectation:
         return all(getattr(self, k) is None for k in _CHECKED)
 
 
-_CHECKED = ("rank", "observable", "verdict", "unobservable_states", "min_decay_rate")
+_CHECKED = ("rank", "observable", "verdict", "unobservable_states", "min_decay_rate",
+            "interval_rank", "ratio_max", "ratio_min")
 
 
 @dataclass(frozen=True, eq=False)
@@ -166,8 +173,9 @@ class Problem:
     name, source, description : str
     path : Path or None
     system : LinearSystem
+        For a ``[flight]`` problem: the system at the interval start ``t0``.
     builder : str or None
-        The ``[model]`` builder (``None`` for an explicit ``[system]``).
+        The ``[model]`` or ``[flight]`` builder (``None`` for an explicit ``[system]``).
     params : Mapping
         The builder keywords (empty for ``[system]``).
     tolerances : Tolerances
@@ -176,6 +184,9 @@ class Problem:
     expect : Expectation
     raw : Mapping
         The parsed TOML document.
+    flight : FlightSpec or None
+        The ``[flight]`` table (:mod:`obscert.problems.flight`); ``None`` for a
+        time-invariant ``[model]`` / ``[system]`` problem.
     """
 
     name: str
@@ -190,6 +201,7 @@ class Problem:
     synthesize: SynthesizeOptions
     expect: Expectation
     raw: Mapping[str, Any] = field(repr=False)
+    flight: FlightSpec | None = None
 
 
 
@@ -265,18 +277,20 @@ class _Loader:
             self.check_table(table, value)
         if "problem" not in self.doc:
             raise self.fail("problem", "missing table [problem] (with at least name = \"...\")")
-        has_model, has_system = "model" in self.doc, "system" in self.doc
-        if has_model == has_system:
-            what = "both" if has_model else "neither"
-            raise self.fail("model" if has_model else "problem",
-                            f"exactly one of [model] (a builder) and [system] (explicit matrices) "
-                            f"is required, found {what}")
+        present = [t for t in ("model", "system", "flight") if t in self.doc]
+        if len(present) != 1:
+            what = " and ".join(f"[{t}]" for t in present) if present else "none"
+            raise self.fail(present[0] if present else "problem",
+                            "exactly one of [model] (a builder), [system] (explicit matrices) and "
+                            f"[flight] (a flight profile) is required, found {what}")
         meta = self.doc["problem"]
         if not meta["name"].strip():
             raise self.fail("problem.name", "must be a non-empty string (it names the problem in "
                             "reports and check output)")
+        if "flight" in self.doc:
+            return self.flight_problem(meta)
         builder, params = None, MappingProxyType({})
-        if has_model:
+        if "model" in self.doc:
             builder = self.doc["model"]["builder"]
             params = MappingProxyType(dict(self.doc["model"].get("params", {})))
             system = self.build(builder, dict(params), "model.params")
@@ -289,6 +303,22 @@ class _Loader:
             certify=self.certify_options(system),
             synthesize=self.synthesize(system, builder, dict(params)),
             expect=self.expectation(system), raw=MappingProxyType(self.doc),
+        )
+
+    def flight_problem(self, meta: Mapping[str, Any]) -> Problem:
+        """A ``[flight]`` problem: no ``[certify]`` or ``[synthesize]`` (they are about a
+        time-invariant system); the system at ``t0`` gives names and dimensions."""
+        for table in ("certify", "synthesize"):
+            if table in self.doc:
+                raise self.fail(table, f"[{table}] applies to a time-invariant [model] or [system]; "
+                                "a [flight] problem is analysed over its interval (remove the table)")
+        spec, system = parse_flight(self.doc["flight"], self.fail)
+        return Problem(
+            name=meta["name"], source=meta.get("source", ""),
+            description=meta.get("description", ""), path=self.path, system=system,
+            builder=spec.builder, params=spec.params, tolerances=self.tolerances(),
+            certify=CertifyOptions(), synthesize=SynthesizeOptions(),
+            expect=self.expectation(system, spec), raw=MappingProxyType(self.doc), flight=spec,
         )
 
     def check_table(self, table: str, values: dict[str, Any]) -> None:
@@ -422,8 +452,23 @@ class _Loader:
                 raise self.fail("certify.decay_rate", str(exc)) from None
         return CertifyOptions(**table)
 
-    def expectation(self, system: LinearSystem) -> Expectation:
+    def expectation(self, system: LinearSystem, flight: FlightSpec | None = None) -> Expectation:
         table = dict(self.doc.get("expect", {}))
+        wrong = _TIME_INVARIANT_ONLY if flight is not None else _FLIGHT_ONLY
+        for key in wrong:
+            if key in table:
+                raise self.fail(f"expect.{key}", (
+                    f"a [flight] problem has no '{key}' (it is about a time-invariant system); "
+                    "over the interval use interval_rank, observable, unobservable_states, "
+                    "ratio_max, ratio_min") if flight is not None else (
+                    f"'{key}' needs a [flight] table (it is about the flight's interval)"))
+        rank = table.get("interval_rank")
+        if rank is not None and not 0 <= rank <= system.n:
+            raise self.fail("expect.interval_rank", f"must be between 0 and n = {system.n} (the "
+                            f"number of states), found {rank}")
+        for key in ("ratio_max", "ratio_min"):
+            if key in table:
+                table[key] = self.ratio_bounds(key, table[key], system, flight)
         if "unobservable_states" in table:
             names = table["unobservable_states"]
             unknown = sorted(set(names) - set(system.state_names))
@@ -442,6 +487,26 @@ class _Loader:
                 raise self.fail("expect.min_decay_rate", "must be a number, found nan (a comparison "
                                 "with nan never holds)")
         return Expectation(**table)
+
+    def ratio_bounds(self, key: str, bounds: Mapping[str, Any], system: LinearSystem,
+                     flight: FlightSpec | None) -> Mapping[str, float]:
+        """``ratio_max`` / ``ratio_min``: state name -> a number in [0, 1]."""
+        if flight is None or flight.degree is None:
+            raise self.fail(f"expect.{key}", f"'{key}' needs [flight.degree] (P0 and R) to compute "
+                            "the posterior-to-prior ratios")
+        if not bounds:
+            raise self.fail(f"expect.{key}", "must name at least one state, e.g. "
+                            f"{key} = {{ {system.state_names[0]} = 0.5 }}")
+        out: dict[str, float] = {}
+        for name, value in bounds.items():
+            if name not in system.state_names:
+                raise self.fail(f"expect.{key}.{name}", f"'{name}' is not a state name of the "
+                                f"system; states: {list(system.state_names)}")
+            if not _is_number(value) or not 0.0 <= float(value) <= 1.0:
+                raise self.fail(f"expect.{key}.{name}", "a ratio of posterior to prior standard "
+                                f"deviation lies in [0, 1], found {_kind(value)} {_short(value)}")
+            out[name] = float(value)
+        return MappingProxyType(out)
 
 
 

@@ -3,8 +3,8 @@
 :mod:`obscert.problems.loading` documents the schema (every table and key) and loads files;
 this module holds the table it checks against (``_SCHEMA``: table -> key -> type tag),
 the required keys, the allowed choices (:data:`VERDICTS`, :data:`OBJECTIVES`,
-:data:`CERTIFY_METHODS`), the type tests behind the tags, the short descriptions of a
-found value used in messages, and the best-effort search for the line of a dotted key
+:data:`CERTIFY_METHODS`, :data:`FLIGHT_VERDICTS`, :data:`MANOEUVRES`), the type tests
+behind the tags, the short descriptions of a found value used in messages, and the best-effort search for the line of a dotted key
 (:func:`_find_line`), and the document-wide checks that the TOML parser leaves to its
 caller: integers outside the 64-bit range (:func:`_oversized_integer`), builder parameter
 values (:func:`_is_param_value`), and where a too deeply nested value or an overlong
@@ -19,16 +19,24 @@ import reprlib
 import sys
 from typing import Any
 
-__all__ = ["VERDICTS", "OBJECTIVES", "CERTIFY_METHODS"]
+__all__ = ["VERDICTS", "OBJECTIVES", "CERTIFY_METHODS", "FLIGHT_VERDICTS", "MANOEUVRES"]
 
 VERDICTS = ("detectable", "not_detectable", "inconclusive")
 OBJECTIVES = ("decay", "region", "h2", "hinf")
 CERTIFY_METHODS = ("auto", "lyapunov", "lmi")
 
+#: Verdicts of a ``[flight]`` problem: the rank over its interval (seed eq. 4-7).
+FLIGHT_VERDICTS = ("observable", "not_observable", "inconclusive")
+#: Named manoeuvres of ``[flight] manoeuvre`` (:mod:`obscert.models.flight`).
+MANOEUVRES = ("stationary", "two_position", "accelerate_then_turn")
+
 # type tags of the schema
 _STR, _BOOL, _INT, _FLOAT, _MATRIX, _NAMES, _TABLE, _TABLES = (
     "a string", "a boolean", "an integer", "a number", "a matrix (array of equal-length arrays of numbers)",
     "a list of strings", "a table", "an array of tables")
+_NUMBERS = "a list of numbers"
+_SAMPLES = "a list of 3 numbers or an array of such lists (one per sample time)"
+_COVARIANCE = "a number, a list of numbers (a diagonal) or a matrix"
 
 _SCHEMA: dict[str, dict[str, str]] = {
     "problem": {"name": _STR, "source": _STR, "description": _STR},
@@ -41,13 +49,25 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "synthesize": {"objective": _STR, "decay_rate": _FLOAT, "maximize_decay": _BOOL,
                    "Q": _MATRIX, "R": _MATRIX, "G": _MATRIX, "N": _MATRIX, "weight": _MATRIX,
                    "E": _MATRIX, "region": _TABLE, "max_gain_norm": _FLOAT, "vertices": _TABLES},
+    "flight": {"builder": _STR, "params": _TABLE, "manoeuvre": _STR, "manoeuvre_params": _TABLE,
+               "times": _NUMBERS, "attitude": _SAMPLES, "velocity": _SAMPLES,
+               "specific_force": _SAMPLES, "interpolation": _STR, "t0": _FLOAT, "tf": _FLOAT,
+               "degree": _TABLE},
     "expect": {"rank": _INT, "observable": _BOOL, "verdict": _STR, "unobservable_states": _NAMES,
-               "min_decay_rate": _FLOAT, "paper_claim": _STR, "note": _STR},
+               "min_decay_rate": _FLOAT, "interval_rank": _INT, "ratio_max": _TABLE,
+               "ratio_min": _TABLE, "paper_claim": _STR, "note": _STR},
 }
+#: ``[flight.degree]``: the inputs of :func:`obscert.degree_of_observability`.
+_FLIGHT_DEGREE = {"P0": _COVARIANCE, "R": _COVARIANCE, "Q": _COVARIANCE, "G": _MATRIX}
+#: ``[expect]`` keys that only a ``[flight]`` problem has, and those it cannot have.
+_FLIGHT_ONLY = ("interval_rank", "ratio_max", "ratio_min")
+_TIME_INVARIANT_ONLY = ("rank", "verdict", "min_decay_rate")
 _REGION_KINDS = {"half_plane": 1, "sector": 1, "disk": 2, "vertical_strip": 2}
-_REQUIRED = {"problem": ("name",), "model": ("builder",), "system": ("A", "C")}
+_REQUIRED = {"problem": ("name",), "model": ("builder",), "system": ("A", "C"),
+             "flight": ("builder",), "flight.degree": ("P0", "R")}
 _CHOICES = {("certify", "method"): CERTIFY_METHODS, ("synthesize", "objective"): OBJECTIVES,
-            ("expect", "verdict"): VERDICTS}
+            ("expect", "verdict"): VERDICTS, ("flight", "builder"): ("ned15", "sins16"),
+            ("flight", "manoeuvre"): MANOEUVRES, ("flight", "interpolation"): ("linear", "previous")}
 
 
 def _is_number(v: Any) -> bool:
@@ -62,6 +82,12 @@ _TYPE_TESTS = {
     _NAMES: lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
     _TABLE: lambda v: isinstance(v, dict),
     _TABLES: lambda v: isinstance(v, list) and all(isinstance(x, dict) for x in v),
+    _NUMBERS: lambda v: isinstance(v, list) and all(_is_number(x) for x in v),
+    # shapes against the sample times and finiteness are checked by FlightProfile
+    _SAMPLES: lambda v: isinstance(v, list) and (all(_is_number(x) for x in v) or all(
+        isinstance(row, list) and all(_is_number(x) for x in row) for row in v)),
+    _COVARIANCE: lambda v: _is_number(v) or (isinstance(v, list) and (
+        all(_is_number(x) for x in v) or _TYPE_TESTS[_MATRIX](v))),
     # shapes against the other matrices and finiteness are checked by as_real_matrix
     _MATRIX: lambda v: isinstance(v, list) and all(
         isinstance(row, list) and len(row) == len(v[0]) and all(_is_number(x) for x in row)
