@@ -11,6 +11,9 @@ Subcommands (DESIGN.md, "Command line")::
 Global options (before or after the subcommand): ``--version``, ``-v/--verbose``
 (traceback of internal errors), ``--quiet`` (no progress bar, no informational lines).
 
+A ``[flight]`` problem (:mod:`obscert.problems.flight`) is certified by its rank over the
+interval: verdict ``observable`` (exit 0), ``not_observable`` (1) or ``inconclusive`` (3).
+
 Exit codes: 0 certified / every expectation holds; 1 refuted (not detectable) / an
 expectation fails; 2 usage error; 3 inconclusive; 4 invalid input (a malformed problem
 file, a bad matrix, a missing file); 5 internal error (an unexpected exception: its class
@@ -52,7 +55,8 @@ EXIT_OK, EXIT_REFUTED, EXIT_USAGE, EXIT_INCONCLUSIVE, EXIT_INVALID, EXIT_INTERNA
 EXIT_CODES = {"ok": EXIT_OK, "refuted": EXIT_REFUTED, "usage": EXIT_USAGE,
               "inconclusive": EXIT_INCONCLUSIVE, "invalid": EXIT_INVALID, "internal": EXIT_INTERNAL}
 _VERDICT_EXIT = {"detectable": EXIT_OK, "not_detectable": EXIT_REFUTED,
-                 "inconclusive": EXIT_INCONCLUSIVE}
+                 "inconclusive": EXIT_INCONCLUSIVE,
+                 "observable": EXIT_OK, "not_observable": EXIT_REFUTED}  # [flight] problems
 
 
 class _Console:
@@ -191,6 +195,8 @@ def main() -> None:
 # --------------------------------------------------------------------------- certify
 def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
     problem = load_problem(args.file)
+    if problem.flight is not None:
+        return _certify_flight(args, console, problem)
     outcome = _evaluate(problem, exact=True if args.exact else None)
     cert, report = outcome.certificate, outcome.report
     if args.json:
@@ -202,6 +208,22 @@ def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
     else:
         console.out(format_summary(cert, report, problem))
     return _VERDICT_EXIT[str(cert.verdict)]
+
+
+def _certify_flight(args: argparse.Namespace, console: _Console, problem: Problem) -> int:
+    """A [flight] problem: the rank over its interval (obscert.problems.flight_check)."""
+    if args.exact:
+        console.error("--exact applies to time-invariant problems; a [flight] problem has no "
+                      "exact route")
+        return EXIT_USAGE
+    outcome = evaluate_problem(problem)
+    if args.json:
+        console.out(json.dumps(outcome.to_dict(), indent=1, allow_nan=False))
+    elif console.quiet:
+        console.out(f"{problem.name}: {outcome.verdict}")
+    else:
+        console.out(outcome.summary())
+    return _VERDICT_EXIT[outcome.verdict]
 
 
 def _evaluate(problem: Problem, exact: bool | None = None) -> ProblemOutcome:
@@ -275,6 +297,9 @@ def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
     from .observer import OBJECTIVE_KEYWORDS, synthesize_observer
 
     problem = load_problem(args.file)
+    if problem.flight is not None:
+        raise ProblemFileError("synthesize designs a gain for a time-invariant [model] or [system]; "
+                               "a [flight] problem has none", file=str(problem.path), key="flight")
     opts = problem.synthesize
     objective = args.objective or opts.objective
     kwargs: dict[str, Any] = {}
@@ -394,7 +419,7 @@ def _check_one(path: Path, console: _Console) -> tuple[str, str]:
         if console.verbose:
             traceback.print_exception(exc, file=sys.stderr)
         return f"ERROR   {path}: internal error {type(exc).__name__}: {exc}", "error"
-    verdict = str(outcome.certificate.verdict)
+    verdict = str(outcome.verdict)
     bad = [r for r in outcome.results if not r.ok]
     if bad:
         return f"FAIL    {problem.name} [{verdict}] {path}: " + "; ".join(r.message for r in bad), "fail"

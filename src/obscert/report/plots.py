@@ -38,6 +38,7 @@ __all__ = [
     "draw_staircase", "draw_eigenvalues", "draw_combinations",
     "plot_staircase", "plot_eigenvalues", "plot_combinations", "plot_case",
     "draw_degree_of_observability", "draw_rank_growth", "plot_degree_of_observability",
+    "plot_rank_growth",
 ]
 
 #: Relative singular values at or below this are drawn on the floor of the log axis
@@ -326,4 +327,11 @@ def plot_degree_of_observability(degree: Any, path: str | Path, *, interval: Any
         fig, axes = _figure(12.0, 4.2, 2)
         draw_rank_growth(axes[0], interval)
         draw_degree_of_observability(axes[1], degree)
+    return _save(fig, path, title)
+
+
+def plot_rank_growth(interval: Any, path: str | Path, *, title: str | None = None) -> Path:
+    """Write the rank-growth panel alone (a flight without degree-of-observability inputs)."""
+    fig, (ax,) = _figure(6.0, 4.2, 1)
+    draw_rank_growth(ax, interval)
     return _save(fig, path, title)

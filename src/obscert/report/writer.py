@@ -3,7 +3,9 @@
 :func:`build_report` evaluates every problem file (observability, certificate, ``[expect]``
 checks: :func:`obscert.problems.evaluate_problem`), draws one figure per problem
 (:func:`obscert.report.plots.plot_case`) and writes, per folder of problem files, a Markdown report
-and a JSON file with the same rows.  A folder whose files cite the seed paper's claims
+and a JSON file with the same rows.  ``[flight]`` problems get their own section "Flights"
+(:mod:`obscert.report.flights`: rank growth along the interval and the ratio per state)
+and the JSON key ``flights``; a folder without them has neither.  A folder whose files cite the seed paper's claims
 (``(claim C1)`` ... in ``[problem] source``) gives ``<folder>-reproduction.md``, any other
 ``<folder>.md``.
 
@@ -37,6 +39,7 @@ from .claims import (
     COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, ReportRow, claim_id, convention_groups, reference,
     with_row,
 )
+from .flights import FlightCase, flight_case, flight_record
 from .markdown import markdown
 from .text import command_line
 
@@ -63,25 +66,28 @@ def _slug(text: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "-", text)
 
 
-def _evaluate(item: Problem | str | Path, out_dir: Path, used: set[str]) -> Case:
-    """Load (if needed) and evaluate one problem; draw its figure under ``out_dir/figures``."""
+def _evaluate(item: Problem | str | Path, out_dir: Path, used: set[str]) -> Case | FlightCase:
+    """Load (if needed) and evaluate one problem; draw its figure under ``out_dir/figures``
+    (a ``[flight]`` problem: :func:`obscert.report.flights.flight_case`)."""
     t0 = time.perf_counter()
     problem = item if isinstance(item, Problem) else load_problem(item)
-    outcome = evaluate_problem(problem)
-    seconds = time.perf_counter() - t0
     slug = _slug(problem.name).strip("-") or "problem"
     base, k = slug, 2
     while slug in used:
         slug, k = f"{base}-{k}", k + 1
     used.add(slug)
     figure = f"figures/{slug}.png"
+    if problem.flight is not None:
+        return flight_case(problem, out_dir, figure, t0)
+    outcome = evaluate_problem(problem)
+    seconds = time.perf_counter() - t0
     from .plots import plot_case
 
     plot_case(outcome.report, problem.system.state_names, out_dir / figure, title=problem.name)
     return Case(problem, outcome, claim_id(problem), reference(problem), figure, seconds)
 
 
-def _inputs(folder: Path, members: Sequence[Case]) -> list[Path]:
+def _inputs(folder: Path, members: Sequence[Case | FlightCase]) -> list[Path]:
     """What to pass to ``obscert report`` to regenerate a folder's report: the folder when
     the report covers every problem file in it, else the files themselves."""
     files = [c.problem.path for c in members if c.problem.path is not None]
@@ -91,10 +97,13 @@ def _inputs(folder: Path, members: Sequence[Case]) -> list[Path]:
     return [folder] if {p.resolve() for p in files} == everything else sorted(files)
 
 
-def _json(cases: Sequence[Case], title: str, command: str) -> str:
+def _json(cases: Sequence[Case], title: str, command: str,
+          flights: Sequence[FlightCase] = ()) -> str:
     doc = {"format": REPORT_FORMAT, "version": 1, "title": title, "command": command,
            "versions": versions(), "columns": list(COLUMNS),
            "rows": [c.row.to_dict() for c in cases if c.row is not None]}
+    if flights:
+        doc["flights"] = [flight_record(c) for c in flights]
     return json.dumps(doc, indent=1, allow_nan=False) + "\n"
 
 
@@ -143,30 +152,39 @@ def build_report(
     out.mkdir(parents=True, exist_ok=True)
     used: set[str] = set()
     cases: list[Case] = []
+    flights: list[FlightCase] = []
     for i, item in enumerate(items):
         if progress is not None:
             progress(i, len(items), item.name if isinstance(item, Problem) else Path(item).name)
-        cases.append(_evaluate(item, out, used))
+        done = _evaluate(item, out, used)
+        (flights if isinstance(done, FlightCase) else cases).append(done)  # type: ignore[arg-type]
+    flights.sort(key=lambda c: c.problem.name)
     cases.sort(key=lambda c: (int(c.claim[1:]) if c.claim else 10**6, c.problem.name))
     sib = {id(c): g for g in convention_groups(cases).values() for c in g}
     cases = [with_row(c, sib.get(id(c), [c])) for c in cases]
     folders: dict[Path, list[Case]] = {}
+    flown: dict[Path, list[FlightCase]] = {}
     for c in cases:
         folders.setdefault(c.problem.path.parent if c.problem.path else Path("problems"), []).append(c)
+    for f in flights:
+        folder = f.problem.path.parent if f.problem.path else Path("problems")
+        folders.setdefault(folder, [])
+        flown.setdefault(folder, []).append(f)
     written: list[Path] = []
     vers = versions()
     for folder, members in folders.items():
+        fl = flown.get(folder, [])
         paper = any(c.claim for c in members)
         stem = _slug(folder.name or "report") + ("-reproduction" if paper else "")
         head = title or (f"Reproduction of Kortunov & Proskura (2006): observability and detectability "
                          f"of SINS instrument errors" if paper else f"obscert report: {folder.name}")
         if title and len(folders) > 1:
             head = f"{title}: {folder.name}"
-        command = command_line(_inputs(folder, members), out)
+        command = command_line(_inputs(folder, [*members, *fl]), out)
         md, js = out / f"{stem}.md", out / f"{stem}.json"
-        md.write_text(markdown(members, head, command, vers), encoding="utf-8")
-        js.write_text(_json(members, head, command), encoding="utf-8")
-        written += [md, js] + [out / c.figure for c in members]
+        md.write_text(markdown(members, head, command, vers, flights=fl), encoding="utf-8")
+        js.write_text(_json(members, head, command, fl), encoding="utf-8")
+        written += [md, js] + [out / c.figure for c in [*members, *fl]]
     if progress is not None:
         progress(len(items), len(items), "done")
     return ReportResult(tuple(written), tuple(c.row for c in cases if c.row is not None))
