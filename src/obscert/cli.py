@@ -217,13 +217,15 @@ def _certify_flight(args: argparse.Namespace, console: _Console, problem: Proble
                       "exact route")
         return EXIT_USAGE
     outcome = evaluate_problem(problem)
+    code = _VERDICT_EXIT[outcome.verdict]
     if args.json:
-        console.out(json.dumps(outcome.to_dict(), indent=1, allow_nan=False))
+        payload = {"command": "certify", "exit_code": code, **outcome.to_dict()}
+        console.out(json.dumps(payload, indent=1, allow_nan=False))
     elif console.quiet:
         console.out(f"{problem.name}: {outcome.verdict}")
     else:
         console.out(outcome.summary())
-    return _VERDICT_EXIT[outcome.verdict]
+    return code
 
 
 def _evaluate(problem: Problem, exact: bool | None = None) -> ProblemOutcome:

@@ -96,6 +96,22 @@ def builder() -> dict[str, dict[str, Any]]:
             "expect": {"rank": 14}}
 
 
+def flight() -> dict[str, dict[str, Any]]:
+    return {"problem": {"name": "fuzz-flight"},
+            "flight": {"builder": "ned15", "params": {"latitude": 0.7}, "manoeuvre": "stationary",
+                       "manoeuvre_params": {"duration": 10.0}, "degree": {"P0": 1.0, "R": 1.0}},
+            "expect": {"interval_rank": 12, "ratio_min": {"ba_x": 0.5}}}
+
+
+def sampled_flight() -> dict[str, dict[str, Any]]:
+    return {"problem": {"name": "fuzz-samples"},
+            "flight": {"builder": "ned15", "params": {"latitude": 0.7}, "times": [0.0, 5.0, 10.0],
+                       "attitude": [[0.0, 0.0, 0.0], [0.0, 0.0, 0.5], [0.0, 0.0, 1.0]],
+                       "velocity": [0.0, 0.0, 0.0], "t0": 0.0, "tf": 10.0,
+                       "degree": {"P0": [1.0] * 15, "R": [1.0, 1.0, 1.0]}},
+            "expect": {"ratio_max": {"dr_N": 0.5}}}
+
+
 @dataclass(frozen=True)
 class Case:
     """A hostile file: its bytes, the key the error must name (``None``: no key, only the
@@ -132,7 +148,10 @@ WRONG = {"a string": ["bool", "int", "float", "list", "table", "date", "nested"]
          "a matrix": ["str", "bool", "int", "float", "table", "date", "nested"],
          "a list of strings": ["str", "bool", "int", "float", "table", "date", "nested"],
          "a table": ["str", "bool", "int", "float", "list", "date", "nested"],
-         "an array of tables": ["str", "bool", "int", "float", "table", "date", "nested"]}
+         "an array of tables": ["str", "bool", "int", "float", "table", "date", "nested"],
+         "a list of numbers": ["str", "bool", "int", "float", "table", "date", "nested"],
+         "samples": ["str", "bool", "int", "float", "table", "date"],
+         "a covariance": ["str", "bool", "table", "date"]}
 SCHEMA_TYPES = {  # the documented schema of obscert.problems, key -> type
     "problem": {"name": "a string", "source": "a string", "description": "a string"},
     "model": {"builder": "a string", "params": "a table"},
@@ -144,15 +163,32 @@ SCHEMA_TYPES = {  # the documented schema of obscert.problems, key -> type
     "synthesize": {"objective": "a string", "decay_rate": "a number", "maximize_decay": "a boolean",
                    **{k: "a matrix" for k in ("Q", "R", "G", "N", "weight", "E")},
                    "region": "a table", "max_gain_norm": "a number", "vertices": "an array of tables"},
+    "flight": {"builder": "a string", "params": "a table", "manoeuvre": "a string",
+               "manoeuvre_params": "a table", "times": "a list of numbers", "attitude": "samples",
+               "velocity": "samples", "specific_force": "samples", "interpolation": "a string",
+               "t0": "a number", "tf": "a number", "degree": "a table"},
+    "flight.degree": {"P0": "a covariance", "R": "a covariance", "Q": "a covariance", "G": "a matrix"},
     "expect": {"rank": "an integer", "observable": "a boolean", "verdict": "a string",
                "unobservable_states": "a list of strings", "min_decay_rate": "a number",
+               "interval_rank": "an integer", "ratio_max": "a table", "ratio_min": "a table",
                "paper_claim": "a string", "note": "a string"},
 }
+FLIGHT_EXPECT = ("interval_rank", "ratio_max", "ratio_min")
 TABLE_KEYS = [(t, k) for t, keys in SCHEMA_TYPES.items() for k in keys]
 
 
 def base_for(table: str, key: str) -> dict[str, dict[str, Any]]:
+    if table.startswith("flight") or (table == "expect" and key in FLIGHT_EXPECT):
+        return flight()
     return builder() if table == "model" or key == "vertices" else explicit()
+
+
+def put(doc: dict[str, dict[str, Any]], table: str, key: str, value: Any) -> None:
+    """``doc[table][key] = value`` for a top-level table or ``flight.degree``."""
+    if table == "flight.degree":
+        doc["flight"].setdefault("degree", {})[key] = value
+    else:
+        doc.setdefault(table, {})[key] = value
 
 
 @st.composite
@@ -163,7 +199,7 @@ def wrong_types(draw: st.DrawFn) -> Case:
     if SCHEMA_TYPES[table][key] == "a list of strings" and kind == "list" and not value:
         value = [1.0]
     doc = base_for(table, key)
-    doc.setdefault(table, {})[key] = value
+    put(doc, table, key, value)
     return case(doc, f"{table}.{key}", f"{table}.{key} = {kind}")
 
 
@@ -208,7 +244,8 @@ def huge_integers(draw: st.DrawFn) -> Case:
     table, key = draw(st.sampled_from([("system", "dt"), ("tolerances", "rank_rtol"),
                                        ("certify", "decay_rate"), ("expect", "rank"),
                                        ("expect", "min_decay_rate"), ("synthesize", "max_gain_norm"),
-                                       ("system", "A"), ("model", "params")]))
+                                       ("system", "A"), ("model", "params"), ("flight", "tf"),
+                                       ("expect", "interval_rank")]))
     big = draw(huge_ints)
     doc = base_for(table, key)
     if key == "A":
@@ -226,7 +263,8 @@ def non_finite_numbers(draw: st.DrawFn) -> Case:
     table, key = draw(st.sampled_from([("system", "dt"), ("tolerances", "rank_rtol"),
                                        ("tolerances", "gap_warn"), ("certify", "decay_rate"),
                                        ("synthesize", "decay_rate"), ("synthesize", "max_gain_norm"),
-                                       ("model", "params.angles"), ("model", "params.g")]))
+                                       ("model", "params.angles"), ("model", "params.g"),
+                                       ("flight", "t0"), ("flight", "tf")]))
     bad = draw(non_finite)
     doc = base_for(table, key)
     if key.startswith("params."):
@@ -240,7 +278,8 @@ def non_finite_numbers(draw: st.DrawFn) -> Case:
 def unknown_keys(draw: st.DrawFn) -> Case:
     name = draw(names)
     where = draw(st.sampled_from(["top", *SCHEMA_TYPES, "params", "region"]))
-    doc = builder() if where in ("model", "params") else explicit()
+    doc = (builder() if where in ("model", "params") else
+           flight() if where.startswith("flight") else explicit())
     if where == "top":
         if name in SCHEMA_TYPES:
             name += "_x"
@@ -254,7 +293,7 @@ def unknown_keys(draw: st.DrawFn) -> Case:
         return case(doc, f"synthesize.region.{name}_zz", "unknown region")
     if name in SCHEMA_TYPES[where]:
         name += "_zz"
-    doc.setdefault(where, {})[name] = draw(scalars[draw(st.sampled_from(sorted(scalars)))])
+    put(doc, where, name, draw(scalars[draw(st.sampled_from(sorted(scalars)))]))
     return case(doc, f"{where}.{name}", f"unknown key {where}.{name}")
 
 
@@ -365,9 +404,67 @@ def corrupted(draw: st.DrawFn) -> Case:
     return Case(text.encode("utf-8"), None, False, "corrupted")
 
 
+@st.composite
+def bad_flights(draw: st.DrawFn) -> Case:
+    """A hostile value in a valid [flight] problem (named manoeuvre or sampled profile)."""
+    which = draw(st.sampled_from(["times", "attitude", "interval", "prior", "noise", "ratio",
+                                  "state", "duration", "builder_param", "both", "tables"]))
+    doc = sampled_flight() if which in ("times", "attitude", "interval", "both") else flight()
+    fl = doc["flight"]
+    if which == "times":
+        t = draw(st.lists(finite, min_size=3, max_size=3).filter(lambda v: not v[0] < v[1] < v[2]))
+        fl["times"] = t
+        return case(doc, "flight.times", f"times {t}")
+    if which == "attitude":
+        row, col, bad = draw(st.integers(0, 2)), draw(st.integers(0, 2)), draw(non_finite)
+        fl["attitude"][row][col] = bad
+        if draw(st.booleans()):  # or a wrong number of rows / columns
+            fl["attitude"] = fl["attitude"][: draw(st.integers(0, 1))] or [[0.0, 0.0]]
+        return case(doc, "flight.attitude", f"attitude {fl['attitude']}")
+    if which == "interval":
+        key = draw(st.sampled_from(["t0", "tf"]))
+        fl[key] = draw(st.one_of(st.floats(-1e3, -1e-3), st.floats(10.001, 1e3)))
+        if draw(st.booleans()):
+            fl["t0"], fl["tf"] = 6.0, draw(st.floats(0.0, 6.0))
+            key = "tf"
+        return case(doc, f"flight.{key}", f"interval {fl['t0']}, {fl['tf']}")
+    if which == "prior":
+        key = draw(st.sampled_from(["P0", "R"]))
+        fl["degree"][key] = draw(st.one_of(st.floats(max_value=0.0), st.lists(finite, min_size=1, max_size=2),
+                                           st.just([[1.0, 2.0], [3.0, 4.0]]), non_finite))
+        return case(doc, f"flight.degree.{key}", f"{key} = {fl['degree'][key]!r}")
+    if which == "noise":
+        key = draw(st.sampled_from(["Q", "G"]))
+        fl["degree"][key] = [[1.0, 0.0], [0.0, 1.0]]
+        if key == "G" and draw(st.booleans()):
+            fl["degree"]["Q"] = 1.0
+        return case(doc, f"flight.degree.{key}", f"{key} of the wrong size")
+    if which == "ratio":
+        key = draw(st.sampled_from(["ratio_max", "ratio_min"]))
+        doc["expect"][key] = {"ba_y": draw(st.one_of(st.floats(1.0 + 1e-9, 1e3), st.floats(-1e3, -1e-9),
+                                                     st.just(math.nan), names, st.booleans()))}
+        return case(doc, f"expect.{key}.ba_y", f"{key} = {doc['expect'][key]!r}")
+    if which == "state":
+        doc["expect"]["ratio_max"] = {"not_a_state_" + draw(names): 0.5}
+        return case(doc, "expect.ratio_max", "unknown state in ratio_max")
+    if which == "duration":
+        fl["manoeuvre_params"]["duration"] = draw(st.one_of(st.floats(max_value=0.0), non_finite))
+        return case(doc, "flight.manoeuvre_params.duration", "duration")
+    if which == "builder_param":
+        key = draw(st.sampled_from(["attitude", "velocity", "specific_force_body", "heading_zz"]))
+        fl["params"][key] = [0.0, 0.0, 0.0]
+        return case(doc, f"flight.params.{key}", f"params.{key}")
+    if which == "both":
+        fl["manoeuvre"] = "stationary"
+        return case(doc, "flight.times", "manoeuvre and samples")
+    extra = draw(st.sampled_from(["certify", "synthesize", "model"]))
+    doc[extra] = {"builder": "sins16"} if extra == "model" else {"decay_rate": 0.1}
+    return case(doc, extra, f"[flight] with [{extra}]")
+
+
 ALWAYS_INVALID = st.one_of(wrong_types(), hostile_matrices(), wrong_shapes(), huge_integers(),
                            non_finite_numbers(), unknown_keys(), deep_nesting(), long_lines(),
-                           bad_choices(), duplicates(), undecodable()).filter(lambda c: c.invalid)
+                           bad_choices(), duplicates(), undecodable(), bad_flights()).filter(lambda c: c.invalid)
 
 
 # --------------------------------------------------------------------------- helpers
@@ -413,6 +510,8 @@ def test_base_documents_are_valid() -> None:
     """Otherwise every mutation below would be invalid for the wrong reason."""
     assert parse_problem(toml_text(explicit())).system.n == 2
     assert parse_problem(toml_text(builder())).system.n == 16
+    assert parse_problem(toml_text(flight())).flight.manoeuvre == "stationary"
+    assert parse_problem(toml_text(sampled_flight())).flight.profile.times.size == 3
     doc = explicit()
     doc["system"]["dt"] = 0.1
     doc["certify"]["decay_rate"] = 1.0
