@@ -228,6 +228,55 @@ def test_check_valid_folder_and_quiet(capsys) -> None:
     assert code == 0 and out.count("\n") == 1 and out.startswith("check: 4 problem file(s): 4 passed")
 
 
+# --------------------------------------------------------------------------- flights
+FLIGHTS = ROOT / "problems" / "flights"
+
+
+def test_certify_flight_exit_codes_text_and_quiet(capsys) -> None:
+    code, out, _ = _run(capsys, "certify", str(FLIGHTS / "two-position.toml"))
+    assert code == 0
+    assert "verdict:      observable" in out and "rank:         15 of 15 over the interval" in out
+    assert "rank growth:  3 by t = 0, 12 by t = 60, 15 by t = 70" in out
+    assert "ba_x" in out and "ratio" in out  # the posterior / prior table
+    code, out, _ = _run(capsys, "certify", str(FLIGHTS / "stationary.toml"), "--quiet")
+    assert code == 1 and out == "flight-stationary: not_observable\n"
+
+
+def test_certify_flight_json(capsys) -> None:
+    code, out, _ = _run(capsys, "certify", str(FLIGHTS / "stationary.toml"), "--json")
+    doc = json.loads(out)
+    assert code == 1 and doc["exit_code"] == 1 and doc["command"] == "certify"
+    assert doc["verdict"] == "not_observable" and doc["kind"] == "flight"
+    assert doc["interval_observability"]["rank"] == 12
+    assert doc["rank_steps"] == [{"time": 0.0, "rank": 3}, {"time": 120.0, "rank": 12}]
+    assert doc["passed"] is True and all(e["ok"] for e in doc["expectations"])
+
+
+def test_flight_refuses_exact_and_synthesize(capsys) -> None:
+    path = str(FLIGHTS / "stationary.toml")
+    code, out, err = _run(capsys, "certify", "--exact", path)
+    assert code == 2 and out == "" and "--exact applies to time-invariant problems" in err
+    code, out, err = _run(capsys, "synthesize", path)
+    assert code == 4 and out == ""
+    assert err == (f"obscert: error: {path}, key 'flight': synthesize designs a gain for a "
+                   "time-invariant [model] or [system]; a [flight] problem has none\n")
+
+
+def test_check_flights_pass_and_a_changed_ratio_fails(capsys, tmp_path: Path) -> None:
+    code, out, _ = _run(capsys, "check", str(FLIGHTS))
+    count = len(list(FLIGHTS.glob("*.toml")))
+    assert code == 0 and out.count("PASS") == count
+    assert "PASS    flight-two-position-90deg [observable] (interval_rank," in out
+    changed = _copy_with(tmp_path, FLIGHTS / "two-position.toml", "ba_x = 0.3", "ba_x = 0.01")
+    code, out, _ = _run(capsys, "check", str(changed))
+    assert code == 1
+    assert "FAIL    flight-two-position-90deg [observable]" in out
+    assert "ratio_max.ba_x: expected at most 0.01, found 0." in out
+    changed = _copy_with(tmp_path, FLIGHTS / "stationary.toml", "interval_rank = 12", "interval_rank = 13")
+    code, out, _ = _run(capsys, "check", str(changed))
+    assert code == 1 and "interval_rank: expected 13, found 12 (n = 15, over [0, 120])" in out
+
+
 class _FakeTTY(io.StringIO):
     def isatty(self) -> bool:
         return True
