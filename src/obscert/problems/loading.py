@@ -18,11 +18,22 @@ error)::
     [synthesize.region]  half_plane = alpha, sector = theta, disk = [center, radius],
                   vertical_strip = [alpha1, alpha2] (several keys: their intersection;
                   see :mod:`obscert.lmi.regions`)
+    [flight]      builder ("ned15" | "sins16", required), params (table), manoeuvre (str),
+                  manoeuvre_params (table), times (list of float), attitude, velocity,
+                  specific_force (triples or one triple per time), interpolation
+                  ("linear" | "previous"), t0, tf (floats), degree (table)
+    [flight.degree]  P0, R (required), Q (number, vector or matrix), G (matrix)
     [expect]      rank (int), observable (bool), verdict (str), unobservable_states
                   (list of str, compared as a set), min_decay_rate (float),
+                  interval_rank (int), ratio_max, ratio_min (tables of state = number),
                   paper_claim (str, not checked), note (str, not checked)
 
-Exactly one of ``[model]`` and ``[system]`` must be present.  A matrix is a TOML array of
+Exactly one of ``[model]``, ``[system]`` and ``[flight]`` must be present.  A ``[flight]``
+problem (:mod:`obscert.problems.flight`, which documents its keys) has no ``[certify]`` or
+``[synthesize]``; its ``[expect]`` takes ``interval_rank``, ``observable``,
+``unobservable_states`` (over the interval) and ``ratio_max`` / ``ratio_min`` (with
+``[flight.degree]``), not ``rank``, ``verdict`` or ``min_decay_rate``, which only the other
+problems take.  A matrix is a TOML array of
 arrays of numbers (integers are accepted wherever a float is expected; ``inf`` is valid
 TOML).  ``[synthesize]`` holds the keywords of :func:`obscert.observer.synthesize_observer`
 (which objective uses which is checked there).  Each ``[[synthesize.vertices]]`` table holds
