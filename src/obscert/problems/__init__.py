@@ -1,9 +1,8 @@
 """TOML problem files: the schema, loading and validation, and the [expect] checks.
 
-Public: load_problem, parse_problem, discover, Problem (and its option tables),
-check_expectations, evaluate_problem, ExpectationResult, ProblemOutcome, VERDICTS, OBJECTIVES;
-for [flight] problems FlightSpec, DegreeInputs, FlightOutcome, evaluate_flight,
-check_flight_expectations, rank_steps, FLIGHT_VERDICTS, MANOEUVRES.
+Public: load_problem, parse_problem, discover, Problem (and its tables), check_expectations,
+evaluate_problem, ExpectationResult, ProblemOutcome, VERDICTS, OBJECTIVES; [flight]: FlightSpec,
+DegreeInputs, FlightOutcome, evaluate_flight, check_flight_expectations, rank_steps, MANOEUVRES.
 May import: every package below it (core up to export).
 """
 

@@ -20,20 +20,9 @@ from typing import Any
 
 from ..errors import ModelError
 from ..system import LinearSystem
-from .loading import Problem
+from .loading import ExpectationResult, Problem
 
 __all__ = ["ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"]
-
-
-@dataclass(frozen=True, eq=False)
-class ExpectationResult:
-    """One checked ``[expect]`` key: ``message`` reads ``"rank: expected 4, found 5"``."""
-
-    key: str
-    expected: Any
-    found: Any
-    ok: bool
-    message: str
 
 
 def check_expectations(problem: Problem, report: Any, certificate: Any = None) -> list[ExpectationResult]:

@@ -28,8 +28,7 @@ import numpy as np
 
 from .._arrays import json_safe
 from ..errors import ModelError, ProblemFileError
-from .expectations import ExpectationResult
-from .loading import Problem
+from .loading import ExpectationResult, Problem
 from .schema import _find_line
 
 __all__ = ["FlightOutcome", "evaluate_flight", "check_flight_expectations", "rank_steps"]

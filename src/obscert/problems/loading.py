@@ -171,6 +171,17 @@ class Expectation:
         return all(getattr(self, k) is None for k in _CHECKED)
 
 
+@dataclass(frozen=True, eq=False)
+class ExpectationResult:
+    """One checked ``[expect]`` key: ``message`` reads ``"rank: expected 4, found 5"``."""
+
+    key: str
+    expected: Any
+    found: Any
+    ok: bool
+    message: str
+
+
 _CHECKED = ("rank", "observable", "verdict", "unobservable_states", "min_decay_rate",
             "interval_rank", "ratio_max", "ratio_min")
 
