@@ -200,3 +200,14 @@ def test_bundled_flights_hold_their_expectations() -> None:
         ranks[path.stem] = out.interval.rank
     assert ranks["stationary"] == 12 and ranks["two-position"] == 15
     assert ranks["accelerate-then-turn"] == 15 and ranks.get("accelerate-only", 14) == 14
+
+
+def test_process_noise_from_the_file_reaches_the_riccati_route() -> None:
+    base = STATIONARY + "[flight.degree]\nP0 = 1e-2\nR = 1.0\n"
+    without = evaluate_problem(_flight(base)).degree
+    noisy = evaluate_problem(_flight(base + "Q = 1e-6\n")).degree
+    assert not without.process_noise and noisy.process_noise
+    # process noise keeps the unobservable accelerometer biases at their prior uncertainty
+    k = noisy.states.index("ba_x")
+    assert noisy.ratio[k] > 0.9 and without.ratio[k] > 0.9
+    assert np.all(noisy.ratio >= 0.0) and np.all(noisy.ratio <= 1.0 + 1e-12)
