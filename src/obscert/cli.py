@@ -16,6 +16,9 @@ documented there); this module only wires their arguments.
 Global options (before or after the subcommand): ``--version``, ``-v/--verbose``
 (traceback of internal errors), ``--quiet`` (no progress bar, no informational lines).
 
+A ``[flight]`` problem (:mod:`obscert.problems.flight`) is certified by its rank over the
+interval: verdict ``observable`` (exit 0), ``not_observable`` (1) or ``inconclusive`` (3).
+
 Exit codes: 0 certified / every expectation holds; 1 refuted (not detectable) / an
 expectation fails; 2 usage error; 3 inconclusive; 4 invalid input (a malformed problem
 file, a bad matrix, a missing file); 5 internal error (an unexpected exception: its class
@@ -58,7 +61,8 @@ EXIT_OK, EXIT_REFUTED, EXIT_USAGE, EXIT_INCONCLUSIVE, EXIT_INVALID, EXIT_INTERNA
 EXIT_CODES = {"ok": EXIT_OK, "refuted": EXIT_REFUTED, "usage": EXIT_USAGE,
               "inconclusive": EXIT_INCONCLUSIVE, "invalid": EXIT_INVALID, "internal": EXIT_INTERNAL}
 _VERDICT_EXIT = {"detectable": EXIT_OK, "not_detectable": EXIT_REFUTED,
-                 "inconclusive": EXIT_INCONCLUSIVE}
+                 "inconclusive": EXIT_INCONCLUSIVE,
+                 "observable": EXIT_OK, "not_observable": EXIT_REFUTED}  # [flight] problems
 
 
 class _Console:
@@ -214,6 +218,8 @@ def main() -> None:
 # --------------------------------------------------------------------------- certify
 def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
     problem = load_problem(args.file)
+    if problem.flight is not None:
+        return _certify_flight(args, console, problem)
     outcome = _evaluate(problem, exact=True if args.exact else None)
     cert, report = outcome.certificate, outcome.report
     code = _VERDICT_EXIT[str(cert.verdict)]
@@ -247,6 +253,24 @@ def _failure_record(command: str, file: Any, code: int, exc: BaseException) -> d
     """The JSON document of a run that ended in invalid input (4) or an internal error (5)."""
     return {"command": command, "verdict": None, "exit_code": code, "problem": None,
             "file": None if file is None else str(file), "error": _error_detail(exc)}
+
+
+def _certify_flight(args: argparse.Namespace, console: _Console, problem: Problem) -> int:
+    """A [flight] problem: the rank over its interval (obscert.problems.flight_check)."""
+    if args.exact:
+        console.error("--exact applies to time-invariant problems; a [flight] problem has no "
+                      "exact route")
+        return EXIT_USAGE
+    outcome = evaluate_problem(problem)
+    code = _VERDICT_EXIT[outcome.verdict]
+    if args.json:
+        payload = {"command": "certify", "exit_code": code, **outcome.to_dict()}
+        console.out(json.dumps(payload, indent=1, allow_nan=False))
+    elif console.quiet:
+        console.out(f"{problem.name}: {outcome.verdict}")
+    else:
+        console.out(outcome.summary())
+    return code
 
 
 def _evaluate(problem: Problem, exact: bool | None = None) -> ProblemOutcome:
@@ -364,6 +388,9 @@ def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
         console.error("--json and --export both write to standard output; give -o FILE for the export")
         return EXIT_USAGE
     problem = load_problem(args.file)
+    if problem.flight is not None:
+        raise ProblemFileError("synthesize designs a gain for a time-invariant [model] or [system]; "
+                               "a [flight] problem has none", file=str(problem.path), key="flight")
     opts = problem.synthesize
     objective = args.objective or opts.objective
     kwargs: dict[str, Any] = {}
@@ -532,7 +559,7 @@ def _check_one(path: Path, console: _Console) -> tuple[str, dict[str, Any]]:
             traceback.print_exception(exc, file=sys.stderr)
         record["error"] = _error_detail(exc)
         return done("error", f"ERROR   {path}: internal error {type(exc).__name__}: {exc}")
-    verdict = str(outcome.certificate.verdict)
+    verdict = str(outcome.verdict)
     record["verdict"] = verdict
     bad = [r for r in outcome.results if not r.ok]
     record["passed"] = [_expectation_record(r) for r in outcome.results if r.ok]

@@ -1,13 +1,16 @@
 """TOML problem files: the schema, loading and validation, and the [expect] checks.
 
-Public: load_problem, parse_problem, discover, Problem (and its option tables),
-check_expectations, evaluate_problem, problem_error, ExpectationResult, ProblemOutcome, VERDICTS, OBJECTIVES.
+Public: load_problem, parse_problem, discover, Problem (and its tables), check_expectations,
+evaluate_problem, problem_error, is_sweep_file, ExpectationResult, ProblemOutcome, VERDICTS,
+OBJECTIVES; [flight]: FlightSpec, DegreeInputs, FlightOutcome, evaluate_flight, rank_steps, ...
 May import: every package below it (core up to export).
 """
 
 from __future__ import annotations
 
 from .expectations import ExpectationResult, ProblemOutcome, check_expectations, evaluate_problem
+from .flight import DegreeInputs, FlightSpec
+from .flight_check import FlightOutcome, check_flight_expectations, evaluate_flight, rank_steps
 from .loading import (
     CertifyOptions,
     Expectation,
@@ -19,11 +22,13 @@ from .loading import (
     problem_error,
     is_sweep_file,
 )
-from .schema import CERTIFY_METHODS, OBJECTIVES, VERDICTS
+from .schema import CERTIFY_METHODS, FLIGHT_VERDICTS, MANOEUVRES, OBJECTIVES, VERDICTS
 
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
     "ProblemOutcome", "load_problem", "parse_problem", "discover", "check_expectations",
     "evaluate_problem", "problem_error", "is_sweep_file",
     "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
+    "FlightSpec", "DegreeInputs", "FlightOutcome", "evaluate_flight", "check_flight_expectations",
+    "rank_steps", "FLIGHT_VERDICTS", "MANOEUVRES",
 ]
