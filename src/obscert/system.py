@@ -74,7 +74,8 @@ def as_real_matrix(
         raise ModelError(f"matrix {name} must be numeric with shape {expected}, found text entries")
     if arr.dtype.kind == "c":
         bad = np.argwhere(np.asarray(arr).imag != 0)
-        where = f" (first nonzero imaginary part at index {tuple(int(i) for i in bad[0])})" if bad.size else ""
+        where = (f" (first nonzero imaginary part at index {tuple(int(i) for i in bad[0])})"
+                 if bad.size else "")
         raise ModelError(f"matrix {name} must be real, found complex dtype{where}")
     if arr.dtype.kind == "b":
         raise ModelError(f"matrix {name} must be real numbers, found booleans (dtype bool)")
@@ -243,7 +244,7 @@ class LinearSystem:
         return f"LinearSystem(n={self.n}, p={self.p}, m={self.m}, {kind})"
 
     # ----------------------------------------------------------------- derived systems
-    def replace(self, **changes: Any) -> "LinearSystem":
+    def replace(self, **changes: Any) -> LinearSystem:
         """Return a new system with some fields replaced (validated again).
 
         Replacing ``B`` by one with another number of columns (or by None) also resets
@@ -290,7 +291,7 @@ class LinearSystem:
         }
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "LinearSystem":
+    def from_dict(cls, data: dict[str, Any]) -> LinearSystem:
         """Inverse of :meth:`to_dict`; checks the stored fingerprint when present."""
         dt = data.get("dt")
         sys = cls(
@@ -310,7 +311,7 @@ class LinearSystem:
 
     # ----------------------------------------------------------------- python-control
     @classmethod
-    def from_control(cls, ss: Any) -> "LinearSystem":
+    def from_control(cls, ss: Any) -> LinearSystem:
         """Build from a ``control.StateSpace``.
 
         python-control's ``dt=0`` (continuous) maps to ``None``; ``dt=True`` (discrete,
@@ -324,7 +325,8 @@ class LinearSystem:
                 f"from_control expects a control.StateSpace, found {type(ss).__name__}"
             ) from None
         if dt is True:
-            raise ModelError("from_control: the StateSpace has dt=True (unspecified sample time); give a number")
+            raise ModelError("from_control: the StateSpace has dt=True (unspecified sample time); "
+                             "give a number")
         if dt is None or dt == 0:
             dt_out = None
         else:

@@ -92,7 +92,7 @@ class Tolerances:
             return max(self.stability_atol, self.stability_rtol)
         return max(self.stability_atol, self.stability_rtol * norm_a)
 
-    def with_(self, **changes: float) -> "Tolerances":
+    def with_(self, **changes: float) -> Tolerances:
         """Return a copy with some thresholds changed."""
         return replace(self, **changes)
 

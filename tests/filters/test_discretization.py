@@ -7,8 +7,8 @@ import pytest
 import scipy.linalg as sla
 from scipy.integrate import quad_vec
 
-from obscert.filters.discretization import as_covariance, discretize, noise_input_matrix
 from obscert.errors import ModelError
+from obscert.filters.discretization import as_covariance, discretize, noise_input_matrix
 from obscert.filters.riccati import kalman_filter
 from obscert.system import LinearSystem
 

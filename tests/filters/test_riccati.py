@@ -163,10 +163,10 @@ def test_discrete_predictor_and_filter_gains(seed):
     S = C @ P @ C.T + R
     assert rel(kf.predictor_gain, A @ M) < 1e-12  # L_p = A M when N = 0
     assert rel(M, P @ C.T @ np.linalg.inv(S)) < 1e-12
-    I = np.eye(sys.n)
-    assert rel(kf.posterior_covariance, (I - M @ C) @ P) < 1e-12
+    eye = np.eye(sys.n)
+    assert rel(kf.posterior_covariance, (eye - M @ C) @ P) < 1e-12
     # Joseph form gives the same a-posteriori covariance for the optimal gain
-    joseph = (I - M @ C) @ P @ (I - M @ C).T + M @ R @ M.T
+    joseph = (eye - M @ C) @ P @ (eye - M @ C).T + M @ R @ M.T
     assert rel(kf.posterior_covariance, joseph) < 1e-10
     # the time update closes the loop: P = A P_post A' + G Q G'
     assert rel(P, A @ kf.posterior_covariance @ A.T + G @ Q @ G.T) < 1e-10

@@ -20,15 +20,15 @@ import math
 import numpy as np
 import pytest
 
-from obscert.filters.discretization import discretize
 from obscert.errors import ModelError
+from obscert.filters.discretization import discretize
+from obscert.filters.norms import h2_norm_observer
+from obscert.filters.riccati import kalman_filter
 from obscert.lmi import ClarabelSettings, SolveStatus
 from obscert.lmi.h2 import H2Result, h2_observer_lmi
 from obscert.models import single_channel_augmented, sins16
-from obscert.filters.norms import h2_norm_observer
-from obscert.testing.planted import planted_system
-from obscert.filters.riccati import kalman_filter
 from obscert.system import LinearSystem
+from obscert.testing.planted import planted_system
 from obscert.verify import verify_lyapunov
 
 BOUND_RTOL = 1e-6

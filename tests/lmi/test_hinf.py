@@ -24,9 +24,9 @@ import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
 from obscert.errors import ModelError
+from obscert.filters.norms import error_system, hinf_lower_bound_sweep, verify_gamma
 from obscert.lmi import ClarabelSettings
 from obscert.lmi.hinf import HinfResult, hinf_observer_lmi
-from obscert.filters.norms import error_system, hinf_lower_bound_sweep, verify_gamma
 from obscert.testing.planted import planted_system
 
 

@@ -15,7 +15,6 @@ import pytest
 from obscert.errors import ModelError
 from obscert.lmi import solve
 from obscert.lmi.regions import decay_region, disk, half_plane, sector, vertical_strip
-from obscert.testing.planted import planted_system
 from obscert.lmi.synthesis import (
     GainScaling,
     ObserverProblem,
@@ -23,6 +22,7 @@ from obscert.lmi.synthesis import (
     decay_parts,
     region_parts,
 )
+from obscert.testing.planted import planted_system
 
 
 def planted_pair(rng, n_obs, eigs, p=1):

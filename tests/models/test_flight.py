@@ -7,8 +7,7 @@ import pytest
 
 import obscert as oc
 from obscert.models import ned15, sins16
-from obscert.models.flight import (
-    FlightProfile, accelerate_then_turn, flight_system, stationary, two_position)
+from obscert.models.flight import FlightProfile, accelerate_then_turn, flight_system, stationary, two_position
 
 LAT = 0.7
 P0 = np.array([10.0] * 3 + [1.0] * 3 + [1e-2] * 3 + [1e-5] * 3 + [1e-2] * 3) ** 2

@@ -56,7 +56,8 @@ def test_block_structure_continuous():
     np.testing.assert_array_equal(aug.A[:n, n:], sys.B[:, [2, 0]])
     np.testing.assert_array_equal(aug.A[n:, :n], 0.0)
     np.testing.assert_array_equal(aug.A[n:, n:], np.diag([-0.5, 0.25]))
-    np.testing.assert_array_equal(aug.B, np.block([[sys.B[:, [1]], np.zeros((n, 2))], [np.zeros((2, 1)), np.eye(2)]]))
+    np.testing.assert_array_equal(aug.B, np.block([[sys.B[:, [1]], np.zeros((n, 2))],
+                                                   [np.zeros((2, 1)), np.eye(2)]]))
     np.testing.assert_array_equal(aug.C, np.hstack([sys.C, sys.D[:, [2, 0]]]))
     np.testing.assert_array_equal(aug.D, np.hstack([sys.D[:, [1]], np.zeros((2, 2))]))
     assert aug.state_names == sys.state_names + ("u2", "u0")

@@ -50,11 +50,13 @@ def test_radii_known_values():
     assert r_m == pytest.approx(6335439.327, abs=1e-3)
     lat = 0.8
     w = 1 - WGS84_E2 * math.sin(lat) ** 2
-    assert radii_of_curvature(lat) == pytest.approx((WGS84_A * (1 - WGS84_E2) / w**1.5, WGS84_A / math.sqrt(w)), rel=1e-15)
+    expected = (WGS84_A * (1 - WGS84_E2) / w**1.5, WGS84_A / math.sqrt(w))
+    assert radii_of_curvature(lat) == pytest.approx(expected, rel=1e-15)
 
 
 def test_normal_gravity_known_values():
-    """WGS-84 normal gravity: 9.7803253359 at the equator, 9.8321849378 at the poles (NIMA TR8350.2)."""
+    """WGS-84 normal gravity: 9.7803253359 at the equator, 9.8321849378 at the poles
+    (NIMA TR8350.2)."""
     assert normal_gravity(0.0) == pytest.approx(9.7803253359, abs=1e-10)
     assert normal_gravity(math.pi / 2 - 1e-9) == pytest.approx(9.8321849378, abs=2e-7)
     # inverse-square height model: d g / d h = -2 g / (R0 + h)
@@ -66,10 +68,12 @@ def test_normal_gravity_known_values():
 
 def test_rates_and_dcm():
     lat = -0.4
-    np.testing.assert_allclose(earth_rate_ned(lat), EARTH_RATE * np.array([math.cos(lat), 0, -math.sin(lat)]), rtol=1e-15)
+    np.testing.assert_allclose(earth_rate_ned(lat), EARTH_RATE * np.array([math.cos(lat), 0, -math.sin(lat)]),
+                               rtol=1e-15)
     r_m, r_n = radii_of_curvature(lat)
     np.testing.assert_allclose(transport_rate_ned(lat, 50.0, [10.0, 20.0, 1.0]),
-                               [20.0 / (r_n + 50), -10.0 / (r_m + 50), -20.0 * math.tan(lat) / (r_n + 50)], rtol=1e-15)
+                               [20.0 / (r_n + 50), -10.0 / (r_m + 50), -20.0 * math.tan(lat) / (r_n + 50)],
+                               rtol=1e-15)
     c = dcm_body_to_ned(0.0, 0.0, math.pi / 2)  # heading East: body forward axis points East
     np.testing.assert_allclose(c @ [1, 0, 0], [0, 1, 0], atol=1e-15)
     c = dcm_body_to_ned(0.0, 0.3, 0.0)  # nose up: forward axis gains a negative Down component
@@ -247,7 +251,8 @@ def error_rate(mech, truth, e, tau_g, tau_a):
     k = mech.rates(lat_c, lon_c, h_c, v + dv, c_c, w_ib + bg, f_b + ba)
     out = np.zeros(N_STATES)
     out[0] = t[2] * (lat_c - lat) + r_m * (k[0] - t[0])
-    out[1] = (t[2] * math.cos(lat) - r_n * math.sin(lat) * t[0]) * (lon_c - lon) + r_n * math.cos(lat) * (k[1] - t[1])
+    out[1] = ((t[2] * math.cos(lat) - r_n * math.sin(lat) * t[0]) * (lon_c - lon)
+              + r_n * math.cos(lat) * (k[1] - t[1]))
     out[2] = -(k[2] - t[2])
     out[DV] = k[3] - t[3]
     e_rot = c @ c_c.T  # = exp([phi x])

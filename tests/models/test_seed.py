@@ -47,7 +47,8 @@ def kalman_rank(a: np.ndarray, c: np.ndarray) -> int:
 
 def hamilton(p: np.ndarray, q: np.ndarray) -> np.ndarray:
     """Hamilton product p o q, scalar first: (p0 q0 - pv.qv, p0 qv + q0 pv + pv x qv)."""
-    return np.concatenate([[p[0] * q[0] - p[1:] @ q[1:]], p[0] * q[1:] + q[0] * p[1:] + np.cross(p[1:], q[1:])])
+    return np.concatenate([[p[0] * q[0] - p[1:] @ q[1:]],
+                           p[0] * q[1:] + q[0] * p[1:] + np.cross(p[1:], q[1:])])
 
 
 # --------------------------------------------------------------------------- eq. 12
@@ -219,9 +220,9 @@ def test_direction_cosines_rejects(kwargs, message):
 
 # --------------------------------------------------------------------------- quaternions
 def test_error_quaternion_derives_l1():
-    l = error_quaternion(SEED_DATA["quaternion_error"])
-    np.testing.assert_allclose(l, [math.sqrt(1 - 0.03), 0.1, -0.1, 0.1], rtol=0, atol=1e-16)
-    assert l @ l == pytest.approx(1.0, abs=1e-15)
+    lq = error_quaternion(SEED_DATA["quaternion_error"])
+    np.testing.assert_allclose(lq, [math.sqrt(1 - 0.03), 0.1, -0.1, 0.1], rtol=0, atol=1e-16)
+    assert lq @ lq == pytest.approx(1.0, abs=1e-15)
     with pytest.raises(ModelError, match="quaternion_error"):
         error_quaternion([0.8, 0.6, 0.1])
     with pytest.raises(ModelError, match="quaternion_error"):
@@ -255,10 +256,11 @@ def test_quaternion_drift_block_patterns():
     printed = np.array([[-l2, -l3, -l4], [l1, -l4, l3], [l4, l1, -l2], [l3, l2, l1]])
     hamilton_pattern = np.array([[-l2, -l3, -l4], [l1, -l4, l3], [l4, l1, -l2], [-l3, l2, l1]])
     jpl_pattern = np.array([[-l2, -l3, -l4], [l1, l4, -l3], [-l4, l1, l2], [l3, -l2, l1]])
-    l = [l1, l2, l3, l4]
-    np.testing.assert_allclose(quaternion_drift_block(l, m), -0.5 * printed @ m, atol=1e-16)
-    np.testing.assert_allclose(quaternion_drift_block(l, m, "hamilton"), -0.5 * hamilton_pattern @ m, atol=1e-16)
-    np.testing.assert_allclose(quaternion_drift_block(l, m, "jpl"), -0.5 * jpl_pattern @ m, atol=1e-16)
+    lq = [l1, l2, l3, l4]
+    np.testing.assert_allclose(quaternion_drift_block(lq, m), -0.5 * printed @ m, atol=1e-16)
+    np.testing.assert_allclose(quaternion_drift_block(lq, m, "hamilton"), -0.5 * hamilton_pattern @ m,
+                               atol=1e-16)
+    np.testing.assert_allclose(quaternion_drift_block(lq, m, "jpl"), -0.5 * jpl_pattern @ m, atol=1e-16)
     # printed and Hamilton differ in entry (4, 1) of the pattern only
     diff = printed - hamilton_pattern
     assert np.count_nonzero(diff) == 1 and diff[3, 0] == 2 * l3
@@ -276,16 +278,16 @@ def test_consistent_patterns_linearise_one_product(product, order):
     """For "hamilton"/"jpl", A_ll and the A_l_omega pattern are the two partial derivatives
     of -1/2 (l o w) resp. -1/2 (w o l), checked by central differences."""
     rng = np.random.default_rng(RNG_SEED)
-    l = rng.standard_normal(4)
+    l0 = rng.standard_normal(4)
     w = rng.standard_normal(3)
     def rate(lq, wv):
         pure = np.concatenate([[0.0], wv])
         return -0.5 * (hamilton(lq, pure) if order == "l o w" else hamilton(pure, lq))
     eps = 1e-6
-    d_l = np.column_stack([(rate(l + eps * e, w) - rate(l - eps * e, w)) / (2 * eps) for e in np.eye(4)])
-    d_w = np.column_stack([(rate(l, w + eps * e) - rate(l, w - eps * e)) / (2 * eps) for e in np.eye(3)])
+    d_l = np.column_stack([(rate(l0 + eps * e, w) - rate(l0 - eps * e, w)) / (2 * eps) for e in np.eye(4)])
+    d_w = np.column_stack([(rate(l0, w + eps * e) - rate(l0, w - eps * e)) / (2 * eps) for e in np.eye(3)])
     np.testing.assert_allclose(quaternion_rate_block(w, product), d_l, atol=1e-9)
-    np.testing.assert_allclose(quaternion_drift_block(l, np.eye(3), product), d_w, atol=1e-9)
+    np.testing.assert_allclose(quaternion_drift_block(l0, np.eye(3), product), d_w, atol=1e-9)
 
 
 def test_quaternion_blocks_reject_bad_product():
@@ -331,10 +333,10 @@ def test_sins16_blocks_in_place(product):
     sys = sins16(quaternion_product=product)
     a = np.array(sys.A)
     m = direction_cosines(*SEED_DATA["angles"])
-    l = error_quaternion(SEED_DATA["quaternion_error"])
+    lq = error_quaternion(SEED_DATA["quaternion_error"])
     expected = [
         ((L, L), quaternion_rate_block(SEED_DATA["gyro_error"], product)),
-        ((L, W), quaternion_drift_block(l, m, product)),
+        ((L, W), quaternion_drift_block(lq, m, product)),
         ((V, L), specific_force_block(SEED_DATA["specific_force"])),
         ((V, R), np.diag([0, g / radius, 0])),
         ((R, V), np.eye(3)),

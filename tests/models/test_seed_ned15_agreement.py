@@ -24,7 +24,17 @@ import numpy as np
 import pytest
 
 from obscert.models import ned15, sins16
-from obscert.models.ned15 import BA, BG, DR, DV, PHI, dcm_body_to_ned, normal_gravity, radii_of_curvature, skew
+from obscert.models.ned15 import (
+    BA,
+    BG,
+    DR,
+    DV,
+    PHI,
+    dcm_body_to_ned,
+    normal_gravity,
+    radii_of_curvature,
+    skew,
+)
 from obscert.models.seed import QUATERNION_PRODUCTS, direction_cosines, quaternion_drift_block
 
 T = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])

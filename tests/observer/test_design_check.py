@@ -12,8 +12,8 @@ import obscert.observer.design_check as observer_verify
 import obscert.observer.region_check as region_verify
 from obscert.lmi.regions import half_plane
 from obscert.observer.design_check import find_obstruction
-from obscert.testing.planted import planted_system
 from obscert.structure import observability
+from obscert.testing.planted import planted_system
 from obscert.tolerances import DEFAULT_TOLERANCES
 
 

@@ -122,8 +122,8 @@ def test_hinf_default_disturbance_input_without_b_is_the_identity():
             r"\(G = I\); a 3 x 3 Q needs the noise input matrix G \(4 x 3\)")),
 ])
 def test_a_q_that_fits_no_default_is_refused_alike(with_b, message):
-    from obscert.filters.discretization import discretize
     from obscert.errors import ModelError
+    from obscert.filters.discretization import discretize
     from obscert.filters.riccati import kalman_filter
 
     sys = _noise_default_system()

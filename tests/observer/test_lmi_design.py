@@ -11,10 +11,10 @@ import pytest
 import obscert.lmi.synthesis as syn
 from obscert.lmi.regions import disk, half_plane, sector, vertical_strip
 from obscert.models import sins16
-from obscert.observer.synthesis import ObserverDesign, synthesize_observer
 from obscert.observer.design_check import check_design
-from obscert.testing.planted import planted_system
+from obscert.observer.synthesis import ObserverDesign, synthesize_observer
 from obscert.system import LinearSystem
+from obscert.testing.planted import planted_system
 
 #: Markov rates < 0 make every 16-state SINS pair detectable (seed paper, section 4 cases).
 STABLE_MARKOV = dict(alpha_gyro=[-0.01, -0.02, -0.03], alpha_accel=[-0.01, -0.02, -0.03])

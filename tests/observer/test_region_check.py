@@ -9,9 +9,9 @@ import pytest
 
 from obscert.errors import ModelError
 from obscert.lmi.regions import decay_region, disk, half_plane, sector
+from obscert.observer.region_check import region_residual, region_residual_exact, verify_region
 from obscert.observer.synthesis import synthesize_observer
 from obscert.testing.planted import planted_system
-from obscert.observer.region_check import region_residual, region_residual_exact, verify_region
 from obscert.verify import verify_lyapunov
 
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import obscert.observer.synthesis as observer
 import obscert.observer.design as observer_design
+import obscert.observer.synthesis as observer
 from obscert.errors import ModelError
 from obscert.lmi.regions import half_plane, sector
 from obscert.observer.synthesis import synthesize_observer

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from obscert.testing.planted import planted_system
 from obscert.structure.balance import balance_pair
+from obscert.testing.planted import planted_system
 
 
 def _is_pow2(x: np.ndarray) -> bool:

@@ -7,12 +7,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from obscert.testing.planted import planted_system, random_orthogonal
 from obscert.structure.decomposition import (
     four_part_decomposition,
     kalman_decomposition,
     orthonormal_completion,
 )
+from obscert.testing.planted import planted_system, random_orthogonal
 
 EPS = np.finfo(float).eps
 

@@ -8,8 +8,8 @@ import scipy.integrate as si
 
 import obscert as oc
 from obscert.models import ned15, single_channel, single_channel_augmented, sins16
-from obscert.testing import planted_system
 from obscert.structure.intervals import interval_observability, propagate
+from obscert.testing import planted_system
 
 CONSTANT = {
     "single_channel": (single_channel(), 10.0),

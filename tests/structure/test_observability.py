@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import obscert as oc
-from obscert.testing.planted import planted_system
 from obscert.structure import observability
+from obscert.testing.planted import planted_system
 
 
 def _subspace_distance(U: np.ndarray, V: np.ndarray) -> float:

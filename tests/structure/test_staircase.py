@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from obscert.testing.planted import planted_system
 from obscert.structure.staircase import StaircaseStep, controllability_staircase
+from obscert.testing.planted import planted_system
 
 EPS = np.finfo(float).eps
 

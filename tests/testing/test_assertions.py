@@ -9,8 +9,8 @@ import pytest
 
 from obscert import LinearSystem
 from obscert.models import single_channel_augmented, sins16
-from obscert.testing.planted import planted_system
 from obscert.testing.assertions import assert_detectable, assert_observable, assert_verdict
+from obscert.testing.planted import planted_system
 
 
 def _seed_c2(alpha: float) -> LinearSystem:

@@ -27,11 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from .items import boundary_distance, format_complex
 from ..filters.riccati import RiccatiError
 from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
 from ..tolerances import Tolerances
+from .items import boundary_distance, format_complex
 
 __all__ = ["Causes", "likely_causes", "BOUNDARY_FACTOR"]
 

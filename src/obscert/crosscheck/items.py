@@ -22,11 +22,11 @@ from __future__ import annotations
 
 from typing import Any
 
-from .result import CheckItem
 from ..filters.riccati import KalmanFilter, RiccatiError, kalman_filter
 from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
 from ..tolerances import Tolerances
+from .result import CheckItem
 
 __all__ = ["format_complex", "decomposition_item", "pbh_item", "boundary_distance",
            "riccati_item"]

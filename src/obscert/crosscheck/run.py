@@ -61,6 +61,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..certify.detectability import certify_detectability
+from ..errors import ModelError
+from ..filters.riccati import KalmanFilter
+from ..structure.observability import observability
+from ..system import LinearSystem
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .causes import BOUNDARY_FACTOR, likely_causes
 from .items import decomposition_item, format_complex, pbh_item, riccati_item
 from .result import (  # re-exported: the names importable from here before the split
@@ -68,11 +73,6 @@ from .result import (  # re-exported: the names importable from here before the 
     CrossCheck,
     Disagreement,
 )
-from ..errors import ModelError
-from ..filters.riccati import KalmanFilter
-from ..structure.observability import observability
-from ..system import LinearSystem
-from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 __all__ = ["CheckItem", "Disagreement", "CrossCheck", "cross_check", "EXACT_MAX_N",
            "H2_GAIN_RTOL", "H2_BOUND_RTOL", "BOUNDARY_FACTOR", "FLOAT_METHODS"]
@@ -151,7 +151,7 @@ def _h2_items(sys: LinearSystem, kf: KalmanFilter, Q: Any, R: Any, G: Any, N: An
     trace_x = float(np.trace(kf.X))
     dg, db = _rel(des.L, kf.L), _rel(des.bound, trace_x)
     items = [CheckItem("h2_gain", None, dg, "||L_h2 - L_kalman||_F / max(||L_h2||_F, "
-                       f"||L_kalman||_F)", H2_GAIN_RTOL),
+                       "||L_kalman||_F)", H2_GAIN_RTOL),
              CheckItem("h2_bound", None, db, f"H2 bound {des.bound:.10g} vs trace X_kalman "
                        f"{trace_x:.10g}", H2_BOUND_RTOL)]
     dis = []

@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import math
 
-from .json_document import _decimal, _provenance
-from .rounding import ExportError, RoundingCheck, _rate_text, _Source
 from ..tolerances import fmt_lower, fmt_upper
+from .json_document import _decimal, _provenance
+from .rounding import ExportError, RoundingCheck, _Source
 
 _C_TYPE = {"float32": "float", "float64": "double"}
 

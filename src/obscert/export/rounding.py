@@ -51,7 +51,7 @@ class ExportError(ObscertError, ValueError):
         The failed re-verification, when that is the reason.
     """
 
-    def __init__(self, message: str, *, check: "RoundingCheck | None" = None) -> None:
+    def __init__(self, message: str, *, check: RoundingCheck | None = None) -> None:
         super().__init__(message)
         self.check = check
 

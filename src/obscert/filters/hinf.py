@@ -41,9 +41,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .norm_data import _abcd, _balance, _is_stable, _time_step
 from ..errors import ModelError
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .norm_data import _abcd, _balance, _is_stable, _time_step
 
 __all__ = [
     "HinfNorm",

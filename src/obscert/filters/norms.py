@@ -41,9 +41,10 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen
-from .norm_data import _balance, _is_stable, _square, _time_step
-from .discretization import COVARIANCE_RTOL, as_covariance
 from ..errors import ModelError
+from ..system import as_real_matrix
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .discretization import COVARIANCE_RTOL, as_covariance
 from .hinf import (  # re-exported: the names importable from here before the split
     CANDIDATE_RTOL,
     FrequencyPeak,
@@ -52,8 +53,7 @@ from .hinf import (  # re-exported: the names importable from here before the sp
     hinf_norm,
     verify_gamma,
 )
-from ..system import as_real_matrix
-from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .norm_data import _balance, _is_stable, _square, _time_step
 
 __all__ = [
     "ObserverCovariance",
@@ -63,6 +63,7 @@ __all__ = [
     "hinf_norm",
     "hinf_lower_bound_sweep",
     "verify_gamma",
+    "CANDIDATE_RTOL",
     "error_system",
 ]
 

@@ -52,13 +52,13 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, frozen_or_none, matrix_to_json
-from .discretization import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
 from ..errors import ModelError, ObscertError
-from .riccati_newton import NEWTON_MAX_STEPS, newton_refine
 from ..structure.balance import balance_pair
 from ..structure.observability import pbh_modes
 from ..system import LinearSystem, as_real_matrix
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .discretization import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
+from .riccati_newton import NEWTON_MAX_STEPS, newton_refine
 
 __all__ = ["RICCATI_RTOL", "NEWTON_TRIGGER_RTOL", "RiccatiError", "KalmanFilter",
            "KalmanComparison", "kalman_filter", "compare_kalman_methods"]

@@ -55,8 +55,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, frozen_or_none
-from ..filters.discretization import COVARIANCE_RTOL, as_covariance
 from ..errors import ModelError
+from ..filters.discretization import COVARIANCE_RTOL, as_covariance
 from ..filters.norms import h2_norm_observer
 from ..system import as_real_matrix
 from .h2_polish import _gram_scaled, _polish

@@ -15,10 +15,11 @@ Kleinman, "On an iterative technique for Riccati equation computations", IEEE TA
 1968; discrete: G.A. Hewer, IEEE TAC 16(4), 1971) in its dual (filter) form: a Newton
 method whose iterates stay stabilising with ``X_(k+1) <= X_k``, converging quadratically.
 It solves Lyapunov equations only, never a Riccati equation; the step itself
-(:func:`obscert.filters.riccati_newton.gain_covariance`, :func:`obscert.filters.riccati_newton.
-stationary_gain`) is shared with the refinement of :func:`obscert.kalman_filter`.  A step is accepted only while
-the closed loop stays stable and ``trace X`` decreases (up to the estimated evaluation
-error of the traces, :func:`_cost_error`); the first rejected step ends the iteration.
+(:func:`obscert.filters.riccati_newton.gain_covariance`,
+:func:`obscert.filters.riccati_newton.stationary_gain`) is shared with the refinement of
+:func:`obscert.kalman_filter`.  A step is accepted only while the closed loop stays stable
+and ``trace X`` decreases (up to the estimated evaluation error of the traces,
+:func:`_cost_error`); the first rejected step ends the iteration.
 
 Also here: the error covariance of a gain in scaled coordinates (:func:`_covariance`) and
 the unit Lyapunov solution of a closed loop (:func:`_gram_scaled`).

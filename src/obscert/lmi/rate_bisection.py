@@ -15,7 +15,6 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..errors import ModelError
-
 from .solver import ClarabelSettings
 from .synthesis import ObserverLmiSolution, ObserverProblem
 

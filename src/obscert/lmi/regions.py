@@ -156,7 +156,7 @@ class RegionPart:
         return out
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "RegionPart":
+    def from_dict(cls, d: dict[str, Any]) -> RegionPart:
         """Inverse of :meth:`to_dict`."""
         kind = d.get("kind")
         if kind not in _KINDS:
@@ -217,7 +217,7 @@ class Region:
         the open unit disk (discrete): some part does."""
         return any(p.stable(discrete) for p in self.parts)
 
-    def __and__(self, other: "Region") -> "Region":
+    def __and__(self, other: Region) -> Region:
         return intersection(self, other)
 
     def describe(self) -> str:
@@ -232,7 +232,7 @@ class Region:
         return {"parts": [p.to_dict() for p in self.parts], "description": self.describe()}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "Region":
+    def from_dict(cls, d: dict[str, Any]) -> Region:
         """Inverse of :meth:`to_dict`."""
         parts = d.get("parts")
         if not parts:

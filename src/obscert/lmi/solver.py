@@ -182,7 +182,7 @@ reduced_tol_infeas_rel, reduced_tol_ktratio
                              f"found {self.direct_solve_method!r}")
 
     @classmethod
-    def clarabel_defaults(cls) -> "ClarabelSettings":
+    def clarabel_defaults(cls) -> ClarabelSettings:
         """Clarabel's own defaults as installed (what ``Problem.solve`` uses), quiet."""
         import clarabel
 
@@ -192,7 +192,7 @@ reduced_tol_infeas_rel, reduced_tol_ktratio
         values["time_limit"] = float(values["time_limit"])
         return cls(**values)
 
-    def with_(self, **changes: Any) -> "ClarabelSettings":
+    def with_(self, **changes: Any) -> ClarabelSettings:
         """Return a copy with some settings changed (validated again)."""
         return replace(self, **changes)
 

@@ -8,8 +8,8 @@ gauss_markov_augment, rates_from_taus.  May import: the core, verify, structure.
 from __future__ import annotations
 
 import inspect
-from types import MappingProxyType
 from collections.abc import Callable, Mapping
+from types import MappingProxyType
 from typing import Any
 
 from ..errors import ModelError

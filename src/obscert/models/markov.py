@@ -129,7 +129,8 @@ def gauss_markov_augment(
     new_noises = [f"xi_{nm}" for nm in selected] if noise_names is None else list(noise_names)
     for label, names in (("state_names", new_states), ("noise_names", new_noises)):
         if len(names) != k:
-            raise ModelError(f"parameter {label} must have {k} entries (one per selected input), found {len(names)}")
+            raise ModelError(f"parameter {label} must have {k} entries (one per selected input), "
+                             f"found {len(names)}")
     clash = sorted(set(new_states) & set(sys.state_names))
     if clash:
         raise ModelError(
@@ -168,7 +169,8 @@ def _input_columns(sys: LinearSystem, inputs: Sequence[str | int]) -> list[int]:
     for item in inputs:
         if isinstance(item, str):
             if item not in sys.input_names:
-                raise ModelError(f"input {item!r} is not an input of the system; inputs are {list(sys.input_names)}")
+                raise ModelError(f"input {item!r} is not an input of the system; "
+                                 f"inputs are {list(sys.input_names)}")
             j = sys.input_names.index(item)
         elif isinstance(item, (int, np.integer)) and not isinstance(item, bool):
             j = int(item)
@@ -204,7 +206,8 @@ def _positive(name: str, value: Any) -> float:
 def _vector(name: str, value: Any, size: int, *, allow_inf: bool = False) -> NDArray[np.float64]:
     """A scalar (repeated ``size`` times) or a sequence of exactly ``size`` real numbers."""
     if isinstance(value, (str, bytes)) or value is None:
-        raise ModelError(f"parameter {name} must be a number or a sequence of {size} numbers, found {value!r}")
+        raise ModelError(f"parameter {name} must be a number or a sequence of {size} numbers, "
+                         f"found {value!r}")
     if np.ndim(value) == 0:
         return np.full(size, _real(name, value, allow_inf=allow_inf))
     items = list(np.asarray(value, dtype=object).ravel()) if np.ndim(value) == 1 else None

@@ -121,7 +121,8 @@ def direction_cosines(
     """
     order = _choice("sequence", sequence, ROTATION_SEQUENCES).split("-")
     axes = _ANGLE_AXES[_choice("vertical_axis", vertical_axis, VERTICAL_AXES)]
-    angles = {"roll": _real("roll", roll), "pitch": _real("pitch", pitch), "heading": _real("heading", heading)}
+    angles = {"roll": _real("roll", roll), "pitch": _real("pitch", pitch),
+              "heading": _real("heading", heading)}
     m = np.eye(3)
     for name in order:
         m = m @ axis_rotation(axes[name], angles[name])
@@ -384,7 +385,7 @@ def sins16(
     outputs = _selection("measure", measure, _MEASURES, allow_empty=False)
     roll, pitch, heading = _triple("angles", angles)
     m_n1 = direction_cosines(roll, pitch, heading, sequence, vertical_axis)
-    l = error_quaternion(quaternion_error)
+    lq = error_quaternion(quaternion_error)
     rates = {"gyro": _vector("alpha_gyro", alpha_gyro, 3), "accel": _vector("alpha_accel", alpha_accel, 3)}
     present = [grp for grp in _GROUPS if grp in groups]  # canonical order: gyro, accel
     markov = {grp: slice(10 + 3 * k, 13 + 3 * k) for k, grp in enumerate(present)}
@@ -396,7 +397,7 @@ def sins16(
     a[vel, pos] = vertical_gravity_block(g, earth_radius)
     a[pos, vel] = np.eye(3)
     if "gyro" in markov:
-        a[ql, markov["gyro"]] = quaternion_drift_block(l, m_n1, quaternion_product)
+        a[ql, markov["gyro"]] = quaternion_drift_block(lq, m_n1, quaternion_product)
     if "accel" in markov:
         a[vel, markov["accel"]] = m_n1
     for grp, blk in markov.items():

@@ -175,7 +175,7 @@ class ObserverDesign:
         return json.dumps(self.to_dict(), **kwargs)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "ObserverDesign":
+    def from_dict(cls, d: dict[str, Any]) -> ObserverDesign:
         """Rebuild from :meth:`to_dict` (the solver outcome is not rebuilt: ``None``)."""
         from ..lmi.regions import Region
         from .design_check import InfeasibilityWitness
@@ -207,7 +207,7 @@ class ObserverDesign:
         )
 
     @classmethod
-    def from_json(cls, text: str) -> "ObserverDesign":
+    def from_json(cls, text: str) -> ObserverDesign:
         """Rebuild from :meth:`to_json` text."""
         return cls.from_dict(json.loads(text))
 

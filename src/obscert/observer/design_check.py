@@ -37,9 +37,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, matrix_from_json, matrix_to_json
-from ..verify.definiteness import norm2_upper
 from ..errors import ModelError
 from ..lmi.regions import Region, decay_region
+from ..system import LinearSystem
+from ..tolerances import Tolerances
+from ..verify import verify_lyapunov
+from ..verify.definiteness import norm2_upper
 from .region_check import (  # re-exported: the names importable from here before the split
     EIGENVALUE_CONSISTENCY_RTOL,
     Array,
@@ -50,9 +53,6 @@ from .region_check import (  # re-exported: the names importable from here befor
     region_residual_exact,
     verify_region,
 )
-from ..system import LinearSystem
-from ..tolerances import Tolerances
-from ..verify import verify_lyapunov
 
 __all__ = ["RegionCheck", "region_residual", "region_residual_exact", "verify_region",
            "eigenvalue_depth", "InfeasibilityWitness", "find_obstruction", "DesignCheck",
@@ -82,7 +82,7 @@ class InfeasibilityWitness:
                 "depth": self.depth}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "InfeasibilityWitness":
+    def from_dict(cls, d: dict[str, Any]) -> InfeasibilityWitness:
         re, im = d["eigenvalue"]
         return cls(int(d["vertex"]), complex(float.fromhex(re), float.fromhex(im)),
                    frozen(np.asarray(matrix_from_json(d["vector"]), dtype=complex)),

@@ -26,8 +26,8 @@ from numpy.typing import NDArray
 from .._arrays import frozen, frozen_or_none
 from ..errors import ModelError
 from ..filters.discretization import noise_input_matrix
-from .design import DesignVerdict, ObserverDesign
 from ..system import LinearSystem
+from .design import DesignVerdict, ObserverDesign
 
 __all__ = ["h2_design", "hinf_design"]
 
@@ -53,7 +53,8 @@ def _stability_certificate(sys: LinearSystem, L: NDArray, P: NDArray | None) -> 
     Fb = (np.asarray(sys.A - L @ sys.C) * d[None, :]) / d[:, None]
     eye = np.eye(sys.n)
     try:
-        Pb = sla.solve_discrete_lyapunov(Fb.T, eye) if sys.discrete else sla.solve_continuous_lyapunov(Fb.T, -eye)
+        Pb = (sla.solve_discrete_lyapunov(Fb.T, eye) if sys.discrete
+              else sla.solve_continuous_lyapunov(Fb.T, -eye))
     except (np.linalg.LinAlgError, ValueError):
         return P, chk
     Pb = 0.5 * (Pb + Pb.T)
@@ -158,8 +159,8 @@ def hinf_design(sys: LinearSystem, *, G: Any, E: Any, settings: Any) -> Observer
     ModelError
         For a ``G`` of the wrong shape.
     """
-    from ..lmi.hinf import hinf_observer_lmi
     from ..filters.norms import error_system, verify_gamma
+    from ..lmi.hinf import hinf_observer_lmi
 
     g = noise_input_matrix(sys, G)
     e = np.eye(sys.n) if E is None else np.asarray(E, dtype=float)

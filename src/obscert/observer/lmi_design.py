@@ -37,9 +37,9 @@ import numpy as np
 
 from .._arrays import frozen
 from ..errors import ModelError
-from .design import DesignVerdict, ObserverDesign
 from ..system import LinearSystem
 from ..tolerances import fmt_small
+from .design import DesignVerdict, ObserverDesign
 
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
     from ..lmi.regions import Region
@@ -191,11 +191,11 @@ def lmi_design(systems: tuple[LinearSystem, ...], objective: str, *, decay_rate:
     ModelError
         For a region that is not provably inside the stability region.
     """
-    from ..verify.inputs import time_domain
     from ..lmi.regions import decay_region
-    from .design_check import find_obstruction
     from ..structure.observability import observability
     from ..tolerances import DEFAULT_TOLERANCES
+    from ..verify.inputs import time_domain
+    from .design_check import find_obstruction
 
     tol = DEFAULT_TOLERANCES if tol is None else tol
     discrete = systems[0].discrete

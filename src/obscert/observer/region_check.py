@@ -30,7 +30,10 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..verify.rational import is_positive_definite_exact
+from ..errors import ModelError
+from ..lmi.regions import Region, RegionPart
+from ..verify import certify_positive_definite
+from ..verify.definiteness import norm2_upper
 from ..verify.floating import (
     abs_matmul_upper,
     add_up,
@@ -40,12 +43,9 @@ from ..verify.floating import (
     symmetrised,
     up,
 )
-from ..verify.definiteness import norm2_upper
 from ..verify.inputs import certificate_data
+from ..verify.rational import is_positive_definite_exact
 from ..verify.residual import _align, _closed_loop_exact, _dyadic, closed_loop
-from ..errors import ModelError
-from ..lmi.regions import Region, RegionPart
-from ..verify import certify_positive_definite
 
 __all__ = [
     "RegionCheck",

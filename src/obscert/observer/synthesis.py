@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..errors import ModelError
+from ..system import LinearSystem
 from .design import (  # re-exported: the names importable from here before the split
     DESIGN_FORMAT,
     DESIGN_VERSION,
@@ -50,7 +51,6 @@ from .design import (  # re-exported: the names importable from here before the 
 )
 from .h2_hinf import h2_design, hinf_design
 from .lmi_design import lmi_design
-from ..system import LinearSystem
 
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
     from ..lmi.regions import Region

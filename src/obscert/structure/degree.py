@@ -221,7 +221,8 @@ def degree_of_observability(
     dirs = dirs / np.linalg.norm(dirs, axis=0)[None, :]
     S = d[:, None] * S_post_hist[-1]
     return DegreeOfObservability(
-        states=tuple(sys0.state_names), ratio=frozen(ratio), initial_ratio=frozen(init) if init is not None else None,
+        states=tuple(sys0.state_names), ratio=frozen(ratio),
+        initial_ratio=frozen(init) if init is not None else None,
         prior_std=frozen(d * prior), posterior_std=frozen(d * post), directions=frozen(dirs),
         direction_ratios=frozen(dratio), times=frozen(prop.times), ratio_history=frozen(hist),
         posterior_covariance=frozen(S @ S.T), process_noise=Q is not None, discrete=prop.discrete)

@@ -44,7 +44,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Union
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -60,7 +60,7 @@ from .observability import COORDINATE_ATOL
 
 __all__ = ["IntervalObservability", "Propagation", "interval_observability", "propagate"]
 
-SystemAt = Union[Callable[[float], LinearSystem], Sequence[LinearSystem]]
+SystemAt = Callable[[float], LinearSystem] | Sequence[LinearSystem]
 
 #: Uniform steps of the first sampling (balancing pattern, initial step bound).
 INITIAL_STEPS = 64

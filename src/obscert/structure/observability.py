@@ -172,7 +172,7 @@ class ObservabilityReport:
     reason: str
     balancing: Balancing
     discrete: bool
-    _deferred: "_Deferred" = field(repr=False, compare=False)
+    _deferred: _Deferred = field(repr=False, compare=False)
 
     @cached_property
     def modes(self) -> tuple[Mode, ...]:
@@ -406,7 +406,7 @@ def observability(
 
 def pbh_modes(
     A: NDArray, C: NDArray, *, dt: float | None = None, tol=None
-) -> tuple["Mode", ...]:
+) -> tuple[Mode, ...]:
     """Every eigenvalue of A with its PBH evidence and structural observability.
 
     Convenience wrapper around :func:`observability`; see

@@ -34,8 +34,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen
-
 __all__ = ["Mode", "pbh_sigma_min", "coincides", "stability_of"]
 
 
