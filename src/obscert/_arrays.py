@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -47,8 +47,12 @@ def matrix_to_json(a: ArrayLike | None) -> dict[str, Any] | None:
     return {"shape": list(arr.shape), "complex": complex_, "hex": flat}
 
 
+@overload
+def matrix_from_json(obj: None) -> None: ...
+@overload
+def matrix_from_json(obj: dict[str, Any]) -> NDArray[Any]: ...
 def matrix_from_json(obj: dict[str, Any] | None) -> NDArray[Any] | None:
-    """Inverse of :func:`matrix_to_json` (bit-exact)."""
+    """Inverse of :func:`matrix_to_json` (bit-exact); ``None`` stays ``None``."""
     if obj is None:
         return None
     shape = tuple(int(s) for s in obj["shape"])

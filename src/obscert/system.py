@@ -251,7 +251,7 @@ class LinearSystem:
         ``D`` and ``input_names`` to their defaults unless they are given too; likewise a
         new ``C`` with another number of rows resets ``D`` and ``output_names``.
         """
-        fields = dict(
+        fields: dict[str, Any] = dict(
             A=self.A, C=self.C, B=self.B if self.m else None, D=self.D if self.m else None,
             dt=self.dt, state_names=self.state_names, output_names=self.output_names,
             input_names=self.input_names if self.m else None,

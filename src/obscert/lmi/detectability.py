@@ -229,7 +229,7 @@ def _solution(outcome: SolveOutcome, A: NDArray, C: NDArray, Pvar: cp.Variable,
             L = np.linalg.solve(P, Y)
         except np.linalg.LinAlgError:
             L = None
-    if L is not None and np.all(np.isfinite(L)):
+    if P is not None and L is not None and np.all(np.isfinite(L)):
         AL = A - L @ C
         R = (1.0 - a) ** 2 * P - AL.T @ P @ AL if discrete else -(AL.T @ P + P @ AL + 2 * a * P)
         p_eig = float(np.linalg.eigvalsh(P)[0])

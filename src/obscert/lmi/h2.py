@@ -225,11 +225,10 @@ def h2_observer_lmi(
         X = passes[-1].X
         if X is None:
             break
-    good = [p for p in passes if p.lmi_cov is not None]
-    best = min(good, key=lambda p: p.lmi_cov.value) if good else None
+    good = [(p, stab) for p in passes if (stab := p.stabilising()) is not None]
     note = "; ".join(f"solve {k} ({'balanced' if k == 0 else 'covariance-rescaled'}): "
                      f"{p.summary()}" for k, p in enumerate(passes))
-    if best is None:
+    if not good:
         first = passes[0]
         tries = ("" if len(passes) == 1 else
                  f"; {len(passes) - 1} covariance-rescaled solve(s) failed too")
@@ -239,9 +238,10 @@ def h2_observer_lmi(
         return H2Result(None, None, None, math.inf, frozen_or_none(first.lmi_L), math.inf,
                         first.outcome, False, "not polished: no stabilising LMI gain", 0,
                         discrete, first.reason + tries + hint, note)
+    best, gain = min(good, key=lambda pair: pair[1].lmi_cov.value)
     note += f"; polished: solve {passes.index(best)}"
-    sc, d, outcome, Lt_lmi = best.scaling, best.data, best.outcome, best.Lt
-    lmi_L, lmi_cov = best.lmi_L, best.lmi_cov
+    sc, d, outcome, Lt_lmi = best.scaling, best.data, best.outcome, gain.Lt
+    lmi_L, lmi_cov = gain.lmi_L, gain.lmi_cov
     Lt, steps, polish_note = _polish(d, Lt_lmi, discrete)
     L = lmi_L if steps == 0 else sc.gain_to_original(Lt + d.cross)
     cov = lmi_cov if steps == 0 else h2_norm_observer(a, c, L, g, q, r, nn, dt, w)

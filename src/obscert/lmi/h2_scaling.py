@@ -133,4 +133,5 @@ def _noise_data(sc: ObserverScaling, G: Array, Q: Array, R: Array, N: Array | No
     Bw = Gs @ (V * np.sqrt(w)[None, :])
     c = 1.0 / nearest_power_of_two(max(float(np.linalg.norm(Bw, 2)) ** 2, float(np.linalg.norm(Rs, 2))))
     Rs = c * Rs
-    return _Scaled(A, C, math.sqrt(c) * Bw, Rs, np.linalg.cholesky(0.5 * (Rs + Rs.T)), cross)
+    Rc = np.asarray(np.linalg.cholesky(0.5 * (Rs + Rs.T)), dtype=np.float64)  # float64 in, float64 out
+    return _Scaled(A, C, math.sqrt(c) * Bw, Rs, Rc, cross)

@@ -93,6 +93,22 @@ class _Pass:
                 else "no stabilising gain")
         return f"{raw}, {cost}"
 
+    def stabilising(self) -> _Stabilising | None:
+        """The gains and covariances of the pass when its LMI gain stabilises, else ``None``."""
+        if self.Lt is None or self.lmi_L is None or self.lmi_cov is None or self.X is None:
+            return None
+        return _Stabilising(self.Lt, self.lmi_L, self.lmi_cov, self.X)
+
+
+@dataclass(frozen=True, eq=False)
+class _Stabilising:
+    """A pass whose LMI gain stabilises: ``Lt``, ``lmi_L``, ``lmi_cov`` and ``X`` all exist."""
+
+    Lt: Array
+    lmi_L: Array
+    lmi_cov: ObserverCovariance
+    X: Array
+
 
 def _solve_pass(sc: ObserverScaling, a: Array, c: Array, g: Array, q: Array, r: Array,
                 nn: Array | None, w: Array | None, discrete: bool,

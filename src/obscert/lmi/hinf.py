@@ -150,8 +150,12 @@ def _lmi(A: Array, B: Array, C: Array, D: Array, E: Array, discrete: bool,
     n, p, q, m = A.shape[0], C.shape[0], E.shape[0], B.shape[1]
     P = cp.Variable((n, n), symmetric=True, name="P")
     Y = cp.Variable((n, p), name="Y")
-    g = cp.Variable(name="gamma") if level is None else None
-    gam = g if g is not None else float(level)
+    g: cp.Variable | None = None
+    gam: cp.Variable | float
+    if level is None:
+        g = gam = cp.Variable(name="gamma")
+    else:
+        gam = float(level)
     PF = P @ A - Y @ C
     PB = P @ B - Y @ D
     Im, Iq = np.eye(m), np.eye(q)
@@ -264,7 +268,7 @@ def hinf_observer_lmi(
     problem, P, Y, g = _lmi(sc.A, Bs, sc.C, Ds, Es, discrete)
     first = solve(problem, settings=settings)
     Ps, Ls, why = _gain(P, Y)
-    if Ps is None or g is None or g.value is None:
+    if Ps is None or Ls is None or g is None or g.value is None:
         return HinfResult(None, None, math.inf, math.inf, math.inf, first, first, None,
                           regularized, discrete, "", f"the LMI solve left no gain ({why}): "
                           + (first.message or "no values"))

@@ -40,6 +40,7 @@ Discrete-time observers use a disk inside the unit circle (``|center| + radius <
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -164,8 +165,9 @@ class RegionPart:
         params = [float.fromhex(h) for h in d.get("params", [])]
         if kind == "custom":
             return custom_region(matrix_from_json(d["L"]), matrix_from_json(d["M"])).parts[0]
-        return {"half_plane": half_plane, "disk": disk, "sector": sector,
-                "vertical_strip": vertical_strip}[kind](*params).parts[0]
+        builders: dict[str, Callable[..., Region]] = {
+            "half_plane": half_plane, "disk": disk, "sector": sector, "vertical_strip": vertical_strip}
+        return builders[kind](*params).parts[0]
 
 
 @dataclass(frozen=True, eq=False)

@@ -68,7 +68,11 @@ def _samples(name: str, value: ArrayLike, count: int) -> NDArray[np.float64]:
     return arr
 
 
-@dataclass(frozen=True, eq=False)
+def _triple(v: NDArray[np.float64]) -> tuple[float, float, float]:
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+@dataclass(frozen=True, eq=False, init=False)
 class FlightProfile:
     """Sampled attitude, velocity and specific force along a flight.
 
@@ -85,19 +89,23 @@ class FlightProfile:
         default.
     interpolation
         One of :data:`INTERPOLATIONS`.
+
+    The fields hold the validated read-only arrays; the constructor (written out rather than
+    generated, so that it can accept triples and nested sequences) converts and checks them.
     """
 
     times: NDArray[np.float64]
     attitude: NDArray[np.float64]
-    velocity: NDArray[np.float64] | None = None
-    specific_force: NDArray[np.float64] | None = None
-    interpolation: str = "linear"
+    velocity: NDArray[np.float64] | None
+    specific_force: NDArray[np.float64] | None
+    interpolation: str
 
-    def __post_init__(self) -> None:
+    def __init__(self, times: ArrayLike, attitude: ArrayLike, velocity: ArrayLike | None = None,
+                 specific_force: ArrayLike | None = None, interpolation: str = "linear") -> None:
         try:
-            t = np.asarray(self.times, dtype=float).ravel()
+            t = np.asarray(times, dtype=float).ravel()
         except (TypeError, ValueError):
-            raise ModelError(f"profile times must be numbers, found {self.times!r}") from None
+            raise ModelError(f"profile times must be numbers, found {times!r}") from None
         if t.size < 2:
             raise ModelError(f"profile times need at least 2 samples, found {t.size}")
         if not np.all(np.isfinite(t)):
@@ -107,16 +115,15 @@ class FlightProfile:
             i = int(bad[0])
             raise ModelError(f"profile times must be strictly increasing, found t[{i}] = {float(t[i])!r} "
                              f">= t[{i + 1}] = {float(t[i + 1])!r}")
-        if self.interpolation not in INTERPOLATIONS:
+        if interpolation not in INTERPOLATIONS:
             raise ModelError(f"profile interpolation must be one of {list(INTERPOLATIONS)}, "
-                             f"found {self.interpolation!r}")
+                             f"found {interpolation!r}")
         set_ = object.__setattr__
         set_(self, "times", frozen(t))
-        set_(self, "attitude", frozen(_samples("attitude", self.attitude, t.size)))
-        for name in ("velocity", "specific_force"):
-            v = getattr(self, name)
-            if v is not None:
-                set_(self, name, frozen(_samples(name, v, t.size)))
+        set_(self, "attitude", frozen(_samples("attitude", attitude, t.size)))
+        for name, v in (("velocity", velocity), ("specific_force", specific_force)):
+            set_(self, name, None if v is None else frozen(_samples(name, v, t.size)))
+        set_(self, "interpolation", interpolation)
 
     @property
     def t0(self) -> float:
@@ -136,11 +143,11 @@ class FlightProfile:
 
     def at(self, t: float) -> dict[str, tuple[float, float, float]]:
         """The profile's values at ``t``: ``{"attitude": ..., "velocity": ..., ...}``."""
-        out = {"attitude": tuple(float(x) for x in self._value(self.attitude, t))}
+        out = {"attitude": _triple(self._value(self.attitude, t))}
         for name in ("velocity", "specific_force"):
             arr = getattr(self, name)
             if arr is not None:
-                out[name] = tuple(float(x) for x in self._value(arr, t))
+                out[name] = _triple(self._value(arr, t))
         return out
 
 

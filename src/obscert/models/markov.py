@@ -142,7 +142,7 @@ def gauss_markov_augment(
     a = np.zeros((n + k, n + k))
     a[:n, :n] = sys.A
     a[:n, n:] = sys.B[:, columns]
-    a[n:, n:] = np.diag(np.exp(rates * sys.dt) if sys.discrete else rates)
+    a[n:, n:] = np.diag(rates if sys.dt is None else np.exp(rates * sys.dt))
     b = np.zeros((n + k, len(keep) + k))
     b[:n, : len(keep)] = sys.B[:, keep]
     b[n:, len(keep):] = np.eye(k)
