@@ -114,9 +114,10 @@ def _continuous_equivalent(a: Array, b: Array, c: Array, d: Array
     """Bilinear transform of a discrete system (``I + A`` must be nonsingular)."""
     n = a.shape[0]
     M = np.eye(n) + a
-    MiB = np.linalg.solve(M, b)
-    CMi = np.linalg.solve(M.T, c.T).T
-    Ac = np.linalg.solve(M, a - np.eye(n))
+    # np.asarray(..., float64) only restates the dtype numpy's stubs leave open (no copy)
+    MiB = np.asarray(np.linalg.solve(M, b), dtype=np.float64)
+    CMi = np.asarray(np.linalg.solve(M.T, c.T).T, dtype=np.float64)
+    Ac = np.asarray(np.linalg.solve(M, a - np.eye(n)), dtype=np.float64)
     return Ac, math.sqrt(2.0) * MiB, math.sqrt(2.0) * CMi, d - c @ MiB
 
 
@@ -129,7 +130,7 @@ def _sigma_max(a: Array, b: Array, c: Array, d: Array, w: Array) -> Array:
     Mw = 1j * w[:, None, None] * np.eye(n)[None] - a[None]
     X = np.linalg.solve(Mw, np.broadcast_to(b.astype(complex), (w.size,) + b.shape))
     Gw = c[None] @ X + d[None]
-    return np.linalg.svd(Gw, compute_uv=False)[:, 0]
+    return np.asarray(np.linalg.svd(Gw, compute_uv=False)[:, 0], dtype=np.float64)
 
 
 def _hamiltonian(a: Array, b: Array, c: Array, d: Array, gamma: float) -> Array:
@@ -170,8 +171,9 @@ def _prepare(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None,
     return (a, b, c, d), discrete, True
 
 
-def _to_frequency(w: float, discrete: bool, dt: float | None) -> float:
-    if not discrete:
+def _to_frequency(w: float, dt: float | None) -> float:
+    """A peak frequency of the continuous equivalent in the system's own time domain."""
+    if dt is None:
         return w
     return 2.0 * math.atan(w) / float(dt) if math.isfinite(w) else math.pi / float(dt)
 
@@ -221,7 +223,7 @@ def hinf_norm(
     tol_ = DEFAULT_TOLERANCES if tol is None else tol
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not (0.0 < rtol < 0.1):
         raise ModelError(f"rtol must be a number in (0, 0.1), found {rtol!r}")
-    (a, b, c, d), discrete, stable = _prepare(A, B, C, D, dt, tol_)
+    (a, b, c, d), _, stable = _prepare(A, B, C, D, dt, tol_)
     if not stable:
         return HinfNorm(math.inf, math.inf, math.inf, math.nan, 0, False)
     sd = float(np.linalg.norm(d, 2)) if d.size else 0.0
@@ -250,7 +252,7 @@ def hinf_norm(
             upper = gamma
             break
         lower, w_peak = float(vals[j]), float(mids[j])
-    return HinfNorm(upper, lower, upper, _to_frequency(w_peak, discrete, dt), iterations, True)
+    return HinfNorm(upper, lower, upper, _to_frequency(w_peak, dt), iterations, True)
 
 
 def hinf_lower_bound_sweep(
@@ -281,7 +283,7 @@ def hinf_lower_bound_sweep(
     frequencies : array_like, optional
         Frequencies in rad per time unit to use instead of the grid.
     """
-    discrete = _time_step(dt)
+    _time_step(dt)  # validates dt; None is continuous time
     a, b, c, d = _abcd(A, B, C, D)
     if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
         raise ModelError(f"points must be an integer >= 2, found {points!r}")
@@ -291,7 +293,7 @@ def hinf_lower_bound_sweep(
         w = np.asarray(frequencies, dtype=float).ravel()
         if w.size == 0 or not np.all(np.isfinite(w)):
             raise ModelError("frequencies must be a nonempty array of finite numbers")
-    elif discrete:
+    elif dt is not None:
         theta = np.concatenate([np.linspace(0.0, math.pi, int(points)), np.abs(np.angle(eig))])
         w = theta / float(dt)
     else:
@@ -301,7 +303,7 @@ def hinf_lower_bound_sweep(
         w = np.concatenate([[0.0], np.logspace(math.log10(lo), math.log10(hi), int(points)),
                             np.abs(eig), np.abs(eig.imag)])
     w = np.unique(w)
-    if discrete:
+    if dt is not None:
         vals = _sigma_max_discrete(a, b, c, d, w * float(dt))
     else:
         vals = _sigma_max(a, b, c, d, w)
@@ -316,7 +318,7 @@ def _sigma_max_discrete(a: Array, b: Array, c: Array, d: Array, theta: Array) ->
         return np.full(theta.shape, float(np.linalg.norm(d, 2)) if d.size else 0.0)
     Mz = np.exp(1j * theta)[:, None, None] * np.eye(n)[None] - a[None]
     X = np.linalg.solve(Mz, np.broadcast_to(b.astype(complex), (theta.size,) + b.shape))
-    return np.linalg.svd(c[None] @ X + d[None], compute_uv=False)[:, 0]
+    return np.asarray(np.linalg.svd(c[None] @ X + d[None], compute_uv=False)[:, 0], dtype=np.float64)
 
 
 def verify_gamma(

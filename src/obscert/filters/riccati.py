@@ -442,7 +442,9 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
 
 
 def _rel_diff(a: NDArray | None, b: NDArray | None) -> float:
-    scale = 0.0 if a is None or b is None else max(np.linalg.norm(a), np.linalg.norm(b))
+    if a is None or b is None:
+        return 0.0
+    scale = max(np.linalg.norm(a), np.linalg.norm(b))
     return 0.0 if scale == 0.0 else float(np.linalg.norm(a - b) / scale)
 
 

@@ -44,7 +44,7 @@ from .._arrays import frozen, json_safe
 from ..errors import ModelError
 from ..system import as_real_matrix
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from .intervals import Propagation, SystemAt, propagate
+from .intervals import Propagation, SystemAt, _r_factor, propagate
 
 __all__ = ["DegreeOfObservability", "degree_of_observability"]
 
@@ -146,7 +146,7 @@ def _psd_factor(M: NDArray) -> NDArray:
 
 def _tria(M: NDArray) -> NDArray:
     """Lower-triangular ``S`` with ``S S' = M M'`` (QR of ``M'``)."""
-    r = np.linalg.qr(M.T, mode="r")
+    r = _r_factor(M.T)
     return r.T[:, : M.shape[0]] if r.shape[0] >= M.shape[0] else np.hstack(
         [r.T, np.zeros((M.shape[0], M.shape[0] - r.shape[0]))])
 
@@ -234,11 +234,11 @@ def _information(prop: Propagation, L0: NDArray, Lr: NDArray) -> tuple[list, lis
     F = np.asarray(prop.F)
     U = np.zeros((0, n))
     post, prior = [], []
-    last = None
+    last: tuple[NDArray, NDArray, NDArray] | None = None
     for k in range(F.shape[0]):
         FL = F[k] @ L0
         blk = np.sqrt(prop.weights[k]) * sla.solve_triangular(Lr, np.asarray(prop.C[k]) @ FL, lower=True)
-        U = np.linalg.qr(np.vstack([U, blk]), mode="r")
+        U = _r_factor(np.vstack([U, blk]))
         _, s, vh = np.linalg.svd(U)
         s_full = np.zeros(n)
         s_full[: s.size] = s
@@ -247,6 +247,9 @@ def _information(prop: Propagation, L0: NDArray, Lr: NDArray) -> tuple[list, lis
         post.append(FL @ V * shrink[None, :])
         prior.append(FL)
         last = (FL @ V, shrink, L0 @ V * shrink[None, :])
+    if last is None:
+        raise ModelError("degree_of_observability: the propagation has no time node "
+                         "(expected at least t0)")
     FLV, shrink, x0_post = last
     order = np.argsort(shrink)
     p0 = np.linalg.norm(L0, axis=1)

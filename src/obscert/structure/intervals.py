@@ -230,7 +230,7 @@ def _continuous(system_at: Callable[[float], LinearSystem], t0: float, tf: float
             first_half = _magnus4(sample, d, t, 0.5 * step)
             second_half = _magnus4(sample, d, t + 0.5 * step, 0.5 * step)
             both = second_half[0] @ first_half[0]
-            err = float(np.linalg.norm(full[0] - both, 1) / max(1.0, np.linalg.norm(both, 1)))
+            err = float(np.linalg.norm(full[0] - both, 1) / max(1.0, float(np.linalg.norm(both, 1))))
             if err > step_rtol and step > 1e-9 * (tf - t0):
                 h = 0.5 * step
                 half = (h, first_half)  # the first half is the next attempt's full step
@@ -439,13 +439,20 @@ def _rank(s: NDArray, rtol: float) -> int:
     return int(np.count_nonzero(s > rtol * s[0])) if s.size and s[0] > 0 else 0
 
 
+def _r_factor(a: NDArray) -> NDArray[np.float64]:
+    """The triangular factor ``R`` of ``a = Q R`` (``numpy.linalg.qr(a, mode="r")``)."""
+    # numpy's stubs declare a QRResult for every mode; mode "r" returns the R array alone
+    r: NDArray[np.float64] = np.linalg.qr(a, mode="r")  # type: ignore[assignment]
+    return r
+
+
 def _growth(blocks: NDArray, rtol: float) -> tuple[NDArray, NDArray]:
     """Running R factor of the stacked blocks: final singular values, rank after each node."""
     n = blocks.shape[2]
     U = np.zeros((0, n))
     ranks = np.zeros(blocks.shape[0], dtype=np.int64)
     for k, blk in enumerate(blocks):
-        U = np.linalg.qr(np.vstack([U, blk]), mode="r")
+        U = _r_factor(np.vstack([U, blk]))
         ranks[k] = _rank(np.linalg.svd(U, compute_uv=False), rtol)
     return U, ranks
 

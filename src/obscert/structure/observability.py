@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -253,15 +254,16 @@ class _Deferred:
 
     Both are evidence beside the structural answer, not inputs to it, and cost more than
     the staircase itself (one SVD per eigenvalue; a second staircase): certification does
-    not need them, reports do.
+    not need them, reports do.  The eigenvalues and eigenvectors are real or complex arrays
+    (numpy returns a real array when every eigenvalue is real).
     """
 
     sys: LinearSystem
     bal: Balancing
     Z2: NDArray[np.float64]
-    eig_obs: NDArray[np.complex128]
-    eig_unobs: NDArray[np.complex128]
-    w_unobs: NDArray[np.complex128]
+    eig_obs: NDArray[np.inexact[Any]]
+    eig_unobs: NDArray[np.inexact[Any]]
+    w_unobs: NDArray[np.inexact[Any]]
     V_orig: NDArray[np.float64]
     margin: float
     ref: float

@@ -119,13 +119,13 @@ def segment_observability(
     if not segments:
         raise ModelError("segment_observability needs at least one (system, duration) segment")
     first = segments[0][0]
-    for j, (s, d) in enumerate(segments):
+    for j, (s, dur) in enumerate(segments):
         if not isinstance(s, LinearSystem):
             raise ModelError(f"segment {j}: expected a LinearSystem, found {type(s).__name__}")
         if s.n != first.n or s.discrete != first.discrete:
             raise ModelError(f"segment {j}: n and time domain must match segment 0 (n={first.n})")
-        if not (np.isfinite(d) and d >= 0):
-            raise ModelError(f"segment {j}: duration must be finite and >= 0, found {d!r}")
+        if not (np.isfinite(dur) and dur >= 0):
+            raise ModelError(f"segment {j}: duration must be finite and >= 0, found {dur!r}")
     n = first.n
     # one common diagonal scaling x = D z (first segment's balancing): the stacked matrix
     # is built and its rank decided in z, the basis mapped back
