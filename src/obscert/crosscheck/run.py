@@ -106,8 +106,8 @@ def _certificate_item(name: str, sys: LinearSystem, method: str, tol: Tolerances
         detail = (f"certified {what} = {cert.decay_rate:.6g} ({cert.verification}, margin "
                   f"{cert.margins.get('margin', math.nan):.3g}, {route})")
         return CheckItem(name, v, cert.decay_rate, detail), cert
-    if v == "not_detectable":
-        w = cert.witness
+    w = cert.witness
+    if v == "not_detectable" and w is not None:
         detail = (f"witness lambda = {format_complex(w.eigenvalue)}, backward error "
                   f"{w.backward_error:.3g}{', exact' if w.exact else ''} ({route})")
         val = abs(w.eigenvalue) if sys.discrete else w.eigenvalue.real
@@ -143,21 +143,21 @@ def _h2_items(sys: LinearSystem, kf: KalmanFilter, Q: Any, R: Any, G: Any, N: An
     if not des.designed:
         item = CheckItem("h2_gain", None, None, f"H2 design {des.verdict.value}: {des.reason}",
                          H2_GAIN_RTOL)
-        dis = Disagreement("H2 observer design vs Kalman filter",
-                           {"h2": des.verdict.value, "riccati": "detectable"},
-                           "solver inaccuracy: the Riccati equation has a stabilising solution "
-                           f"but the H2 design failed ({des.reason})")
-        return [item], [dis]
+        failed = Disagreement("H2 observer design vs Kalman filter",
+                              {"h2": des.verdict.value, "riccati": "detectable"},
+                              "solver inaccuracy: the Riccati equation has a stabilising solution "
+                              f"but the H2 design failed ({des.reason})")
+        return [item], [failed]
     trace_x = float(np.trace(kf.X))
     dg, db = _rel(des.L, kf.L), _rel(des.bound, trace_x)
     items = [CheckItem("h2_gain", None, dg, "||L_h2 - L_kalman||_F / max(||L_h2||_F, "
                        "||L_kalman||_F)", H2_GAIN_RTOL),
              CheckItem("h2_bound", None, db, f"H2 bound {des.bound:.10g} vs trace X_kalman "
                        f"{trace_x:.10g}", H2_BOUND_RTOL)]
-    dis = []
+    dis: list[Disagreement] = []
     cond_x = float(np.linalg.cond(kf.X))
     for it in items:
-        if not it.value <= it.limit:
+        if it.value is not None and it.limit is not None and not it.value <= it.limit:
             dis.append(Disagreement(
                 f"{it.name}: H2 observer vs Kalman filter",
                 {it.name: it.value, "limit": it.limit, "cond_X": cond_x},
@@ -293,14 +293,15 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
         notes.append(causes.found["rounding"]
                      + (f"; exact verdict {ex.verdict}, floating-point verdicts "
                         f"{', '.join(sorted(set(floats.values())))}: explained, not an "
-                        "inconsistency" if explained else ""))
+                        "inconsistency" if explained and ex is not None else ""))
 
-    if h2 and "not_detectable" not in floats.values() and kf is None:
-        notes.append("H2 comparison skipped: the Riccati test found no Kalman filter")
-    elif h2 and "not_detectable" not in floats.values():
-        h2_items, h2_dis = _h2_items(sys, kf, Q_, R_, G_, N, tol)
-        items += h2_items
-        disagreements += h2_dis
+    if h2 and "not_detectable" not in floats.values():
+        if kf is None:
+            notes.append("H2 comparison skipped: the Riccati test found no Kalman filter")
+        else:
+            h2_items, h2_dis = _h2_items(sys, kf, Q_, R_, G_, N, tol)
+            items += h2_items
+            disagreements += h2_dis
     return CrossCheck(consistent=not disagreements, items=tuple(items),
                       disagreements=tuple(disagreements), notes=tuple(notes), system=sys,
                       seconds=time.perf_counter() - t0, explained=tuple(explained))

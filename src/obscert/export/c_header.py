@@ -82,7 +82,7 @@ def _c_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
                   " *   The certificate stated above is not proven for these numbers."]
     lines += [" */", f"#ifndef {macro}_H", f"#define {macro}_H", "",
               f"#define {macro}_N {s.n}", f"#define {macro}_P {s.p}"]
-    if s.discrete:
+    if s.dt is not None:
         lines.append(f"#define {macro}_DT {float(s.dt)!r}")
     else:
         lines.append(f"/* continuous time: no sample time ({macro}_DT is not defined) */")

@@ -36,6 +36,7 @@ from .._arrays import frozen
 from ..certify.certificate import DetectabilityCertificate, Verdict
 from ..errors import ObscertError
 from ..system import LinearSystem
+from ..verify.lyapunov import Mode
 
 __all__ = ["ExportError", "RoundingCheck", "check_rounding", "DTYPES"]
 
@@ -122,7 +123,7 @@ class _Source:
     system: LinearSystem
     objective: str
     rate: float | None
-    mode: str
+    mode: Mode
     obj: Any
 
 
@@ -131,7 +132,7 @@ def _source(obj: Any) -> _Source:
         if obj.verdict is not Verdict.DETECTABLE or obj.L is None or obj.P is None:
             raise ExportError(f"the certificate is {obj.verdict.value!r}, not 'detectable': "
                               "it holds no verified gain to export")
-        mode = "exact" if obj.verification == "exact" else "rigorous-float"
+        mode: Mode = "exact" if obj.verification == "exact" else "rigorous-float"
         return _Source(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
                        "detectability certificate", obj.decay_rate, mode, obj)
     from ..observer.design import ObserverDesign

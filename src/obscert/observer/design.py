@@ -36,6 +36,7 @@ if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import 
     from ..lmi.regions import Region
     from ..lmi.solver import SolveOutcome
     from .design_check import InfeasibilityWitness
+    from .region_check import Mode
 
 __all__ = ["DesignVerdict", "ObserverDesign", "DESIGN_FORMAT", "DESIGN_VERSION"]
 
@@ -127,7 +128,7 @@ class ObserverDesign:
         """The first (nominal) system."""
         return self.systems[0]
 
-    def verify(self, mode: str | None = None) -> bool:
+    def verify(self, mode: Mode | None = None) -> bool:
         """Re-check the evidence on the stored systems, without any solver.
 
         ``"designed"``: the certificate at every vertex (and the gain bound); ``"infeasible"``:

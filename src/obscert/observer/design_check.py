@@ -216,7 +216,7 @@ def check_design_data(
 H2_BOUND_RTOL = 1e-8
 
 
-def check_design(design: Any, mode: str | None = None) -> DesignCheck:
+def check_design(design: Any, mode: Mode | None = None) -> DesignCheck:
     """Re-check an :class:`obscert.observer.ObserverDesign` without any solver.
 
     ``"designed"``: decay/region certificates at every vertex (:func:`check_design_data`);
@@ -226,7 +226,7 @@ def check_design(design: Any, mode: str | None = None) -> DesignCheck:
     ``"infeasible"``: the witness (backward error at most ``rank_rtol``, eigenvalue outside
     the region) or the Farkas check of the breaking vertex subset.  ``"inconclusive"``: not ok.
     """
-    mode_ = mode or design.verification.get("mode", "rigorous-float")
+    mode_: Mode = mode or design.verification.get("mode", "rigorous-float")
     verdict = str(design.verdict)
     if verdict == "inconclusive":
         return DesignCheck(False, mode_, (), None, "an inconclusive design has no evidence to check")
@@ -302,6 +302,6 @@ def _check_infeasible(design: Any, mode: Mode) -> DesignCheck:
 
     sc = common_scaling([(s.A, s.C) for s in design.systems], design.system.discrete)
     pairs = [sc.pairs[i] for i in design.breaking_vertices]
-    chk = check_dual(pairs, region_parts(design.region, sc.time_scale), 0.0, duals)
-    return DesignCheck(chk.ok, mode, ({"residual_y": chk.residual_y, "residual_psd": chk.residual_psd},),
-                       None, chk.reason)
+    dual = check_dual(pairs, region_parts(design.region, sc.time_scale), 0.0, duals)
+    return DesignCheck(dual.ok, mode, ({"residual_y": dual.residual_y, "residual_psd": dual.residual_psd},),
+                       None, dual.reason)

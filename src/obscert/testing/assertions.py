@@ -56,14 +56,14 @@ def assert_detectable(sys: LinearSystem, min_decay_rate: float | None = None, **
         if "decay_rate" in kw:
             raise TypeError("give either min_decay_rate= or decay_rate=, not both")
         rate = float(min_decay_rate)
-        kw["decay_rate"] = math.exp(-rate * sys.dt) if sys.discrete else rate
+        kw["decay_rate"] = rate if sys.dt is None else math.exp(-rate * sys.dt)
     cert = _certify(sys, **kw)
     if str(cert.verdict) != "detectable":
         at = "" if min_decay_rate is None else f" at decay rate {min_decay_rate:g}"
         raise AssertionError(_explain(f"expected a system detectable{at}", cert))
     if min_decay_rate is not None:
         rate = cert.decay_rate
-        per_time = -math.log(rate) / sys.dt if sys.discrete and rate > 0 else rate
+        per_time = -math.log(rate) / sys.dt if sys.dt is not None and rate > 0 else rate
         if per_time < min_decay_rate:
             raise AssertionError(_explain(
                 f"expected a certified decay rate >= {min_decay_rate:g}, certified {per_time:g}", cert))
