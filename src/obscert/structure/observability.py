@@ -407,7 +407,7 @@ def observability(
 
 
 def pbh_modes(
-    A: NDArray, C: NDArray, *, dt: float | None = None, tol=None
+    A: NDArray, C: NDArray, *, dt: float | None = None, tol: Tolerances | None = None
 ) -> tuple[Mode, ...]:
     """Every eigenvalue of A with its PBH evidence and structural observability.
 

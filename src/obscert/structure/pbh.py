@@ -29,6 +29,7 @@ two (a rank decided on a hair) can be reported.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,7 +102,7 @@ def pbh_sigma_min(A: NDArray, C: NDArray, lam: complex) -> tuple[float, NDArray]
     return float(s[-1]), vh[-1].conj()
 
 
-def coincides(lam: complex, others, scale: float) -> bool:
+def coincides(lam: complex, others: Iterable[complex], scale: float) -> bool:
     """Whether ``lam`` equals one of ``others`` to the accuracy of a computed eigenvalue.
 
     Distance at most ``sqrt(eps) * max(scale, 1)``: the splitting of a double eigenvalue
