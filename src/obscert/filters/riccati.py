@@ -52,13 +52,13 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, frozen_or_none, matrix_to_json
-from .discretization import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
 from ..errors import ModelError, ObscertError
-from .riccati_newton import NEWTON_MAX_STEPS, newton_refine
 from ..structure.balance import balance_pair
 from ..structure.observability import pbh_modes
 from ..system import LinearSystem, as_real_matrix
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .discretization import COVARIANCE_RTOL, as_covariance, noise_input_matrix, rel_asymmetry
+from .riccati_newton import NEWTON_MAX_STEPS, newton_refine
 
 __all__ = ["RICCATI_RTOL", "NEWTON_TRIGGER_RTOL", "RiccatiError", "KalmanFilter",
            "KalmanComparison", "kalman_filter", "compare_kalman_methods"]
@@ -442,7 +442,9 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
 
 
 def _rel_diff(a: NDArray | None, b: NDArray | None) -> float:
-    scale = 0.0 if a is None or b is None else max(np.linalg.norm(a), np.linalg.norm(b))
+    if a is None or b is None:
+        return 0.0
+    scale = max(np.linalg.norm(a), np.linalg.norm(b))
     return 0.0 if scale == 0.0 else float(np.linalg.norm(a - b) / scale)
 
 

@@ -40,6 +40,7 @@ Discrete-time observers use a disk inside the unit circle (``|center| + radius <
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -156,7 +157,7 @@ class RegionPart:
         return out
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "RegionPart":
+    def from_dict(cls, d: dict[str, Any]) -> RegionPart:
         """Inverse of :meth:`to_dict`."""
         kind = d.get("kind")
         if kind not in _KINDS:
@@ -164,8 +165,9 @@ class RegionPart:
         params = [float.fromhex(h) for h in d.get("params", [])]
         if kind == "custom":
             return custom_region(matrix_from_json(d["L"]), matrix_from_json(d["M"])).parts[0]
-        return {"half_plane": half_plane, "disk": disk, "sector": sector,
-                "vertical_strip": vertical_strip}[kind](*params).parts[0]
+        builders: dict[str, Callable[..., Region]] = {
+            "half_plane": half_plane, "disk": disk, "sector": sector, "vertical_strip": vertical_strip}
+        return builders[kind](*params).parts[0]
 
 
 @dataclass(frozen=True, eq=False)
@@ -217,7 +219,7 @@ class Region:
         the open unit disk (discrete): some part does."""
         return any(p.stable(discrete) for p in self.parts)
 
-    def __and__(self, other: "Region") -> "Region":
+    def __and__(self, other: Region) -> Region:
         return intersection(self, other)
 
     def describe(self) -> str:
@@ -232,7 +234,7 @@ class Region:
         return {"parts": [p.to_dict() for p in self.parts], "description": self.describe()}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "Region":
+    def from_dict(cls, d: dict[str, Any]) -> Region:
         """Inverse of :meth:`to_dict`."""
         parts = d.get("parts")
         if not parts:

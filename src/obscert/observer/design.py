@@ -36,6 +36,7 @@ if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import 
     from ..lmi.regions import Region
     from ..lmi.solver import SolveOutcome
     from .design_check import InfeasibilityWitness
+    from .region_check import Mode
 
 __all__ = ["DesignVerdict", "ObserverDesign", "DESIGN_FORMAT", "DESIGN_VERSION"]
 
@@ -127,7 +128,7 @@ class ObserverDesign:
         """The first (nominal) system."""
         return self.systems[0]
 
-    def verify(self, mode: str | None = None) -> bool:
+    def verify(self, mode: Mode | None = None) -> bool:
         """Re-check the evidence on the stored systems, without any solver.
 
         ``"designed"``: the certificate at every vertex (and the gain bound); ``"infeasible"``:
@@ -175,7 +176,7 @@ class ObserverDesign:
         return json.dumps(self.to_dict(), **kwargs)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "ObserverDesign":
+    def from_dict(cls, d: dict[str, Any]) -> ObserverDesign:
         """Rebuild from :meth:`to_dict` (the solver outcome is not rebuilt: ``None``)."""
         from ..lmi.regions import Region
         from .design_check import InfeasibilityWitness
@@ -207,7 +208,7 @@ class ObserverDesign:
         )
 
     @classmethod
-    def from_json(cls, text: str) -> "ObserverDesign":
+    def from_json(cls, text: str) -> ObserverDesign:
         """Rebuild from :meth:`to_json` text."""
         return cls.from_dict(json.loads(text))
 

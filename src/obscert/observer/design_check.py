@@ -37,9 +37,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, matrix_from_json, matrix_to_json
-from ..verify.definiteness import norm2_upper
 from ..errors import ModelError
 from ..lmi.regions import Region, decay_region
+from ..system import LinearSystem
+from ..tolerances import Tolerances
+from ..verify import verify_lyapunov
+from ..verify.definiteness import norm2_upper
 from .region_check import (  # re-exported: the names importable from here before the split
     EIGENVALUE_CONSISTENCY_RTOL,
     Array,
@@ -50,9 +53,6 @@ from .region_check import (  # re-exported: the names importable from here befor
     region_residual_exact,
     verify_region,
 )
-from ..system import LinearSystem
-from ..tolerances import Tolerances
-from ..verify import verify_lyapunov
 
 __all__ = ["RegionCheck", "region_residual", "region_residual_exact", "verify_region",
            "eigenvalue_depth", "InfeasibilityWitness", "find_obstruction", "DesignCheck",
@@ -82,7 +82,7 @@ class InfeasibilityWitness:
                 "depth": self.depth}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "InfeasibilityWitness":
+    def from_dict(cls, d: dict[str, Any]) -> InfeasibilityWitness:
         re, im = d["eigenvalue"]
         return cls(int(d["vertex"]), complex(float.fromhex(re), float.fromhex(im)),
                    frozen(np.asarray(matrix_from_json(d["vector"]), dtype=complex)),
@@ -216,7 +216,7 @@ def check_design_data(
 H2_BOUND_RTOL = 1e-8
 
 
-def check_design(design: Any, mode: str | None = None) -> DesignCheck:
+def check_design(design: Any, mode: Mode | None = None) -> DesignCheck:
     """Re-check an :class:`obscert.observer.ObserverDesign` without any solver.
 
     ``"designed"``: decay/region certificates at every vertex (:func:`check_design_data`);
@@ -226,7 +226,7 @@ def check_design(design: Any, mode: str | None = None) -> DesignCheck:
     ``"infeasible"``: the witness (backward error at most ``rank_rtol``, eigenvalue outside
     the region) or the Farkas check of the breaking vertex subset.  ``"inconclusive"``: not ok.
     """
-    mode_ = mode or design.verification.get("mode", "rigorous-float")
+    mode_: Mode = mode or design.verification.get("mode", "rigorous-float")
     verdict = str(design.verdict)
     if verdict == "inconclusive":
         return DesignCheck(False, mode_, (), None, "an inconclusive design has no evidence to check")
@@ -302,6 +302,6 @@ def _check_infeasible(design: Any, mode: Mode) -> DesignCheck:
 
     sc = common_scaling([(s.A, s.C) for s in design.systems], design.system.discrete)
     pairs = [sc.pairs[i] for i in design.breaking_vertices]
-    chk = check_dual(pairs, region_parts(design.region, sc.time_scale), 0.0, duals)
-    return DesignCheck(chk.ok, mode, ({"residual_y": chk.residual_y, "residual_psd": chk.residual_psd},),
-                       None, chk.reason)
+    dual = check_dual(pairs, region_parts(design.region, sc.time_scale), 0.0, duals)
+    return DesignCheck(dual.ok, mode, ({"residual_y": dual.residual_y, "residual_psd": dual.residual_psd},),
+                       None, dual.reason)

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -172,7 +173,7 @@ class ObservabilityReport:
     reason: str
     balancing: Balancing
     discrete: bool
-    _deferred: "_Deferred" = field(repr=False, compare=False)
+    _deferred: _Deferred = field(repr=False, compare=False)
 
     @cached_property
     def modes(self) -> tuple[Mode, ...]:
@@ -253,15 +254,16 @@ class _Deferred:
 
     Both are evidence beside the structural answer, not inputs to it, and cost more than
     the staircase itself (one SVD per eigenvalue; a second staircase): certification does
-    not need them, reports do.
+    not need them, reports do.  The eigenvalues and eigenvectors are real or complex arrays
+    (numpy returns a real array when every eigenvalue is real).
     """
 
     sys: LinearSystem
     bal: Balancing
     Z2: NDArray[np.float64]
-    eig_obs: NDArray[np.complex128]
-    eig_unobs: NDArray[np.complex128]
-    w_unobs: NDArray[np.complex128]
+    eig_obs: NDArray[np.inexact[Any]]
+    eig_unobs: NDArray[np.inexact[Any]]
+    w_unobs: NDArray[np.inexact[Any]]
     V_orig: NDArray[np.float64]
     margin: float
     ref: float
@@ -405,8 +407,8 @@ def observability(
 
 
 def pbh_modes(
-    A: NDArray, C: NDArray, *, dt: float | None = None, tol=None
-) -> tuple["Mode", ...]:
+    A: NDArray, C: NDArray, *, dt: float | None = None, tol: Tolerances | None = None
+) -> tuple[Mode, ...]:
     """Every eigenvalue of A with its PBH evidence and structural observability.
 
     Convenience wrapper around :func:`observability`; see
