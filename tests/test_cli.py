@@ -580,4 +580,5 @@ def test_check_json_one_record_per_file(tmp_path: Path) -> None:
 
 def test_check_json_with_no_files_is_still_json(tmp_path: Path) -> None:
     exit_code, doc = _json_run("check", str(tmp_path), "--json")
-    assert exit_code == doc["exit_code"] == 4 and doc["files"] == [] and "no problem files" in doc["error"]["message"]
+    assert exit_code == doc["exit_code"] == 4 and doc["files"] == []
+    assert "no problem files" in doc["error"]["message"]

@@ -163,7 +163,8 @@ def test_shown_cli_output_is_what_the_command_prints(capsys: pytest.CaptureFixtu
     for line, argv, shown in blocks:
         cli.run(argv)
         out = capsys.readouterr().out
-        assert out.rstrip("\n") == shown.rstrip("\n"), f"README block at line {line} shows another output:\n{out}"
+        assert out.rstrip("\n") == shown.rstrip("\n"), (
+            f"README block at line {line} shows another output:\n{out}")
 
 
 def test_shown_output_does_not_depend_on_the_blas_kernels() -> None:

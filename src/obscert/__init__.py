@@ -14,7 +14,8 @@ certificate (P, L) for "detectable", an unobservable unstable eigenpair for
 
 from __future__ import annotations
 
-from . import models, testing, verify
+from . import models, verify
+from . import testing as testing  # public subpackage, reached as obscert.testing
 from .certify import (
     CertificateCheck,
     DetectabilityCertificate,
@@ -39,23 +40,23 @@ from .errors import (
 from .export import ExportError, RoundingCheck, check_rounding, export_gain, load_exported_json
 from .filters import KalmanFilter, RiccatiError, discretize, kalman_filter
 from .observer import DesignVerdict, ObserverDesign, synthesize_observer
-from .sweep import SweepResult, sweep
 from .structure import (
     DegreeOfObservability,
     ExactObservability,
     IntervalObservability,
     KalmanDecomposition,
     Mode,
+    ObservabilityReport,
     degree_of_observability,
     exact_observability,
     interval_observability,
-    ObservabilityReport,
     observability,
     observability_gramian,
     segment_observability,
 )
+from .sweep import SweepResult, sweep
 from .system import LinearSystem
-from .testing import planted
+from .testing import planted as planted  # public attribute obscert.planted
 from .tolerances import DEFAULT_TOLERANCES, Tolerances
 from .verify import robustness_radius, verify_lyapunov, verify_witness
 

@@ -17,10 +17,16 @@ import pytest
 import obscert as oc
 from obscert.errors import ModelError, ProblemFileError
 from obscert.models import ned15, sins16
-from obscert.models.ned15 import normal_gravity
 from obscert.models.flight import flight_system, two_position
+from obscert.models.ned15 import normal_gravity
 from obscert.problems import (
-    FlightOutcome, evaluate_flight, evaluate_problem, load_problem, parse_problem, rank_steps)
+    FlightOutcome,
+    evaluate_flight,
+    evaluate_problem,
+    load_problem,
+    parse_problem,
+    rank_steps,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 FLIGHTS = sorted((ROOT / "problems" / "flights").glob("*.toml"))
@@ -94,7 +100,8 @@ def test_degree_inputs_are_checked_on_loading() -> None:
     assert prob.flight.degree.R == 1.0 and prob.flight.degree.P0.shape == (15,)
     assert not prob.flight.degree.P0.flags.writeable
     with pytest.raises(ProblemFileError) as info:
-        _flight(STATIONARY + "[flight.degree]\nP0 = 1.0\nR = [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n")
+        _flight(STATIONARY + "[flight.degree]\nP0 = 1.0\n"
+                "R = [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]\n")
     assert info.value.key == "flight.degree.R" and "positive definite" in str(info.value)
     with pytest.raises(ProblemFileError) as info:
         _flight(STATIONARY + "[flight.degree]\nR = 1.0\n")

@@ -99,7 +99,8 @@ def test_mixed_folder_keeps_both_sections(tmp_path: Path) -> None:
     result = build_report([folder], out)
     md = (out / "mixed.md").read_text(encoding="utf-8")
     doc = json.loads((out / "mixed.json").read_text(encoding="utf-8"))
-    assert md.index("## Summary") < md.index("## Cases") < md.index("## Flights") < md.index("## Reproducibility")
+    assert (md.index("## Summary") < md.index("## Cases") < md.index("## Flights")
+            < md.index("## Reproducibility"))
     assert [r["problem"] for r in doc["rows"]] == ["tiny-explicit"]
     assert [r["problem"] for r in doc["flights"]] == ["short-stationary"]
     assert len(result.rows) == 1

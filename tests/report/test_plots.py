@@ -110,7 +110,8 @@ def test_eigenvalue_panel_continuous_marks_unobservable_modes_against_the_imagin
     assert len(axis) == 1 and "imaginary axis" in _legend(ax)
     labels = _legend(ax)
     assert "unobservable, stable" in labels and "unobservable, not stable" in labels
-    marked = {c.get_label(): c.get_offsets() for c in ax.collections if c.get_label() and len(c.get_offsets())}
+    marked = {c.get_label(): c.get_offsets()
+              for c in ax.collections if c.get_label() and len(c.get_offsets())}
     assert marked["unobservable, not stable"][0][0] == pytest.approx(0.3)
     assert marked["unobservable, stable"][0][0] == pytest.approx(-1.0)
 

@@ -238,7 +238,8 @@ def test_a_chunk_whose_worker_dies_is_retried(tmp_path: Path) -> None:
     res = oc.sweep(dying_sins16, grid, fixed={"marker": marker}, executor="process",
                    workers=2, chunk_size=1)
     assert res.errors.column("point").to_pylist() == [1]
-    assert res.errors.column("error")[0].as_py().startswith(f"WorkerDied: a worker process died {MAX_ATTEMPTS} times")
+    assert res.errors.column("error")[0].as_py().startswith(
+        f"WorkerDied: a worker process died {MAX_ATTEMPTS} times")
     assert res.verdicts()[0] == res.verdicts()[2] == "detectable"
 
 
@@ -281,9 +282,11 @@ BAD = [
      '[sweep.run]\ncertify = { speed = 2 }\n', "sweep.run.certify", "not keywords of certify_detectability"),
     ('[sweep]\nname = "x"\nbuilder = "sins16"\n[sweep.grid]\nangles = [[0.0, 0.0, 0.0]]\n'
      '[sweep.run]\ncertify = { decay_rate = -1.0 }\n', "sweep.run.certify", "decay_rate"),
-    ('[sweep]\nname = "x"\nbuilder = "sins16"\n[sweep.random]\nn = 0\nseed = 1\nranges = { g = [9.0, 10.0] }\n',
+    ('[sweep]\nname = "x"\nbuilder = "sins16"\n[sweep.random]\nn = 0\nseed = 1\n'
+     'ranges = { g = [9.0, 10.0] }\n',
      "sweep.random.n", "positive integer"),
-    ('[sweep]\nname = "x"\nbuilder = "sins16"\n[sweep.random]\nn = 2\nseed = 1\nranges = { g = [10.0, 9.0] }\n',
+    ('[sweep]\nname = "x"\nbuilder = "sins16"\n[sweep.random]\nn = 2\nseed = 1\n'
+     'ranges = { g = [10.0, 9.0] }\n',
      "sweep.random.ranges.g", "lo <= hi"),
     ('[sweep]\nname = "x"\nbuilder = "sins16"\nfixed = { angles = [0.0, 0.0, 0.0] }\n'
      '[sweep.grid]\nangles = [[0.0, 0.0, 0.0]]\n', "sweep.grid.angles", "both fixed and varied"),

@@ -123,7 +123,10 @@ def parse_flight(table: Mapping[str, Any], fail: Fail) -> tuple[FlightSpec, Line
         system_at = flights.flight_system(profile, builder, **params)
     except ModelError as exc:
         m = re.search(r"takes no profile (\w+)", str(exc))
-        key = ("flight.manoeuvre" if "manoeuvre" in table else f"flight.{m.group(1)}") if m else "flight.params"
+        if m is None:
+            key = "flight.params"
+        else:
+            key = "flight.manoeuvre" if "manoeuvre" in table else f"flight.{m.group(1)}"
         raise fail(key, str(exc)) from None
     inside = [t for t in profile.times if t0 < t < tf]
     systems = [_evaluate(system_at, t, params, table, fail) for t in (t0, *inside, tf)]

@@ -28,6 +28,7 @@ import numpy as np
 
 from .._arrays import json_safe
 from ..errors import ModelError, ProblemFileError
+from .flight import FlightSpec
 from .loading import ExpectationResult, Problem
 from .schema import _find_line
 
@@ -76,13 +77,14 @@ class FlightOutcome:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready record (strict JSON): verdict, interval analysis, ratios, expectations."""
         p = self.problem
+        spec = flight_spec(p)
         return json_safe({
             "problem": p.name, "file": None if p.path is None else str(p.path), "kind": "flight",
             "verdict": self.verdict, "reason": self.interval.reason,
-            "flight": {"builder": p.flight.builder, "manoeuvre": p.flight.manoeuvre,
-                       "t0": p.flight.t0, "tf": p.flight.tf},
+            "flight": {"builder": spec.builder, "manoeuvre": spec.manoeuvre,
+                       "t0": spec.t0, "tf": spec.tf},
             "interval_observability": self.interval.to_dict(),
-            "rank_steps": [{"time": t, "rank": r} for t, r in rank_steps(self.interval, p.flight)],
+            "rank_steps": [{"time": t, "rank": r} for t, r in rank_steps(self.interval, spec)],
             "degree_of_observability": None if self.degree is None else self.degree.to_dict(),
             "expectations": [{"key": r.key, "ok": r.ok, "message": r.message} for r in self.results],
             "passed": self.passed,
@@ -90,11 +92,14 @@ class FlightOutcome:
 
     def summary(self) -> str:
         """Readable multi-line summary (``obscert certify``); no rounding-level digits."""
-        p, iv, spec = self.problem, self.interval, self.problem.flight
+        p, iv, spec = self.problem, self.interval, flight_spec(self.problem)
         lines = [f"problem:      {p.name}" + (f"  ({p.path})" if p.path else "")]
         if p.source:
             lines.append(f"source:       {p.source}")
-        what = f"manoeuvre {spec.manoeuvre}" if spec.manoeuvre else f"{spec.profile.times.size} profile samples"
+        if spec.manoeuvre:
+            what = f"manoeuvre {spec.manoeuvre}"
+        else:
+            what = f"{spec.profile.times.size} profile samples"
         lines.append(f"flight:       {spec.builder}, {what}, interval [{spec.t0:g}, {spec.tf:g}] s")
         s0 = p.system
         lines.append(f"system:       {s0.n} states, {s0.p} output{'' if s0.p == 1 else 's'}, "
@@ -113,6 +118,29 @@ class FlightOutcome:
         for r in self.results:
             lines.append(f"expect:       {'ok    ' if r.ok else 'FAILED'} {r.message}")
         return "\n".join(lines)
+
+
+def flight_spec(problem: Problem) -> FlightSpec:
+    """The ``[flight]`` table of a flight problem.
+
+    Parameters
+    ----------
+    problem : Problem
+
+    Returns
+    -------
+    FlightSpec
+
+    Raises
+    ------
+    ValueError
+        Naming the problem, when it has no ``[flight]`` table (a ``[model]`` or
+        ``[system]`` problem).
+    """
+    spec = problem.flight
+    if spec is None:
+        raise ValueError(f"problem {problem.name!r} has no [flight] table")
+    return spec
 
 
 def rank_steps(interval: Any, spec: Any) -> list[tuple[float, int]]:
@@ -155,7 +183,8 @@ def check_flight_expectations(problem: Problem, interval: Any, degree: Any = Non
         found = frozenset(interval.unobservable_states)
         out.append(ExpectationResult(
             "unobservable_states", exp.unobservable_states, found, found == exp.unobservable_states,
-            f"unobservable_states: expected {sorted(exp.unobservable_states)}, found {sorted(found)} ({span})"))
+            f"unobservable_states: expected {sorted(exp.unobservable_states)}, "
+            f"found {sorted(found)} ({span})"))
     for key, word, holds in (("ratio_max", "at most", np.less_equal),
                              ("ratio_min", "at least", np.greater_equal)):
         bounds = getattr(exp, key)
@@ -181,9 +210,7 @@ def evaluate_flight(problem: Problem) -> FlightOutcome:
     """
     from ..structure import degree_of_observability, interval_observability
 
-    spec = problem.flight
-    if spec is None:
-        raise ValueError(f"problem {problem.name!r} has no [flight] table")
+    spec = flight_spec(problem)
     try:
         interval = interval_observability(spec.system_at, spec.t0, spec.tf, tol=problem.tolerances)
         degree = None

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from ..problems import FlightOutcome, Problem, evaluate_problem, rank_steps
+from ..problems.flight_check import flight_spec
 from .text import compress_names, display_path, fmt_value, md_anchor, md_table
 
 __all__ = ["FlightCase", "flight_case", "flights_md", "flight_record"]
@@ -64,7 +65,7 @@ def flight_case(problem: Problem, out_dir: Path, figure: str, started: float | N
 
 
 def _profile_text(problem: Problem) -> str:
-    spec = problem.flight
+    spec = flight_spec(problem)
     if spec.manoeuvre:
         given = ", ".join(f"{k} = {fmt_value(v)}" for k, v in spec.manoeuvre_params.items())
         return f"manoeuvre `{spec.manoeuvre}`" + (f" ({given})" if given else "")
@@ -103,9 +104,9 @@ def flights_md(cases: Sequence[FlightCase]) -> list[str]:
            "(1: nothing learned, 0: known).", ""]
     rows = []
     for c in cases:
-        p, o = c.problem, c.outcome
-        rows.append((f"[{p.name}](#{md_anchor(p.name)})", p.flight.builder, _profile_text(p),
-                     f"[{p.flight.t0:g}, {p.flight.tf:g}]", f"{o.interval.rank} of {o.interval.n}",
+        p, o, spec = c.problem, c.outcome, flight_spec(c.problem)
+        rows.append((f"[{p.name}](#{md_anchor(p.name)})", spec.builder, _profile_text(p),
+                     f"[{spec.t0:g}, {spec.tf:g}]", f"{o.interval.rank} of {o.interval.n}",
                      o.verdict.replace("_", " "), "all hold" if o.passed else "FAILED"))
     out += md_table(("problem", "model", "profile", "interval (s)", "rank", "verdict", "expectations"), rows)
     for c in cases:
@@ -115,7 +116,7 @@ def flights_md(cases: Sequence[FlightCase]) -> list[str]:
 
 def _flight_md(c: FlightCase) -> list[str]:
     p, o = c.problem, c.outcome
-    iv, spec = o.interval, p.flight
+    iv, spec = o.interval, flight_spec(p)
     file = display_path(p.path) if p.path is not None else p.name
     out = [f"### {p.name}", "", f"File `{file}`; {p.source}." if p.source else f"File `{file}`.", ""]
     if p.description:

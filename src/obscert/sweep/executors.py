@@ -88,7 +88,7 @@ def _worker_init() -> None:
         from threadpoolctl import threadpool_limits
 
         threadpool_limits(1)
-    except Exception:  # threadpoolctl is a dependency; never fail a worker over it
+    except Exception:  # noqa: BLE001 - threadpoolctl is a dependency; never fail a worker over it
         pass
 
 
@@ -159,7 +159,7 @@ def _dask(tasks: Sequence[ChunkTask], client: Any,
         log(f"Dask dashboard: {link}" if link else "Dask: no dashboard (bokeh not installed)")
     try:
         threads = max(1, sum(client.nthreads().values()))
-    except Exception:
+    except Exception:  # noqa: BLE001 - thread count only sizes the window; unknown -> 2
         threads = 2
     window = 4 * threads
     queue = list(range(len(tasks)))[::-1]
@@ -180,7 +180,7 @@ def _dask(tasks: Sequence[ChunkTask], client: Any,
             k = index.pop(fut.key)
             try:
                 rows = fut.result()
-            except Exception as exc:  # KilledWorker and other scheduler-side failures
+            except Exception as exc:  # noqa: BLE001 - KilledWorker and other scheduler-side failures
                 rows = error_rows(tasks[k][3], f"{type(exc).__name__}: {exc}")
             fut.release()
             yield k, rows

@@ -23,9 +23,10 @@ def progress_bar(total: int, *, enabled: bool = True, stream: TextIO | None = No
     Disabled (every method a no-op) unless ``enabled``, ``total >= min_total`` and the
     stream is a terminal.
     """
-    from tqdm import tqdm as _tqdm
+    # tqdm ships no type information (no py.typed, no bundled stubs).
+    from tqdm import tqdm as _tqdm  # type: ignore[import-untyped]
 
-    class tqdm(_tqdm):  # type: ignore[misc, valid-type]
+    class tqdm(_tqdm):
         monitor_interval = 0  # no monitor thread
 
     out = sys.stderr if stream is None else stream

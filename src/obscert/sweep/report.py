@@ -154,7 +154,8 @@ def _draw(kind: str, cells: np.ndarray, xs: list[str], ys: list[str], x: str, y:
         finite = cells[np.isfinite(cells) & (cells > 0)]
         masked = np.ma.masked_invalid(np.where(cells > 0, cells, np.nan))
         cmap = colormaps["viridis"].with_extremes(bad="#d9d9d9")
-        norm = LogNorm(vmin=finite.min(), vmax=max(finite.max(), finite.min() * 1.0001)) if finite.size else None
+        norm = (LogNorm(vmin=finite.min(), vmax=max(finite.max(), finite.min() * 1.0001))
+                if finite.size else None)
         img = ax.imshow(masked, cmap=cmap, norm=norm, aspect="auto")
         for (r, c), v in np.ndenumerate(cells):
             ax.text(c, r, f"{v:.2g}" if np.isfinite(v) else "none", ha="center", va="center", fontsize=7)
@@ -195,14 +196,15 @@ def write_sweep_report(directory: Path, *, x: str | None = None, y: str | None =
     lines = [f"# Sweep {manifest['name']}", "",
              f"- builder: `{manifest['builder']}`; {n} points over "
              + ", ".join(f"`{p}`" for p in manifest["parameters"]),
-             f"- fixed: {manifest['fixed'] or 'nothing'}; certify options: {manifest['certify'] or 'defaults'}",
+             f"- fixed: {manifest['fixed'] or 'nothing'}; "
+             f"certify options: {manifest['certify'] or 'defaults'}",
              "", f"**{counts['detectable']} of {n} points are detectable.**", "",
              "| verdict | points |", "| --- | --- |",
              *(f"| {k.replace('_', ' ')} | {v} |" for k, v in counts.items()), ""]
-    row, why = worst_point(rows)
-    if row is not None:
-        where = ", ".join(f"{p} = {_label(row[p])}" for p in manifest["parameters"])
-        lines += ["## Worst point", "", f"Point {row['point']} ({where}): {why}.", ""]
+    worst, why = worst_point(rows)
+    if worst is not None:
+        where = ", ".join(f"{p} = {_label(worst[p])}" for p in manifest["parameters"])
+        lines += ["## Worst point", "", f"Point {worst['point']} ({where}): {why}.", ""]
     grid = manifest.get("grid")
     if grid is None:
         lines += ["Maps need a grid sweep (these points are random samples).", ""]

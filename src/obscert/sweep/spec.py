@@ -43,9 +43,9 @@ from typing import Any
 
 import numpy as np
 
-from ..problems.schema import _find_line, _is_param_value, _kind, _short
 from ..errors import ModelError, ProblemFileError
 from ..problems import is_sweep_file  # re-exported
+from ..problems.schema import _find_line, _is_param_value, _kind, _short
 from ..system import LinearSystem
 from .points import column_kind, grid_points, random_points
 
@@ -117,7 +117,9 @@ class SweepSpec:
     def builder_name(self) -> str:
         """The builder's registry key, or ``module.qualname`` of a callable."""
         b = self.builder
-        return b if isinstance(b, str) else f"{getattr(b, '__module__', '?')}.{getattr(b, '__qualname__', repr(b))}"
+        if isinstance(b, str):
+            return b
+        return f"{getattr(b, '__module__', '?')}.{getattr(b, '__qualname__', repr(b))}"
 
     def system(self, index: int) -> LinearSystem:
         """The system of point ``index``."""
@@ -172,7 +174,7 @@ def _accepted(builder: str | Callable[..., LinearSystem]) -> list[str] | None:
 
 
 def make_spec(builder: str | Callable[..., LinearSystem],
-              grid: Mapping[str, Sequence[Any]] | Sequence[Mapping[str, Any]], *,
+              grid: Mapping[str, Sequence[Any]] | Sequence[Mapping[str, Any]] | None, *,
               fixed: Mapping[str, Any] | None = None, certify: Mapping[str, Any] | None = None,
               name: str = "sweep", chunk_size: int | None = None,
               random: Mapping[str, Any] | None = None, path: Path | None = None,
@@ -259,8 +261,8 @@ def check_certify(certify: Mapping[str, Any], system: LinearSystem) -> None:
     ModelError
         Naming the option.
     """
-    from ..problems.schema import CERTIFY_METHODS
     from ..certify.detectability import _requested_rate
+    from ..problems.schema import CERTIFY_METHODS
 
     method = certify.get("method", "auto")
     if method not in CERTIFY_METHODS:

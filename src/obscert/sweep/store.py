@@ -127,7 +127,7 @@ class ChunkStore:
         for path in self.chunk_files():
             try:
                 points = pq.read_table(path, columns=["point"]).column("point").to_pylist()
-            except Exception:  # a damaged file (not written by us): recompute its points
+            except Exception:  # noqa: BLE001 - a damaged file (not written by us): recompute its points
                 path.unlink(missing_ok=True)
                 continue
             done.update(points)
