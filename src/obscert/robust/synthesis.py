@@ -1,0 +1,335 @@
+r"""A robust observer certificate ``(Y, L)`` by Riccati gamma-iteration.
+
+Goal: the gain ``L`` that maximises the complex stability radius
+``r(L) = 1 / ||(sI - F)^{-1} B||_inf`` of ``F = A - L C`` under the perturbation
+``F + B [dA; dC]``, ``B = [I, -L]`` (Hinrichsen and Pritchard, Systems & Control Letters
+7 (1986) 1-10).  Since ``[I, -L] M(lambda) = F - lambda I`` with
+``M(lambda) = [A - lambda I; C]``, ``||(lambda I - F)^{-1} B|| >= 1/sigma_min(M(lambda))``
+and ``r(L) <= d``, the distance to non-detectability (:mod:`obscert.robust.witness`).
+
+**Continuous time.**  Transposed, the problem is H-infinity state feedback for
+``x' = A' x + w + C' u``, ``z = [x; u]``, ``u = -L' x``.  By Doyle, Glover, Khargonekar
+and Francis ("State-space solutions to standard H2 and H-infinity control problems",
+IEEE Trans. Automat. Control 34 (1989) 831-847; Zhou, Doyle, Glover, "Robust and Optimal
+Control", 1996, ch. 16) a gain with ``||.||_inf < gamma`` exists iff the Riccati equation
+
+.. math:: A X + X A^T + X(\gamma^{-2} I - C^T C) X + I = 0
+
+has a stabilising solution ``X >= 0`` (then ``X > 0``, since the constant term is
+``I``); the gain is ``L = X C^T``.  It is computed from the ordered real Schur form of the
+Hamiltonian ``[[A', gamma^-2 I - C'C], [-I, -A]]`` (stable invariant subspace
+``[U1; U2]``, ``X = U2 U1^-1``), and ``gamma`` is located by a geometric bisection.
+Substituting ``L`` gives the dual bounded-real *equality*
+``F X + X F^T + B B^T + gamma^{-2} X^2 = 0``, so ``Y = X`` satisfies the inequality of
+:mod:`obscert.robust.bounded_real` for every ``delta < 1/gamma``.
+
+**Discrete time.**  The analogue is the H-infinity state-feedback problem for
+``x+ = A' x + w + C' u``: the Riccati equation with indefinite weight
+
+.. math:: X = \bar A^T X \bar A + I - \bar A^T X \tilde B (\tilde R + \tilde B^T X \tilde B)^{-1}
+          \tilde B^T X \bar A,\quad \bar A = A^T,\ \tilde B = [I, C^T],\
+          \tilde R = \mathrm{diag}(-\gamma^2 I, I),
+
+with ``0 < X < gamma^2 I`` and a stabilising saddle-point closed loop (Green and Limebeer,
+"Linear Robust Control", Prentice Hall 1995, ch. 11; Stoorvogel, "The H-infinity Control
+Problem", 1992).  Eliminating the worst disturbance, ``X~ = gamma^2 X (gamma^2 I -
+X)^{-1}``, the state-feedback gain minimising ``(A' - C'L')' X~ (A' - C'L') + L L'``
+is ``L = A X~ C^T (I + C X~ C^T)^{-1}``, and ``Y = X`` then satisfies the Stein
+bounded-real inequality with equality in its Schur complement at ``g = gamma^2``.  Solved
+by :func:`scipy.linalg.solve_discrete_are` (which accepts the indefinite weight).
+
+**Back-off.**  Near the optimal ``gamma*`` the solution ``X`` (and ``L``) can grow without
+bound; the candidates are a few multiples ``gamma = kappa gamma*`` (``kappa`` from 1.05
+to 2), each verified rigorously, and the one with the largest *proven* radius is kept.
+The search starts from ``gamma0 = 1/d_hint`` (``r(L) <= d <= d_hint`` makes it a lower
+bound of ``gamma*``), with ``d_hint`` a witness upper bound or ``sigma_min(M(0))``
+(``M(1)`` in discrete time).
+
+Every solver outcome is a candidate only: the certificate is what
+:func:`~obscert.robust.bounded_real.verify_bounded_real` proves.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
+
+from .._arrays import frozen, frozen_or_none
+from ..errors import ModelError
+from ..system import as_real_matrix
+from .bounded_real import BoundedRealCheck, best_delta_estimate, verify_bounded_real
+from .scaled_pair import ScaledPair, scaled_pair
+
+__all__ = ["RobustCertificate", "robust_certificate", "hinf_riccati"]
+
+Array = NDArray[np.float64]
+
+BACKOFFS = (1.05, 1.15, 1.4, 2.0)
+"""Multiples of the located ``gamma*`` tried as candidates."""
+
+_BISECTIONS = 4
+_GAMMA_LIMIT = 1e15
+"""Largest ``gamma ||[A_s; C_s]||`` tried: a radius below ``1e-15`` relative is at
+rounding level and cannot be proven."""
+
+
+@dataclass(frozen=True, eq=False)
+class RobustCertificate:
+    """A robust detectability certificate (or why none was found).
+
+    Attributes
+    ----------
+    ok : bool
+        ``check.ok``: the bounded-real inequality was proven.
+    Y, L : ndarray or None
+        Certificate matrix and gain of the *scaled* pair (``None`` when no candidate).
+    L_original : ndarray or None
+        The gain for the original coordinates, ``D L E^-1``.
+    gamma : float
+        The Riccati parameter of the chosen candidate (``nan`` without one).
+    check : BoundedRealCheck or None
+        The rigorous verification of the chosen candidate.
+    pair : ScaledPair
+    riccati_solves : int
+    verifications : int
+    method : str
+    reason : str
+        Empty when ``ok``.
+    """
+
+    ok: bool
+    Y: Array | None
+    L: Array | None
+    L_original: Array | None
+    gamma: float
+    check: BoundedRealCheck | None
+    pair: ScaledPair
+    riccati_solves: int
+    verifications: int
+    method: str
+    reason: str
+
+    def __bool__(self) -> bool:
+        """Truth value is ``ok``."""
+        return self.ok
+
+
+# --------------------------------------------------------------------------- Riccati
+def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
+    """Stabilising ``X > 0`` of the continuous H-infinity Riccati equation and ``L``."""
+    n = A.shape[0]
+    R = np.eye(n) / (gamma * gamma) - C.T @ C
+    H = np.block([[A.T, R], [-np.eye(n), -A]])
+    if not np.all(np.isfinite(H)):
+        return None
+    try:
+        T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if sdim != n:
+        return None
+    U1, U2 = Z[:n, :n], Z[n:, :n]
+    s = np.linalg.svd(U1, compute_uv=False)
+    if not s[-1] > 1e-13 * s[0]:
+        return None
+    X = np.linalg.solve(U1.T, U2.T).T
+    X = 0.5 * (X + X.T)
+    w = np.linalg.eigvalsh(X)
+    if not (np.all(np.isfinite(w)) and w[0] > 0.0):
+        return None
+    return X, X @ C.T
+
+
+def _dare_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
+    """Stabilising ``0 < X < gamma^2 I`` of the discrete H-infinity Riccati equation and ``L``."""
+    n, p = A.shape[0], C.shape[0]
+    g2 = gamma * gamma
+    Bt = np.hstack([np.eye(n), C.T])
+    Rt = np.diag(np.concatenate([np.full(n, -g2), np.ones(p)]))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            X = sla.solve_discrete_are(A.T, Bt, np.eye(n), Rt)
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    X = 0.5 * (X + X.T)
+    w = np.linalg.eigvalsh(X) if np.all(np.isfinite(X)) else np.array([math.nan])
+    if not (np.all(np.isfinite(w)) and w[0] > 0.0 and w[-1] < g2):
+        return None
+    try:
+        K = np.linalg.solve(Rt + Bt.T @ X @ Bt, Bt.T @ X @ A.T)
+        Acl = A.T - Bt @ K
+        if not float(np.max(np.abs(np.linalg.eigvals(Acl)))) < 1.0:
+            return None
+        Xt = g2 * np.linalg.solve(g2 * np.eye(n) - X, X)
+        Xt = 0.5 * (Xt + Xt.T)
+        L = np.linalg.solve(np.eye(p) + C @ Xt @ C.T, C @ Xt @ A.T).T
+    except np.linalg.LinAlgError:
+        return None
+    if not np.all(np.isfinite(L)):
+        return None
+    return X, L
+
+
+def hinf_riccati(A: ArrayLike, C: ArrayLike, gamma: float, *, discrete: bool
+                 ) -> tuple[Array, Array] | None:
+    """``(X, L)`` of the H-infinity Riccati equation at ``gamma`` (module docstring), or
+    ``None`` when no stabilising positive definite solution was found.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    C : array_like, shape (p, n)
+    gamma : float
+        Positive bound on ``||(sI - F)^{-1} [I, -L]||_inf`` (``z`` on the unit circle in
+        discrete time).
+    discrete : bool
+    """
+    a = as_real_matrix("A", A)
+    if a.shape[0] != a.shape[1]:
+        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    c = as_real_matrix("C", C, (None, a.shape[0]))
+    if not (isinstance(gamma, (int, float)) and math.isfinite(gamma) and gamma > 0):
+        raise ModelError(f"gamma must be a finite positive number, found {gamma!r}")
+    return (_dare_hinf if discrete else _care_hinf)(a, c, float(gamma))
+
+
+# --------------------------------------------------------------------------- gamma search
+def _sigma_min_at(A: Array, C: Array, lam: float) -> float:
+    M = np.vstack([A - lam * np.eye(A.shape[0]), C])
+    return float(np.linalg.svd(M, compute_uv=False)[-1])
+
+
+class _Solver:
+    """Counts and caches Riccati solves at given ``gamma``."""
+
+    def __init__(self, A: Array, C: Array, discrete: bool) -> None:
+        self.A, self.C, self.discrete = A, C, discrete
+        self.solves = 0
+        self.cache: dict[float, tuple[Array, Array] | None] = {}
+
+    def __call__(self, gamma: float) -> tuple[Array, Array] | None:
+        if gamma not in self.cache:
+            self.solves += 1
+            self.cache[gamma] = (_dare_hinf if self.discrete else _care_hinf)(self.A, self.C, gamma)
+        return self.cache[gamma]
+
+
+def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
+    """An estimate ``g`` of ``gamma*`` with ``1.05 g`` feasible (``None``: none up to ``limit``).
+
+    ``gamma0 <= gamma*`` is assumed; doubling brackets ``gamma*``, then a few geometric
+    bisections narrow the bracket to a factor ``2**(1/16)``.
+    """
+    first = BACKOFFS[0] * gamma0
+    if solve(first) is not None:
+        return gamma0  # gamma* in [gamma0, 1.05 gamma0]
+    lo, hi = first, 2.0 * first
+    while solve(hi) is None:
+        lo, hi = hi, 2.0 * hi
+        if hi > limit:
+            return None
+    for _ in range(_BISECTIONS):
+        mid = math.sqrt(lo * hi)
+        if solve(mid) is not None:
+            hi = mid
+        else:
+            lo = mid
+    return hi / BACKOFFS[0]
+
+
+def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
+                       pair: ScaledPair | None = None,
+                       distance_hint: float | None = None) -> RobustCertificate:
+    """Find and rigorously verify a robust detectability certificate.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    C : array_like, shape (p, n)
+        Original data.
+    dt : float, optional
+        ``None`` for continuous time, a positive sample time for discrete time.
+    pair : ScaledPair, optional
+        The scaled pair of ``(A, C)`` if already computed (:func:`scaled_pair`).
+    distance_hint : float, optional
+        An upper bound of the distance to non-detectability of the *scaled* pair (a
+        witness); it starts the gamma search at its reciprocal.
+
+    Returns
+    -------
+    RobustCertificate
+        ``ok`` with the proven radius in ``check``, or the reason no certificate was
+        proven (``"no stabilising Riccati solution ..."`` when the pair is numerically not
+        detectable).
+    """
+    a = as_real_matrix("A", A)
+    if a.shape[0] != a.shape[1]:
+        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    c = as_real_matrix("C", C, (None, a.shape[0]))
+    discrete = dt is not None
+    if pair is None:
+        pair = scaled_pair(a, c, discrete=discrete)
+    elif pair.discrete != discrete or pair.A.shape != a.shape or pair.C.shape != c.shape:
+        raise ModelError("pair does not match the data: scaled pair of another system or "
+                         "time domain")
+    As, Cs = np.asarray(pair.A), np.asarray(pair.C)
+    nu = float(pair.norm_upper)
+    solve = _Solver(As, Cs, discrete)
+    method = ("dual bounded-real certificate from the H-infinity "
+              + ("DARE (indefinite weight)" if discrete else "Riccati (Hamiltonian Schur)")
+              + " gamma-iteration on the balanced"
+              + ("" if discrete else ", time-scaled") + " pair")
+    hint = distance_hint if distance_hint is not None and distance_hint > 0 else None
+    if hint is None:
+        hint = _sigma_min_at(As, Cs, 1.0 if discrete else 0.0)
+    if not (hint > 0 and math.isfinite(hint)) or nu == 0.0:
+        return RobustCertificate(False, None, None, None, math.nan, None, pair, 0, 0, method,
+                                 "the pair has an exactly unobservable mode on the boundary "
+                                 "(sigma_min = 0): no certificate exists")
+    limit = _GAMMA_LIMIT / nu
+    gamma0 = 1.0 / hint
+    if gamma0 > limit:
+        return RobustCertificate(False, None, None, None, math.nan, None, pair, 0, 0, method,
+                                 f"the distance bound {hint / nu:.3e} (relative) is at rounding "
+                                 "level: no certificate can be proven")
+    best_gamma = _locate(solve, gamma0, limit)
+    if best_gamma is None:
+        return RobustCertificate(False, None, None, None, math.nan, None, pair, solve.solves, 0,
+                                 method, "no stabilising Riccati solution X > 0 for any gamma up "
+                                 f"to {limit * nu:.1e} / ||[A_s; C_s]||: the pair is numerically "
+                                 "not detectable")
+    cands = []
+    for kappa in BACKOFFS:
+        sol = solve(kappa * best_gamma)
+        if sol is None:
+            continue
+        X, L = sol
+        cands.append((best_delta_estimate(As, Cs, X, L, discrete), kappa * best_gamma, X, L))
+    cands.sort(key=lambda t: -t[0])
+    chosen: tuple[float, Array, Array, BoundedRealCheck] | None = None
+    last: BoundedRealCheck | None = None
+    runs = 0
+    for est, gamma, X, L in cands:
+        if est <= 0.0 or (chosen is not None and est <= chosen[3].delta_scaled):
+            continue
+        runs += 1
+        chk = verify_bounded_real(a, c, X, L, state_scale=pair.state_scale,
+                                  output_scale=pair.output_scale, time_scale=pair.time_scale,
+                                  dt=dt)
+        last = chk
+        if chk.ok and (chosen is None or chk.delta_scaled > chosen[3].delta_scaled):
+            chosen = (gamma, X, L, chk)
+    if chosen is None:
+        why = last.reason if last is not None else "no candidate with a positive radius estimate"
+        return RobustCertificate(False, None, None, None, math.nan, last, pair, solve.solves, runs,
+                                 method, f"no candidate verified: {why}")
+    gamma, X, L, chk = chosen
+    L_orig = (pair.state_scale[:, None] * L) / pair.output_scale[None, :]
+    return RobustCertificate(True, frozen(X), frozen(L), frozen_or_none(L_orig), gamma, chk,
+                             pair, solve.solves, runs, method, "")
