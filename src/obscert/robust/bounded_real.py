@@ -3,23 +3,27 @@ r"""Rigorous verification of a robust detectability certificate (bounded-real in
 Let ``(A, C)`` be the scaled pair (:mod:`obscert.robust.scaled_pair`), ``L`` an observer
 gain, ``F = A - L C`` and ``B = [I, -L]``: a perturbation ``[dA; dC] = Delta`` of the pair
 changes the error dynamics to ``F + B Delta``.  The certificate is a symmetric ``Y`` and
-a radius ``delta``; it is verified in the *dual* (inverse-free) bounded-real form.
+a radius ``delta``.
 
-**Continuous time.**  ``Y > 0`` and
+**Continuous time** (primal form).  ``P > 0`` and
 
-.. math:: R = -\big(F Y + Y F^T + B B^T + \delta^2 Y^2\big) > 0,\qquad B B^T = I + L L^T.
+.. math:: R = -\big(F^T P + P F + \delta^2 I + P B B^T P\big) > 0,\qquad
+          B B^T = I + L L^T.
 
 For every complex ``Delta`` with ``||Delta||_2 <= delta``, Young's inequality
-``B Delta Y + Y Delta^H B^T <= B B^T + Y Delta^H Delta Y <= B B^T + delta^2 Y^2`` gives
-``(F + B Delta) Y + Y (F + B Delta)^H <= -R < 0``, so ``F + B Delta`` is Hurwitz with the
-common Lyapunov matrix ``Y``: every pair within ``delta`` of ``(A, C)`` is detectable (the
+``Delta^H B^T P + P B Delta <= P B B^T P + Delta^H Delta <= P B B^T P + delta^2 I`` gives
+``(F + B Delta)^H P + P (F + B Delta) <= -R < 0``, so ``F + B Delta`` is Hurwitz with the
+common Lyapunov matrix ``P``: every pair within ``delta`` of ``(A, C)`` is detectable (the
 same ``L`` is an observer gain for all of them).  Equivalently ``||(sI - F)^{-1} B||_inf <
 1/delta`` (the bounded-real lemma), so ``delta`` is below the complex stability radius
 ``r(L)`` of Hinrichsen and Pritchard ("Stability radii of linear systems", Systems &
-Control Letters 7 (1986) 1-10).  With ``P = (delta^2 Y)^{-1}`` this is the primal form
-``[[F'P + P F + I, delta P B], [delta B'P, -I]] < 0`` by a Schur complement (Zhou, Doyle,
-Glover, "Robust and Optimal Control", Prentice Hall 1996, Lemma 4.7 / ch. 13); the dual
-form needs no inverse.
+Control Letters 7 (1986) 1-10).  With ``P' = P / delta^2`` this is the form
+``[[F'P' + P'F + I, delta P'B], [delta B'P', -I]] < 0`` by a Schur complement (Zhou, Doyle,
+Glover, "Robust and Optimal Control", Prentice Hall 1996, bounded-real lemma).  The
+primal form is the one verified because at the Riccati candidate of
+:mod:`obscert.robust.synthesis` ``R = (gamma^-2 - delta^2) I`` exactly, perfectly
+conditioned, whereas the dual form ``-(F Y + Y F' + B B' + delta^2 Y^2)`` with
+``Y = P^-1`` is proportional to ``Y^2`` and has the squared condition number.
 
 **Discrete time.**  ``Y > 0`` and, with ``g = 1/delta^2``,
 
@@ -89,7 +93,8 @@ class BoundedRealCheck:
     Attributes
     ----------
     ok : bool
-        ``Y > 0`` and ``R > 0`` proven for ``delta_scaled > 0``.
+        ``Y > 0`` and ``R > 0`` proven for ``delta_scaled > 0``
+        (``Y`` is ``P`` in continuous time).
     discrete : bool
     delta_scaled : float
         Proven radius for the scaled pair ``(A_s, C_s)`` (0 when not ``ok``).
@@ -134,34 +139,38 @@ def _add(X: Array, EX: Array, Y: Array, EY: Array, sign: float = 1.0) -> tuple[A
     return Z, add_up(EX, EY, rounding_error(Z))
 
 
-def continuous_brl_residual(A: Array, C: Array, Y: Array, L: Array, q: float
+def continuous_brl_residual(A: Array, C: Array, P: Array, L: Array, q: float
                             ) -> tuple[Array, Array]:
-    """``fl(R)`` and ``E >= |fl(R) - R|`` for ``R = -(F Y + Y F' + I + L L' + q Y^2)``.
+    """``fl(R)`` and ``E >= |fl(R) - R|`` for ``R = -(F'P + P F + q I + P P + (P L)(P L)')``.
 
     ``F = fl(A - L C)`` errs by ``E_K`` (:func:`~obscert._verify_residual.closed_loop`);
-    ``Q = fl(K Y)`` by ``gamma_n |K||Y| + E_K |Y|``; ``fl(L L')`` by ``gamma_p |L||L'|``;
-    ``S = fl(Y Y)`` by ``gamma_n |Y||Y|`` and ``fl(q S)`` by ``u |qS| + q E_S``; every
-    sum by one rounding.  The result is symmetrised exactly
-    (:func:`~obscert._verify_float.symmetrised`).
+    ``Q = fl(P K)`` by ``gamma_n |P||K| + |P| E_K``; ``W = fl(P L)`` by
+    ``E_W = gamma_n |P||L|`` and ``fl(W W')`` by ``gamma_p |W||W'| + E_W |W'| + |W| E_W' +
+    E_W E_W'``; ``fl(P P)`` by ``gamma_n |P||P|``; every sum by one rounding.  The result
+    is symmetrised exactly (:func:`~obscert._verify_float.symmetrised`).
     """
     n = A.shape[0]
     K, EK = closed_loop(A, C, L)
-    absY = np.abs(Y)
-    Q = K @ Y
-    EQ = add_up(matmul_error(np.abs(K), absY), abs_matmul_upper(EK, absY))
+    absP = np.abs(P)
+    Q = P @ K
+    EQ = add_up(matmul_error(absP, np.abs(K)), abs_matmul_upper(absP, EK))
     T1 = Q + Q.T
     E1 = add_up(EQ, EQ.T, rounding_error(T1))
-    absL = np.abs(L)
-    G = L @ L.T
-    EG = matmul_error(absL, absL.T) if L.shape[1] else np.zeros((n, n))
-    S = Y @ Y
-    ES = matmul_error(absY, absY)
-    T3 = q * S
-    E3 = add_up(rounding_error(T3), up(q * ES))
+    W = P @ L
+    EW = matmul_error(absP, np.abs(L)) if L.shape[1] else np.zeros((n, 0))
+    absW = np.abs(W)
+    G = W @ W.T
+    if L.shape[1]:
+        EG = add_up(matmul_error(absW, absW.T), abs_matmul_upper(EW, absW.T),
+                    abs_matmul_upper(absW, EW.T), abs_matmul_upper(EW, EW.T))
+    else:
+        EG = np.zeros((n, n))
+    S = P @ P
+    ES = matmul_error(absP, absP)
     Z, EZ = _add(T1, E1, G, EG)
-    Z, EZ = _add(Z, EZ, T3, E3)
+    Z, EZ = _add(Z, EZ, S, ES)
     idx = np.arange(n)
-    Z[idx, idx] = Z[idx, idx] + 1.0
+    Z[idx, idx] = Z[idx, idx] + q
     EZ[idx, idx] = add_up(EZ[idx, idx], rounding_error(Z[idx, idx]))
     return symmetrised(-Z, EZ)
 
@@ -212,8 +221,8 @@ def best_delta_estimate(A: Array, C: Array, Y: Array, L: Array, discrete: bool) 
     """Floating-point estimate of the largest ``delta`` for which ``(Y, L)`` satisfies the
     inequality (0 when it holds for none).
 
-    Continuous: ``delta^2 = lambda_min(N, Y^2)`` with ``N = -(F Y + Y F' + B B')`` (the
-    generalised eigenvalue of the definite pencil, when ``N > 0``).  Discrete: with
+    Continuous (``Y`` is ``P``): ``delta^2 = lambda_min(N)`` with
+    ``N = -(F'P + P F + P B B' P)``.  Discrete: with
     ``N11 = Y - F Y F' - B B' > 0``, ``1/delta^2 = lambda_max(Y + Y F' N11^-1 F Y)``
     (Schur complement of the block matrix).
     """
@@ -222,12 +231,8 @@ def best_delta_estimate(A: Array, C: Array, Y: Array, L: Array, discrete: bool) 
     BB = np.eye(n) + L @ L.T
     try:
         if not discrete:
-            N = -(F @ Y + Y @ F.T + BB)
-            N = 0.5 * (N + N.T)
-            S = Y @ Y
-            S = 0.5 * (S + S.T)
-            w = sla.eigh(N, S, eigvals_only=True, subset_by_index=[0, 0])
-            q = float(w[0])
+            N = -(F.T @ Y + Y @ F + Y @ BB @ Y)
+            q = float(np.linalg.eigvalsh(0.5 * (N + N.T))[0])
             return math.sqrt(q) if q > 0 and math.isfinite(q) else 0.0
         N11 = Y - F @ Y @ F.T - BB
         N11 = 0.5 * (N11 + N11.T)
@@ -276,7 +281,8 @@ def verify_bounded_real(
     C : array_like, shape (p, n)
         The original data (binary64).
     Y : array_like, shape (n, n)
-        Exactly symmetric certificate matrix of the *scaled* pair.
+        Exactly symmetric certificate matrix of the *scaled* pair: the primal ``P`` in
+        continuous time, the dual ``Y`` in discrete time (module docstring).
     L : array_like, shape (n, p)
         Observer gain of the scaled pair (``L_original = D L E^-1``; time scaling leaves
         it unchanged).
@@ -325,7 +331,8 @@ def verify_bounded_real(
     estimate = best_delta_estimate(a_s, c_s, y, l_, discrete)
     y_chk = certify_positive_definite(y)
     if not y_chk.ok:
-        return _fail(discrete, estimate, norm_up, 0, f"Y > 0 not proven: {y_chk.reason}")
+        name = "Y" if discrete else "P"
+        return _fail(discrete, estimate, norm_up, 0, f"{name} > 0 not proven: {y_chk.reason}")
     if delta is not None:
         targets = [float(delta)]
     elif estimate > 0.0:
@@ -350,7 +357,7 @@ def verify_bounded_real(
             return BoundedRealCheck(True, discrete, proven, float(down(proven * time_scale)),
                                     rel, y_chk.lower_bound, last.lower_bound, estimate,
                                     norm_up, k, "")
-    what = "-(FYF' - Y + BB', FY; YF', Y - gI)" if discrete else "-(FY + YF' + BB' + delta^2 Y^2)"
+    what = "-(FYF' - Y + BB', FY; YF', Y - gI)" if discrete else "-(F'P + PF + delta^2 I + PBB'P)"
     return _fail(discrete, estimate, norm_up, len(targets),
                  f"R = {what} > 0 not proven at delta = {targets[-1]:.6e} "
                  f"(estimate {estimate:.6e}): {last.reason if last else ''}", y_chk.lower_bound)
@@ -359,7 +366,7 @@ def verify_bounded_real(
 def _radius(discrete: bool, param: float, r_lower: float, y: Array) -> float:
     """Proven radius from a verified ``R(param)`` with ``lambda_min(R) >= r_lower``.
 
-    Continuous: ``R(q') = R(q) - (q' - q) Y^2 > 0`` while ``q' - q < r_lower / ||Y||^2``.
+    Continuous: ``R(q') = R(q) - (q' - q) I > 0`` while ``q' - q < r_lower``.
     Discrete: ``R(g') = R(g) - (g - g') diag(0, I) > 0`` while ``g - g' < r_lower``.
     Half of each admissible step is taken, so rounding cannot reach the limit.
     """
@@ -368,8 +375,7 @@ def _radius(discrete: bool, param: float, r_lower: float, y: Array) -> float:
         g = float(up(param - float(down(0.5 * r_lower)))) if r_lower > 0 else param
         g = min(param, max(g, float(up(param * 0.5))))
         return float(down(1.0 / float(up(math.sqrt(g)))))
-    ny = norm2_upper(y)
     # half the admissible step keeps the inequality strict after rounding
-    extra = float(down(0.5 * r_lower / float(up(ny * ny)))) if r_lower > 0 and ny > 0 else 0.0
+    extra = float(down(0.5 * r_lower)) if r_lower > 0 else 0.0
     q = max(param, float(down(param + extra)))
     return float(down(math.sqrt(q)))

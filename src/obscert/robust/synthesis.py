@@ -1,4 +1,4 @@
-r"""A robust observer certificate ``(Y, L)`` by Riccati gamma-iteration.
+r"""A robust observer certificate (``P`` or ``Y``, ``L``) by Riccati gamma-iteration.
 
 Goal: the gain ``L`` that maximises the complex stability radius
 ``r(L) = 1 / ||(sI - F)^{-1} B||_inf`` of ``F = A - L C`` under the perturbation
@@ -20,8 +20,11 @@ has a stabilising solution ``X >= 0`` (then ``X > 0``, since the constant term i
 Hamiltonian ``[[A', gamma^-2 I - C'C], [-I, -A]]`` (stable invariant subspace
 ``[U1; U2]``, ``X = U2 U1^-1``), and ``gamma`` is located by a geometric bisection.
 Substituting ``L`` gives the dual bounded-real *equality*
-``F X + X F^T + B B^T + gamma^{-2} X^2 = 0``, so ``Y = X`` satisfies the inequality of
-:mod:`obscert.robust.bounded_real` for every ``delta < 1/gamma``.
+``F X + X F^T + B B^T + gamma^{-2} X^2 = 0``; multiplied by ``P = X^{-1}`` on both sides it
+is the primal one, ``F^T P + P F + P B B^T P + gamma^{-2} I = 0``, so ``P`` satisfies the
+inequality of :mod:`obscert.robust.bounded_real` for every ``delta < 1/gamma`` with the
+residual ``(gamma^-2 - delta^2) I``.  ``P = U1 U2^{-1}`` is formed from the Schur basis
+(no inverse of the possibly ill-conditioned ``X``).
 
 **Discrete time.**  The analogue is the H-infinity state-feedback problem for
 ``x+ = A' x + w + C' u``: the Riccati equation with indefinite weight
@@ -87,7 +90,9 @@ class RobustCertificate:
     ok : bool
         ``check.ok``: the bounded-real inequality was proven.
     Y, L : ndarray or None
-        Certificate matrix and gain of the *scaled* pair (``None`` when no candidate).
+        Certificate matrix (the primal ``P`` in continuous time, the dual ``Y`` in discrete
+        time, see :mod:`obscert.robust.bounded_real`) and gain of the *scaled* pair
+        (``None`` when no candidate).
     L_original : ndarray or None
         The gain for the original coordinates, ``D L E^-1``.
     gamma : float
@@ -121,7 +126,8 @@ class RobustCertificate:
 
 # --------------------------------------------------------------------------- Riccati
 def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
-    """Stabilising ``X > 0`` of the continuous H-infinity Riccati equation and ``L``."""
+    """``(P, L)``: ``P = X^-1`` for the stabilising ``X > 0`` of the continuous H-infinity
+    Riccati equation, and ``L = X C'``."""
     n = A.shape[0]
     R = np.eye(n) / (gamma * gamma) - C.T @ C
     H = np.block([[A.T, R], [-np.eye(n), -A]])
@@ -142,7 +148,14 @@ def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
     w = np.linalg.eigvalsh(X)
     if not (np.all(np.isfinite(w)) and w[0] > 0.0):
         return None
-    return X, X @ C.T
+    try:
+        P = np.linalg.solve(U2.T, U1.T).T  # X^-1 = U1 U2^-1, without inverting X
+    except np.linalg.LinAlgError:
+        return None
+    P = 0.5 * (P + P.T)
+    if not np.all(np.isfinite(P)):
+        return None
+    return P, X @ C.T
 
 
 def _dare_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
@@ -178,8 +191,9 @@ def _dare_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
 
 def hinf_riccati(A: ArrayLike, C: ArrayLike, gamma: float, *, discrete: bool
                  ) -> tuple[Array, Array] | None:
-    """``(X, L)`` of the H-infinity Riccati equation at ``gamma`` (module docstring), or
-    ``None`` when no stabilising positive definite solution was found.
+    """The certificate matrix and gain of the H-infinity Riccati equation at ``gamma``
+    (module docstring): ``(P, L)`` with ``P = X^-1`` in continuous time, ``(X, L)`` in
+    discrete time; ``None`` when no stabilising positive definite solution was found.
 
     Parameters
     ----------
@@ -281,8 +295,10 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
     As, Cs = np.asarray(pair.A), np.asarray(pair.C)
     nu = float(pair.norm_upper)
     solve = _Solver(As, Cs, discrete)
-    method = ("dual bounded-real certificate from the H-infinity "
-              + ("DARE (indefinite weight)" if discrete else "Riccati (Hamiltonian Schur)")
+    method = (("dual (Stein) bounded-real certificate from the H-infinity DARE (indefinite "
+               "weight)") if discrete else
+              "primal bounded-real certificate from the H-infinity Riccati (Hamiltonian Schur)")
+    method = (method
               + " gamma-iteration on the balanced"
               + ("" if discrete else ", time-scaled") + " pair")
     hint = distance_hint if distance_hint is not None and distance_hint > 0 else None
