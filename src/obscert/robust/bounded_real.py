@@ -81,7 +81,7 @@ __all__ = ["BoundedRealCheck", "verify_bounded_real", "continuous_brl_residual",
 
 Array = NDArray[np.float64]
 
-_INSIDE = (2.0**-16, 2.0**-8, 0.5)
+_INSIDE = (2.0**-16, 2.0**-10, 2.0**-6, 2.0**-4, 2.0**-2, 0.5)
 """Relative steps inside the estimated best ``delta^2`` (resp. above the best ``g``) at
 which the rigorous check is tried, in this order."""
 

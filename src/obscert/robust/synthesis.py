@@ -203,6 +203,11 @@ def hinf_riccati(A: ArrayLike, C: ArrayLike, gamma: float, *, discrete: bool
         Positive bound on ``||(sI - F)^{-1} [I, -L]||_inf`` (``z`` on the unit circle in
         discrete time).
     discrete : bool
+
+    Notes
+    -----
+    A solution counts only if its candidate satisfies the bounded-real inequality in
+    floating point for ``delta >= 0.9 / gamma`` (theory: for every ``delta < 1/gamma``).
     """
     a = as_real_matrix("A", A)
     if a.shape[0] != a.shape[1]:
@@ -210,7 +215,22 @@ def hinf_riccati(A: ArrayLike, C: ArrayLike, gamma: float, *, discrete: bool
     c = as_real_matrix("C", C, (None, a.shape[0]))
     if not (isinstance(gamma, (int, float)) and math.isfinite(gamma) and gamma > 0):
         raise ModelError(f"gamma must be a finite positive number, found {gamma!r}")
-    return (_dare_hinf if discrete else _care_hinf)(a, c, float(gamma))
+    return _consistent(a, c, float(gamma), discrete)
+
+
+_CONSISTENCY = 0.9
+"""A Riccati solution counts as feasible at ``gamma`` only if its candidate satisfies the
+bounded-real inequality in floating point for ``delta >= 0.9 / gamma`` (theory: every
+``delta < 1/gamma``); this rejects spurious solutions returned near or below ``gamma*``."""
+
+
+def _consistent(A: Array, C: Array, gamma: float, discrete: bool) -> tuple[Array, Array] | None:
+    sol = (_dare_hinf if discrete else _care_hinf)(A, C, gamma)
+    if sol is None:
+        return None
+    if not best_delta_estimate(A, C, sol[0], sol[1], discrete) * gamma >= _CONSISTENCY:
+        return None
+    return sol
 
 
 # --------------------------------------------------------------------------- gamma search
@@ -230,7 +250,7 @@ class _Solver:
     def __call__(self, gamma: float) -> tuple[Array, Array] | None:
         if gamma not in self.cache:
             self.solves += 1
-            self.cache[gamma] = (_dare_hinf if self.discrete else _care_hinf)(self.A, self.C, gamma)
+            self.cache[gamma] = _consistent(self.A, self.C, gamma, self.discrete)
         return self.cache[gamma]
 
 
