@@ -75,7 +75,8 @@ Array = NDArray[np.float64]
 BACKOFFS = (1.05, 1.15, 1.4, 2.0)
 """Multiples of the located ``gamma*`` tried as candidates."""
 
-_BISECTIONS = 4
+_BRACKET = 2.0 ** (1.0 / 16.0)
+"""Geometric bisection stops when the bracket of ``gamma*`` is this narrow."""
 _GAMMA_LIMIT = 1e15
 """Largest ``gamma ||[A_s; C_s]||`` tried: a radius below ``1e-15`` relative is at
 rounding level and cannot be proven."""
@@ -257,18 +258,19 @@ class _Solver:
 def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
     """An estimate ``g`` of ``gamma*`` with ``1.05 g`` feasible (``None``: none up to ``limit``).
 
-    ``gamma0 <= gamma*`` is assumed; doubling brackets ``gamma*``, then a few geometric
-    bisections narrow the bracket to a factor ``2**(1/16)``.
+    ``gamma0 <= gamma*`` is assumed; growing steps (2, 2, then 16) bracket ``gamma*``,
+    then geometric bisections narrow the bracket to a factor ``2**(1/16)``.
     """
     first = BACKOFFS[0] * gamma0
     if solve(first) is not None:
         return gamma0  # gamma* in [gamma0, 1.05 gamma0]
-    lo, hi = first, 2.0 * first
+    lo, hi, steps = first, 2.0 * first, 0
     while solve(hi) is None:
-        lo, hi = hi, 2.0 * hi
+        steps += 1
+        lo, hi = hi, hi * (2.0 if steps < 2 else 16.0)  # accelerate: few solves to the limit
         if hi > limit:
             return None
-    for _ in range(_BISECTIONS):
+    while hi / lo > _BRACKET:
         mid = math.sqrt(lo * hi)
         if solve(mid) is not None:
             hi = mid
@@ -337,9 +339,11 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
     best_gamma = _locate(solve, gamma0, limit)
     if best_gamma is None:
         return RobustCertificate(False, None, None, None, math.nan, None, pair, solve.solves, 0,
-                                 method, "no stabilising Riccati solution X > 0 for any gamma up "
-                                 f"to {limit * nu:.1e} / ||[A_s; C_s]||: the pair is numerically "
-                                 "not detectable")
+                                 method, "no stabilising Riccati solution X > 0 with a consistent "
+                                 f"candidate for any gamma up to {limit * nu:.1e} / ||[A_s; C_s]||: "
+                                 "no single gain has a stability radius above rounding level (the "
+                                 "pair is numerically not detectable, or not robustly stabilisable "
+                                 "by one gain)")
     cands = []
     for kappa in BACKOFFS:
         sol = solve(kappa * best_gamma)
