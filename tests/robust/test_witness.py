@@ -11,8 +11,12 @@ import pytest
 from obscert.errors import ModelError
 from obscert.planted import planted_system
 from obscert.robust.scaled_pair import rescale, scaled_pair
-from obscert.robust.witness import in_region, witness_residual_upper, witness_upper_bound
-from obscert.robust.witness import _into_region
+from obscert.robust.witness import (
+    _into_region,
+    in_region,
+    witness_residual_upper,
+    witness_upper_bound,
+)
 
 
 def _diag_case(discrete: bool):

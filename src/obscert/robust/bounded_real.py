@@ -30,8 +30,8 @@ conditioned, whereas the dual form ``-(F Y + Y F' + B B' + delta^2 Y^2)`` with
 .. math:: R = -\begin{bmatrix} F Y F^T - Y + B B^T & F Y \\ Y F^T & Y - g I\end{bmatrix} > 0,
 
 the Stein bounded-real inequality of the transposed system ``x+ = F^T x + w``,
-``z = B^T x`` (the discrete-time bounded-real lemma: Zhou-Doyle-Glover 1996, the discrete-time chapter; de Souza and
-Xie, "On the discrete-time bounded real lemma with application in the characterization of
+``z = B^T x`` (the discrete-time bounded-real lemma: Zhou-Doyle-Glover 1996, the
+discrete-time chapter; de Souza and Xie, "On the discrete-time bounded real lemma with application in the characterization of
 static state feedback H-infinity controllers", Systems & Control Letters 18 (1992)
 61-71).  It gives ``F`` Schur stable and ``||(zI - F)^{-1} B||_inf < 1/delta`` on the unit
 circle, hence by the small-gain theorem ``F + B Delta`` is Schur stable for every
@@ -65,7 +65,6 @@ from .._verify_float import (
     certify_positive_definite,
     down,
     matmul_error,
-    norm2_lower,
     norm2_upper,
     rounding_error,
     symmetrised,

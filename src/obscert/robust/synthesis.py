@@ -135,7 +135,7 @@ def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
     if not np.all(np.isfinite(H)):
         return None
     try:
-        T, Z, sdim = sla.schur(H, output="real", sort="lhp")
+        _, Z, sdim = sla.schur(H, output="real", sort="lhp")
     except (np.linalg.LinAlgError, ValueError):
         return None
     if sdim != n:
