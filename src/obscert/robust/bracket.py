@@ -14,13 +14,20 @@ floating point with rigorous rounding-error bounds:
 * ``upper``: a witness perturbation making an eigenpair in ``Omega`` exactly unobservable
   (:func:`~obscert.robust.witness.witness_upper_bound`), its size bounded above and ``nu``
   below;
-* ``lower``: the radius of a verified robust certificate (bounded-real inequality,
-  :mod:`obscert.robust.bounded_real`, candidate from
-  :func:`~obscert.robust.synthesis.robust_certificate`), divided by an upper bound of
-  ``nu``; 0 when no certificate was proven (then ``lower_method`` says why).
+* ``lower``: the larger of the radius of a verified robust certificate (bounded-real
+  inequality, :mod:`obscert.robust.bounded_real`, candidate from
+  :func:`~obscert.robust.synthesis.robust_certificate`) and, unless ``refine=False``, the
+  global covering bound of :mod:`obscert.robust.covering` (Lipschitz branch and bound over
+  the unstable region), each divided by an upper bound of ``nu``; 0 when neither was
+  proven (then ``lower_method`` says why).  In continuous time one gain's radius ``r(L)``
+  is often well below ``d``; the covering bound is not limited by that.
 
-``lower <= upper`` is a theorem (``r(L) <= d`` for every gain); a violation would mean a
-flaw in one of the proofs and raises ``RuntimeError``.
+The covering also improves ``upper``: its best evaluated points in ``Omega`` start a local
+search whose verified witness replaces the first one when it is smaller (a global search).
+
+``lower <= upper`` is a theorem (``r(L) <= d`` for every gain; the covering bounds ``d``
+from below); a violation would mean a flaw in one of the proofs and raises
+``RuntimeError``.
 """
 
 from __future__ import annotations
@@ -36,9 +43,10 @@ from .._arrays import frozen, json_safe, matrix_from_json, matrix_to_json
 from ..errors import ModelError
 from ..system import LinearSystem
 from ..tolerances import Tolerances
+from .covering import CoveringBound, covering_lower_bound
 from .scaled_pair import scaled_pair
 from .synthesis import RobustCertificate, robust_certificate
-from .witness import WitnessBound, witness_upper_bound
+from .witness import WitnessBound, witness_from_starts, witness_upper_bound
 
 __all__ = ["DistanceBracket", "distance_to_non_detectability", "bracket_from_parts"]
 
@@ -59,7 +67,14 @@ class DistanceBracket:
     minimiser : complex
         ``lambda`` of the witness that proves ``upper`` (in the units of ``A``).
     lower_method, upper_method : str
-        How each bound was proven (or, for ``lower = 0``, why none was).
+        How each bound was proven (or, for ``lower = 0``, why none was).  ``lower_method``
+        starts with ``"certificate"`` or ``"covering"``: the bound that gave ``lower``.
+    certificate_lower, covering_lower : float
+        The two lower bounds (relative; 0 when not proven, ``covering_lower`` also when
+        the covering was not run).
+    covering_stopped : str
+        What ended the covering (``"target"``, ``"evaluations"``, ``"seconds"``,
+        ``"resolution"``), or ``"not run"``.
     """
 
     lower: float
@@ -69,6 +84,9 @@ class DistanceBracket:
     minimiser: complex
     lower_method: str
     upper_method: str
+    certificate_lower: float = 0.0
+    covering_lower: float = 0.0
+    covering_stopped: str = "not run"
 
     @property
     def ratio(self) -> float:
@@ -85,6 +103,9 @@ class DistanceBracket:
             "minimiser": [self.minimiser.real, self.minimiser.imag],
             "lower_method": self.lower_method,
             "upper_method": self.upper_method,
+            "certificate_lower": self.certificate_lower,
+            "covering_lower": self.covering_lower,
+            "covering_stopped": self.covering_stopped,
         })
 
     @classmethod
@@ -104,12 +125,15 @@ class DistanceBracket:
             lower, upper, norm = (_number(data[k]) for k in ("lower", "upper", "norm"))
             re, im = (_number(x) for x in data["minimiser"])
             scaling = matrix_from_json(data["scaling"])
+            cert_low = _number(data.get("certificate_lower", 0.0))
+            cov_low = _number(data.get("covering_lower", 0.0))
         except (TypeError, ValueError, KeyError) as exc:
             raise ModelError(f"distance bracket: malformed entry ({exc})") from None
         if scaling is None or scaling.ndim != 1:
             raise ModelError("distance bracket: scaling must be a vector")
         return cls(lower, upper, norm, frozen(scaling), complex(re, im),
-                   str(data["lower_method"]), str(data["upper_method"]))
+                   str(data["lower_method"]), str(data["upper_method"]), cert_low, cov_low,
+                   str(data.get("covering_stopped", "not run")))
 
 
 def _number(x: Any) -> float:
@@ -120,35 +144,52 @@ def _number(x: Any) -> float:
     return float(x)
 
 
-def bracket_from_parts(witness: WitnessBound, certificate: RobustCertificate) -> DistanceBracket:
-    """The bracket proven by a witness and a robust certificate of the same scaled pair.
+def bracket_from_parts(witness: WitnessBound, certificate: RobustCertificate,
+                       covering: CoveringBound | None = None) -> DistanceBracket:
+    """The bracket proven by a witness, a robust certificate and optionally a covering
+    bound of the same scaled pair.
 
     Raises
     ------
     RuntimeError
-        If the proven lower bound exceeds the proven upper bound (impossible unless a proof
+        If a proven lower bound exceeds the proven upper bound (impossible unless a proof
         is flawed).
     """
     pair = certificate.pair
     if certificate.ok and certificate.check is not None:
         chk = certificate.check
-        lower = chk.delta_rel
-        lower_method = (f"{certificate.method}: bounded-real inequality verified in rigorous "
-                        f"floating point (gamma = {certificate.gamma:.6g} for the scaled pair, "
-                        f"{certificate.riccati_solves} Riccati solves, {chk.checks} rigorous "
-                        f"check(s))")
+        cert_lower = chk.delta_rel
+        gamma = ("" if not math.isfinite(certificate.gamma) else
+                 f"gamma = {certificate.gamma:.6g} for the scaled pair, ")
+        cert_method = (f"certificate: {certificate.method}: bounded-real inequality verified in "
+                       f"rigorous floating point ({gamma}{certificate.riccati_solves} Riccati "
+                       f"solves, {chk.checks} rigorous check(s))")
     else:
-        lower = 0.0
-        lower_method = f"no robust certificate: {certificate.reason}"
+        cert_lower = 0.0
+        cert_method = f"no robust certificate: {certificate.reason}"
     upper = witness.upper
+    cov_lower = covering.lower if covering is not None else 0.0
+    stopped = covering.stopped if covering is not None else "not run"
+    if covering is not None and cov_lower > cert_lower:
+        lower = cov_lower
+        lower_method = f"covering: {covering.method} (certificate radius {cert_lower:.3e}"
+        lower_method += (f", {cert_method})" if cert_lower > 0 else f"; {cert_method})")
+    else:
+        lower = cert_lower
+        lower_method = cert_method
+        if covering is not None:
+            lower_method += f" (covering bound {cov_lower:.3e}, stopped by {stopped})"
     if lower > upper:
         raise RuntimeError(f"internal error: proven lower bound {lower!r} exceeds proven upper "
                            f"bound {upper!r} of the distance to non-detectability")
     return DistanceBracket(float(lower), float(upper), pair.norm, frozen(pair.state_scale),
-                           complex(witness.eigenvalue), lower_method, witness.method)
+                           complex(witness.eigenvalue), lower_method, witness.method,
+                           float(cert_lower), float(cov_lower), stopped)
 
 
-def distance_to_non_detectability(sys: LinearSystem, tolerances: Tolerances | None = None
+def distance_to_non_detectability(sys: LinearSystem, tolerances: Tolerances | None = None, *,
+                                  refine: bool = True, target_ratio: float = 0.9,
+                                  max_evaluations: int = 100_000, max_seconds: float = 10.0
                                   ) -> DistanceBracket:
     """Proven bracket of the relative distance of ``sys`` to non-detectability.
 
@@ -159,6 +200,14 @@ def distance_to_non_detectability(sys: LinearSystem, tolerances: Tolerances | No
     tolerances : Tolerances, optional
         Accepted for the common signature of obscert's analyses; the bracket itself uses no
         threshold (both bounds are proven, see the module docstring).
+    refine : bool
+        Run the global covering (:func:`~obscert.robust.covering.covering_lower_bound`)
+        after the certificate; ``False`` is the fast certificate-only path.
+    target_ratio : float
+        Covering stops when ``lower >= target_ratio * upper``; in ``(0, 1)``.
+    max_evaluations, max_seconds
+        Budget of the covering (singular-value evaluations, wall time); the bracket says in
+        ``covering_stopped`` what ended it.
 
     Returns
     -------
@@ -167,13 +216,16 @@ def distance_to_non_detectability(sys: LinearSystem, tolerances: Tolerances | No
     Raises
     ------
     ModelError
-        If ``sys`` is not a :class:`~obscert.system.LinearSystem` (or has no state), or
-        ``tolerances`` is not a :class:`~obscert.tolerances.Tolerances`.
+        If ``sys`` is not a :class:`~obscert.system.LinearSystem` (or has no state),
+        ``tolerances`` is not a :class:`~obscert.tolerances.Tolerances`, or a covering
+        parameter is out of range.
     """
     if not isinstance(sys, LinearSystem):
         raise ModelError(f"sys must be an obscert LinearSystem, found {type(sys).__name__}")
     if tolerances is not None and not isinstance(tolerances, Tolerances):
         raise ModelError(f"tolerances must be a Tolerances, found {type(tolerances).__name__}")
+    if not isinstance(refine, bool):
+        raise ModelError(f"refine must be True or False, found {refine!r}")
     if sys.n == 0:
         raise ModelError("matrix A must have at least one state for a distance bracket")
     pair = scaled_pair(sys.A, sys.C, discrete=sys.discrete)
@@ -181,4 +233,19 @@ def distance_to_non_detectability(sys: LinearSystem, tolerances: Tolerances | No
     hint = witness.upper_abs / pair.time_scale
     certificate = robust_certificate(sys.A, sys.C, dt=sys.dt, pair=pair,
                                      distance_hint=hint if math.isfinite(hint) else None)
-    return bracket_from_parts(witness, certificate)
+    covering = None
+    if refine and math.isfinite(witness.upper_abs):
+        cert_rel = certificate.check.delta_rel if certificate.ok and certificate.check else 0.0
+        if not cert_rel >= target_ratio * witness.upper:
+            covering = covering_lower_bound(pair, witness.upper_abs, target_ratio=target_ratio,
+                                            max_evaluations=max_evaluations,
+                                            max_seconds=max_seconds)
+            if covering.candidates and covering.best_value < witness.estimate:
+                better = witness_from_starts(
+                    pair, list(covering.candidates),
+                    method=("witness perturbation -r v^H/||v||^2 after a local search (L-BFGS-B) "
+                            "from the best centres of the global covering, residual bounded "
+                            "rigorously"))
+                if better.upper < witness.upper:
+                    witness = better
+    return bracket_from_parts(witness, certificate, covering)

@@ -48,6 +48,23 @@ The search starts from ``gamma0 = 1/d_hint`` (``r(L) <= d <= d_hint`` makes it a
 bound of ``gamma*``), with ``d_hint`` a witness upper bound or ``sigma_min(M(0))``
 (``M(1)`` in discrete time).
 
+**Fallback: a fixed stabilising gain.**  For a detectable pair *every* stabilising gain
+has ``r(L) > 0``.  When the gamma-iteration yields no verified candidate (typically a
+single output and many states: every stabilising gain is large, ``gamma*`` is far above
+``1/d`` and the Riccati solution there is too ill-conditioned for binary64), the Kalman
+gain of the scaled pair (``Q = I``, ``R = I``; :func:`scipy.linalg.solve_continuous_are`
+resp. ``solve_discrete_are``) is certified for its own radius.  Continuous time: with
+``F = A - L C``, ``B = [I, -L]`` and ``h = ||(sI - F)^{-1} B||_inf`` (level-set method of
+Boyd-Balakrishnan and Bruinsma-Steinbuch, :func:`obscert.hinf_norm.hinf_norm`), the
+stabilising solution of the bounded-real Riccati equation
+``F'P + P F + P B B' P + q I = 0`` at ``q = 1/(kappa h)^2`` (``kappa`` slightly above 1;
+stable invariant subspace ``[U1; U2]`` of ``[[F, B B'], [-q I, -F']]``, ``P = U2 U1^-1``)
+satisfies the primal inequality for every ``delta^2 < q``; as a cheaper second candidate
+the Lyapunov solution ``F'P0 + P0 F = -I`` scaled by ``1/(2 ||P0 B||^2)`` satisfies it for
+``delta < 1/(2 ||P0 B||)``.  Discrete time: ``Y = F Y F' + B B' + I`` (Stein), for which the
+``(1,1)`` block of the Stein inequality is ``I``.  Each candidate is verified rigorously;
+the largest proven radius is kept.
+
 Every solver outcome is a candidate only: the certificate is what
 :func:`~obscert.robust.bounded_real.verify_bounded_real` proves.
 """
@@ -64,6 +81,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, frozen_or_none
 from ..errors import ModelError
+from ..hinf_norm import hinf_norm
 from ..system import as_real_matrix
 from .bounded_real import BoundedRealCheck, best_delta_estimate, verify_bounded_real
 from .scaled_pair import ScaledPair, scaled_pair
@@ -97,7 +115,8 @@ class RobustCertificate:
     L_original : ndarray or None
         The gain for the original coordinates, ``D L E^-1``.
     gamma : float
-        The Riccati parameter of the chosen candidate (``nan`` without one).
+        The Riccati parameter of the chosen candidate (``nan`` without one, and for the
+        fixed-gain fallback).
     check : BoundedRealCheck or None
         The rigorous verification of the chosen candidate.
     pair : ScaledPair
@@ -279,6 +298,115 @@ def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
     return hi / BACKOFFS[0]
 
 
+FALLBACK_KAPPAS = (1.05, 1.5)
+"""Multiples of ``||(sI - F)^{-1} B||_inf`` at which the fixed-gain bounded-real Riccati
+equation is solved (fallback, module docstring)."""
+
+
+def _brl_riccati(F: Array, BB: Array, q: float) -> Array | None:
+    """Stabilising ``P`` of ``F'P + P F + P BB P + q I = 0`` (``None`` if not found)."""
+    n = F.shape[0]
+    H = np.block([[F, BB], [-q * np.eye(n), -F.T]])
+    if not np.all(np.isfinite(H)):
+        return None
+    try:
+        _, Z, sdim = sla.schur(H, output="real", sort="lhp")
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    if sdim != n:
+        return None
+    U1, U2 = Z[:n, :n], Z[n:, :n]
+    try:
+        P = np.linalg.solve(U1.T, U2.T).T
+    except np.linalg.LinAlgError:
+        return None
+    P = 0.5 * (P + P.T)
+    return P if np.all(np.isfinite(P)) else None
+
+
+def fixed_gain_candidates(A: Array, C: Array, discrete: bool
+                          ) -> list[tuple[str, Array, Array]]:
+    """Fallback candidates ``(label, Y, L)`` for the Kalman gain of the scaled pair (module
+    docstring); an empty list when no stabilising Kalman gain was found.
+
+    Parameters
+    ----------
+    A : ndarray, shape (n, n)
+    C : ndarray, shape (p, n)
+        The scaled pair.
+    discrete : bool
+    """
+    n, p = A.shape[0], C.shape[0]
+    out: list[tuple[str, Array, Array]] = []
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            if discrete:
+                X = sla.solve_discrete_are(A.T, C.T, np.eye(n), np.eye(p))
+                L = np.linalg.solve(np.eye(p) + C @ X @ C.T, C @ X @ A.T).T
+            else:
+                X = sla.solve_continuous_are(A.T, C.T, np.eye(n), np.eye(p))
+                L = X @ C.T
+    except (np.linalg.LinAlgError, ValueError):
+        return out
+    if not np.all(np.isfinite(L)):
+        return out
+    F = A - L @ C
+    ev = np.linalg.eigvals(F)
+    if not (np.all(np.abs(ev) < 1.0) if discrete else np.all(ev.real < 0.0)):
+        return out
+    B = np.hstack([np.eye(n), -L])
+    BB = B @ B.T
+    try:
+        if discrete:
+            Y = sla.solve_discrete_lyapunov(F, BB + np.eye(n))
+            out.append(("Stein", 0.5 * (Y + Y.T), L))
+            return out
+        h = float(hinf_norm(F, B, np.eye(n)).value)
+        if math.isfinite(h) and h > 0:
+            for kappa in FALLBACK_KAPPAS:
+                P = _brl_riccati(F, BB, 1.0 / (kappa * h) ** 2)
+                if P is not None:
+                    out.append((f"bounded-real Riccati at gamma = {kappa:g} ||.||_inf", P, L))
+        P0 = sla.solve_continuous_lyapunov(F.T, -np.eye(n))
+        P0 = 0.5 * (P0 + P0.T)
+        w = float(np.linalg.norm(P0 @ B, 2))
+        if w > 0 and math.isfinite(w):
+            out.append(("scaled Lyapunov", P0 / (2.0 * w * w), L))
+    except (np.linalg.LinAlgError, ValueError, ModelError):
+        pass
+    return out
+
+
+def _fallback(a: Array, c: Array, pair: ScaledPair, dt: float | None, solves: int,
+              method: str, why: str) -> RobustCertificate:
+    """Certificate of the Kalman gain's own radius (module docstring), or the failure."""
+    As, Cs = np.asarray(pair.A), np.asarray(pair.C)
+    discrete = dt is not None
+    best: tuple[str, Array, Array, BoundedRealCheck] | None = None
+    last: BoundedRealCheck | None = None
+    runs = 0
+    for label, Y, L in fixed_gain_candidates(As, Cs, discrete):
+        runs += 1
+        chk = verify_bounded_real(a, c, Y, L, state_scale=pair.state_scale,
+                                  output_scale=pair.output_scale, time_scale=pair.time_scale,
+                                  dt=dt)
+        last = chk
+        if chk.ok and (best is None or chk.delta_scaled > best[3].delta_scaled):
+            best = (label, Y, L, chk)
+    if best is None:
+        detail = last.reason if last is not None else "no stabilising Kalman gain"
+        return RobustCertificate(False, None, None, None, math.nan, last, pair, solves, runs,
+                                 method, f"{why}; fallback (Kalman gain, fixed-gain "
+                                 f"certificate) not proven either: {detail}")
+    label, Y, L, chk = best
+    L_orig = (pair.state_scale[:, None] * L) / pair.output_scale[None, :]
+    fmethod = (f"fallback: Kalman gain (Q = I, R = I) of the scaled pair certified for its own "
+               f"stability radius ({label} candidate), after the gamma-iteration failed ({why})")
+    return RobustCertificate(True, frozen(Y), frozen(L), frozen_or_none(L_orig), math.nan, chk,
+                             pair, solves, runs, fmethod, "")
+
+
 def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
                        pair: ScaledPair | None = None,
                        distance_hint: float | None = None) -> RobustCertificate:
@@ -338,12 +466,9 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
                                  "level: no certificate can be proven")
     best_gamma = _locate(solve, gamma0, limit)
     if best_gamma is None:
-        return RobustCertificate(False, None, None, None, math.nan, None, pair, solve.solves, 0,
-                                 method, "no stabilising Riccati solution X > 0 with a consistent "
-                                 f"candidate for any gamma up to {limit * nu:.1e} / ||[A_s; C_s]||: "
-                                 "no single gain has a stability radius above rounding level (the "
-                                 "pair is numerically not detectable, or not robustly stabilisable "
-                                 "by one gain)")
+        return _fallback(a, c, pair, dt, solve.solves, method,
+                         "no stabilising Riccati solution X > 0 with a consistent candidate for "
+                         f"any gamma up to {limit * nu:.1e} / ||[A_s; C_s]||")
     cands = []
     for kappa in BACKOFFS:
         sol = solve(kappa * best_gamma)
@@ -367,8 +492,7 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
             chosen = (gamma, X, L, chk)
     if chosen is None:
         why = last.reason if last is not None else "no candidate with a positive radius estimate"
-        return RobustCertificate(False, None, None, None, math.nan, last, pair, solve.solves, runs,
-                                 method, f"no candidate verified: {why}")
+        return _fallback(a, c, pair, dt, solve.solves, method, f"no candidate verified: {why}")
     gamma, X, L, chk = chosen
     L_orig = (pair.state_scale[:, None] * L) / pair.output_scale[None, :]
     return RobustCertificate(True, frozen(X), frozen(L), frozen_or_none(L_orig), gamma, chk,

@@ -63,7 +63,8 @@ from .._verify_float import (
 from ..errors import ModelError
 from .scaled_pair import ScaledPair
 
-__all__ = ["WitnessBound", "witness_upper_bound", "witness_residual_upper", "in_region"]
+__all__ = ["WitnessBound", "witness_upper_bound", "witness_from_starts", "witness_residual_upper",
+           "in_region"]
 
 Array = NDArray[np.float64]
 
@@ -288,6 +289,14 @@ def witness_upper_bound(pair: ScaledPair) -> WitnessBound:
             break
         minimize(f.value_grad, f.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
                  options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
+    method = ("witness perturbation -r v^H/||v||^2 at the best lambda of a local search "
+              "(projected eigenvalues, boundary grid, L-BFGS-B), residual bounded rigorously")
+    return _verified(pair, f, method)
+
+
+def _verified(pair: ScaledPair, f: _Sigma, method: str) -> WitnessBound:
+    """The verified witness at the best point ``f`` has seen (see the module docstring)."""
+    A, C, discrete = np.asarray(pair.A), np.asarray(pair.C), pair.discrete
     lam = _into_region(f.best_lam, discrete)
     _, s, Vh = np.linalg.svd(f.matrix(lam), full_matrices=False)
     v = Vh[-1].conj()
@@ -295,9 +304,46 @@ def witness_upper_bound(pair: ScaledPair) -> WitnessBound:
     upper = float(up(res / pair.norm_lower)) if pair.norm_lower > 0 else math.inf
     tau = pair.time_scale
     v_b = v / np.linalg.norm(v)
-    method = ("witness perturbation -r v^H/||v||^2 at the best lambda of a local search "
-              "(projected eigenvalues, boundary grid, L-BFGS-B), residual bounded rigorously")
     norm_est = float(np.linalg.norm(np.vstack([A, C]), 2))
     return WitnessBound(complex(lam.real * tau, lam.imag * tau), frozen(v_b),
                         float(up(res * tau)), upper, float(s[-1]) / norm_est if norm_est else 0.0,
                         f.count, method)
+
+
+def witness_from_starts(pair: ScaledPair, starts: list[complex], *, method: str) -> WitnessBound:
+    """Verified witness after local searches (L-BFGS-B, as in :func:`witness_upper_bound`)
+    from the given points of the *scaled* pair's ``lambda`` plane.
+
+    Used by the global covering (:mod:`obscert.robust.covering`), whose best evaluated
+    centres are the starting points.  The points are projected onto ``Omega``; the
+    witness is proven as in the module docstring, whatever the search did.
+
+    Parameters
+    ----------
+    pair : ScaledPair
+    starts : list of complex
+        Nonempty.
+    method : str
+        Description stored in the result.
+
+    Raises
+    ------
+    ModelError
+        If ``starts`` is empty or the pair has no state.
+    """
+    A, C, discrete = np.asarray(pair.A), np.asarray(pair.C), pair.discrete
+    if A.shape[0] == 0 or not starts:
+        raise ModelError("witness_from_starts needs a pair with a state and at least one start")
+    f = _Sigma(A, C, discrete)
+    norm_a = float(np.linalg.norm(A, 2))
+    radius = float(up(norm_a + float(pair.norm_upper) + (1.0 if discrete else 0.0)))
+    bounds = [(0.0, radius), (0.0, math.pi if discrete else radius)]
+    floor = 16.0 * A.shape[0] * 2.0**-53 * float(pair.norm_upper)
+    for z in starts:
+        z = _into_region(complex(z), discrete)
+        f.value(z)
+        if f.best <= floor:
+            break
+        minimize(f.value_grad, f.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
+                 options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
+    return _verified(pair, f, method)
