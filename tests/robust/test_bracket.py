@@ -18,19 +18,6 @@ from obscert.robust.synthesis import hinf_riccati
 from obscert.system import LinearSystem
 
 
-def _family(dt, seed, count):
-    rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(count):
-        n = int(rng.integers(4, 41))
-        m = int(rng.integers(1, 4))
-        eigs = -rng.uniform(0.05, 1.0, m) if dt is None else rng.uniform(-0.95, 0.95, m)
-        p = int(rng.integers(1, max(2, n // 4) + 1))
-        out.append(planted_system(n, eigs, p=p, spread=10.0 ** rng.uniform(0, 6), dt=dt,
-                                  rng=rng).system)
-    return out
-
-
 def _best_single_gain_radius(sys, upper):
     """1/gamma* relative to nu by bisection on the H-infinity Riccati equation: the
     largest stability radius r(L) any one gain attains (an upper limit for the lower bound)."""
@@ -52,25 +39,33 @@ def _best_single_gain_radius(sys, upper):
 
 
 @pytest.mark.parametrize("dt,seed", [(None, 101), (0.1, 202)])
-def test_planted_detectable_families_reach_the_best_single_gain_radius(dt, seed):
+def test_planted_detectable_families_reach_the_best_single_gain_radius(dt, seed, family):
     ratios = []
-    for sys in _family(dt, seed, 8):
-        b = distance_to_non_detectability(sys)
-        assert 0.0 < b.lower <= b.upper < math.inf
-        best = _best_single_gain_radius(sys, b.upper)
-        assert b.lower <= best * (1 + 1e-6)  # r(L) <= 1/gamma* for every gain
-        assert b.lower >= 0.9 * best
-        ratios.append(b.ratio)
+    for sys in family(dt, seed, 8):
+        fast = distance_to_non_detectability(sys, refine=False)
+        assert 0.0 < fast.lower <= fast.upper < math.inf
+        assert fast.lower == fast.certificate_lower and fast.covering_stopped == "not run"
+        assert fast.lower_method.startswith("certificate")
+        best = _best_single_gain_radius(sys, fast.upper)
+        assert fast.lower <= best * (1 + 1e-6)  # r(L) <= 1/gamma* for every gain
+        assert fast.lower >= 0.9 * best
+        ratios.append(fast.ratio)
     if dt is not None:
         assert min(ratios) >= 0.9  # discrete time: one gain attains the distance
 
 
-@pytest.mark.xfail(strict=True, reason="continuous time: the best single-gain stability radius "
-                   "1/gamma* is often well below the distance d, so lower/upper has median "
-                   "~0.3 on this family (target 0.5)")
-def test_continuous_family_median_target():
-    ratios = [distance_to_non_detectability(s).ratio for s in _family(None, 101, 8)]
+@pytest.mark.parametrize("dt,seed", [(None, 101), (None, 303), (0.1, 202)])
+def test_family_ratio_targets(dt, seed, family):
+    """The issue's targets on planted families: median lower/upper >= 0.5, worst >= 0.01
+    (continuous time needs the covering: one gain's radius is often far below d)."""
+    ratios = []
+    for sys in family(dt, seed, 12):
+        b = distance_to_non_detectability(sys)
+        assert 0.0 < b.lower <= b.upper < math.inf
+        assert b.lower >= b.certificate_lower and b.lower >= b.covering_lower
+        ratios.append(b.ratio)
     assert np.median(ratios) >= 0.5
+    assert min(ratios) >= 0.01
 
 
 @pytest.mark.parametrize("dt,eigs", [(None, [0.0, -0.4]), (None, [0.3]), (0.1, [1.0, 0.2]),
@@ -78,8 +73,9 @@ def test_continuous_family_median_target():
 def test_marginal_and_unstable_unobservable_modes(dt, eigs):
     sys = planted_system(14, eigs, p=3, spread=1e5, dt=dt, rng=np.random.default_rng(9)).system
     b = distance_to_non_detectability(sys)
-    assert b.lower == 0.0 and b.upper < 1e-13
-    assert "no robust certificate" in b.lower_method
+    assert b.lower <= b.upper < 1e-13
+    assert b.certificate_lower == 0.0 and "no robust certificate" in b.lower_method
+    assert b.lower < 1e-13
     assert abs(b.minimiser - eigs[0]) < 1e-10
 
 

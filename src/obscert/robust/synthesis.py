@@ -358,24 +358,33 @@ def fixed_gain_candidates(A: Array, C: Array, discrete: bool
     B = np.hstack([np.eye(n), -L])
     BB = B @ B.T
     try:
-        if discrete:
-            Y = sla.solve_discrete_lyapunov(F, BB + np.eye(n))
-            out.append(("Stein", 0.5 * (Y + Y.T), L))
-            return out
-        h = float(hinf_norm(F, B, np.eye(n)).value)
-        if math.isfinite(h) and h > 0:
-            for kappa in FALLBACK_KAPPAS:
-                P = _brl_riccati(F, BB, 1.0 / (kappa * h) ** 2)
-                if P is not None:
-                    out.append((f"bounded-real Riccati at gamma = {kappa:g} ||.||_inf", P, L))
-        P0 = sla.solve_continuous_lyapunov(F.T, -np.eye(n))
-        P0 = 0.5 * (P0 + P0.T)
-        w = float(np.linalg.norm(P0 @ B, 2))
-        if w > 0 and math.isfinite(w):
-            out.append(("scaled Lyapunov", P0 / (2.0 * w * w), L))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            _fixed_gain(F, B, BB, L, discrete, out)
     except (np.linalg.LinAlgError, ValueError, ModelError):
         pass
     return out
+
+
+def _fixed_gain(F: Array, B: Array, BB: Array, L: Array, discrete: bool,
+                out: list[tuple[str, Array, Array]]) -> None:
+    """Append the fixed-gain candidates of the module docstring to ``out``."""
+    n = F.shape[0]
+    if discrete:
+        Y = sla.solve_discrete_lyapunov(F, BB + np.eye(n))
+        out.append(("Stein", 0.5 * (Y + Y.T), L))
+        return
+    h = float(hinf_norm(F, B, np.eye(n)).value)
+    if math.isfinite(h) and h > 0:
+        for kappa in FALLBACK_KAPPAS:
+            P = _brl_riccati(F, BB, 1.0 / (kappa * h) ** 2)
+            if P is not None:
+                out.append((f"bounded-real Riccati at gamma = {kappa:g} ||.||_inf", P, L))
+    P0 = sla.solve_continuous_lyapunov(F.T, -np.eye(n))
+    P0 = 0.5 * (P0 + P0.T)
+    w = float(np.linalg.norm(P0 @ B, 2))
+    if w > 0 and math.isfinite(w):
+        out.append(("scaled Lyapunov", P0 / (2.0 * w * w), L))
 
 
 def _fallback(a: Array, c: Array, pair: ScaledPair, dt: float | None, solves: int,

@@ -1,0 +1,171 @@
+"""Global covering lower bound: never above the witness upper bound or any sampled value of
+sigma_min, close to hand-computed distances, honest about budgets; the fixed-gain fallback
+certificate."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from obscert.errors import ModelError
+from obscert.planted import planted_system
+from obscert.robust.bracket import distance_to_non_detectability
+from obscert.robust.covering import covering_lower_bound
+from obscert.robust.scaled_pair import scaled_pair
+from obscert.robust.synthesis import robust_certificate
+from obscert.robust.witness import witness_upper_bound
+from obscert.system import LinearSystem
+
+
+def _sampled_min(pair, count=4000, seed=0):
+    """Smallest sigma_min(M(lambda)) over random points of the region and its boundary
+    (each one an upper bound of d for the scaled pair)."""
+    A, C = np.asarray(pair.A), np.asarray(pair.C)
+    n = A.shape[0]
+    rng = np.random.default_rng(seed)
+    R = np.linalg.norm(A, 2) + 1.0
+    if pair.discrete:
+        rad = np.concatenate([np.ones(count // 2), 1.0 + rng.uniform(0, R, count // 2)])
+        lam = rad * np.exp(1j * rng.uniform(0, np.pi, count))
+    else:
+        lam = np.concatenate([1j * rng.uniform(0, R, count // 2),
+                              rng.uniform(0, R, count // 2) + 1j * rng.uniform(0, R, count // 2)])
+    M = np.broadcast_to(np.vstack([A, C]).astype(complex), (count, n + C.shape[0], n)).copy()
+    M[:, np.arange(n), np.arange(n)] -= lam[:, None]
+    return float(np.min(np.linalg.svd(M, compute_uv=False)[:, -1]))
+
+
+def _planted(n, eigs, p, spread, dt, seed):
+    return planted_system(n, eigs, p=p, spread=spread, dt=dt,
+                          rng=np.random.default_rng(seed)).system
+
+
+CASES = [
+    # (n, unobservable eigenvalues, p, spread, dt)
+    (8, [-0.3], 2, 1.0, None),
+    (20, [-0.05, -0.8], 1, 1e6, None),
+    (40, [-0.2, -0.5, -0.9], 3, 1e4, None),
+    (12, [0.4], 2, 1e3, None),          # unstable unobservable mode
+    (12, [0.0, -0.3], 2, 1e5, None),    # marginal
+    (10, [0.5, -0.3], 2, 1e2, 0.1),
+    (24, [0.9, -0.95], 1, 1e6, 0.1),
+    (40, [0.2, 0.6, -0.4], 4, 1e4, 0.1),
+    (12, [1.3], 2, 1e3, 0.1),           # unstable
+    (12, [1.0, 0.4], 3, 1e5, 0.1),      # marginal
+]
+
+
+@pytest.mark.parametrize("n,eigs,p,spread,dt", CASES)
+def test_covering_lower_never_exceeds_upper_bounds(n, eigs, p, spread, dt):
+    sys = _planted(n, eigs, p, spread, dt, seed=n + p)
+    pair = scaled_pair(sys.A, sys.C, discrete=sys.discrete)
+    w = witness_upper_bound(pair)
+    cov = covering_lower_bound(pair, w.upper_abs, max_seconds=20.0)
+    assert 0.0 <= cov.lower <= w.upper
+    # independent: every sampled value of sigma_min in the region bounds d from above
+    assert cov.lower * float(pair.norm_upper) <= _sampled_min(pair)
+    assert cov.lower_abs <= w.upper_abs
+    if w.upper > 1e-12:  # detectable with a distance above rounding: the target is reached
+        assert cov.stopped == "target"
+        assert cov.lower >= 0.85 * w.upper
+    else:
+        assert cov.lower < 1e-12
+    b = distance_to_non_detectability(sys)
+    assert b.lower <= b.upper and b.upper <= w.upper
+
+
+def _exact_diagonal(pair):
+    """A = diag(a1, a2), C = [c1, 0]: the columns of M(lambda) are orthogonal, so
+    sigma_min(M(lambda)) = min(sqrt(|a1 - lambda|^2 + c1^2), |a2 - lambda|); both terms are
+    minimised over the region at the boundary point nearest a1 resp. a2."""
+    A, C = np.asarray(pair.A), np.asarray(pair.C)
+    a1, a2, c1 = A[0, 0], A[1, 1], C[0, 0]
+    assert A[0, 1] == A[1, 0] == C[0, 1] == 0.0
+    if pair.discrete:
+        dist = lambda a: max(0.0, 1.0 - abs(a))  # noqa: E731  (|a| <= 1: nearest point +-1)
+    else:
+        dist = lambda a: max(0.0, -a)  # noqa: E731
+    d = min(math.hypot(dist(a1), c1), dist(a2))
+    return d / np.linalg.norm(np.vstack([A, C]), 2)
+
+
+@pytest.mark.parametrize("A,C,dt", [
+    (np.diag([-2.0, -0.5]), [[1.0, 0.0]], None),
+    (np.diag([-0.1, -3.0]), [[0.25, 0.0]], None),   # minimum through the observable mode
+    (np.diag([-0.6, 0.5]), [[1.0, 0.0]], 0.1),
+    (np.diag([0.9, -0.2]), [[0.05, 0.0]], 0.1),
+    (np.array([[-1.5]]), [[0.7]], None),             # scalar: d = sqrt(a^2 + c^2)
+])
+def test_hand_computable_distance_within_the_target_ratio(A, C, dt):
+    sys = LinearSystem(A, C, dt=dt)
+    pair = scaled_pair(sys.A, sys.C, discrete=sys.discrete)
+    exact = _exact_diagonal(pair) if A.shape[0] == 2 else 1.0  # scalar: d = ||[a; c]||
+    w = witness_upper_bound(pair)
+    cov = covering_lower_bound(pair, w.upper_abs, target_ratio=0.9)
+    assert cov.stopped == "target"
+    assert 0.9 * exact * (1 - 1e-9) <= cov.lower <= exact
+    assert exact <= w.upper * (1 + 1e-12)
+
+
+def test_budget_exhaustion_is_reported():
+    sys = _planted(40, [-0.2, -0.5], 2, 1e4, None, seed=7)
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    w = witness_upper_bound(pair)
+    few = covering_lower_bound(pair, w.upper_abs, max_evaluations=60)
+    assert few.stopped == "evaluations" and few.lower < few.target
+    assert few.lower <= w.upper
+    quick = covering_lower_bound(pair, w.upper_abs, max_seconds=1e-9)
+    assert quick.stopped == "seconds" and quick.lower <= w.upper
+    b = distance_to_non_detectability(sys, max_evaluations=60)
+    assert b.covering_stopped == "evaluations" and "stopped by evaluations" in b.lower_method
+
+
+def test_covering_improves_the_witness_when_the_local_search_misses():
+    """On this system the local witness search stops in a local minimum; the covering's best
+    centres lead to a smaller verified upper bound."""
+    sys = planted_system(40, [-0.3, -0.5, -0.7], p=2, spread=1e4,
+                         rng=np.random.default_rng(7)).system
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    first = witness_upper_bound(pair)
+    b = distance_to_non_detectability(sys)
+    assert b.upper < 0.9 * first.upper
+    assert "covering" in b.upper_method
+    assert b.ratio >= 0.85
+
+
+def test_fixed_gain_fallback_certificate_and_covering_on_single_output_systems(family):
+    """Single-output planted systems where the gamma-iteration finds no verifiable
+    candidate (the H-infinity Riccati solution is too ill-conditioned at gamma*): the
+    Kalman gain's own radius is proven on one of them, and the covering gives all of them
+    a lower bound close to the upper one."""
+    fam = family(None, 303, 25)
+    fallback = robust_certificate(fam[21].A, fam[21].C)
+    assert fallback.ok and "fallback" in fallback.method
+    assert fallback.check.delta_rel > 0
+    for i in (1, 6, 16, 21):
+        b = distance_to_non_detectability(fam[i])
+        assert b.lower >= 0.85 * b.upper > 0
+        assert b.lower_method.startswith("covering")
+        assert b.certificate_lower <= b.lower
+
+
+def test_bad_parameters_and_frozen_result():
+    sys = LinearSystem(np.diag([-2.0, -0.5]), [[1.0, 0.0]])
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    w = witness_upper_bound(pair)
+    for kw, name in ((dict(target_ratio=1.0), "target_ratio"),
+                     (dict(max_evaluations=0), "max_evaluations"),
+                     (dict(max_seconds=-1.0), "max_seconds")):
+        with pytest.raises(ModelError, match=name):
+            covering_lower_bound(pair, w.upper_abs, **kw)
+    with pytest.raises(ModelError, match="upper_abs"):
+        covering_lower_bound(pair, math.inf)
+    with pytest.raises(ModelError, match="ScaledPair"):
+        covering_lower_bound(np.eye(2), 1.0)  # type: ignore[arg-type]
+    with pytest.raises(ModelError, match="refine"):
+        distance_to_non_detectability(sys, refine=1)  # type: ignore[arg-type]
+    cov = covering_lower_bound(pair, w.upper_abs)
+    with pytest.raises(AttributeError):
+        cov.lower = 1.0  # type: ignore[misc]
