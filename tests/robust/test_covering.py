@@ -83,10 +83,9 @@ def _exact_diagonal(pair):
     A, C = np.asarray(pair.A), np.asarray(pair.C)
     a1, a2, c1 = A[0, 0], A[1, 1], C[0, 0]
     assert A[0, 1] == A[1, 0] == C[0, 1] == 0.0
-    if pair.discrete:
-        dist = lambda a: max(0.0, 1.0 - abs(a))  # noqa: E731  (|a| <= 1: nearest point +-1)
-    else:
-        dist = lambda a: max(0.0, -a)  # noqa: E731
+    def dist(a):  # distance of a real a to the region (|a| <= 1 in discrete time)
+        return max(0.0, 1.0 - abs(a)) if pair.discrete else max(0.0, -a)
+
     d = min(math.hypot(dist(a1), c1), dist(a2))
     return d / np.linalg.norm(np.vstack([A, C]), 2)
 
@@ -155,9 +154,9 @@ def test_bad_parameters_and_frozen_result():
     sys = LinearSystem(np.diag([-2.0, -0.5]), [[1.0, 0.0]])
     pair = scaled_pair(sys.A, sys.C, discrete=False)
     w = witness_upper_bound(pair)
-    for kw, name in ((dict(target_ratio=1.0), "target_ratio"),
-                     (dict(max_evaluations=0), "max_evaluations"),
-                     (dict(max_seconds=-1.0), "max_seconds")):
+    for kw, name in (({"target_ratio": 1.0}, "target_ratio"),
+                     ({"max_evaluations": 0}, "max_evaluations"),
+                     ({"max_seconds": -1.0}, "max_seconds")):
         with pytest.raises(ModelError, match=name):
             covering_lower_bound(pair, w.upper_abs, **kw)
     with pytest.raises(ModelError, match="upper_abs"):

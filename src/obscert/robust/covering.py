@@ -79,7 +79,7 @@ from .._verify_float import U, add_up, norm2_upper, up
 from ..errors import ModelError
 from .scaled_pair import ScaledPair
 
-__all__ = ["CoveringBound", "covering_lower_bound", "svd_error_bound", "SVD_ERROR_FACTOR"]
+__all__ = ["SVD_ERROR_FACTOR", "CoveringBound", "covering_lower_bound", "svd_error_bound"]
 
 Array = NDArray[np.float64]
 
