@@ -1,7 +1,8 @@
 """Detectability certificates: certify_detectability, candidates, the certificate object, max rate.
 
 Public: certify_detectability, DetectabilityCertificate, Verdict, Witness, SolverRecord,
-CertificateCheck, check_certificate, verify_certificate, max_decay_rate, MaxDecayRate.
+CertificateCheck, check_certificate, verify_certificate, max_decay_rate, MaxDecayRate, DistanceBracket,
+distance_to_non_detectability (the proven bracket), robust_certificate, RobustCertificate, scaled_pair.
 May import: the core, verify, structure, models, filters, lmi.
 """
 
@@ -15,8 +16,11 @@ from .certificate import (
     Witness,
     check_certificate,
 )
+from .balanced_pair import scaled_pair
+from .bracket import DistanceBracket, distance_to_non_detectability
 from .detectability import certify_detectability
 from .max_rate import MaxDecayRate, max_decay_rate
+from .robust import RobustCertificate, robust_certificate
 from .stored import verify_certificate
 
 __all__ = [
@@ -30,4 +34,9 @@ __all__ = [
     "verify_certificate",
     "max_decay_rate",
     "MaxDecayRate",
+    "DistanceBracket",
+    "distance_to_non_detectability",
+    "RobustCertificate",
+    "robust_certificate",
+    "scaled_pair",
 ]

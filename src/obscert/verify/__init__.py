@@ -1,17 +1,22 @@
 """Rigorous checks of certificates and witnesses, floating-point and exact, without any solver.
 
 Public: verify_lyapunov, robustness_radius, verify_witness(_exact), verify_dual,
-distance_to_non_detectability, certify_positive_definite and their result types.
+distance_to_non_detectability (float estimate), certify_positive_definite, the robust-bracket
+checks (witness_upper_bound, verify_bounded_real, covering_lower_bound, ScaledPair) and their result types.
 May import: the core (system, errors, tolerances, _arrays) only.
 """
 
 from __future__ import annotations
 
 from .distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
+from .bounded_real import BoundedRealCheck, verify_bounded_real
+from .covering import CoveringBound, covering_lower_bound
 from .definiteness import DefinitenessCheck, certify_positive_definite
 from .inputs import SYMMETRY_RTOL
 from .lyapunov import LyapunovCheck, robustness_radius, verify_lyapunov
+from .scaled_pair import ScaledPair, rescale
 from .witness import WitnessCheck, verify_witness, verify_witness_exact
+from .witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
 
 __all__ = [
     "SYMMETRY_RTOL",
@@ -27,4 +32,13 @@ __all__ = [
     "verify_witness_exact",
     "verify_dual",
     "distance_to_non_detectability",
+    "ScaledPair",
+    "rescale",
+    "WitnessBound",
+    "witness_upper_bound",
+    "witness_from_starts",
+    "BoundedRealCheck",
+    "verify_bounded_real",
+    "CoveringBound",
+    "covering_lower_bound",
 ]

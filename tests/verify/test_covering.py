@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from obscert.errors import ModelError
-from obscert.planted import planted_system
-from obscert.robust.bracket import distance_to_non_detectability
-from obscert.robust.covering import covering_lower_bound
-from obscert.robust.scaled_pair import scaled_pair
-from obscert.robust.synthesis import robust_certificate
-from obscert.robust.witness import witness_upper_bound
+from obscert.testing import planted_system
+from obscert.certify.bracket import distance_to_non_detectability
+from obscert.verify.covering import covering_lower_bound
+from obscert.certify.balanced_pair import scaled_pair
+from obscert.certify.robust import robust_certificate
+from obscert.verify.witness_bound import witness_upper_bound
 from obscert.system import LinearSystem
 
 

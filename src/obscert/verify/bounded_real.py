@@ -1,6 +1,6 @@
 r"""Rigorous verification of a robust detectability certificate (bounded-real inequality).
 
-Let ``(A, C)`` be the scaled pair (:mod:`obscert.robust.scaled_pair`), ``L`` an observer
+Let ``(A, C)`` be the scaled pair (:mod:`obscert.verify.scaled_pair`), ``L`` an observer
 gain, ``F = A - L C`` and ``B = [I, -L]``: a perturbation ``[dA; dC] = Delta`` of the pair
 changes the error dynamics to ``F + B Delta``.  The certificate is a symmetric ``Y`` and
 a radius ``delta``.
@@ -21,7 +21,7 @@ Control Letters 7 (1986) 1-10).  With ``P' = P / delta^2`` this is the form
 ``[[F'P' + P'F + I, delta P'B], [delta B'P', -I]] < 0`` by a Schur complement (Zhou, Doyle,
 Glover, "Robust and Optimal Control", Prentice Hall 1996, bounded-real lemma).  The
 primal form is the one verified because at the Riccati candidate of
-:mod:`obscert.robust.synthesis` ``R = (gamma^-2 - delta^2) I`` exactly, perfectly
+:mod:`obscert.certify.robust` ``R = (gamma^-2 - delta^2) I`` exactly, perfectly
 conditioned, whereas the dual form ``-(F Y + Y F' + B B' + delta^2 Y^2)`` with
 ``Y = P^-1`` is proportional to ``Y^2`` and has the squared condition number.
 
@@ -38,12 +38,12 @@ circle, hence by the small-gain theorem ``F + B Delta`` is Schur stable for ever
 ``||Delta||_2 <= delta``.
 
 **Rigour.**  ``R`` is evaluated in binary64 with an entrywise bound of its rounding error
-(the model and helpers of :mod:`obscert._verify_float`: ``gamma_k`` bounds of products,
+(the model and helpers of :mod:`obscert.verify.floating`: ``gamma_k`` bounds of products,
 one rounding per elementwise operation), and positive definiteness of every symmetric
 matrix in that error ball is proven by the shifted Cholesky test
-(:func:`~obscert._verify_float.certify_positive_definite`, Rump 2006).  ``Y > 0`` is
+(:func:`~obscert.verify.floating.certify_positive_definite`, Rump 2006).  ``Y > 0`` is
 proven the same way.  The scaled pair is rebuilt from the original data and checked to be
-exact (:func:`~obscert.robust.scaled_pair.rescale`).  The largest ``delta`` for the given
+exact (:func:`~obscert.verify.scaled_pair.rescale`).  The largest ``delta`` for the given
 ``(Y, L)`` is estimated by a symmetric-definite generalised eigenvalue problem and then
 verified just inside it; the proven lower bound of ``lambda_min(R)`` extends it further
 (``R`` is monotone in ``delta^2``, resp. ``g``).
@@ -58,19 +58,9 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from .._verify_float import (
-    DefinitenessCheck,
-    abs_matmul_upper,
-    add_up,
-    certify_positive_definite,
-    down,
-    matmul_error,
-    norm2_upper,
-    rounding_error,
-    symmetrised,
-    up,
-)
-from .._verify_residual import closed_loop
+from .definiteness import DefinitenessCheck, certify_positive_definite, norm2_upper
+from .floating import abs_matmul_upper, add_up, down, matmul_error, rounding_error, symmetrised, up
+from .residual import closed_loop
 from ..errors import ModelError
 from ..system import as_real_matrix
 from .scaled_pair import rescale
@@ -142,11 +132,11 @@ def continuous_brl_residual(A: Array, C: Array, P: Array, L: Array, q: float
                             ) -> tuple[Array, Array]:
     """``fl(R)`` and ``E >= |fl(R) - R|`` for ``R = -(F'P + P F + q I + P P + (P L)(P L)')``.
 
-    ``F = fl(A - L C)`` errs by ``E_K`` (:func:`~obscert._verify_residual.closed_loop`);
+    ``F = fl(A - L C)`` errs by ``E_K`` (:func:`~obscert.verify.residual.closed_loop`);
     ``Q = fl(P K)`` by ``gamma_n |P||K| + |P| E_K``; ``W = fl(P L)`` by
     ``E_W = gamma_n |P||L|`` and ``fl(W W')`` by ``gamma_p |W||W'| + E_W |W'| + |W| E_W' +
     E_W E_W'``; ``fl(P P)`` by ``gamma_n |P||P|``; every sum by one rounding.  The result
-    is symmetrised exactly (:func:`~obscert._verify_float.symmetrised`).
+    is symmetrised exactly (:func:`~obscert.verify.floating.symmetrised`).
     """
     n = A.shape[0]
     K, EK = closed_loop(A, C, L)

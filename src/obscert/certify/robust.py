@@ -5,7 +5,7 @@ Goal: the gain ``L`` that maximises the complex stability radius
 ``F + B [dA; dC]``, ``B = [I, -L]`` (Hinrichsen and Pritchard, Systems & Control Letters
 7 (1986) 1-10).  Since ``[I, -L] M(lambda) = F - lambda I`` with
 ``M(lambda) = [A - lambda I; C]``, ``||(lambda I - F)^{-1} B|| >= 1/sigma_min(M(lambda))``
-and ``r(L) <= d``, the distance to non-detectability (:mod:`obscert.robust.witness`).
+and ``r(L) <= d``, the distance to non-detectability (:mod:`obscert.verify.witness_bound`).
 
 **Continuous time.**  Transposed, the problem is H-infinity state feedback for
 ``x' = A' x + w + C' u``, ``z = [x; u]``, ``u = -L' x``.  By Doyle, Glover, Khargonekar
@@ -22,7 +22,7 @@ Hamiltonian ``[[A', gamma^-2 I - C'C], [-I, -A]]`` (stable invariant subspace
 Substituting ``L`` gives the dual bounded-real *equality*
 ``F X + X F^T + B B^T + gamma^{-2} X^2 = 0``; multiplied by ``P = X^{-1}`` on both sides it
 is the primal one, ``F^T P + P F + P B B^T P + gamma^{-2} I = 0``, so ``P`` satisfies the
-inequality of :mod:`obscert.robust.bounded_real` for every ``delta < 1/gamma`` with the
+inequality of :mod:`obscert.verify.bounded_real` for every ``delta < 1/gamma`` with the
 residual ``(gamma^-2 - delta^2) I``.  ``P = U1 U2^{-1}`` is formed from the Schur basis
 (no inverse of the possibly ill-conditioned ``X``).
 
@@ -55,7 +55,7 @@ single output and many states: every stabilising gain is large, ``gamma*`` is fa
 gain of the scaled pair (``Q = I``, ``R = I``; :func:`scipy.linalg.solve_continuous_are`
 resp. ``solve_discrete_are``) is certified for its own radius.  Continuous time: with
 ``F = A - L C``, ``B = [I, -L]`` and ``h = ||(sI - F)^{-1} B||_inf`` (level-set method of
-Boyd-Balakrishnan and Bruinsma-Steinbuch, :func:`obscert.hinf_norm.hinf_norm`), the
+Boyd-Balakrishnan and Bruinsma-Steinbuch, :func:`obscert.filters.hinf.hinf_norm`), the
 stabilising solution of the bounded-real Riccati equation
 ``F'P + P F + P B B' P + q I = 0`` at ``q = 1/(kappa h)^2`` (``kappa`` slightly above 1;
 stable invariant subspace ``[U1; U2]`` of ``[[F, B B'], [-q I, -F']]``, ``P = U2 U1^-1``)
@@ -66,7 +66,7 @@ the Lyapunov solution ``F'P0 + P0 F = -I`` scaled by ``1/(2 ||P0 B||^2)`` satisf
 the largest proven radius is kept.
 
 Every solver outcome is a candidate only: the certificate is what
-:func:`~obscert.robust.bounded_real.verify_bounded_real` proves.
+:func:`~obscert.verify.bounded_real.verify_bounded_real` proves.
 """
 
 from __future__ import annotations
@@ -81,10 +81,11 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, frozen_or_none
 from ..errors import ModelError
-from ..hinf_norm import hinf_norm
+from ..filters.hinf import hinf_norm
 from ..system import as_real_matrix
-from .bounded_real import BoundedRealCheck, best_delta_estimate, verify_bounded_real
-from .scaled_pair import ScaledPair, scaled_pair
+from ..verify.bounded_real import BoundedRealCheck, best_delta_estimate, verify_bounded_real
+from ..verify.scaled_pair import ScaledPair
+from .balanced_pair import scaled_pair
 
 __all__ = ["RobustCertificate", "robust_certificate", "hinf_riccati"]
 
@@ -110,7 +111,7 @@ class RobustCertificate:
         ``check.ok``: the bounded-real inequality was proven.
     Y, L : ndarray or None
         Certificate matrix (the primal ``P`` in continuous time, the dual ``Y`` in discrete
-        time, see :mod:`obscert.robust.bounded_real`) and gain of the *scaled* pair
+        time, see :mod:`obscert.verify.bounded_real`) and gain of the *scaled* pair
         (``None`` when no candidate).
     L_original : ndarray or None
         The gain for the original coordinates, ``D L E^-1``.

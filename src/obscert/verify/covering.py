@@ -1,12 +1,12 @@
 r"""Global lower bound of the distance to non-detectability by Lipschitz branch and bound.
 
-For the scaled pair ``(A, C)`` (:mod:`obscert.robust.scaled_pair`) the distance is
+For the scaled pair ``(A, C)`` (:mod:`obscert.verify.scaled_pair`) the distance is
 
 .. math:: d = \min_{\lambda\in\Omega}\sigma(\lambda),\qquad
           \sigma(\lambda) = \sigma_{\min}(M(\lambda)),\quad
           M(\lambda) = \begin{bmatrix} A - \lambda I \\ C \end{bmatrix}
 
-(:mod:`obscert.robust.witness`).  This module proves ``d >= lower`` for the whole region
+(:mod:`obscert.verify.witness_bound`).  This module proves ``d >= lower`` for the whole region
 by covering it with squares, a global argument that needs no observer gain.
 
 **Lipschitz bound.**  ``M(lambda) - M(c) = -(lambda - c) [I; 0]`` has 2-norm
@@ -57,7 +57,7 @@ reaches ``target_ratio`` times the best upper estimate, or when a budget of eval
 or seconds is spent, or when cells reach the resolution of binary64; the result says
 which.  Every evaluated centre that lies in ``Omega`` is an upper-bound candidate: the
 best ones are returned so that a verified witness can be built there
-(:func:`obscert.robust.witness.witness_from_starts`).
+(:func:`obscert.verify.witness_bound.witness_from_starts`).
 
 Related global methods: the level-set test on the boundary through a Hamiltonian
 eigenproblem (R. Byers, SIAM J. Sci. Stat. Comput. 9 (1988) 875-881) and, for the distance
@@ -75,7 +75,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._verify_float import U, add_up, norm2_upper, up
+from .definiteness import norm2_upper
+from .floating import U, add_up, up
 from ..errors import ModelError
 from .scaled_pair import ScaledPair
 
@@ -191,7 +192,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
     Parameters
     ----------
     pair : ScaledPair
-        From :func:`obscert.robust.scaled_pair.scaled_pair`.
+        From :func:`obscert.certify.balanced_pair.scaled_pair`.
     upper_abs : float
         A proven upper bound of the distance of the *balanced* pair (a witness's
         ``upper_abs``); it bounds the search region and sets the target.

@@ -1,6 +1,6 @@
 r"""Upper bound of the distance to non-detectability: a verified witness perturbation.
 
-For the (scaled, see :mod:`obscert.robust.scaled_pair`) pair ``(A, C)`` let
+For the (scaled, see :mod:`obscert.verify.scaled_pair`) pair ``(A, C)`` let
 
 .. math:: M(\lambda) = \begin{bmatrix} A - \lambda I \\ C \end{bmatrix},\qquad
           d = \min_{\lambda\in\Omega} \sigma_{\min}(M(\lambda)),
@@ -17,7 +17,7 @@ detectability).
 the perturbed pair ``(A + dA, C + dC)``, ``[dA; dC] = Delta``, has the exactly unobservable
 eigenpair ``(lambda, v)`` in ``Omega``, and ``||Delta||_2 = ||r|| / ||v||``.  The bound
 ``||r||`` is proven: ``r`` is evaluated in real arithmetic with the rounding-error model of
-:mod:`obscert._verify_float` and the norm of the computed vector and of its error bound
+:mod:`obscert.verify.floating` and the norm of the computed vector and of its error bound
 are bounded above through exact sums of squares.  ``lambda`` is checked to lie in
 ``Omega`` exactly (in rational arithmetic in discrete time, pushed outward by ulps when
 needed).  Hence ``upper = ||r||_up / ||v||_low`` bounds ``d`` from above, and dividing by
@@ -52,14 +52,8 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from .._arrays import frozen
-from .._verify_float import (
-    add_up,
-    matmul_error,
-    rounding_error,
-    up,
-    vector_norm_lower,
-    vector_norm_upper,
-)
+from .definiteness import vector_norm_lower, vector_norm_upper
+from .floating import add_up, matmul_error, rounding_error, up
 from ..errors import ModelError
 from .scaled_pair import ScaledPair
 
@@ -139,7 +133,7 @@ def witness_residual_upper(A: Array, C: Array, lam: complex, v: NDArray[np.compl
 
     With ``v = x + i y`` and ``lambda = a + i b`` the residual is evaluated as
     ``[A x - (a x - b y); C x]`` and ``[A y - (b x + a y); C y]``.  Products ``A x`` err by
-    at most ``gamma_n |A||x| + 2 n ETA`` (:func:`~obscert._verify_float.matmul_error`),
+    at most ``gamma_n |A||x| + 2 n ETA`` (:func:`~obscert.verify.floating.matmul_error`),
     each scalar product, difference and sum by one rounding (``u |z| + ETA``).  The exact
     norm is at most the norm of the computed vector plus the norm of the error bound.
     """
@@ -262,7 +256,7 @@ def witness_upper_bound(pair: ScaledPair) -> WitnessBound:
     Parameters
     ----------
     pair : ScaledPair
-        From :func:`obscert.robust.scaled_pair.scaled_pair`.
+        From :func:`obscert.certify.balanced_pair.scaled_pair`.
 
     Returns
     -------
@@ -314,7 +308,7 @@ def witness_from_starts(pair: ScaledPair, starts: list[complex], *, method: str)
     """Verified witness after local searches (L-BFGS-B, as in :func:`witness_upper_bound`)
     from the given points of the *scaled* pair's ``lambda`` plane.
 
-    Used by the global covering (:mod:`obscert.robust.covering`), whose best evaluated
+    Used by the global covering (:mod:`obscert.verify.covering`), whose best evaluated
     centres are the starting points.  The points are projected onto ``Omega``; the
     witness is proven as in the module docstring, whatever the search did.
 

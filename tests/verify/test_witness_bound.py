@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from obscert.errors import ModelError
-from obscert.planted import planted_system
-from obscert.robust.scaled_pair import rescale, scaled_pair
-from obscert.robust.witness import (
+from obscert.testing import planted_system
+from obscert.certify.balanced_pair import scaled_pair
+from obscert.verify.scaled_pair import rescale
+from obscert.verify.witness_bound import (
     _into_region,
     in_region,
     witness_residual_upper,

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from obscert.errors import ModelError
-from obscert.planted import planted_system
-from obscert.robust.bounded_real import verify_bounded_real
-from obscert.robust.synthesis import hinf_riccati, robust_certificate
+from obscert.testing import planted_system
+from obscert.verify.bounded_real import verify_bounded_real
+from obscert.certify.robust import hinf_riccati, robust_certificate
 
 
 def _system(dt, seed=11, n=10):

@@ -7,17 +7,17 @@ by ``||[dA; dC]||_2``, is
 .. math:: d = \min_{\lambda\in\Omega}\sigma_{\min}\begin{bmatrix}A_b-\lambda I\\ C_b\end{bmatrix},
           \qquad \Omega = \{\mathrm{Re}\,\lambda\ge 0\}\ \text{or}\ \{|\lambda|\ge 1\}
 
-(Eising 1984; see :mod:`obscert.robust.witness`).  :func:`distance_to_non_detectability`
+(Eising 1984; see :mod:`obscert.verify.witness_bound`).  :func:`distance_to_non_detectability`
 returns ``lower <= d / nu <= upper`` with ``nu = ||[A_b; C_b]||_2``, both proven in
 floating point with rigorous rounding-error bounds:
 
 * ``upper``: a witness perturbation making an eigenpair in ``Omega`` exactly unobservable
-  (:func:`~obscert.robust.witness.witness_upper_bound`), its size bounded above and ``nu``
+  (:func:`~obscert.verify.witness_bound.witness_upper_bound`), its size bounded above and ``nu``
   below;
 * ``lower``: the larger of the radius of a verified robust certificate (bounded-real
-  inequality, :mod:`obscert.robust.bounded_real`, candidate from
-  :func:`~obscert.robust.synthesis.robust_certificate`) and, unless ``refine=False``, the
-  global covering bound of :mod:`obscert.robust.covering` (Lipschitz branch and bound over
+  inequality, :mod:`obscert.verify.bounded_real`, candidate from
+  :func:`~obscert.certify.robust.robust_certificate`) and, unless ``refine=False``, the
+  global covering bound of :mod:`obscert.verify.covering` (Lipschitz branch and bound over
   the unstable region), each divided by an upper bound of ``nu``; 0 when neither was
   proven (then ``lower_method`` says why).  In continuous time one gain's radius ``r(L)``
   is often well below ``d``; the covering bound is not limited by that.
@@ -43,10 +43,10 @@ from .._arrays import frozen, json_safe, matrix_from_json, matrix_to_json
 from ..errors import ModelError
 from ..system import LinearSystem
 from ..tolerances import Tolerances
-from .covering import CoveringBound, covering_lower_bound
-from .scaled_pair import scaled_pair
-from .synthesis import RobustCertificate, robust_certificate
-from .witness import WitnessBound, witness_from_starts, witness_upper_bound
+from ..verify.covering import CoveringBound, covering_lower_bound
+from .balanced_pair import scaled_pair
+from .robust import RobustCertificate, robust_certificate
+from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
 
 __all__ = ["DistanceBracket", "distance_to_non_detectability", "bracket_from_parts"]
 
@@ -201,7 +201,7 @@ def distance_to_non_detectability(sys: LinearSystem, tolerances: Tolerances | No
         Accepted for the common signature of obscert's analyses; the bracket itself uses no
         threshold (both bounds are proven, see the module docstring).
     refine : bool
-        Run the global covering (:func:`~obscert.robust.covering.covering_lower_bound`)
+        Run the global covering (:func:`~obscert.verify.covering.covering_lower_bound`)
         after the certificate; ``False`` is the fast certificate-only path.
     target_ratio : float
         Covering stops when ``lower >= target_ratio * upper``; in ``(0, 1)``.

@@ -7,7 +7,7 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from obscert.planted import planted_system
+from obscert.testing import planted_system
 from obscert.system import LinearSystem
 
 

@@ -11,10 +11,10 @@ import pytest
 
 from obscert.errors import ModelError
 from obscert.models import ned15, sins16
-from obscert.planted import planted_system
-from obscert.robust.bracket import DistanceBracket, distance_to_non_detectability
-from obscert.robust.scaled_pair import scaled_pair
-from obscert.robust.synthesis import hinf_riccati
+from obscert.testing import planted_system
+from obscert.certify.bracket import DistanceBracket, distance_to_non_detectability
+from obscert.certify.balanced_pair import scaled_pair
+from obscert.certify.robust import hinf_riccati
 from obscert.system import LinearSystem
 
 
