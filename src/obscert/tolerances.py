@@ -11,6 +11,18 @@ Two decisions are kept strictly apart:
   Continuous time: ``|Re(lambda)| <= max(stability_atol, stability_rtol * ||A||_2)``;
   discrete time: ``||lambda| - 1| <= max(stability_atol, stability_rtol)``.
 
+* **Data precision** (``data_rtol``: how precise are the numbers?): the relative precision of
+  the data, measured in the balanced coordinates that the rank decision uses
+  (``A_b = D^-1 A D``, ``C_b = E^-1 C D``): every pair ``(A_b + dA, C_b + dC)`` with
+  ``||[dA; dC]||_2 <= data_rtol * ||[A_b; C_b]||_2`` stands for the same physical system.
+  Verdicts are statements about all of them (DESIGN.md, verdict rules): "detectable" needs
+  a proven lower bound of the relative distance to non-detectability above ``data_rtol``,
+  "not_detectable" a verified witness perturbation of relative size at most ``data_rtol``;
+  a bracket that straddles it is "inconclusive".  Default: equal to ``rank_rtol`` (the
+  relative size the rank decision already treats as zero); ``None`` at construction means
+  that default, and :meth:`Tolerances.with_` keeps it tied to ``rank_rtol`` unless
+  ``data_rtol`` is changed too.
+
 Verification of certificates uses no tolerance from here: it derives a rigorous bound on
 the rounding error of each evaluation (see :mod:`obscert.verify.lyapunov`) and demands a margin
 above it.
@@ -33,7 +45,7 @@ above it.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal
 
 import numpy as np
@@ -66,15 +78,23 @@ class Tolerances:
         distance to the unit circle in discrete time).
     stability_atol
         Absolute stability margin (1/time units in continuous time).
+    data_rtol
+        Relative precision of the data in the balanced coordinates (module docstring);
+        ``None`` (default) means ``rank_rtol``.  Must be < 1.
     """
 
     rank_rtol: float = 1e-9
     gap_warn: float = 1e3
     stability_rtol: float = 1e-8
     stability_atol: float = 0.0
+    data_rtol: float = None  # type: ignore[assignment]  # None: equal to rank_rtol
+    _data_follows_rank: bool = field(default=False, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        for name in ("rank_rtol", "gap_warn", "stability_rtol", "stability_atol"):
+        if self.data_rtol is None:
+            object.__setattr__(self, "_data_follows_rank", True)
+            object.__setattr__(self, "data_rtol", self.rank_rtol)
+        for name in ("rank_rtol", "gap_warn", "stability_rtol", "stability_atol", "data_rtol"):
             value = getattr(self, name)
             if not isinstance(value, (int, float, np.integer, np.floating)) or isinstance(
                     value, (bool, np.bool_)):
@@ -83,8 +103,9 @@ class Tolerances:
             object.__setattr__(self, name, value)
             if not (value >= 0.0) or value == float("inf"):
                 raise ModelError(f"tolerance {name} must be finite and >= 0, found {value!r}")
-        if self.rank_rtol >= 1.0:
-            raise ModelError(f"tolerance rank_rtol must be < 1, found {self.rank_rtol!r}")
+        for name in ("rank_rtol", "data_rtol"):
+            if getattr(self, name) >= 1.0:
+                raise ModelError(f"tolerance {name} must be < 1, found {getattr(self, name)!r}")
 
     def stability_margin(self, norm_a: float, discrete: bool) -> float:
         """Absolute width of the inconclusive band around the stability boundary."""
@@ -93,8 +114,11 @@ class Tolerances:
         return max(self.stability_atol, self.stability_rtol * norm_a)
 
     def with_(self, **changes: float) -> "Tolerances":
-        """Return a copy with some thresholds changed."""
-        return replace(self, **changes)
+        """Return a copy with some thresholds changed (``data_rtol`` follows a changed
+        ``rank_rtol`` when it was left at its default)."""
+        if self._data_follows_rank and "data_rtol" not in changes:
+            changes = {**changes, "data_rtol": None}
+        return replace(self, **changes)  # type: ignore[arg-type]
 
 
 DEFAULT_TOLERANCES = Tolerances()

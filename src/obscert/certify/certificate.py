@@ -13,6 +13,14 @@ that makes it checkable by anyone:
   unstable side (PBH), and the dual (Farkas) matrix ``W = Re(v v*)``.
 * ``inconclusive``: neither could be verified; ``reason`` says what failed and what to try.
 
+Robust certificates (the default of :func:`~obscert.certify.certify_detectability`) add
+``distance``, a proven bracket of the relative distance to non-detectability of the
+balanced pair, and the evidence of both bounds (:mod:`obscert.certify.evidence`): a
+bounded-real certificate or a covering bound for ``lower`` (``robust``), a witness
+perturbation for ``upper`` (``witness.perturbation`` of a not_detectable certificate).
+The verdict is then about every pair within ``data_rtol`` (DESIGN.md): re-checking proves
+``lower > data_rtol`` for "detectable" and ``upper <= data_rtol`` for "not_detectable".
+
 The JSON form stores every matrix as ``float.hex`` (bit-exact), the system itself and its
 SHA-256 fingerprint, and a format version.
 """
@@ -33,6 +41,8 @@ from .._arrays import frozen_or_none, matrix_from_json, matrix_to_json
 from ..errors import ModelError, VerificationError
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .bracket import DistanceBracket
+from .evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
 
 __all__ = [
     "Verdict",
@@ -90,6 +100,13 @@ class Witness:
     rational : (str, tuple of str) or None
         For an exact witness: ``lambda`` and ``v`` as exact ``"p/q"`` strings (``vector``
         is then their binary64 rounding, for display).
+    perturbation : Perturbation or None
+        For a robust witness: the witness perturbation of the scaled pair
+        (:class:`~obscert.certify.evidence.Perturbation`) whose proven relative size
+        (``perturbation.size``, also ``backward_error``) is the bracket's ``upper``;
+        ``eigenvalue`` and ``vector`` are then its mode in the units and coordinates of
+        ``A`` (at a requested rate: of the shifted pair, mapped back), residuals those of
+        the unperturbed data.
     """
 
     eigenvalue: complex
@@ -100,9 +117,11 @@ class Witness:
     exact: bool = False
     dual: NDArray[np.float64] | None = None
     rational: tuple[str, tuple[str, ...]] | None = None
+    perturbation: Perturbation | None = None
 
     def to_dict(self) -> dict[str, Any]:
         return {
+            "perturbation": None if self.perturbation is None else self.perturbation.to_dict(),
             "eigenvalue": [_hex(self.eigenvalue.real), _hex(self.eigenvalue.imag)],
             "vector": matrix_to_json(self.vector),
             "residual_eig": self.residual_eig,
@@ -119,11 +138,13 @@ class Witness:
         re, im = d["eigenvalue"]
         vec = matrix_from_json(d["vector"])
         rat = d.get("rational")
+        pert = d.get("perturbation")
         return cls(complex(_unhex(re), _unhex(im)), frozen_or_none(np.asarray(vec, complex)),
                    float(d["residual_eig"]), float(d["residual_output"]),
                    float(d["backward_error"]), bool(d.get("exact", False)),
                    frozen_or_none(matrix_from_json(d.get("dual"))),
-                   None if rat is None else (rat["eigenvalue"], tuple(rat["vector"])))
+                   None if rat is None else (rat["eigenvalue"], tuple(rat["vector"])),
+                   None if pert is None else Perturbation.from_dict(pert))
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,6 +213,19 @@ class DetectabilityCertificate:
         Findings beside the verdict (e.g. exact and floating-point structure disagree).
     structure : object
         The :class:`~obscert.structure.ObservabilityReport` used (not serialised).
+    distance : DistanceBracket or None
+        Proven bracket ``lower <= d / ||[A_b; C_b]||_2 <= upper`` of the relative distance
+        of the balanced pair to non-detectability (at a requested rate: of the shifted pair
+        ``(A + a I, C)`` resp. ``(A / rho, C)``, i.e. to the nearest pair for which no gain
+        achieves the rate).  ``None`` only on certificates stored before brackets existed.
+    robust : RobustEvidence or None
+        The evidence of ``distance.lower`` (robust detectable certificates).
+    data_rtol : float or None
+        The data precision the verdict was decided at (``Tolerances.data_rtol``); ``None``
+        for a verdict about the binary64 numbers only (``robust=False``).
+    exact : object
+        The :class:`~obscert.structure.ExactObservability` facts when the exact procedure
+        ran (not serialised; its findings are in ``notes`` and ``solver.attempts``).
     """
 
     verdict: Verdict
@@ -207,6 +241,10 @@ class DetectabilityCertificate:
     requested_rate: float = 0.0
     notes: tuple[str, ...] = ()
     structure: Any = field(default=None, repr=False)
+    distance: DistanceBracket | None = None
+    robust: RobustEvidence | None = None
+    data_rtol: float | None = None
+    exact: Any = field(default=None, repr=False)
 
     @property
     def certified(self) -> bool:
@@ -242,6 +280,9 @@ class DetectabilityCertificate:
             "solver": self.solver.to_dict(),
             "requested_rate": _hex(self.requested_rate),
             "notes": list(self.notes),
+            "distance": None if self.distance is None else self.distance.to_dict(),
+            "robust": None if self.robust is None else self.robust.to_dict(),
+            "data_rtol": _hex(self.data_rtol),
         }
 
     def to_json(self, **kwargs: Any) -> str:
@@ -286,6 +327,18 @@ class DetectabilityCertificate:
                 "certificate is about a different system: fingerprint "
                 f"{d['system_fingerprint'][:12]}... != {sys_.fingerprint()[:12]}...")
         wit = d.get("witness")
+        try:
+            dist = d.get("distance")
+            distance = None if dist is None else DistanceBracket.from_dict(dist)
+            rob = d.get("robust")
+            robust = None if rob is None else RobustEvidence.from_dict(rob)
+            data_rtol = d.get("data_rtol")
+            if data_rtol is not None and not isinstance(data_rtol, str):
+                raise ModelError(f"data_rtol must be a float.hex string, found {data_rtol!r}")
+            data_rtol = _unhex(data_rtol)
+            witness = None if wit is None else Witness.from_dict(wit)
+        except (ModelError, ValueError, TypeError, KeyError) as exc:
+            raise VerificationError(f"malformed certificate: {exc}") from None
         return cls(
             verdict=verdict,
             reason=d.get("reason", ""),
@@ -294,11 +347,14 @@ class DetectabilityCertificate:
             L=frozen_or_none(matrix_from_json(d.get("L"))),
             decay_rate=_unhex(d.get("decay_rate")),
             margins={k: float(v) for k, v in d.get("margins", {}).items()},
-            witness=None if wit is None else Witness.from_dict(wit),
+            witness=witness,
             verification=d.get("verification", "none"),
             solver=SolverRecord.from_dict(d.get("solver", {"method": "none"})),
             requested_rate=_unhex(d.get("requested_rate")) or 0.0,
             notes=tuple(d.get("notes", ())),
+            distance=distance,
+            robust=robust,
+            data_rtol=data_rtol,
         )
 
     @classmethod
@@ -340,11 +396,33 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
         return CertificateCheck(False, "none", "the certificate is about a different system")
     mode = mode or (cert.verification if cert.verification in ("exact", "rigorous-float") else "rigorous-float")
     if cert.verdict is Verdict.DETECTABLE:
-        if cert.P is None or cert.L is None or cert.decay_rate is None:
+        robust = cert.data_rtol is not None
+        if robust and cert.robust is None:
+            return CertificateCheck(False, mode, "robust detectable certificate without its "
+                                    "robust evidence (bounded-real certificate or covering)")
+        if not robust and (cert.P is None or cert.L is None):
             return CertificateCheck(False, mode, "detectable certificate without P, L or decay rate")
-        chk = _verify.verify_lyapunov(sys.A, sys.C, cert.P, cert.L, decay_rate=cert.decay_rate,
-                                      dt=sys.dt, mode=mode)
-        return CertificateCheck(chk.ok, mode, "" if chk.ok else chk.reason)
+        if cert.decay_rate is None:
+            return CertificateCheck(False, mode, "detectable certificate without a decay rate")
+        if cert.P is not None or cert.L is not None:
+            if cert.P is None or cert.L is None:
+                return CertificateCheck(False, mode, "detectable certificate with only one of P, L")
+            chk = _verify.verify_lyapunov(sys.A, sys.C, cert.P, cert.L,
+                                          decay_rate=cert.decay_rate, dt=sys.dt, mode=mode)
+            if not chk.ok:
+                return CertificateCheck(False, mode, chk.reason)
+        if not robust:
+            return CertificateCheck(True, mode, "")
+        assert cert.robust is not None and cert.data_rtol is not None
+        ok, why, lower = check_robust_evidence(cert.robust, sys, cert.requested_rate)
+        if not ok:
+            return CertificateCheck(False, "rigorous-float", f"robust evidence: {why}")
+        if not lower > cert.data_rtol:
+            return CertificateCheck(False, "rigorous-float",
+                                    f"robust evidence proves a relative radius {lower:.3e}, not "
+                                    f"above data_rtol {cert.data_rtol:.3e}")
+        # the bounded-real and covering checks run in rigorous floating point only
+        return CertificateCheck(True, "rigorous-float", "")
     if cert.verdict is Verdict.NOT_DETECTABLE:
         w = cert.witness
         if w is None:
@@ -358,6 +436,16 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
                 return CertificateCheck(False, "exact", "exact witnesses are stored for the plain rate only")
             ok = _verify.verify_witness_exact(sys.A, sys.C, lam, vec, dt=sys.dt)
             return CertificateCheck(bool(ok), "exact", "" if ok else "exact witness identities fail")
+        if w.perturbation is not None:
+            limit = cert.data_rtol if cert.data_rtol is not None else tol.data_rtol
+            ok, why, size = check_perturbation(w.perturbation, sys, rate)
+            if not ok:
+                return CertificateCheck(False, "rigorous-float", why)
+            if not size <= limit:
+                return CertificateCheck(False, "rigorous-float",
+                                        f"witness perturbation of relative size {size:.3e} "
+                                        f"exceeds data_rtol {limit:.3e}")
+            return CertificateCheck(True, "rigorous-float", "")
         margin = 1.0 - rate if sys.discrete else rate
         chk = _verify.verify_witness(sys.A, sys.C, w.eigenvalue, w.vector, dt=sys.dt,
                                      margin=margin, tolerances=tol)

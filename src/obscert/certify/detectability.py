@@ -1,6 +1,30 @@
 """``certify_detectability``: a verdict that stands only on verified evidence.
 
-Decision procedure (DESIGN.md, verdict rules):
+**Robust verdicts (default, ``robust=True``).**  The verdict is a statement about every
+pair within the data's precision ``Tolerances.data_rtol`` of the balanced data (DESIGN.md,
+verdict rules), decided by the proven bracket ``lower <= d <= upper`` of the relative
+distance to non-detectability (:mod:`obscert.certify.robust_route`):
+
+* "detectable" when a verified robust certificate (bounded-real inequality, or the global
+  covering bound) proves ``lower > data_rtol``; the robust ``(P, L)``, mapped to the original
+  coordinates, becomes ``cert.P``/``cert.L`` when its Lyapunov inequality verifies (then
+  ``decay_rate`` and ``margins`` are those of :func:`obscert.verify.verify_lyapunov`);
+  otherwise the structural candidate below supplies them;
+* "not_detectable" when a verified witness perturbation proves ``upper <= data_rtol``
+  (marginal modes, ``lambda = 0`` or ``1`` up to rounding, are not detectable within the
+  data's precision), or when the exact procedure proves it for the numbers given (an exact
+  rational witness);
+* "inconclusive" only when ``lower <= data_rtol < upper``; the reason gives the bracket and
+  the ``data_rtol`` that would decide it.
+
+At a requested rate ``a > 0`` (continuous) or ``rho < 1`` (discrete) the bracket is that of
+the shifted pair ``(A + a I, C)`` resp. ``(A / rho, C)``: its distance to non-detectability
+is the distance of ``(A, C)`` to the nearest pair for which no gain achieves the rate.  The
+exact procedure's facts (``cert.exact``, ``notes``) are shown beside the robust verdict.
+No LMI runs unless ``method="lmi"`` (then it supplies the Lyapunov ``(P, L)`` only).
+
+**Fast verdicts about the binary64 numbers (``robust=False``).**
+Decision procedure (DESIGN.md, verdict rules, before data precision):
 
 1. Structure (:func:`obscert.structure.observability`): rank, unobservable spectrum, and a
    tolerance-based structural verdict.  This only chooses what to try.
@@ -37,14 +61,19 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
+from .balanced_pair import scaled_pair, shifted_matrix
+from .bracket import DistanceBracket
 from .candidates import decay_headroom, lyapunov_candidate
 from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
+from .evidence import Perturbation, check_perturbation
+from .robust_route import RobustOutcome, robust_outcome
 from ..errors import ModelError
 from ..structure.balance import nearest_power_of_two
 from ..structure.observability import ObservabilityReport, observability
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
-from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances, fmt_lower, fmt_upper
+from ..verify.floating import down, up
 from .. import verify as _verify
 
 __all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]
@@ -215,6 +244,156 @@ def _margins(sys: LinearSystem, found: _Verified, rate: float) -> dict[str, floa
     return out
 
 
+# --------------------------------------------------------------------------- robust helpers
+def _witness_from_perturbation(sys: LinearSystem, rate: float, p: Perturbation) -> Witness:
+    """The :class:`Witness` of a verified perturbation: its mode in the units and coordinates
+    of ``A`` (``lambda_b - a`` resp. ``rho lambda_b``; ``v = D v_s``), the residuals of the
+    unperturbed data, ``backward_error`` the proven relative size."""
+    lam_b = complex(p.eigenvalue.real * p.time_scale, p.eigenvalue.imag * p.time_scale)
+    lam = lam_b * rate if sys.discrete else lam_b - rate
+    v = np.asarray(p.state_scale)[:, None][:, 0] * np.asarray(p.vector)
+    v = v / np.linalg.norm(v)
+    na = float(np.linalg.norm(sys.A, 2)) or 1.0
+    nc = float(np.linalg.norm(sys.C, 2)) or 1.0
+    res_eig = float(np.linalg.norm(sys.A @ v - lam * v)) / na
+    res_out = float(np.linalg.norm(sys.C @ v)) / nc if sys.C.size else 0.0
+    W = np.real(np.outer(v, v.conj()))
+    return Witness(lam, frozen(v), res_eig, res_out, p.size, False, frozen(W), None, p)
+
+
+def _point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = None,
+                        v_s: NDArray | None = None) -> tuple[Perturbation | None, Any]:
+    """A verified perturbation at one point (cheap: one SVD), for ``robust=False``: at the
+    given mode of the scaled pair, else at ``lambda = 0`` (``1`` in discrete time)."""
+    shifted = shifted_matrix(sys.A, rate, sys.discrete)
+    pair = scaled_pair(shifted, sys.C, discrete=sys.discrete)
+    if lam_s is None or v_s is None:
+        lam_s = 1.0 + 0j if sys.discrete else 0j
+        M = np.vstack([np.asarray(pair.A) - lam_s * np.eye(sys.n), np.asarray(pair.C)])
+        v_s = np.linalg.svd(M)[2][-1].conj()
+    p = Perturbation(complex(lam_s), frozen(np.asarray(v_s, dtype=complex)), pair.state_scale,
+                     pair.output_scale, pair.time_scale, math.inf)
+    ok, _, size = check_perturbation(p, sys, rate)
+    if not ok:
+        return None, pair
+    return Perturbation(p.eigenvalue, p.vector, p.state_scale, p.output_scale, p.time_scale,
+                        size), pair
+
+
+def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
+                    witness: Witness | None) -> DistanceBracket:
+    """The bracket of a ``robust=False`` certificate (cheap bounds only).
+
+    ``lower``: the plain certificate's own proven radius ``r`` (``margins["robustness_radius"]``,
+    original coordinates) in balanced units: ``||[D dA_b D^-1; E dC_b D^-1]|| <=
+    max(d, e) / min(d) ||[dA_b; dC_b]||``, so ``r_b = r min(d) / max(d, e)``, divided by a
+    proven upper bound of ``||[A_b; C_b]||``.  ``upper``: a witness perturbation at the
+    refuting mode, or at ``lambda = 0`` (``1``), verified.
+    """
+    lam_s = v_s = None
+    pair = None
+    if witness is not None and not witness.exact:
+        pair = scaled_pair(shifted_matrix(sys.A, rate, sys.discrete), sys.C, discrete=sys.discrete)
+        lam = complex(witness.eigenvalue)
+        lam_b = lam / rate if sys.discrete else lam + rate
+        lam_s = complex(lam_b.real / pair.time_scale, lam_b.imag / pair.time_scale)
+        v_s = np.asarray(witness.vector) / np.asarray(pair.state_scale)
+    pert, pair = _point_perturbation(sys, rate, lam_s, v_s)
+    if pert is None and lam_s is not None:
+        pert, pair = _point_perturbation(sys, rate)
+    upper = pert.size if pert is not None else math.inf
+    d, e = np.asarray(pair.state_scale), np.asarray(pair.output_scale)
+    nu_up = float(up(pair.time_scale * pair.norm_upper))
+    lower, how = 0.0, "robust=False: no lower bound (not detectable or not certified)"
+    r = margins.get("robustness_radius", 0.0)
+    if r > 0 and nu_up > 0:
+        big = max(float(np.max(d)), float(np.max(e)) if e.size else 0.0)
+        lower = float(down(down(down(r * float(np.min(d))) / big) / nu_up))
+        how = ("robust=False: the plain certificate's proven robustness radius (original "
+               "coordinates) mapped to the balanced ones")
+    lower = min(lower, upper)
+    lam = pert.eigenvalue * pert.time_scale if pert is not None else 0j
+    return DistanceBracket(lower, upper, pair.norm, frozen(pair.state_scale), complex(lam), how,
+                           "robust=False: witness perturbation at one point, residual bounded "
+                           "rigorously" if pert is not None else "not computed")
+
+
+def _straddle_reason(b: DistanceBracket, data_rtol: float) -> str:
+    lo = (f"detectable for data_rtol < {fmt_lower(b.lower)}" if b.lower > 0 else
+          "no lower bound above 0 was proven")
+    return (f"the relative distance to non-detectability (balanced coordinates) is in "
+            f"[{fmt_lower(b.lower) if b.lower > 0 else '0'}, {fmt_upper(b.upper)}], which "
+            f"straddles data_rtol = {data_rtol:g}: {lo}; not detectable for data_rtol >= "
+            f"{fmt_upper(b.upper)}")
+
+
+def _robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol: Tolerances,
+                    method: str, mode: str, ex: Any, plain_rate: bool, attempts: list[str],
+                    notes: list[str], result: Any, lmi_settings: Any
+                    ) -> DetectabilityCertificate:
+    """The robust decision of the module docstring (``robust=True``)."""
+    data_rtol = tol.data_rtol
+    out: RobustOutcome = robust_outcome(sys, rate, data_rtol)
+    attempts.extend(out.attempts)
+    b = out.bracket
+    common = dict(distance=b, data_rtol=data_rtol)
+    if ex is not None and plain_rate and ex.verdict == "not_detectable":
+        wit = _exact_witness(sys, ex)
+        attempts.append("exact-witness: " + ("verified" if wit else
+                                             "none found (irrational boundary eigenvalue)"))
+        if wit is not None:
+            return result(Verdict.NOT_DETECTABLE, witness=wit, verification="exact",
+                          route="exact-witness", **common)
+    if b.upper <= data_rtol:
+        wit = _witness_from_perturbation(sys, rate, out.perturbation)
+        return result(Verdict.NOT_DETECTABLE, witness=wit, verification="rigorous-float",
+                      route="witness-perturbation", **common)
+    if not b.lower > data_rtol:
+        return result(Verdict.INCONCLUSIVE, _straddle_reason(b, data_rtol), **common)
+    assert out.evidence is not None
+    # ---- detectable: a verified Lyapunov (P, L) for the decay rate and the margins
+    found: _Verified | None = None
+    certified_rate = rate
+    raw_status = ""
+    tries: list[tuple[str, Any]] = []
+    if method == "lmi":
+        tries.append(("lmi", None))
+    else:
+        tries.append(("robust", None))
+        tries.append(("structure+riccati", None))
+    for route, _ in tries:
+        if route == "robust":
+            P, L, why0 = out.P, out.L, "no bounded-real (P, L) (covering bound)"
+        elif route == "lmi":
+            P, L, raw_status, status = _lmi_candidate(rep, rate, lmi_settings)
+            why0 = status
+        else:
+            room = decay_headroom(rep)
+            has_room = room < rate if sys.discrete else room > rate
+            cand = lyapunov_candidate(rep, rate) if has_room else None
+            P, L = (cand.P, cand.L) if cand is not None else (None, None)
+            why0 = cand.note if cand is not None else "no headroom above the requested rate"
+        if P is None or L is None:
+            attempts.append(f"lyapunov-{route}: {why0}")
+            continue
+        chk, why, got = _verify_best(sys, P, L, rate, mode)
+        ok = chk is not None and chk.ok
+        attempts.append(f"lyapunov-{route}: " + ("verified" if ok else why))
+        if ok:
+            found, certified_rate = _Verified(P, L, chk, route), got
+            break
+    if found is None:
+        notes.append("no Lyapunov (P, L) verified for the decay rate; the verdict rests on the "
+                     "robust evidence alone")
+        return result(Verdict.DETECTABLE, decay_rate=rate, verification="rigorous-float",
+                      route=f"robust-{out.evidence.kind}", robust=out.evidence,
+                      raw_status=raw_status, **common)
+    return result(Verdict.DETECTABLE, P=frozen(found.P), L=frozen(found.L),
+                  decay_rate=certified_rate, margins=_margins(sys, found, certified_rate),
+                  verification="rigorous-float", route=f"robust-{out.evidence.kind}",
+                  robust=out.evidence, raw_status=raw_status, **common)
+
+
 # --------------------------------------------------------------------------- main entry
 def certify_detectability(
     sys: LinearSystem,
@@ -222,6 +401,7 @@ def certify_detectability(
     method: str = "auto",
     exact: bool = False,
     *,
+    robust: bool = True,
     tol: Tolerances | None = None,
     lmi_settings: Any = None,
 ) -> DetectabilityCertificate:
@@ -234,20 +414,28 @@ def certify_detectability(
         Continuous time: the rate ``a >= 0`` asked for (default 0: plain detectability,
         strict); discrete time: the factor ``0 < rho <= 1`` (default 1).
     method : {"auto", "lyapunov", "lmi"}
-        "lyapunov": the structural candidate only; "lmi": the LMI only; "auto": the
-        candidate, then the LMI if verification fails.
+        ``robust=False``: "lyapunov": the structural candidate only; "lmi": the LMI only;
+        "auto": the candidate, then the LMI if verification fails.  ``robust=True``: the
+        bracket decides; "lmi" makes the LMI supply the Lyapunov ``(P, L)``, otherwise the
+        robust ``(P, L)`` (then the structural candidate) do.
     exact : bool
         Verify in exact rational arithmetic on the binary64 data (a proof about the given
-        numbers) and run the exact structure procedure beside the floating-point one.
+        numbers) and run the exact structure procedure beside the floating-point one.  The
+        robust evidence (bounded-real, covering, witness perturbation) is verified in
+        rigorous floating point.
+    robust : bool
+        ``True`` (default): the verdict is about every pair within ``tol.data_rtol`` (module
+        docstring).  ``False``: the fast route, a verdict about the binary64 numbers
+        (``distance.lower`` is then the plain certificate's tiny own radius).
     tol : Tolerances, optional
-        Rank and stability thresholds.
+        Rank, stability and data-precision thresholds.
     lmi_settings : obscert.lmi.solver.ClarabelSettings, optional
 
     Returns
     -------
     DetectabilityCertificate
         ``verdict`` "detectable" with a verified (P, L), "not_detectable" with a verified
-        witness, or "inconclusive" with the reason.
+        witness, or "inconclusive" with the reason; ``distance`` the proven bracket.
 
     Examples
     --------
@@ -261,6 +449,10 @@ def certify_detectability(
         raise TypeError(f"certify_detectability expects a LinearSystem, found {type(sys).__name__}")
     if method not in _METHODS:
         raise ModelError(f"method must be one of {_METHODS}, found {method!r}")
+    if not isinstance(robust, bool):
+        raise ModelError(f"robust must be True or False, found {robust!r}")
+    if tol is not None and not isinstance(tol, Tolerances):
+        raise ModelError(f"tol must be a Tolerances, found {type(tol).__name__}")
     tol = DEFAULT_TOLERANCES if tol is None else tol
     rate = _requested_rate(decay_rate, sys.discrete)
     mode = "exact" if exact else "rigorous-float"
@@ -271,11 +463,17 @@ def certify_detectability(
     def result(verdict: Verdict, reason: str = "", **kw: Any) -> DetectabilityCertificate:
         if fragile and verdict is Verdict.INCONCLUSIVE:
             reason = f"{reason}; {fragile}"
-        solver = SolverRecord(kw.pop("route", attempts[-1].split(":")[0] if attempts else "structure"),
-                              tuple(attempts), kw.pop("raw_status", ""), time.perf_counter() - t0)
+        route = kw.pop("route", attempts[-1].split(":")[0] if attempts else "structure")
+        if not robust and "distance" not in kw:
+            kw["distance"] = _plain_distance(sys, rate, kw.get("margins", {}), kw.get("witness"))
+            if not any(n.startswith("robust=False") for n in notes):
+                notes.append("robust=False: the verdict is about the binary64 numbers as given, "
+                             "not about the data within its precision")
+        solver = SolverRecord(route, tuple(attempts), kw.pop("raw_status", ""),
+                              time.perf_counter() - t0)
         return DetectabilityCertificate(verdict=verdict, reason=reason, system=sys,
                                         solver=solver, requested_rate=rate, notes=tuple(notes),
-                                        structure=rep, **kw)
+                                        structure=rep, exact=ex, **kw)
 
     # structural position of the unobservable spectrum relative to the requested rate
     shifted = [stability_of(_shift_eig(complex(z), rate, sys.discrete), rep.stability_margin, sys.discrete)
@@ -305,6 +503,13 @@ def certify_detectability(
             notes.append(
                 f"exact rank {ex.rank} of the binary64 data differs from the tolerance-based "
                 f"rank {rep.rank}: rounding has removed (or tolerance has added) structure")
+
+    if ex is not None:
+        notes.append(f"exact procedure (the binary64 numbers as given): rank {ex.rank}, "
+                     f"{ex.verdict.replace('_', ' ')}")
+    if robust:
+        return _robust_verdict(sys, rep, rate, tol, method, mode, ex, plain_rate, attempts,
+                               notes, result, lmi_settings)
 
     # ---- refutation
     if clearly_bad:

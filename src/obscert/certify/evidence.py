@@ -1,0 +1,252 @@
+r"""The evidence of robust verdicts, stored and re-checked without any solver.
+
+A robust verdict is a statement about every pair within relative distance ``data_rtol``
+of the balanced data (DESIGN.md, verdict rules).  At a requested decay rate the pair is the
+shifted one (:func:`~obscert.certify.balanced_pair.shifted_matrix`), and the rounding of the
+shift (:func:`~obscert.certify.balanced_pair.shift_error_bound`) is subtracted from a
+lower bound and added to an upper bound.
+
+* :class:`Perturbation`: the upper-bound witness.  For ``lambda`` exactly in the unstable
+  region ``Omega`` and ``v != 0`` of the scaled pair ``(A_s, C_s)``, the perturbation
+  ``-r v^H / ||v||^2`` with ``r = [A_s - lambda I; C_s] v`` makes ``(lambda, v)`` an exactly
+  unobservable eigenpair (Eising 1984; :mod:`obscert.verify.witness_bound`); its size is
+  bounded rigorously by :func:`~obscert.verify.witness_bound.witness_residual_upper`.
+* :class:`RobustEvidence`: the lower bound.  Either a bounded-real certificate
+  ``(Y, L)`` of the scaled pair with radius ``delta`` (:mod:`obscert.verify.bounded_real`:
+  every pair within ``delta`` is detectable, one gain for all), or the global covering bound
+  (:mod:`obscert.verify.covering`), which is re-run on re-checking, over the region bounded by
+  a re-verified witness.
+
+Malformed evidence (wrong shapes, scale factors that are not powers of two, a non-symmetric
+``Y``) raises :class:`~obscert.errors.ModelError` from the checks, which the certificate
+check reports as a named defect.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json
+from ..errors import ModelError
+from ..system import LinearSystem
+from ..verify.bounded_real import verify_bounded_real
+from ..verify.covering import covering_lower_bound
+from ..verify.floating import down, up
+from ..verify.scaled_pair import ScaledPair
+from ..verify.witness_bound import in_region, witness_residual_upper
+from .balanced_pair import pair_from_scales, shift_error_bound, shifted_matrix
+
+__all__ = ["Perturbation", "RobustEvidence", "check_perturbation", "check_robust_evidence",
+           "stored_pair"]
+
+Array = NDArray[np.float64]
+
+
+def _hexf(x: float) -> str:
+    return float(x).hex()
+
+
+def _vec(d: dict[str, Any], key: str) -> Array:
+    v = matrix_from_json(d.get(key))
+    if v is None or v.ndim != 1:
+        raise ModelError(f"robust evidence: {key!r} must be a stored vector")
+    return v
+
+
+def _float(d: dict[str, Any], key: str) -> float:
+    x = d.get(key)
+    if not isinstance(x, str):
+        raise ModelError(f"robust evidence: {key!r} must be a float.hex string, found {x!r}")
+    try:
+        return float.fromhex(x)
+    except ValueError:
+        raise ModelError(f"robust evidence: {key!r} is not a float.hex string: {x!r}") from None
+
+
+@dataclass(frozen=True, eq=False)
+class Perturbation:
+    """A verified witness perturbation of the scaled (shifted) pair.
+
+    Attributes
+    ----------
+    eigenvalue : complex
+        ``lambda`` for the scaled pair (exactly in ``Omega``).
+    vector : ndarray (n,), complex
+        ``v`` in the scaled coordinates.
+    state_scale, output_scale : ndarray
+        Diagonals of ``D`` and ``E`` (powers of two).
+    time_scale : float
+        ``tau`` (1 in discrete time).
+    size : float
+        Proven upper bound of the relative size ``||[dA; dC]||_2 / ||[A_b; C_b]||_2`` of a
+        perturbation after which the pair has an exactly unobservable mode in ``Omega``.
+    """
+
+    eigenvalue: complex
+    vector: NDArray[np.complex128]
+    state_scale: Array
+    output_scale: Array
+    time_scale: float
+    size: float
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"eigenvalue": [_hexf(self.eigenvalue.real), _hexf(self.eigenvalue.imag)],
+                "vector": matrix_to_json(self.vector),
+                "state_scale": matrix_to_json(self.state_scale),
+                "output_scale": matrix_to_json(self.output_scale),
+                "time_scale": _hexf(self.time_scale), "size": _hexf(self.size)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Perturbation":
+        """Inverse of :meth:`to_dict`; ``ModelError`` names a missing or malformed key."""
+        if not isinstance(d, dict):
+            raise ModelError(f"robust evidence: perturbation must be a table, found {d!r}")
+        lam = d.get("eigenvalue")
+        if not (isinstance(lam, list) and len(lam) == 2 and all(isinstance(x, str) for x in lam)):
+            raise ModelError(f"robust evidence: 'eigenvalue' must be two float.hex strings, "
+                             f"found {lam!r}")
+        vec = matrix_from_json(d.get("vector"))
+        if vec is None or vec.ndim != 1:
+            raise ModelError("robust evidence: 'vector' must be a stored vector")
+        return cls(complex(float.fromhex(lam[0]), float.fromhex(lam[1])),
+                   frozen(np.asarray(vec, dtype=complex)), frozen(_vec(d, "state_scale")),
+                   frozen(_vec(d, "output_scale")), _float(d, "time_scale"), _float(d, "size"))
+
+
+@dataclass(frozen=True, eq=False)
+class RobustEvidence:
+    """The proof of a lower bound of the distance to non-detectability.
+
+    Attributes
+    ----------
+    kind : str
+        ``"bounded-real"`` (``Y``, ``L``, ``delta`` below) or ``"covering"`` (the global
+        bound, re-run when re-checked, over the region bounded by ``upper_witness``).
+    Y, L : ndarray or None
+        Certificate matrix and gain of the scaled pair (bounded-real).
+    state_scale, output_scale : ndarray
+    time_scale : float
+    delta : float
+        The radius claimed for the scaled pair (bounded-real; 0 for the covering).
+    lower : float
+        The relative lower bound claimed (after the shift's rounding).
+    upper_witness : Perturbation or None
+        For the covering: the witness whose size bounds the search region.
+    """
+
+    kind: str
+    Y: Array | None
+    L: Array | None
+    state_scale: Array
+    output_scale: Array
+    time_scale: float
+    delta: float
+    lower: float
+    upper_witness: Perturbation | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"kind": self.kind, "Y": matrix_to_json(self.Y), "L": matrix_to_json(self.L),
+                "state_scale": matrix_to_json(self.state_scale),
+                "output_scale": matrix_to_json(self.output_scale),
+                "time_scale": _hexf(self.time_scale), "delta": _hexf(self.delta),
+                "lower": _hexf(self.lower),
+                "upper_witness": None if self.upper_witness is None else
+                self.upper_witness.to_dict()}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "RobustEvidence":
+        """Inverse of :meth:`to_dict`; ``ModelError`` names a missing or malformed key."""
+        if not isinstance(d, dict):
+            raise ModelError(f"robust evidence must be a table, found {d!r}")
+        kind = d.get("kind")
+        if kind not in ("bounded-real", "covering"):
+            raise ModelError(f"robust evidence: 'kind' must be 'bounded-real' or 'covering', "
+                             f"found {kind!r}")
+        uw = d.get("upper_witness")
+        return cls(kind, frozen_or_none(matrix_from_json(d.get("Y"))),
+                   frozen_or_none(matrix_from_json(d.get("L"))), frozen(_vec(d, "state_scale")),
+                   frozen(_vec(d, "output_scale")), _float(d, "time_scale"),
+                   _float(d, "delta"), _float(d, "lower"),
+                   None if uw is None else Perturbation.from_dict(uw))
+
+
+# --------------------------------------------------------------------------- checks
+def stored_pair(sys: LinearSystem, rate: float, state_scale: Array, output_scale: Array,
+                time_scale: float) -> tuple[ScaledPair, float]:
+    """The scaled shifted pair for stored scales and the shift's rounding bound (balanced
+    units)."""
+    shifted = shifted_matrix(sys.A, rate, sys.discrete)
+    if sys.discrete and time_scale != 1.0:
+        raise ModelError(f"robust evidence: time_scale must be 1 in discrete time, found "
+                         f"{time_scale!r}")
+    pair = pair_from_scales(shifted, sys.C, state_scale, output_scale, time_scale,
+                            discrete=sys.discrete)
+    return pair, shift_error_bound(sys.A, shifted, rate, pair)
+
+
+def check_perturbation(p: Perturbation, sys: LinearSystem, rate: float
+                       ) -> tuple[bool, str, float]:
+    """Re-prove a witness perturbation: ``(ok, reason, size)`` with ``size`` the recomputed
+    proven relative bound (``inf`` when not proven)."""
+    pair, err = stored_pair(sys, rate, p.state_scale, p.output_scale, p.time_scale)
+    if p.vector.shape != (sys.n,):
+        raise ModelError(f"robust evidence: witness vector must have shape ({sys.n},), found "
+                         f"{p.vector.shape}")
+    if not (math.isfinite(p.eigenvalue.real) and math.isfinite(p.eigenvalue.imag)):
+        return False, "witness eigenvalue is not finite", math.inf
+    if not in_region(p.eigenvalue, sys.discrete):
+        return False, (f"witness eigenvalue {p.eigenvalue} is not in the unstable region of the "
+                       "scaled pair"), math.inf
+    res = witness_residual_upper(np.asarray(pair.A), np.asarray(pair.C), p.eigenvalue,
+                                 np.asarray(p.vector))
+    if not pair.norm_lower > 0:
+        return False, "the pair has norm 0", math.inf
+    size = float(up(up(res + float(up(err / pair.time_scale))) / pair.norm_lower))
+    if not size <= p.size:
+        return False, (f"witness perturbation: recomputed size {size:.3e} exceeds the stored "
+                       f"{p.size:.3e}"), size
+    return True, "", size
+
+
+def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float
+                          ) -> tuple[bool, str, float]:
+    """Re-prove a lower bound: ``(ok, reason, lower)`` with ``lower`` the recomputed proven
+    relative bound (0 when not proven)."""
+    pair, err = stored_pair(sys, rate, ev.state_scale, ev.output_scale, ev.time_scale)
+    nu_up = float(up(pair.time_scale * pair.norm_upper))
+    err_rel = float(up(err / nu_up)) if err else 0.0
+    if ev.kind == "bounded-real":
+        if ev.Y is None or ev.L is None:
+            raise ModelError("robust evidence: a bounded-real certificate needs Y and L")
+        if not (math.isfinite(ev.delta) and ev.delta > 0):
+            raise ModelError(f"robust evidence: delta must be a finite positive number, found "
+                             f"{ev.delta!r}")
+        shifted = shifted_matrix(sys.A, rate, sys.discrete)
+        chk = verify_bounded_real(shifted, sys.C, ev.Y, ev.L, state_scale=ev.state_scale,
+                                  output_scale=ev.output_scale, time_scale=ev.time_scale,
+                                  dt=sys.dt, delta=ev.delta)
+        if not chk.ok:
+            return False, f"bounded-real inequality: {chk.reason}", 0.0
+        lower = float(down(chk.delta_rel - err_rel))
+    else:
+        if ev.upper_witness is None:
+            raise ModelError("robust evidence: a covering bound needs its upper witness")
+        ok, why, size = check_perturbation(ev.upper_witness, sys, rate)
+        if not ok:
+            return False, f"covering region: {why}", 0.0
+        upper_abs = float(up(size * nu_up))
+        ratio = min(0.99, max(1e-6, 1.01 * (ev.lower + err_rel) / size)) if size > 0 else 0.5
+        cov = covering_lower_bound(pair, upper_abs, target_ratio=ratio,
+                                   max_evaluations=200_000, max_seconds=60.0)
+        # the covering's stopping point depends on its search; the verdict needs only
+        # ``lower > data_rtol``, which the certificate check compares
+        return True, "", max(float(down(cov.lower - err_rel)), 0.0)
+    if not lower >= ev.lower:
+        return False, (f"robust evidence proves a relative radius {lower:.3e} below the stored "
+                       f"{ev.lower:.3e}"), max(lower, 0.0)
+    return True, "", lower

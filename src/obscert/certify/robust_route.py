@@ -1,0 +1,180 @@
+r"""The robust route of :func:`~obscert.certify.certify_detectability`: a proven bracket of
+the distance to non-detectability and the evidence that decides the verdict.
+
+With ``data_rtol`` the relative precision of the data (:class:`~obscert.tolerances.Tolerances`)
+and ``[lower, upper]`` the proven bracket of the relative distance ``d / ||[A_b; C_b]||_2``
+of the balanced (at a requested rate: shifted, :func:`~obscert.certify.balanced_pair.shifted_matrix`)
+pair, the steps stop as soon as the verdict is decided:
+
+1. the witness search (:func:`~obscert.verify.witness_bound.witness_upper_bound`): when
+   ``upper <= data_rtol`` the pair is not detectable within the data's precision (a marginal
+   mode, ``lambda = 0`` or ``1`` up to rounding, lands here);
+2. the robust certificate (:func:`~obscert.certify.robust.robust_certificate`: Riccati
+   gamma-iteration, bounded-real inequality verified rigorously): when its proven radius
+   exceeds ``data_rtol`` the pair is detectable, and every pair within that radius too;
+3. the global covering (:func:`~obscert.verify.covering.covering_lower_bound`) with a budget
+   of seconds, whose best centres also restart the witness search.
+
+The rounding of the shift is subtracted from ``lower`` and added to ``upper``
+(:func:`~obscert.certify.balanced_pair.shift_error_bound`), so the bracket is one of the
+exact shifted pair, relative to the norm of the computed one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._arrays import frozen
+from ..system import LinearSystem
+from ..verify.covering import covering_lower_bound
+from ..verify.floating import down, up
+from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
+from .balanced_pair import scaled_pair, shift_error_bound, shifted_matrix
+from .bracket import DistanceBracket, bracket_from_parts
+from .evidence import Perturbation, RobustEvidence, check_perturbation
+from .robust import RobustCertificate, robust_certificate
+
+__all__ = ["RobustOutcome", "robust_outcome", "COVERING_SECONDS", "COVERING_TARGET"]
+
+Array = NDArray[np.float64]
+
+COVERING_SECONDS = 10.0
+"""Wall-time budget of the covering step (it stops earlier when its target is reached)."""
+COVERING_TARGET = 0.5
+"""Covering target: ``lower >= 0.5 upper`` (or the budget) ends it."""
+
+
+@dataclass(frozen=True, eq=False)
+class RobustOutcome:
+    """Bracket and evidence of the robust route.
+
+    Attributes
+    ----------
+    bracket : DistanceBracket
+        ``lower``/``upper`` are the shift-corrected proven bounds.
+    evidence : RobustEvidence or None
+        Proves ``bracket.lower`` (``None`` when ``lower = 0``).
+    perturbation : Perturbation
+        Proves ``bracket.upper``.
+    P, L : ndarray or None
+        A Lyapunov candidate for the *original* coordinates from the bounded-real
+        certificate (``L`` for ``A``, already multiplied back by ``rho`` in discrete time).
+    attempts : tuple of str
+    riccati_solves : int
+    """
+
+    bracket: DistanceBracket
+    evidence: RobustEvidence | None
+    perturbation: Perturbation
+    P: Array | None
+    L: Array | None
+    attempts: tuple[str, ...]
+    riccati_solves: int
+
+
+def _perturbation(sys: LinearSystem, rate: float, w: WitnessBound, pair) -> Perturbation:
+    tau = pair.time_scale
+    lam = complex(w.eigenvalue.real / tau, w.eigenvalue.imag / tau)  # exact: tau = 2^k
+    p = Perturbation(lam, frozen(np.asarray(w.vector, dtype=complex)), pair.state_scale,
+                     pair.output_scale, tau, math.inf)
+    ok, why, size = check_perturbation(p, sys, rate)
+    if not ok:  # a flaw in the witness construction, never a verdict
+        raise RuntimeError(f"internal error: the witness perturbation does not verify: {why}")
+    return replace(p, size=size)
+
+
+def _lyapunov_candidate(cert: RobustCertificate, rate: float, discrete: bool
+                        ) -> tuple[Array | None, Array | None]:
+    """``(P, L)`` for the original coordinates: ``P = D^-1 P_s D^-1`` with ``P_s`` the primal
+    certificate (continuous) or ``Y^-1`` (discrete: ``F Y F' < Y`` iff ``F' Y^-1 F < Y^-1``)."""
+    if not cert.ok or cert.Y is None or cert.L_original is None:
+        return None, None
+    d = np.asarray(cert.pair.state_scale)
+    Y = np.asarray(cert.Y)
+    try:
+        Ps = np.linalg.inv(Y) if discrete else Y.copy()
+    except np.linalg.LinAlgError:
+        return None, None
+    Ps = 0.5 * (Ps + Ps.T)
+    P = (Ps / d[None, :]) / d[:, None]
+    P = 0.5 * (P + P.T)
+    L = np.asarray(cert.L_original) * (rate if discrete else 1.0)
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(L))):
+        return None, None
+    return P, L
+
+
+def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
+                   covering_seconds: float = COVERING_SECONDS) -> RobustOutcome:
+    """Run the steps of the module docstring.
+
+    Parameters
+    ----------
+    sys : LinearSystem
+    rate : float
+        Requested rate (continuous ``a >= 0``, discrete ``0 < rho <= 1``).
+    data_rtol : float
+        The data's relative precision: the level that decides.
+    covering_seconds : float
+        Budget of the covering step.
+    """
+    discrete = sys.discrete
+    shifted = shifted_matrix(sys.A, rate, discrete)
+    pair = scaled_pair(shifted, sys.C, discrete=discrete)
+    err = shift_error_bound(sys.A, shifted, rate, pair)
+    nu_up = float(up(pair.time_scale * pair.norm_upper))
+    err_rel = float(up(err / nu_up)) if err else 0.0
+    attempts: list[str] = []
+
+    witness = witness_upper_bound(pair)
+    pert = _perturbation(sys, rate, witness, pair)
+    attempts.append(f"witness-search: upper {pert.size:.3e} ({witness.evaluations} evaluations)")
+    if pert.size <= data_rtol:
+        bracket = DistanceBracket(0.0, pert.size, pair.norm, frozen(pair.state_scale),
+                                  complex(witness.eigenvalue), "not computed: the witness "
+                                  "decides (upper <= data_rtol)", witness.method)
+        return RobustOutcome(bracket, None, pert, None, None, tuple(attempts), 0)
+
+    hint = witness.upper_abs / pair.time_scale
+    cert = robust_certificate(shifted, sys.C, dt=sys.dt, pair=pair,
+                              distance_hint=hint if math.isfinite(hint) and hint > 0 else None)
+    evidence: RobustEvidence | None = None
+    cert_lower = 0.0
+    if cert.ok and cert.check is not None and cert.Y is not None and cert.L is not None:
+        cert_lower = max(float(down(cert.check.delta_rel - err_rel)), 0.0)
+        evidence = RobustEvidence("bounded-real", cert.Y, cert.L, pair.state_scale,
+                                  pair.output_scale, pair.time_scale,
+                                  float(cert.check.delta_scaled), cert_lower)
+    attempts.append("robust-certificate: " + (f"radius {cert_lower:.3e} proven "
+                                              f"({cert.riccati_solves} Riccati solves)"
+                                              if evidence else cert.reason))
+    P, L = _lyapunov_candidate(cert, rate, discrete)
+    covering = None
+    if cert_lower <= data_rtol:
+        covering = covering_lower_bound(pair, witness.upper_abs, target_ratio=COVERING_TARGET,
+                                        max_evaluations=200_000, max_seconds=covering_seconds)
+        attempts.append(f"covering: lower {covering.lower:.3e}, stopped by {covering.stopped}")
+        if covering.candidates and covering.best_value < witness.estimate:
+            better = witness_from_starts(
+                pair, list(covering.candidates),
+                method=("witness perturbation -r v^H/||v||^2 after a local search (L-BFGS-B) "
+                        "from the best centres of the global covering, residual bounded "
+                        "rigorously"))
+            if better.upper < witness.upper:
+                witness = better
+                pert = _perturbation(sys, rate, witness, pair)
+        cov_lower = max(float(down(covering.lower - err_rel)), 0.0)
+        if cov_lower > cert_lower:
+            evidence = RobustEvidence("covering", None, None, pair.state_scale,
+                                      pair.output_scale, pair.time_scale, 0.0, cov_lower, pert)
+    bracket = bracket_from_parts(witness, cert, covering)
+    lower = evidence.lower if evidence is not None else 0.0
+    if lower > pert.size:
+        raise RuntimeError(f"internal error: proven lower bound {lower!r} exceeds proven upper "
+                           f"bound {pert.size!r} of the distance to non-detectability")
+    bracket = replace(bracket, lower=lower, upper=pert.size)
+    return RobustOutcome(bracket, evidence, pert, P, L, tuple(attempts), cert.riccati_solves)
