@@ -18,11 +18,13 @@ from . import models, testing, verify
 from .certify import (
     CertificateCheck,
     DetectabilityCertificate,
+    DistanceBracket,
     MaxDecayRate,
     SolverRecord,
     Verdict,
     Witness,
     certify_detectability,
+    distance_to_non_detectability,
     max_decay_rate,
     verify_certificate,
 )
@@ -81,6 +83,8 @@ __all__ = [
     "max_decay_rate",
     "MaxDecayRate",
     "DetectabilityCertificate",
+    "DistanceBracket",
+    "distance_to_non_detectability",
     "Verdict",
     "Witness",
     "SolverRecord",

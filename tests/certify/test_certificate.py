@@ -37,8 +37,10 @@ def certs() -> dict[str, DetectabilityCertificate]:
         "not_detectable": oc.certify_detectability(single_channel_augmented(0.01, 0.01)),
         "exact_witness": oc.certify_detectability(
             sins16(alpha_gyro=(0.0, 0.0, 0.0), alpha_accel=(0.0, 0.0, 0.0))),
+        # a marginal mode is not detectable within the data's precision; about the
+        # binary64 numbers alone (robust=False) it stays undecided
         "inconclusive": oc.certify_detectability(
-            planted_system(8, [0.0, -0.5], rng=np.random.default_rng(7)).system),
+            planted_system(8, [0.0, -0.5], rng=np.random.default_rng(7)).system, robust=False),
         "discrete_detectable": oc.certify_detectability(
             planted_system(6, [0.5, -0.3], dt=0.1, rng=np.random.default_rng(2)).system),
         "discrete_not_detectable": oc.certify_detectability(

@@ -122,31 +122,56 @@ def test_planted_n60_ill_scaled(discrete):
 
 @pytest.mark.parametrize("offset", [-1e-6, -1e-9, -1e-12, 0.0, 1e-12, 1e-9, 1e-6])
 def test_near_boundary_never_wrong(offset):
-    """An unobservable eigenvalue at `offset`: the verdict is right or inconclusive."""
+    """An unobservable eigenvalue at `offset`.  About the binary64 numbers (robust=False):
+    right or inconclusive.  Robust: the verdict follows the bracket at data_rtol."""
     rng = np.random.default_rng(7)
     pl = planted_system(8, [offset, -0.5], rng=rng)
-    cert = oc.certify_detectability(pl.system)
+    cert = oc.certify_detectability(pl.system, robust=False)
     truth = "detectable" if offset < 0 else "not_detectable"
     assert cert.verdict in (truth, "inconclusive")
     if cert.verdict == "inconclusive":
         assert cert.reason
     else:
         assert cert.verify()
+    rob = oc.certify_detectability(pl.system)
+    b, tol = rob.distance, oc.DEFAULT_TOLERANCES.data_rtol
+    assert 0.0 <= b.lower <= b.upper
+    if offset >= 0:
+        assert rob.verdict == "not_detectable"  # unstable or marginal: at rounding level
+    if rob.verdict == "detectable":
+        assert offset < 0 and b.lower > tol
+    elif rob.verdict == "not_detectable":
+        assert b.upper <= tol or rob.witness.exact
+    else:
+        assert b.lower <= tol < b.upper and "straddles" in rob.reason
+    assert rob.verdict == "inconclusive" or rob.verify()
+    if offset <= -1e-6:
+        assert rob.verdict == "detectable"  # |offset| / ||[A_b; C_b]|| far above data_rtol
+    if -1e-12 <= offset:
+        assert rob.verdict == "not_detectable"  # far below data_rtol
 
 
 def test_method_lmi_and_lyapunov_agree_on_planted():
     rng = np.random.default_rng(5)
     pl = planted_system(12, [-0.3, -0.7], spread=1e4, rng=rng)
     for method in ("lyapunov", "lmi", "auto"):
-        cert = oc.certify_detectability(pl.system, method=method)
-        assert cert.verdict == "detectable" and cert.verify(), method
-    assert oc.certify_detectability(pl.system, method="lmi").solver.method == "lmi"
+        for robust in (True, False):
+            cert = oc.certify_detectability(pl.system, method=method, robust=robust)
+            assert cert.verdict == "detectable" and cert.verify(), method
+    assert oc.certify_detectability(pl.system, method="lmi", robust=False).solver.method == "lmi"
+    rob = oc.certify_detectability(pl.system, method="lmi")
+    assert any(a.startswith("lyapunov-lmi: verified") for a in rob.solver.attempts)
 
 
 def test_exact_mode_verifies_in_rationals():
-    cert = oc.certify_detectability(sins16(**NEGATIVE), exact=True)
+    cert = oc.certify_detectability(sins16(**NEGATIVE), exact=True, robust=False)
     assert cert.verdict == "detectable" and cert.verification == "exact"
     assert any("exact-structure" in a for a in cert.solver.attempts)
+    # robust: the Lyapunov part is exact, the radius rigorous-float, and it says so
+    rob = oc.certify_detectability(sins16(**NEGATIVE), exact=True)
+    assert rob.verdict == "detectable" and rob.verification == "rigorous-float"
+    assert rob.exact is not None and rob.exact.verdict == "detectable"
+    assert any(n.startswith("exact procedure") for n in rob.notes) and rob.verify(mode="exact")
 
 
 # test_tampered_certificates_fail, test_tampered_witness_fails and the certificate JSON
@@ -183,9 +208,12 @@ def test_solver_outcomes_without_a_verified_point_are_inconclusive(monkeypatch, 
     monkeypatch.setattr(det, "detectability_lmi", _fake_lmi(status, raw))
     rng = np.random.default_rng(1)
     pl = planted_system(6, [-0.2], rng=rng)
-    cert = oc.certify_detectability(pl.system, method="lmi")
+    cert = oc.certify_detectability(pl.system, method="lmi", robust=False)
     assert cert.verdict == "inconclusive"
     assert status.name in cert.reason and cert.solver.raw_status == raw
+    # robust: the bracket decides, whatever the LMI did; the LMI supplied no (P, L)
+    rob = oc.certify_detectability(pl.system, method="lmi")
+    assert rob.verdict == "detectable" and rob.P is None and rob.verify()
 
 
 def test_solver_optimal_with_a_bad_point_is_rejected(monkeypatch):
@@ -195,7 +223,7 @@ def test_solver_optimal_with_a_bad_point_is_rejected(monkeypatch):
     sys = oc.LinearSystem([[1.0, 0.0], [1.0, -1.0]], [[0.0, 1.0]])
     monkeypatch.setattr(det, "detectability_lmi",
                         _fake_lmi(SolveStatus.SOLVED, "Solved", np.eye(2), np.zeros((2, 1))))
-    cert = oc.certify_detectability(sys, method="lmi")
+    cert = oc.certify_detectability(sys, method="lmi", robust=False)
     assert cert.verdict == "inconclusive"
     assert "not proven" in cert.reason and cert.solver.raw_status == "Solved"
 
@@ -212,7 +240,7 @@ def test_inaccurate_status_with_a_valid_point_is_accepted(monkeypatch):
     P_s = np.diag(bal.state_scale) @ good.P @ np.diag(bal.state_scale)
     L_s = (np.diag(1 / bal.state_scale) @ good.L @ np.diag(bal.output_scale)) / t
     monkeypatch.setattr(det, "detectability_lmi", _fake_lmi(SolveStatus.INACCURATE, "AlmostSolved", P_s, L_s))
-    cert = oc.certify_detectability(pl.system, method="lmi")
+    cert = oc.certify_detectability(pl.system, method="lmi", robust=False)
     assert cert.verdict == "detectable" and cert.solver.raw_status == "AlmostSolved"
 
 
@@ -255,6 +283,6 @@ def test_inconclusive_certificate_on_a_fragile_rank_names_it_in_the_reason():
     # issue 8: discrete n = 59, one mode planted at 1, spread 1.7e4 (structure route only:
     # the LMI at n = 59 takes minutes)
     pl = planted_system(59, [1.0], p=3, spread=1.7e4, dt=0.1, rng=np.random.default_rng(0))
-    cert = oc.certify_detectability(pl.system, method="lyapunov")
+    cert = oc.certify_detectability(pl.system, method="lyapunov", robust=False)
     assert cert.verdict == Verdict.INCONCLUSIVE
     assert "fragile rank" in cert.reason and any(n.startswith("fragile rank") for n in cert.notes)

@@ -40,7 +40,9 @@ def exact_nodet() -> DetectabilityCertificate:
 
 @pytest.fixture(scope="module")
 def inconclusive() -> DetectabilityCertificate:
-    cert = oc.certify_detectability(planted_system(8, [0.0, -0.5], rng=np.random.default_rng(7)).system)
+    # about the binary64 numbers (robust=False) a marginal mode stays undecided
+    cert = oc.certify_detectability(planted_system(8, [0.0, -0.5], rng=np.random.default_rng(7)).system,
+                                    robust=False)
     assert cert.verdict == "inconclusive"
     return cert
 
@@ -65,9 +67,14 @@ def test_good_certificates_verify_in_every_form(request, name):
 
 def test_modes(det, exact_nodet):
     assert verify_certificate(det).mode == "rigorous-float"
+    # robust evidence (bounded-real inequality) is checked in rigorous floating point only,
+    # so a robust certificate says so even when the Lyapunov part is checked exactly
     chk = verify_certificate(det, mode="exact")
-    assert chk.ok and chk.mode == "exact"
+    assert chk.ok and chk.mode == "rigorous-float"
     assert det.verify(mode="exact")
+    plain = oc.certify_detectability(det.system, robust=False)
+    chk = verify_certificate(plain, mode="exact")
+    assert chk.ok and chk.mode == "exact"
     assert verify_certificate(exact_nodet).mode == "exact"
 
 

@@ -27,7 +27,7 @@ from obscert.errors import ModelError
 from obscert.verify import (
     SYMMETRY_RTOL,
     certify_positive_definite,
-    distance_to_non_detectability,
+    distance_estimate,
     robustness_radius,
     verify_dual,
     verify_lyapunov,
@@ -421,7 +421,7 @@ def test_perturbations_within_radius_keep_the_certificate(discrete):
         dC *= 0.95 * r / np.linalg.norm(dC, 2)
         assert verify_lyapunov(A + dA, C + dC, P, L, dt=dt).ok
     if not discrete:
-        assert r <= distance_to_non_detectability(A, C).value
+        assert r <= distance_estimate(A, C).value
 
 
 
@@ -546,9 +546,9 @@ def test_dual_rejects_stable_unobservable_mode():
 def test_distance_known_answers():
     # Scalar CT: sigma([a - l; c]) = sqrt(|a - l|^2 + c^2) is smallest over Re l >= 0 at
     # l = 0 for a < 0.  Scalar DT: over |l| >= 1 at l = 1 for 0 < a < 1.
-    d = distance_to_non_detectability([[-3.0]], [[4.0]])
+    d = distance_estimate([[-3.0]], [[4.0]])
     assert d.value == pytest.approx(5.0, rel=1e-12) and not d.exhaustive
-    d = distance_to_non_detectability([[0.6]], [[0.3]], dt=1.0)
+    d = distance_estimate([[0.6]], [[0.3]], dt=1.0)
     assert d.value == pytest.approx(0.5, rel=1e-9) and abs(d.minimiser - 1.0) < 1e-6
 
 
@@ -556,14 +556,14 @@ def test_distance_known_answers():
 def test_distance_is_zero_for_planted_non_detectable_pair(discrete):
     rng = np.random.default_rng(24)
     A, C, *_ = planted(rng, discrete)
-    d = distance_to_non_detectability(A, C, dt=0.1 if discrete else None)
+    d = distance_estimate(A, C, dt=0.1 if discrete else None)
     assert d.relative < 1e-14 and d.evaluations > 0
 
 
 def test_distance_is_an_upper_bound_within_the_region():
     rng = np.random.default_rng(25)
     A, C, P, L = observer_certificate(rng, 5, 2)
-    d = distance_to_non_detectability(A, C)
+    d = distance_estimate(A, C)
     assert d.minimiser.real >= 0 and d.minimiser.imag >= 0
     M = np.vstack([A - d.minimiser * np.eye(5), C])
     assert d.value == pytest.approx(np.linalg.svd(M, compute_uv=False)[-1], rel=1e-12)

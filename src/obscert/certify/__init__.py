@@ -2,7 +2,7 @@
 
 Public: certify_detectability, DetectabilityCertificate, Verdict, Witness, SolverRecord,
 CertificateCheck, check_certificate, verify_certificate, max_decay_rate, MaxDecayRate, DistanceBracket,
-distance_to_non_detectability (the proven bracket), robust_certificate, RobustCertificate, scaled_pair.
+distance_to_non_detectability (the proven bracket), robust_certificate, RobustCertificate, scaled_pair, Perturbation, RobustEvidence.
 May import: the core, verify, structure, models, filters, lmi.
 """
 
@@ -19,6 +19,7 @@ from .certificate import (
 from .balanced_pair import scaled_pair
 from .bracket import DistanceBracket, distance_to_non_detectability
 from .detectability import certify_detectability
+from .evidence import Perturbation, RobustEvidence
 from .max_rate import MaxDecayRate, max_decay_rate
 from .robust import RobustCertificate, robust_certificate
 from .stored import verify_certificate
@@ -39,4 +40,6 @@ __all__ = [
     "RobustCertificate",
     "robust_certificate",
     "scaled_pair",
+    "Perturbation",
+    "RobustEvidence",
 ]

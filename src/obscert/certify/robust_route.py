@@ -35,7 +35,7 @@ from ..verify.floating import down, up
 from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
 from .balanced_pair import scaled_pair, shift_error_bound, shifted_matrix
 from .bracket import DistanceBracket, bracket_from_parts
-from .evidence import Perturbation, RobustEvidence, check_perturbation
+from .evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
 from .robust import RobustCertificate, robust_certificate
 
 __all__ = ["RobustOutcome", "robust_outcome", "COVERING_SECONDS", "COVERING_TARGET"]
@@ -108,6 +108,31 @@ def _lyapunov_candidate(cert: RobustCertificate, rate: float, discrete: bool
     return P, L
 
 
+def _storable(sys: LinearSystem, rate: float, cert: RobustCertificate, pair
+              ) -> RobustEvidence | None:
+    """The bounded-real evidence at a radius that re-verifies as stored.
+
+    The proven radius of :func:`~obscert.verify.bounded_real.verify_bounded_real` may extend
+    beyond the level it was checked at (by the proven margin of ``R``); a check *at* that
+    extended radius can fail by rounding.  The stored ``delta`` is therefore the first of the
+    proven radius and the levels just inside the estimate at which an explicit check passes,
+    and ``lower`` what that check proves (re-checking repeats it exactly).
+    """
+    chk = cert.check
+    assert chk is not None and cert.Y is not None and cert.L is not None
+    levels = [float(chk.delta_scaled)] + [chk.estimate * math.sqrt(1.0 - s)
+                                          for s in (2.0**-16, 2.0**-10, 2.0**-6, 2.0**-2)]
+    for delta in levels:
+        if not (delta > 0 and math.isfinite(delta)) or delta > chk.delta_scaled:
+            continue
+        ev = RobustEvidence("bounded-real", cert.Y, cert.L, pair.state_scale,
+                            pair.output_scale, pair.time_scale, float(delta), 0.0)
+        ok, _, lower = check_robust_evidence(ev, sys, rate)
+        if ok and lower > 0:
+            return replace(ev, lower=lower)
+    return None
+
+
 def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
                    covering_seconds: float = COVERING_SECONDS) -> RobustOutcome:
     """Run the steps of the module docstring.
@@ -145,10 +170,8 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
     evidence: RobustEvidence | None = None
     cert_lower = 0.0
     if cert.ok and cert.check is not None and cert.Y is not None and cert.L is not None:
-        cert_lower = max(float(down(cert.check.delta_rel - err_rel)), 0.0)
-        evidence = RobustEvidence("bounded-real", cert.Y, cert.L, pair.state_scale,
-                                  pair.output_scale, pair.time_scale,
-                                  float(cert.check.delta_scaled), cert_lower)
+        evidence = _storable(sys, rate, cert, pair)
+        cert_lower = evidence.lower if evidence is not None else 0.0
     attempts.append("robust-certificate: " + (f"radius {cert_lower:.3e} proven "
                                               f"({cert.riccati_solves} Riccati solves)"
                                               if evidence else cert.reason))

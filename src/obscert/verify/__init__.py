@@ -1,14 +1,14 @@
 """Rigorous checks of certificates and witnesses, floating-point and exact, without any solver.
 
 Public: verify_lyapunov, robustness_radius, verify_witness(_exact), verify_dual,
-distance_to_non_detectability (float estimate), certify_positive_definite, the robust-bracket
+distance_estimate (float estimate), certify_positive_definite, the robust-bracket
 checks (witness_upper_bound, verify_bounded_real, covering_lower_bound, ScaledPair) and their result types.
 May import: the core (system, errors, tolerances, _arrays) only.
 """
 
 from __future__ import annotations
 
-from .distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
+from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .bounded_real import BoundedRealCheck, verify_bounded_real
 from .covering import CoveringBound, covering_lower_bound
 from .definiteness import DefinitenessCheck, certify_positive_definite
@@ -31,7 +31,7 @@ __all__ = [
     "verify_witness",
     "verify_witness_exact",
     "verify_dual",
-    "distance_to_non_detectability",
+    "distance_estimate",
     "ScaledPair",
     "rescale",
     "WitnessBound",

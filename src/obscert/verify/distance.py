@@ -20,7 +20,7 @@ from scipy.optimize import minimize, minimize_scalar
 from .inputs import state_space, symmetric_matrix, time_domain
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
-__all__ = ["DualCheck", "verify_dual", "DistanceEstimate", "distance_to_non_detectability"]
+__all__ = ["DualCheck", "verify_dual", "DistanceEstimate", "distance_estimate"]
 
 Array = NDArray[np.float64]
 
@@ -175,7 +175,7 @@ def verify_dual(
 # --------------------------------------------------------------------------- distance
 @dataclass(frozen=True, eq=False)
 class DistanceEstimate:
-    """Outcome of :func:`distance_to_non_detectability`.
+    """Outcome of :func:`distance_estimate`.
 
     Attributes
     ----------
@@ -244,9 +244,9 @@ def _refine_boundary(f: _Objective, grid: Array, to_lambda: Any, keep: int = 4) 
     return found
 
 
-def distance_to_non_detectability(A: ArrayLike, C: ArrayLike, dt: float | None = None
-                                  ) -> DistanceEstimate:
-    """Estimate ``min over the closed unstable region of sigma_min([A - lambda I; C])``.
+def distance_estimate(A: ArrayLike, C: ArrayLike, dt: float | None = None) -> DistanceEstimate:
+    """Floating-point estimate (an upper bound, not proven; the proven bracket is
+    :func:`obscert.distance_to_non_detectability`) of ``min over the closed unstable region of sigma_min([A - lambda I; C])``.
 
     This is the distance (in the 2-norm of ``[dA; dC]``, complex perturbations) from
     ``(A, C)`` to the nearest pair that is not detectable (Eising-type formula; R. Eising,

@@ -28,7 +28,8 @@ Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers gi
 
 Evidence of *non*-detectability (witnesses, dual matrices, the distance to
 non-detectability) is checked by :func:`verify_witness`, :func:`verify_dual` and
-:func:`distance_to_non_detectability`.
+:func:`distance_estimate` (the proven bracket is
+:func:`obscert.distance_to_non_detectability`).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .rational import is_positive_definite_exact
-from .distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
+from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .floating import down, up
 from .definiteness import (
     DefinitenessCheck,
@@ -74,7 +75,7 @@ __all__ = [
     "verify_witness",
     "verify_witness_exact",
     "verify_dual",
-    "distance_to_non_detectability",
+    "distance_estimate",
 ]
 
 Array = NDArray[np.float64]
@@ -247,7 +248,7 @@ def robustness_radius(
 
     Norms are rigorous upper bounds (:func:`~obscert.verify.definiteness.norm2_upper`) and the
     result is rounded down.  The radius is a lower bound on the distance to
-    non-detectability (:func:`distance_to_non_detectability`) for the ``"A,C"`` model.
+    non-detectability (:func:`distance_estimate`) for the ``"A,C"`` model.
 
     Parameters
     ----------
