@@ -71,7 +71,11 @@ def test_certify_exact_flag_and_quiet(capsys) -> None:
     assert code == 0
     assert out == "hand-written-explicit: detectable\n"
     code, out, _ = _run(capsys, "certify", "--json", "--exact", str(VALID / "hand-written.toml"))
-    assert code == 0 and json.loads(out)["certificate"]["verification"] == "exact"
+    # the Lyapunov part is checked exactly; the robust radius the verdict rests on is proven
+    # in rigorous floating point, and the certificate says so
+    cert = json.loads(out)["certificate"]
+    assert code == 0 and cert["verification"] == "rigorous-float" and cert["robust"] is not None
+    assert DetectabilityCertificate.from_dict(cert).verify(mode="exact")
 
 
 def test_certify_json_is_a_checkable_certificate(capsys) -> None:

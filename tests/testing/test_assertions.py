@@ -69,10 +69,13 @@ def test_assert_verdict_each_verdict_and_bad_words() -> None:
     assert assert_verdict(_seed_c2(-0.001), "detectable").verdict == "detectable"
     assert assert_verdict(_seed_c2(0.0), "not_detectable", exact=True).witness.exact
     rotation = LinearSystem([[-1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]], [[1.0, 0.0, 0.0]])
-    cert = assert_verdict(rotation, "inconclusive", method="lyapunov")
+    # about the binary64 numbers (robust=False) the boundary oscillation stays undecided;
+    # within the data's precision it is not detectable
+    assert assert_verdict(rotation, "not_detectable").witness.perturbation is not None
+    cert = assert_verdict(rotation, "inconclusive", method="lyapunov", robust=False)
     assert cert.reason
     with pytest.raises(AssertionError) as info:
-        assert_verdict(rotation, "detectable", method="lyapunov")
+        assert_verdict(rotation, "detectable", method="lyapunov", robust=False)
     text = str(info.value)
     assert "expected verdict 'detectable', got verdict 'inconclusive'" in text
     assert "  reason: " in text and "unobservable eigenvalues: 0+1j, 0-1j" in text

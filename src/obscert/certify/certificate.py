@@ -439,22 +439,18 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
         if w.perturbation is not None:
             limit = cert.data_rtol if cert.data_rtol is not None else tol.data_rtol
             pt = w.perturbation
-            lam_b = complex(pt.eigenvalue.real * pt.time_scale, pt.eigenvalue.imag * pt.time_scale)
-            shown = lam_b * rate if sys.discrete else lam_b - rate
-            if complex(w.eigenvalue) != shown:
-                return CertificateCheck(False, "rigorous-float",
-                                        f"witness eigenvalue {w.eigenvalue} is not the mode of its "
-                                        f"perturbation ({shown})")
             ok, why, size = check_perturbation(pt, sys, rate)
-            if ok:  # the shown vector (original coordinates) must be a witness itself
+            if ok:  # the shown mode (units and coordinates of A) must be a witness itself
                 v = np.asarray(w.vector, dtype=complex)
                 if v.shape != (sys.n,):
                     raise ModelError(f"witness vector must have shape ({sys.n},), found {v.shape}")
-                shown_pt = Perturbation(pt.eigenvalue, v / np.asarray(pt.state_scale),
-                                        pt.state_scale, pt.output_scale, pt.time_scale,
-                                        float(limit))
+                lam = complex(w.eigenvalue)
+                lam_b = lam / rate if sys.discrete else lam + rate
+                lam_s = complex(lam_b.real / pt.time_scale, lam_b.imag / pt.time_scale)
+                shown_pt = Perturbation(lam_s, v / np.asarray(pt.state_scale), pt.state_scale,
+                                        pt.output_scale, pt.time_scale, float(limit))
                 ok, why, _ = check_perturbation(shown_pt, sys, rate)
-                why = f"the shown witness vector: {why}" if not ok else ""
+                why = f"the shown witness (eigenvalue {lam}, vector): {why}" if not ok else ""
             if not ok:
                 return CertificateCheck(False, "rigorous-float", why)
             if not size <= limit:

@@ -6,10 +6,12 @@ verdict rules), decided by the proven bracket ``lower <= d <= upper`` of the rel
 distance to non-detectability (:mod:`obscert.certify.robust_route`):
 
 * "detectable" when a verified robust certificate (bounded-real inequality, or the global
-  covering bound) proves ``lower > data_rtol``; the robust ``(P, L)``, mapped to the original
-  coordinates, becomes ``cert.P``/``cert.L`` when its Lyapunov inequality verifies (then
-  ``decay_rate`` and ``margins`` are those of :func:`obscert.verify.verify_lyapunov`);
-  otherwise the structural candidate below supplies them;
+  covering bound) proves ``lower > data_rtol`` (the evidence is ``cert.robust``).
+  ``cert.P``/``cert.L`` are a Lyapunov certificate verified by
+  :func:`obscert.verify.verify_lyapunov` (so ``decay_rate`` and ``margins`` keep their
+  meaning): the structural candidate below, else the robust ``(P, L)`` mapped to the
+  original coordinates (the structural one comes first because it is continuous in the
+  data; the gamma-iteration's choice of candidate is not);
 * "not_detectable" when a verified witness perturbation proves ``upper <= data_rtol``
   (marginal modes, ``lambda = 0`` or ``1`` up to rounding, are not detectable within the
   data's precision), or when the exact procedure proves it for the numbers given (an exact
@@ -329,7 +331,7 @@ def _straddle_reason(b: DistanceBracket, data_rtol: float) -> str:
 
 def _robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol: Tolerances,
                     method: str, mode: str, ex: Any, plain_rate: bool, attempts: list[str],
-                    notes: list[str], result: Any, lmi_settings: Any
+                    notes: list[str], result: Any, lmi_settings: Any, clearly_bad: bool = False
                     ) -> DetectabilityCertificate:
     """The robust decision of the module docstring (``robust=True``)."""
     data_rtol = tol.data_rtol
@@ -346,6 +348,14 @@ def _robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, to
                           route="exact-witness", **common)
     if b.upper <= data_rtol:
         wit = _witness_from_perturbation(sys, rate, out.perturbation)
+        if clearly_bad:
+            # the structure's mode is shown (as on the fast route: its residuals do not move
+            # with rounding-level changes of the data); the perturbation proves the bound
+            mode_wit, _ = _float_witness(sys, rep, rate, tol)
+            if mode_wit is not None:
+                wit = Witness(mode_wit.eigenvalue, mode_wit.vector, mode_wit.residual_eig,
+                              mode_wit.residual_output, out.perturbation.size, False,
+                              mode_wit.dual, None, out.perturbation)
         return result(Verdict.NOT_DETECTABLE, witness=wit, verification="rigorous-float",
                       route="witness-perturbation", **common)
     if not b.lower > data_rtol:
@@ -359,8 +369,11 @@ def _robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, to
     if method == "lmi":
         tries.append(("lmi", None))
     else:
-        tries.append(("robust", None))
+        # the structural candidate first: its (P, L), rate and margins are continuous in the
+        # data, whereas the gamma-iteration's choice of candidate can flip between data that
+        # differ at rounding level (shown output must not); the robust (P, L) is in .robust
         tries.append(("structure+riccati", None))
+        tries.append(("robust", None))
     for route, _ in tries:
         if route == "robust":
             P, L, why0 = out.P, out.L, "no bounded-real (P, L) (covering bound)"
@@ -390,7 +403,8 @@ def _robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, to
                       raw_status=raw_status, **common)
     return result(Verdict.DETECTABLE, P=frozen(found.P), L=frozen(found.L),
                   decay_rate=certified_rate, margins=_margins(sys, found, certified_rate),
-                  verification="rigorous-float", route=f"robust-{out.evidence.kind}",
+                  verification="rigorous-float",
+                  route=f"robust-{out.evidence.kind}, P and L by {found.route}",
                   robust=out.evidence, raw_status=raw_status, **common)
 
 
@@ -508,8 +522,11 @@ def certify_detectability(
         notes.append(f"exact procedure (the binary64 numbers as given): rank {ex.rank}, "
                      f"{ex.verdict.replace('_', ' ')}")
     if robust:
-        return _robust_verdict(sys, rep, rate, tol, method, mode, ex, plain_rate, attempts,
-                               notes, result, lmi_settings)
+        # an exact witness is preferred where the structure is near the boundary, as on the
+        # fast route (a clearly unstable mode gets the floating-point perturbation witness)
+        return _robust_verdict(sys, rep, rate, tol, method, mode,
+                               None if clearly_bad else ex, plain_rate, attempts, notes,
+                               result, lmi_settings, clearly_bad)
 
     # ---- refutation
     if clearly_bad:

@@ -74,11 +74,11 @@ def max_decay_rate(sys: LinearSystem, *, rtol: float = 1e-3, lmi_check: bool = T
     if sys.discrete:
         target = sup + rtol * (1.0 - sup) if sup > 0 else 0.5
         if 0 < target <= 1:
-            cert = certify_detectability(sys, decay_rate=target, tol=tol)
+            cert = certify_detectability(sys, decay_rate=target, tol=tol, robust=False)
     else:
         target = (1.0 - rtol) * sup if math.isfinite(sup) else 10.0 * float(np.linalg.norm(sys.A, 2))
         if target >= 0:
-            cert = certify_detectability(sys, decay_rate=target, tol=tol)
+            cert = certify_detectability(sys, decay_rate=target, tol=tol, robust=False)
     bracket = None
     consistent = True
     if lmi_check and sup != float("inf") and (sys.discrete or sup > 0):

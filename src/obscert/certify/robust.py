@@ -469,7 +469,8 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
                                  "the pair has an exactly unobservable mode on the boundary "
                                  "(sigma_min = 0): no certificate exists")
     limit = _GAMMA_LIMIT / nu
-    gamma0 = 1.0 / hint
+    # on the grid 2^(k/16): data that differ at rounding level start the same search
+    gamma0 = 2.0 ** (math.floor(16.0 * math.log2(1.0 / hint)) / 16.0)
     if gamma0 > limit:
         return RobustCertificate(False, None, None, None, math.nan, None, pair, 0, 0, method,
                                  f"the distance bound {hint / nu:.3e} (relative) is at rounding "

@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 
 from .._arrays import frozen
 from ..system import LinearSystem
+from ..tolerances import ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
 from ..verify.covering import covering_lower_bound
 from ..verify.floating import down, up
 from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
@@ -74,6 +75,14 @@ class RobustOutcome:
     L: Array | None
     attempts: tuple[str, ...]
     riccati_solves: int
+
+
+def _shown(x: float, upper: bool) -> str:
+    """A proven relative bound as attempt text: rounded in the safe direction to 2 digits,
+    or ``"below 1e-12"`` at rounding level (shown output carries no rounding-level digits)."""
+    if 0.0 < x <= ROUNDING_LEVEL:
+        return fmt_small(x)
+    return fmt_upper(x, 2) if upper else fmt_lower(x, 2)
 
 
 def _perturbation(sys: LinearSystem, rate: float, w: WitnessBound, pair) -> Perturbation:
@@ -157,7 +166,7 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
 
     witness = witness_upper_bound(pair)
     pert = _perturbation(sys, rate, witness, pair)
-    attempts.append(f"witness-search: upper {pert.size:.3e} ({witness.evaluations} evaluations)")
+    attempts.append(f"witness-search: upper {_shown(pert.size, True)}")
     if pert.size <= data_rtol:
         bracket = DistanceBracket(0.0, pert.size, pair.norm, frozen(pair.state_scale),
                                   complex(witness.eigenvalue), "not computed: the witness "
@@ -172,15 +181,17 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
     if cert.ok and cert.check is not None and cert.Y is not None and cert.L is not None:
         evidence = _storable(sys, rate, cert, pair)
         cert_lower = evidence.lower if evidence is not None else 0.0
-    attempts.append("robust-certificate: " + (f"radius {cert_lower:.3e} proven "
-                                              f"({cert.riccati_solves} Riccati solves)"
-                                              if evidence else cert.reason))
+    attempts.append("robust-certificate: " + (f"radius {_shown(cert_lower, False)} proven"
+                                              if evidence else
+                                              "none proven (the details are in "
+                                              "distance.lower_method)"))
     P, L = _lyapunov_candidate(cert, rate, discrete)
     covering = None
     if cert_lower <= data_rtol:
         covering = covering_lower_bound(pair, witness.upper_abs, target_ratio=COVERING_TARGET,
                                         max_evaluations=200_000, max_seconds=covering_seconds)
-        attempts.append(f"covering: lower {covering.lower:.3e}, stopped by {covering.stopped}")
+        attempts.append(f"covering: lower {_shown(covering.lower, False)}, stopped by "
+                        f"{covering.stopped}")
         if covering.candidates and covering.best_value < witness.estimate:
             better = witness_from_starts(
                 pair, list(covering.candidates),

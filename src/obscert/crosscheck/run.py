@@ -98,7 +98,8 @@ _DEFINITE = ("detectable", "not_detectable")
 def _certificate_item(name: str, sys: LinearSystem, method: str, tol: Tolerances
                       ) -> tuple[CheckItem, Any]:
     """The ``lmi`` or ``lyapunov`` item from :func:`obscert.certify_detectability`."""
-    cert = certify_detectability(sys, method=method, tol=tol)
+    # the routes are compared on the binary64 numbers, as the exact item is
+    cert = certify_detectability(sys, method=method, tol=tol, robust=False)
     v = cert.verdict.value
     route = f"route {cert.solver.method}"
     if v == "detectable":

@@ -103,7 +103,7 @@ def evaluate_problem(problem: Problem, *, exact: bool | None = None) -> ProblemO
     opts = problem.certify
     cert = certify_detectability(
         problem.system, decay_rate=opts.decay_rate, method=opts.method,
-        exact=opts.exact if exact is None else exact, tol=problem.tolerances)
+        exact=opts.exact if exact is None else exact, robust=opts.robust, tol=problem.tolerances)
     report = cert.structure
     if report is None:
         from ..structure import observability

@@ -11,7 +11,8 @@ error)::
     [system]      A, C (matrices, required), B, D (matrices), dt (float > 0),
                   state_names, output_names, input_names (lists of str)
     [tolerances]  rank_rtol, stability_rtol, stability_atol, gap_warn (floats)
-    [certify]     exact (bool), decay_rate (float), method ("auto" | "lyapunov" | "lmi")
+    [certify]     exact (bool), decay_rate (float), method ("auto" | "lyapunov" | "lmi"),
+                  robust (bool, default true; false: the fast verdict about the numbers)
     [synthesize]  objective ("decay" | "region" | "h2" | "hinf"), decay_rate (float),
                   maximize_decay (bool), Q, R, G, N, weight, E (matrices), region (table),
                   max_gain_norm (float), vertices (array of tables of builder keywords)
@@ -111,6 +112,7 @@ class CertifyOptions:
     exact: bool = False
     decay_rate: float | None = None
     method: str = "auto"
+    robust: bool = True
 
 
 @dataclass(frozen=True, eq=False)

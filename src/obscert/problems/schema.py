@@ -37,7 +37,7 @@ _SCHEMA: dict[str, dict[str, str]] = {
                "state_names": _NAMES, "output_names": _NAMES, "input_names": _NAMES},
     "tolerances": {"rank_rtol": _FLOAT, "stability_rtol": _FLOAT, "stability_atol": _FLOAT,
                    "gap_warn": _FLOAT},
-    "certify": {"exact": _BOOL, "decay_rate": _FLOAT, "method": _STR},
+    "certify": {"exact": _BOOL, "decay_rate": _FLOAT, "method": _STR, "robust": _BOOL},
     "synthesize": {"objective": _STR, "decay_rate": _FLOAT, "maximize_decay": _BOOL,
                    "Q": _MATRIX, "R": _MATRIX, "G": _MATRIX, "N": _MATRIX, "weight": _MATRIX,
                    "E": _MATRIX, "region": _TABLE, "max_gain_norm": _FLOAT, "vertices": _TABLES},

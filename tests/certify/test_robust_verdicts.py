@@ -1,0 +1,240 @@
+"""Robust verdicts of certify_detectability: decided by the proven distance bracket at
+Tolerances.data_rtol (DESIGN.md verdict rules), with stored evidence that re-verifies."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+
+import numpy as np
+import pytest
+
+import obscert as oc
+from obscert.certify.balanced_pair import pair_from_scales, shifted_matrix
+from obscert.certify.certificate import DetectabilityCertificate
+from obscert.certify.stored import verify_certificate
+from obscert.testing.planted import planted_system
+
+DATA_RTOL = oc.DEFAULT_TOLERANCES.data_rtol
+
+
+def _perturbed_pair_is_not_detectable(cert: DetectabilityCertificate) -> None:
+    """Independent check of a not_detectable verdict: apply the witness perturbation
+    -r v^H / ||v||^2 to the scaled pair and find the unobservable mode in the region."""
+    p = cert.witness.perturbation
+    sys = cert.system
+    pair = pair_from_scales(shifted_matrix(sys.A, cert.requested_rate, sys.discrete), sys.C,
+                            p.state_scale, p.output_scale, p.time_scale, discrete=sys.discrete)
+    A, C, n = np.asarray(pair.A), np.asarray(pair.C), sys.n
+    lam, v = p.eigenvalue, np.asarray(p.vector)
+    M = np.vstack([A - lam * np.eye(n), C])
+    r = M @ v
+    delta = -np.outer(r, v.conj()) / np.vdot(v, v).real
+    Mp = M + delta
+    assert np.linalg.norm(Mp @ v) <= 1e-12 * np.linalg.norm(M, 2)
+    nu = np.linalg.norm(np.vstack([A, C]), 2)
+    assert np.linalg.norm(delta, 2) / nu <= p.size * (1 + 1e-9) <= DATA_RTOL * (1 + 1e-9)
+    assert (abs(lam) >= 1.0) if sys.discrete else (lam.real >= 0.0)
+
+
+def _consistent(cert: DetectabilityCertificate, data_rtol: float = DATA_RTOL) -> None:
+    b = cert.distance
+    assert b is not None and 0.0 <= b.lower <= b.upper
+    if cert.verdict == "detectable":
+        assert b.lower > data_rtol and cert.robust is not None and cert.verify()
+    elif cert.verdict == "not_detectable":
+        assert cert.verify()
+        if not cert.witness.exact:
+            assert b.upper <= data_rtol and cert.witness.backward_error == b.upper
+    else:
+        assert b.lower <= data_rtol < b.upper
+        assert "straddles" in cert.reason and "data_rtol" in cert.reason
+
+
+# ----------------------------------------------------------------------------- planted families
+@pytest.mark.parametrize("dt", [None, 0.1])
+@pytest.mark.parametrize("kind", ["stable", "unstable", "marginal"])
+def test_planted_modes(dt, kind):
+    rng = np.random.default_rng(["stable", "unstable", "marginal"].index(kind) + (10 if dt else 0))
+    for _ in range(3):
+        n = int(rng.integers(4, 16))
+        if dt is None:
+            mode = {"stable": -0.3, "unstable": 0.4, "marginal": 0.0}[kind]
+        else:
+            mode = {"stable": 0.6, "unstable": 1.3, "marginal": 1.0}[kind]
+        pl = planted_system(n, [mode, 0.5 if dt else -0.5], p=2, spread=10.0 ** rng.uniform(0, 6),
+                            dt=dt, rng=rng)
+        cert = oc.certify_detectability(pl.system)
+        _consistent(cert)
+        assert cert.verdict == ("detectable" if kind == "stable" else "not_detectable"), cert.reason
+        if cert.verdict == "not_detectable" and not cert.witness.exact:
+            _perturbed_pair_is_not_detectable(cert)
+
+
+@pytest.mark.parametrize("dt", [None, 0.1])
+@pytest.mark.parametrize("k", [-3, -2, -1, 0, 1, 2, 3])
+def test_modes_at_distances_around_data_rtol(dt, k):
+    """An unobservable mode at 10^k data_rtol inside the boundary: never a wrong verdict,
+    inconclusive only where the bracket straddles, and decided 1000x away."""
+    rng = np.random.default_rng(1000 + k + (0 if dt is None else 50))
+    eps = 10.0**k * DATA_RTOL
+    mode = 1.0 - eps if dt else -eps
+    pl = planted_system(10, [mode, 0.3 if dt else -0.3], p=2, spread=1e3, dt=dt, rng=rng)
+    cert = oc.certify_detectability(pl.system)
+    _consistent(cert)
+    if cert.verdict == "not_detectable":
+        _perturbed_pair_is_not_detectable(cert)
+    if k == 3:
+        assert cert.verdict == "detectable"
+    if k == -3:
+        assert cert.verdict == "not_detectable"
+
+
+# ----------------------------------------------------------------------------- data_rtol
+def test_data_rtol_moves_the_verdict_as_the_rules_say():
+    sys = oc.LinearSystem(np.diag([-2.0, -0.5]), [[1.0, 0.0]])
+    b = oc.certify_detectability(sys).distance
+    assert b.upper * b.norm == pytest.approx(0.5, rel=1e-9)
+    lo = oc.certify_detectability(sys, tol=oc.Tolerances(data_rtol=b.lower / 2))
+    assert lo.verdict == "detectable"
+    _consistent(lo, b.lower / 2)
+    hi = oc.certify_detectability(sys, tol=oc.Tolerances(data_rtol=min(0.9, 2 * b.upper)))
+    assert hi.verdict == "not_detectable" and hi.witness.perturbation is not None
+    _consistent(hi, min(0.9, 2 * b.upper))
+    if b.lower < b.upper:
+        mid = math.sqrt(b.lower * b.upper)
+        inc = oc.certify_detectability(sys, tol=oc.Tolerances(data_rtol=mid))
+        assert inc.verdict == "inconclusive"
+        assert f"data_rtol < {oc.tolerances.fmt_lower(inc.distance.lower)}" in inc.reason
+
+
+def test_tolerances_data_rtol_default_and_validation():
+    assert oc.Tolerances().data_rtol == oc.Tolerances().rank_rtol
+    assert oc.Tolerances(rank_rtol=1e-6).data_rtol == 1e-6
+    assert oc.Tolerances().with_(rank_rtol=1e-7).data_rtol == 1e-7
+    assert oc.Tolerances(data_rtol=1e-3).with_(rank_rtol=1e-7).data_rtol == 1e-3
+    for bad in (-1.0, 1.0, float("nan"), "1e-3"):
+        with pytest.raises(oc.ModelError, match="data_rtol"):
+            oc.Tolerances(data_rtol=bad)
+
+
+# ----------------------------------------------------------------------------- robust=False
+def test_robust_false_keeps_the_fast_route():
+    sys = oc.models.sins16()
+    cert = oc.certify_detectability(sys, robust=False)
+    assert cert.verdict == "detectable" and cert.verify() and cert.data_rtol is None
+    assert cert.robust is None and any("binary64" in n for n in cert.notes)
+    b = cert.distance
+    assert 0.0 < b.lower <= b.upper < math.inf
+    rob = oc.certify_detectability(sys)
+    assert rob.distance.lower > 1e3 * b.lower  # the robust radius, orders of magnitude above
+    assert rob.distance.lower <= b.upper
+
+
+# ----------------------------------------------------------------------------- JSON, tampering
+@pytest.fixture(scope="module")
+def robust_pair():
+    det = oc.certify_detectability(planted_system(8, [-0.4], p=2, spread=1e3,
+                                                  rng=np.random.default_rng(4)).system)
+    nod = oc.certify_detectability(planted_system(8, [0.0, -0.4], p=2, spread=1e3,
+                                                  rng=np.random.default_rng(4)).system)
+    assert det.verdict == "detectable" and nod.verdict == "not_detectable"
+    assert det.robust is not None and nod.witness.perturbation is not None
+    return det, nod
+
+
+def test_json_round_trip_re_verifies(robust_pair):
+    for cert in robust_pair:
+        back = DetectabilityCertificate.from_json(cert.to_json())
+        assert back.verdict == cert.verdict and back.data_rtol == cert.data_rtol
+        assert (back.distance.lower, back.distance.upper) == (cert.distance.lower,
+                                                              cert.distance.upper)
+        assert back.verify() and verify_certificate(cert.to_json())
+        json.loads(cert.to_json())
+
+
+def _edit(cert, change):
+    d = json.loads(cert.to_json())
+    change(d)
+    return json.dumps(d)
+
+
+def test_tampered_robust_certificate_fails(robust_pair):
+    det, nod = robust_pair
+
+    def bigger_delta(d):
+        d["robust"]["delta"] = (float.fromhex(d["robust"]["delta"]) * 4).hex()
+
+    def y_entry(d):
+        d["robust"]["Y"]["hex"][0] = (-1.0).hex()
+
+    def no_robust(d):
+        d["robust"] = None
+
+    def coarse_data(d):
+        d["data_rtol"] = (0.9).hex()  # claims a precision the radius does not cover
+
+    def scale_not_power_of_two(d):
+        d["robust"]["state_scale"]["hex"][0] = (3.0).hex()
+
+    for change in (bigger_delta, y_entry, no_robust, coarse_data, scale_not_power_of_two):
+        chk = verify_certificate(_edit(det, change))
+        assert not chk and chk.reason, change.__name__
+    chk = verify_certificate(_edit(det, scale_not_power_of_two))
+    assert "malformed evidence" in chk.reason and "power" in chk.reason
+
+    def smaller_size(d):
+        d["witness"]["perturbation"]["size"] = (1e-30).hex()
+
+    def fine_data(d):
+        d["data_rtol"] = (1e-20).hex()
+
+    def moved_eigenvalue(d):
+        d["witness"]["perturbation"]["eigenvalue"][0] = (-0.5).hex()
+
+    for change in (smaller_size, fine_data, moved_eigenvalue):
+        assert not verify_certificate(_edit(nod, change)), change.__name__
+    with pytest.raises(oc.VerificationError, match="kind"):
+        verify_certificate(_edit(det, lambda d: d["robust"].update(kind="magic")))
+
+
+# ----------------------------------------------------------------------------- decay rates
+def test_requested_rates_pose_the_shifted_problem():
+    sys = oc.models.single_channel_augmented(-0.1, -0.1)
+    ok = oc.certify_detectability(sys, decay_rate=0.05)
+    assert ok.verdict == "detectable" and ok.decay_rate >= 0.05 and ok.verify()
+    bad = oc.certify_detectability(sys, decay_rate=0.2)
+    assert bad.verdict == "not_detectable" and bad.verify()
+    assert bad.witness.eigenvalue.real == pytest.approx(-0.1, abs=1e-9)
+    dsys = oc.LinearSystem(np.diag([0.5, 0.9]), [[1.0, 0.0]], dt=1.0)
+    assert oc.certify_detectability(dsys, decay_rate=0.95).verdict == "detectable"
+    slow = oc.certify_detectability(dsys, decay_rate=0.8)
+    assert slow.verdict == "not_detectable" and slow.verify()
+    assert abs(slow.witness.eigenvalue) == pytest.approx(0.9, abs=1e-9)
+
+
+# ----------------------------------------------------------------------------- a hard integer model
+def _integer_model(n: int, p: int, k: int, seed: int) -> oc.LinearSystem:
+    """Random integer blocks, k exactly unobservable stable modes, states permuted."""
+    rng = np.random.default_rng(seed)
+    r = n - k
+    A11 = rng.integers(-3, 4, (r, r)).astype(float) - 8.0 * np.eye(r)
+    A21 = rng.integers(-2, 3, (k, r)).astype(float)
+    A22 = np.triu(rng.integers(-1, 2, (k, k)).astype(float), 1) - np.diag(
+        rng.integers(1, 4, k).astype(float))
+    A = np.block([[A11, np.zeros((r, k))], [A21, A22]])
+    C = np.hstack([rng.integers(-2, 3, (p, r)).astype(float), np.zeros((p, k))])
+    perm = rng.permutation(n)
+    return oc.LinearSystem(A[np.ix_(perm, perm)], C[:, perm])
+
+
+def test_integer_model_n100_two_outputs_ends_with_a_bracket():
+    sys = _integer_model(100, 2, 3, 1)
+    t0 = time.perf_counter()
+    cert = oc.certify_detectability(sys)
+    elapsed = time.perf_counter() - t0
+    _consistent(cert)
+    assert cert.verdict == "detectable"
+    assert not any(a.startswith("lmi") for a in cert.solver.attempts)  # no SDP ran
+    assert elapsed < 60.0  # the former LMI fallback took 165 s
