@@ -126,10 +126,12 @@ def test_robust_false_keeps_the_fast_route():
     assert cert.verdict == "detectable" and cert.verify() and cert.data_rtol is None
     assert cert.robust is None and any("binary64" in n for n in cert.notes)
     b = cert.distance
-    assert 0.0 < b.lower <= b.upper < math.inf
+    assert 0.0 < b.lower <= b.upper == math.inf  # no witness search on the fast route
     rob = oc.certify_detectability(sys)
     assert rob.distance.lower > 1e3 * b.lower  # the robust radius, orders of magnitude above
-    assert rob.distance.lower <= b.upper
+    refuted = oc.certify_detectability(oc.models.single_channel_augmented(0.01, 0.01), robust=False)
+    assert refuted.verdict == "not_detectable" and refuted.verify()
+    assert 0.0 == refuted.distance.lower <= refuted.distance.upper < 1e-12  # witness at its mode
 
 
 # ----------------------------------------------------------------------------- JSON, tampering

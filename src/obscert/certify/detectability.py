@@ -75,6 +75,7 @@ from ..structure.observability import ObservabilityReport, observability
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances, fmt_lower, fmt_upper
+from ..verify.definiteness import norm2_upper
 from ..verify.floating import down, up
 from .. import verify as _verify
 
@@ -283,15 +284,33 @@ def _point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = 
 
 
 def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
-                    witness: Witness | None) -> DistanceBracket:
+                    witness: Witness | None, rep: ObservabilityReport | None = None
+                    ) -> DistanceBracket:
     """The bracket of a ``robust=False`` certificate (cheap bounds only).
 
     ``lower``: the plain certificate's own proven radius ``r`` (``margins["robustness_radius"]``,
     original coordinates) in balanced units: ``||[D dA_b D^-1; E dC_b D^-1]|| <=
     max(d, e) / min(d) ||[dA_b; dC_b]||``, so ``r_b = r min(d) / max(d, e)``, divided by a
     proven upper bound of ``||[A_b; C_b]||``.  ``upper``: a witness perturbation at the
-    refuting mode, or at ``lambda = 0`` (``1``), verified.
+    refuting mode, or at ``lambda = 0`` (``1``), verified; for a detectable verdict (``rep``
+    given) it is not computed (``inf``), which keeps the fast route fast: the balancing of
+    the structure step gives the scales of ``lower``.
     """
+    if rep is not None and rep.balancing is not None:
+        bal = rep.balancing
+        d, e = np.asarray(bal.state_scale), np.asarray(bal.output_scale)
+        shifted = shifted_matrix(np.asarray(bal.A), rate, sys.discrete)
+        nu_up = float(norm2_upper(np.vstack([shifted, np.asarray(bal.C)])))
+        r = margins.get("robustness_radius", 0.0)
+        lower, how = 0.0, "robust=False: no lower bound proven"
+        if r > 0 and nu_up > 0:
+            big = max(float(np.max(d)), float(np.max(e)) if e.size else 0.0)
+            lower = float(down(down(down(r * float(np.min(d))) / big) / nu_up))
+            how = ("robust=False: the plain certificate's proven robustness radius (original "
+                   "coordinates) mapped to the balanced ones")
+        return DistanceBracket(lower, math.inf, float(np.linalg.norm(
+            np.vstack([np.asarray(bal.A), np.asarray(bal.C)]), 2)), frozen(d), 0j, how,
+            "robust=False: not computed (a detectable verdict needs no witness)")
     lam_s = v_s = None
     pair = None
     if witness is not None and not witness.exact:
@@ -479,7 +498,8 @@ def certify_detectability(
             reason = f"{reason}; {fragile}"
         route = kw.pop("route", attempts[-1].split(":")[0] if attempts else "structure")
         if not robust and "distance" not in kw:
-            kw["distance"] = _plain_distance(sys, rate, kw.get("margins", {}), kw.get("witness"))
+            kw["distance"] = _plain_distance(sys, rate, kw.get("margins", {}), kw.get("witness"),
+                                             rep if verdict is Verdict.DETECTABLE else None)
             if not any(n.startswith("robust=False") for n in notes):
                 notes.append("robust=False: the verdict is about the binary64 numbers as given, "
                              "not about the data within its precision")
