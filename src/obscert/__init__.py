@@ -19,11 +19,13 @@ from . import testing as testing  # public subpackage, reached as obscert.testin
 from .certify import (
     CertificateCheck,
     DetectabilityCertificate,
+    DistanceBracket,
     MaxDecayRate,
     SolverRecord,
     Verdict,
     Witness,
     certify_detectability,
+    distance_to_non_detectability,
     max_decay_rate,
     verify_certificate,
 )
@@ -83,6 +85,8 @@ __all__ = [
     "max_decay_rate",
     "MaxDecayRate",
     "DetectabilityCertificate",
+    "DistanceBracket",
+    "distance_to_non_detectability",
     "Verdict",
     "Witness",
     "SolverRecord",
