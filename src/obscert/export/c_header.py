@@ -6,8 +6,9 @@ so a correctly rounding C compiler reproduces ``L_r`` bit for bit; the macros
 ``{NAME}_N``, ``{NAME}_P`` and, in discrete time, ``{NAME}_DT``; an include guard
 ``{NAME}_H``; and a comment with the provenance, the observer equation (discrete time:
 predictor form ``x_hat[k+1] = A x_hat[k] + L (y[k] - C x_hat[k])``) and the re-verification
-after rounding.  A forced export whose rounded gain fails the certificate says so in a
-``WARNING`` line.  Names and problem text are kept from closing the comment
+after rounding, with the robustness radius proven for the rounded gain (rounded down,
+:func:`obscert.tolerances.fmt_lower`).  A forced export whose rounded gain fails the
+certificate or the data precision says so in a ``WARNING`` line.  Names and problem text are kept from closing the comment
 (:func:`_comment_safe`).
 """
 
@@ -16,7 +17,7 @@ from __future__ import annotations
 import math
 
 from .json_document import _decimal, _provenance
-from .rounding import ExportError, RoundingCheck, _rate_text, _Source
+from .rounding import ExportError, RoundingCheck, _rate_text, _Source, radius_refusal
 from ..tolerances import fmt_lower, fmt_upper
 
 _C_TYPE = {"float32": "float", "float64": "double"}
@@ -44,6 +45,18 @@ def _shown_rate(rate: float | None, discrete: bool) -> str:
 
 def _comment_safe(text: str) -> str:
     return str(text).replace("*/", "* /").replace("\n", " ").replace("\r", " ")
+
+
+def _radius_lines(src: _Source, chk: RoundingCheck) -> list[str]:
+    """The robustness radius in the comment (rounded down; the upper bound rounded up)."""
+    dist = getattr(src.obj, "distance", None)
+    upper = ("" if dist is None or not math.isfinite(dist.upper) else
+             f"; no gain can exceed {fmt_upper(dist.upper)}")
+    return [f" * proven robustness radius of the rounded gain: {fmt_lower(chk.radius_after)} "
+            f"relative to ||[A_b; C_b]||_2{upper}",
+            " *   (every system within it of the balanced (A, C) is stabilised by this L; "
+            f"data precision data_rtol = {chk.data_rtol:g}: "
+            + ("holds)" if chk.radius_ok else "NOT above it)")]
 
 
 def _c_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
@@ -76,10 +89,15 @@ def _c_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
               f"(lost {_lost(chk.margin_lost)}); residual bound / ||P|| before "
               f"{_num(chk.residual_before)}, after {_num(chk.residual_after)}",
               f" *   max relative change of L by rounding {chk.max_rel_change:.3g}"]
+    lines += _radius_lines(src, chk)
     if forced and not chk.ok_after:
         lines += [" * WARNING: FORCED EXPORT. The rounded gain does NOT pass the certificate:",
                   f" *   {_comment_safe(chk.reason)}",
                   " *   The certificate stated above is not proven for these numbers."]
+    if forced and not chk.radius_ok:
+        lines += [" * WARNING: FORCED EXPORT. The rounded gain's proven robustness radius is NOT "
+                  f"above data_rtol = {chk.data_rtol:g}:",
+                  f" *   {_comment_safe(radius_refusal(chk).split(': the gain')[0])}"]
     lines += [" */", f"#ifndef {macro}_H", f"#define {macro}_H", "",
               f"#define {macro}_N {s.n}", f"#define {macro}_P {s.p}"]
     if s.discrete:

@@ -7,13 +7,17 @@ the shortest decimal string that rounds back to the same number of the chosen ty
 Steele-White/Dragon4 shortest round-trip; :func:`_decimal`), with the system's names and
 time domain, the provenance record (:func:`_provenance`: problem, fingerprints, obscert
 version, objective, certified rate or bound, verification mode) and the
-:class:`~obscert.export.rounding.RoundingCheck`.  :func:`load_exported_json` rebuilds
+:class:`~obscert.export.rounding.RoundingCheck`, and ``robustness_radius``: the relative
+radius proven for the rounded gain, rounded down to 3 significant digits (no
+platform-dependent digits), beside ``data_rtol`` and the source's proven upper bound of the
+distance to non-detectability (rounded up).  :func:`load_exported_json` rebuilds
 ``L`` and ``P`` bit for bit and refuses a file whose decimal and hex values disagree.
 """
 
 from __future__ import annotations
 
 import json
+import math
 from importlib import metadata
 from typing import Any
 
@@ -56,6 +60,19 @@ def _provenance(src: _Source, problem: str | None) -> dict[str, Any]:
             "verification": src.mode}
 
 
+def radius_record(src: _Source, chk: RoundingCheck) -> dict[str, Any]:
+    """The shown robustness radius of an export (bounds rounded in the safe direction)."""
+    from ..tolerances import fmt_lower, fmt_upper
+
+    dist = getattr(src.obj, "distance", None)
+    upper = None if dist is None or not math.isfinite(dist.upper) else float(fmt_upper(dist.upper))
+    return {"lower": float(fmt_lower(chk.radius_after)), "data_rtol": chk.data_rtol,
+            "holds_at_data_rtol": chk.radius_ok, "distance_upper": upper,
+            "meaning": "every pair within relative distance 'lower' of the balanced (A, C) "
+                       "(||[dA; dC]||_2 / ||[A_b; C_b]||_2) is stabilised by the exported gain; "
+                       "no gain can exceed 'distance_upper'"}
+
+
 def _json_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
                forced: bool) -> str:
     s, dtype = src.system, chk.dtype
@@ -71,7 +88,8 @@ def _json_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
            "dt_decimal": None if s.dt is None else repr(float(s.dt)),
            "state_names": list(s.state_names), "output_names": list(s.output_names),
            "provenance": _provenance(src, problem), "L": mat(L, dtype),
-           "P": mat(src.P, "float64"), "rounding_check": chk.to_dict(), "forced": forced}
+           "P": mat(src.P, "float64"), "rounding_check": chk.to_dict(),
+           "robustness_radius": radius_record(src, chk), "forced": forced}
     return json.dumps(doc, indent=1) + "\n"
 
 

@@ -18,8 +18,16 @@ Rounding to binary32 changes each entry by at most ``2^-24`` relative in the nor
 by ``(L - L_r) C``; a certificate whose proven margin is below the effect of that change
 can fail (:class:`RoundingCheck`).  The margin is that of
 :class:`obscert.verify.LyapunovCheck`: ``min(lambda_min(P), lambda_min(R)) / ||P||_2``
-(proven lower bounds), reported before and after rounding.  :class:`ExportError` is the
-refusal of an export.
+(proven lower bounds), reported before and after rounding.
+
+The robustness radius is re-proven too: the relative radius within which every pair
+``(A_b + dA, C_b + dC)`` near the balanced pair is stabilised by the gain (bounded-real
+inequality, :func:`obscert.observer.design_radius.gain_radius`), for ``L`` and for
+``L_r``, the stored certificate matrix of the source (``robust.Y``) tried first.  The
+rounded gain must keep a radius above the data precision ``data_rtol`` (the source's, or
+the one given): a gain that no longer stands for every system within the data's precision
+is refused like one that fails its certificate.  :class:`ExportError` is the refusal of an
+export.
 """
 
 from __future__ import annotations
@@ -37,7 +45,7 @@ from ..certify.certificate import DetectabilityCertificate, Verdict
 from ..errors import ObscertError
 from ..system import LinearSystem
 
-__all__ = ["ExportError", "RoundingCheck", "check_rounding", "DTYPES"]
+__all__ = ["ExportError", "RoundingCheck", "check_rounding", "radius_refusal", "DTYPES"]
 
 DTYPES = ("float32", "float64")
 
@@ -85,6 +93,13 @@ class RoundingCheck:
     reason : str
         Empty when both verify; else why the source (``"before rounding: ..."``) or the
         rounded gain fails.
+    radius_before, radius_after : float
+        Proven relative robustness radius of ``L`` and of ``L_r`` (0 when none was proven;
+        see the module docstring).
+    data_rtol : float
+        The data precision the radius after rounding must exceed.
+    radius_reason : str
+        Why no radius was proven for ``L_r`` (empty when one was).
     """
 
     dtype: str
@@ -101,6 +116,15 @@ class RoundingCheck:
     mode: str
     what: str
     reason: str
+    radius_before: float = 0.0
+    radius_after: float = 0.0
+    data_rtol: float = math.nan
+    radius_reason: str = ""
+
+    @property
+    def radius_ok(self) -> bool:
+        """The rounded gain's proven radius exceeds ``data_rtol``."""
+        return bool(self.radius_after > self.data_rtol)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary (numbers as plain floats, ``nan`` as ``None``)."""
@@ -111,7 +135,9 @@ class RoundingCheck:
                 "residual_before": num(self.residual_before),
                 "residual_after": num(self.residual_after), "max_abs_change": self.max_abs_change,
                 "max_rel_change": self.max_rel_change, "mode": self.mode, "what": self.what,
-                "reason": self.reason}
+                "reason": self.reason, "radius_before": self.radius_before,
+                "radius_after": self.radius_after, "data_rtol": num(self.data_rtol),
+                "radius_ok": self.radius_ok, "radius_reason": self.radius_reason}
 
 
 # --------------------------------------------------------------------------- sources
@@ -171,21 +197,88 @@ def _verify_with(src: _Source, L: NDArray[np.float64]) -> tuple[bool, float, flo
                 "Lyapunov/Stein inequality at " + _rate_text(src.rate, s.discrete))
     from ..observer.design_check import check_design
 
-    dchk = check_design(dataclasses.replace(src.obj, L=frozen(L)), src.mode)
+    # the radius is re-proven separately (:func:`_radii`); its stored evidence is about ``L``
+    dchk = check_design(dataclasses.replace(src.obj, L=frozen(L), robust=None), src.mode)
     margin = _smallest([float(v.get("margin", math.nan)) for v in dchk.vertices])
     resid = _smallest([float(v.get("residual_lower_bound", math.nan)) / norm_p
                        for v in dchk.vertices])
     return dchk.ok, margin, resid, dchk.reason, f"the {src.objective!r} design certificate"
 
 
-def check_rounding(design_or_certificate: Any, dtype: str = "float32") -> RoundingCheck:
-    """Round the gain to ``dtype`` and re-check the same certificate (same ``P``, same rate).
+def radius_refusal(chk: RoundingCheck) -> str:
+    """The message of an export refused for its robustness radius (bounds rounded down)."""
+    from ..tolerances import fmt_lower
+
+    before, after = fmt_lower(chk.radius_before), fmt_lower(chk.radius_after)
+    why = f" ({chk.radius_reason})" if chk.radius_reason else ""
+    if not chk.radius_before > chk.data_rtol:
+        head = (f"the gain's proven robustness radius {before} (relative) is not above the data "
+                f"precision data_rtol = {chk.data_rtol:g} even before rounding (after rounding "
+                f"to {chk.dtype}: {after}{why})")
+    else:
+        head = (f"rounding L to {chk.dtype} leaves a proven robustness radius {after}{why}, not "
+                f"above the data precision data_rtol = {chk.data_rtol:g} (before rounding: "
+                f"{before})")
+    return (head + ": the gain does not stand for every system within the data's precision. "
+            "Export as float64, give a larger data_rtol if the data are less precise, or pass "
+            "force=True to export anyway")
+
+
+def _stored_y(obj: Any) -> Any:
+    """The certificate matrix of the source's robustness evidence for its gain, if any: a
+    design's ``robust.Y``; a certificate's bounded-real ``Y`` at the plain rate (at another
+    rate it is about the shifted pair)."""
+    ev = getattr(obj, "robust", None)
+    if ev is None or ev.kind != "bounded-real" or ev.Y is None:
+        return None
+    if isinstance(obj, DetectabilityCertificate):
+        plain = 1.0 if obj.system.discrete else 0.0
+        if obj.requested_rate != plain:
+            return None
+    return ev.Y
+
+
+def _data_rtol(obj: Any, data_rtol: float | None) -> float:
+    if data_rtol is not None:
+        if isinstance(data_rtol, bool) or not isinstance(data_rtol, (int, float)) or not (
+                0.0 <= float(data_rtol) < 1.0):
+            raise ExportError(f"data_rtol must be a number in [0, 1), found {data_rtol!r}")
+        return float(data_rtol)
+    own = getattr(obj, "data_rtol", None)
+    if own is not None:
+        return float(own)
+    from ..tolerances import DEFAULT_TOLERANCES
+
+    return DEFAULT_TOLERANCES.data_rtol
+
+
+def _radii(src: _Source, L_r: NDArray[np.float64]) -> tuple[float, float, str]:
+    """Proven radius of ``L`` and of ``L_r`` (module docstring) and why none for ``L_r``."""
+    from ..errors import ModelError
+    from ..observer.design_radius import gain_radius
+
+    try:
+        before = gain_radius(src.system, src.L, P=src.P, Y=_stored_y(src.obj))
+        y = before.evidence.Y if before.evidence is not None else None
+        after = gain_radius(src.system, L_r, P=src.P, Y=y, pair=before.pair)
+    except ModelError as exc:
+        return 0.0, 0.0, str(exc)
+    return before.radius, after.radius, "" if after.evidence is not None else after.label
+
+
+def check_rounding(design_or_certificate: Any, dtype: str = "float32", *,
+                   data_rtol: float | None = None) -> RoundingCheck:
+    """Round the gain to ``dtype`` and re-check the same certificate (same ``P``, same rate)
+    and the gain's robustness radius (module docstring).
 
     Parameters
     ----------
     design_or_certificate : DetectabilityCertificate or ObserverDesign
         A verified certificate ("detectable") or design ("designed").
     dtype : {"float32", "float64"}
+    data_rtol : float, optional
+        The data precision the rounded gain's radius must exceed; default the source's
+        ``data_rtol`` (``Tolerances().data_rtol`` when it has none).
 
     Returns
     -------
@@ -194,11 +287,13 @@ def check_rounding(design_or_certificate: Any, dtype: str = "float32") -> Roundi
     Raises
     ------
     ExportError
-        For an unverified source, a non-finite gain or an unknown ``dtype``.
+        For an unverified source, a non-finite gain, an unknown ``dtype`` or a bad
+        ``data_rtol``.
     """
     if dtype not in DTYPES:
         raise ExportError(f"dtype must be one of {DTYPES}, found {dtype!r}")
     src = _source(design_or_certificate)
+    limit = _data_rtol(src.obj, data_rtol)
     if not np.all(np.isfinite(src.L)):
         raise ExportError("the gain L has non-finite entries")
     with np.errstate(over="ignore"):
@@ -213,5 +308,6 @@ def check_rounding(design_or_certificate: Any, dtype: str = "float32") -> Roundi
     ok1, m1, r1, why1, _ = _verify_with(src, L_r)
     lost = m0 - m1 if math.isfinite(m0) and math.isfinite(m1) else math.nan
     why = f"before rounding: {why0}" if not ok0 else ("" if ok1 else why1)
+    rad0, rad1, rad_why = _radii(src, L_r)
     return RoundingCheck(dtype, frozen(L_r), float(np.max(diff, initial=0.0)), rel, ok0, ok1,
-                         m0, m1, lost, r0, r1, src.mode, what, why)
+                         m0, m1, lost, r0, r1, src.mode, what, why, rad0, rad1, limit, rad_why)

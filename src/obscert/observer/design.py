@@ -11,6 +11,11 @@ closed-loop spectrum of ``A - L C``, the certified bound and the evidence behind
   1969) or a checked Farkas certificate of the common-P LMI for a vertex subset;
 * ``"inconclusive"``: anything else, with the reason.
 
+A designed observer also carries ``distance``, the proven bracket of the relative distance
+of the (nominal) pair to non-detectability whose ``lower`` end is the robustness radius
+proven for the design's own gain (:mod:`obscert.observer.design_radius`), with its evidence
+``robust``, and the data precision ``data_rtol`` it is to be compared with.
+
 :meth:`ObserverDesign.verify` re-checks the evidence without any solver
 (:func:`obscert.observer.design_check.check_design`).  :meth:`ObserverDesign.to_dict` is lossless
 (matrices as ``float.hex``) and carries the format name :data:`DESIGN_FORMAT` and version
@@ -29,7 +34,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json
-from ..errors import VerificationError
+from ..certify.bracket import DistanceBracket
+from ..certify.evidence import RobustEvidence
+from ..errors import ModelError, VerificationError
 from ..system import LinearSystem
 
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
@@ -96,6 +103,17 @@ class ObserverDesign:
         The delegated result object (h2/hinf, not serialised), or ``{"duals": W}``: the
         Farkas multipliers ``W[vertex][part]`` of an infeasible vertex subset in the
         solver's coordinates (:func:`obscert.lmi.vertex_duals.check_dual`; serialised).
+    distance : DistanceBracket or None
+        Designed observers: ``lower`` is the relative robustness radius proven for THIS
+        gain (every pair within it of the balanced nominal pair ``(A_b, C_b)`` is
+        stabilised by ``L``; bounded-real inequality, :mod:`obscert.observer.design_radius`),
+        ``upper`` the verified witness bound of the pair (no gain does better).  With
+        vertices: of the nominal system.  ``None`` for other verdicts.
+    robust : RobustEvidence or None
+        The evidence of ``distance.lower`` (re-checked by :meth:`verify`).
+    data_rtol : float or None
+        The data precision (``Tolerances.data_rtol``) the design was made with; an export
+        refuses a gain whose rounded radius is not above it.
     """
 
     objective: str
@@ -116,6 +134,9 @@ class ObserverDesign:
     noise: dict[str, NDArray[np.float64]] = field(default_factory=dict)
     seconds: float = 0.0
     details: Any = field(default=None, repr=False)
+    distance: DistanceBracket | None = None
+    robust: RobustEvidence | None = None
+    data_rtol: float | None = None
 
     @property
     def designed(self) -> bool:
@@ -167,6 +188,9 @@ class ObserverDesign:
             "noise": {k: matrix_to_json(v) for k, v in self.noise.items()},
             "seconds": self.seconds,
             "duals": _duals_to_json(self.details),
+            "distance": None if self.distance is None else self.distance.to_dict(),
+            "robust": None if self.robust is None else self.robust.to_dict(),
+            "data_rtol": None if self.data_rtol is None else float(self.data_rtol).hex(),
         }
 
     def to_json(self, **kwargs: Any) -> str:
@@ -188,6 +212,15 @@ class ObserverDesign:
             raise VerificationError("observer design is corrupt: system fingerprints do not match")
         hexf = lambda h: None if h is None else float.fromhex(h)  # noqa: E731
         bv = d.get("breaking_vertices")
+        try:
+            distance = None if d.get("distance") is None else DistanceBracket.from_dict(d["distance"])
+            robust = None if d.get("robust") is None else RobustEvidence.from_dict(d["robust"])
+            data_rtol = d.get("data_rtol")
+            if data_rtol is not None and not isinstance(data_rtol, str):
+                raise ModelError(f"data_rtol must be a float.hex string, found {data_rtol!r}")
+            data_rtol = hexf(data_rtol)
+        except (ModelError, ValueError, TypeError) as exc:
+            raise VerificationError(f"malformed observer design: {exc}") from None
         return cls(
             objective=d["objective"], verdict=DesignVerdict(d["verdict"]), reason=d["reason"],
             systems=systems, L=frozen_or_none(matrix_from_json(d.get("L"))),
@@ -204,6 +237,7 @@ class ObserverDesign:
             seconds=float(d.get("seconds", 0.0)),
             details=None if d.get("duals") is None else {"duals": tuple(
                 tuple(frozen(matrix_from_json(w)) for w in row) for row in d["duals"])},
+            distance=distance, robust=robust, data_rtol=data_rtol,
         )
 
     @classmethod

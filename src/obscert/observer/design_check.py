@@ -235,12 +235,36 @@ def check_design(design: Any, mode: str | None = None) -> DesignCheck:
     if design.L is None or design.P is None:
         return DesignCheck(False, mode_, (), None, "the design has no gain or no P")
     if design.objective in ("decay", "region"):
-        return check_design_data(design.systems, design.objective, design.P, design.L,
-                                 rate=design.bound, region=design.region,
-                                 max_gain_norm=design.max_gain_norm, mode=mode_)
-    if design.objective == "h2":
-        return _check_h2(design, mode_)
-    return _check_hinf(design, mode_)
+        out = check_design_data(design.systems, design.objective, design.P, design.L,
+                                rate=design.bound, region=design.region,
+                                max_gain_norm=design.max_gain_norm, mode=mode_)
+    elif design.objective == "h2":
+        out = _check_h2(design, mode_)
+    else:
+        out = _check_hinf(design, mode_)
+    return _with_radius(design, out)
+
+
+def _with_radius(design: Any, out: DesignCheck) -> DesignCheck:
+    """``out`` and the re-check of the design's robustness radius (``design.robust``): the
+    evidence must be about the design's gain and prove at least ``distance.lower``."""
+    ev = getattr(design, "robust", None)
+    if ev is None:
+        return out
+    from .design_radius import check_gain_evidence
+
+    try:
+        ok, why, radius = check_gain_evidence(ev, design.system, design.L)
+    except ModelError as exc:
+        ok, why, radius = False, f"malformed evidence: {exc}", 0.0
+    dist = getattr(design, "distance", None)
+    if ok and dist is not None and not radius >= dist.lower:
+        ok, why = False, (f"proves a radius {radius:.3e} below the stored distance.lower "
+                          f"{dist.lower:.3e}")
+    if ok:
+        return out
+    reason = "; ".join(r for r in (out.reason, f"robustness radius: {why}") if r)
+    return DesignCheck(False, out.mode, out.vertices, out.gain_norm_upper, reason)
 
 
 def _check_h2(design: Any, mode: Mode) -> DesignCheck:

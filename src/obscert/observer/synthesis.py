@@ -23,6 +23,11 @@ unobservable mode outside the region, or a checked Farkas certificate of the com
 for a vertex subset), ``"inconclusive"`` (anything else, with the reason and the raw
 solver status).
 
+Every designed observer also reports the robustness radius proven for its gain:
+``design.distance`` (:func:`obscert.observer.design_radius.design_distance`), whose
+``lower`` is that radius and ``upper`` the verified witness bound of the nominal pair, and
+``design.data_rtol`` (from ``tol``), the data precision an export compares it with.
+
 Module layout.  This module validates the request and dispatches it.  The result type is
 in :mod:`obscert.observer.design`, the decay and region designs (one LMI run on balanced
 data) in :mod:`obscert.observer.lmi_design`, the H2 and H-infinity designs in
@@ -51,11 +56,11 @@ from .design import (  # re-exported: the names importable from here before the 
 from .h2_hinf import h2_design, hinf_design
 from .lmi_design import lmi_design
 from ..system import LinearSystem
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
     from ..lmi.regions import Region
     from ..lmi.solver import ClarabelSettings
-    from ..tolerances import Tolerances
 
 __all__ = ["DesignVerdict", "ObserverDesign", "synthesize_observer", "OBJECTIVES",
            "OBJECTIVE_KEYWORDS",
@@ -172,11 +177,14 @@ def synthesize_observer(
     settings : ClarabelSettings, optional
     tol : Tolerances, optional
         Rank and stability thresholds of the structural analysis (``"decay"`` and
-        ``"region"``: unobservable modes, witnesses, the bound of ``maximize_decay``).
+        ``"region"``: unobservable modes, witnesses, the bound of ``maximize_decay``), and
+        the data precision ``data_rtol`` stored with the design (``design.data_rtol``).
 
     Returns
     -------
     ObserverDesign
+        ``distance`` (designed only): the proven bracket ``[radius of this gain, witness
+        bound]`` of the relative distance of the nominal pair to non-detectability.
         Solver trouble is a result (``"inconclusive"``), never an exception.
 
     Raises
@@ -203,6 +211,8 @@ def synthesize_observer(
     if objective not in OBJECTIVES:
         raise ModelError(f"objective must be one of {OBJECTIVES}, found {objective!r}")
     systems = _vertex_systems(sys, vertices)
+    if tol is not None and not isinstance(tol, Tolerances):
+        raise ModelError(f"tol must be a Tolerances, found {type(tol).__name__}")
     bound = _positive("max_gain_norm", max_gain_norm)
     if not isinstance(maximize_decay, bool):
         raise ModelError(f"maximize_decay must be True or False, found {maximize_decay!r}")
@@ -221,5 +231,22 @@ def synthesize_observer(
             design = h2_design(sys, Q=Q, R=R, G=G, N=N, weight=weight, settings=settings)
         else:
             design = hinf_design(sys, G=G, E=E, settings=settings)
+    _attach_distance(design, tol)
     object.__setattr__(design, "seconds", time.perf_counter() - t0)
     return design
+
+
+def _attach_distance(design: ObserverDesign, tol: Tolerances | None) -> None:
+    """Fill in ``distance``, ``robust`` and ``data_rtol`` of a fresh design (in place: the
+    object is not yet shared)."""
+    from .design_radius import design_distance
+
+    object.__setattr__(design, "data_rtol", (tol or DEFAULT_TOLERANCES).data_rtol)
+    if not design.designed or design.L is None:
+        return
+    try:
+        bracket, evidence = design_distance(design.system, design.L, design.P)
+    except ModelError:  # a gain that cannot be scaled exactly: no radius is proven
+        return
+    object.__setattr__(design, "distance", bracket)
+    object.__setattr__(design, "robust", evidence)
