@@ -2,14 +2,20 @@
 
 Subcommands (DESIGN.md, "Command line")::
 
-    obscert certify PROBLEM.toml [--json] [--exact]
+    obscert certify PROBLEM.toml [--json] [--exact] [--data-rtol X]
     obscert synthesize PROBLEM.toml [--objective decay|region|h2|hinf] [--export c|json] [-o FILE]
-    obscert check [PATH ...]             (default: problems/)
+                                    [--data-rtol X]
+    obscert check [PATH ...] [--data-rtol X]   (default: problems/)
     obscert report [PATH ...] -o DIR
     obscert bench [--quick] [-o DIR]
 
 Global options (before or after the subcommand): ``--version``, ``-v/--verbose``
 (traceback of internal errors), ``--quiet`` (no progress bar, no informational lines).
+
+``--data-rtol X`` overrides the file's ``[tolerances] data_rtol``: the relative precision
+of the data, at which verdicts are decided (every system within it) and exported gains
+must keep their proven robustness radius.  ``certify`` shows the proven bracket of the
+relative distance to non-detectability in one line (``distance`` in ``--json``).
 
 Exit codes: 0 certified / every expectation holds; 1 refuted (not detectable) / an
 expectation fails; 2 usage error; 3 inconclusive; 4 invalid input (a malformed problem
@@ -24,6 +30,7 @@ raised an internal error) > 0, so a regression gate sees a real regression first
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
 import sys
@@ -45,7 +52,7 @@ from .problems import (
     load_problem,
     problem_error,
 )
-from .tolerances import ROUNDING_LEVEL, fmt_rate, fmt_small, margin_texts
+from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_rate, fmt_small, fmt_upper, margin_texts
 
 __all__ = ["run", "main", "build_parser", "format_summary", "EXIT_CODES"]
 
@@ -128,6 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true",
                    help="print one JSON document (verdict, exit_code, problem, file, certificate)")
     p.add_argument("--exact", action="store_true", help="verify in exact rational arithmetic")
+    _data_rtol_option(p)
     p.set_defaults(func=_cmd_certify)
 
     p = sub.add_parser("synthesize", parents=[common], help="design a verified observer gain")
@@ -139,6 +147,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="write the export here (default: standard output)")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document (verdict, exit_code, problem, file, design)")
+    _data_rtol_option(p)
     p.set_defaults(func=_cmd_synthesize)
 
     p = sub.add_parser("check", parents=[common], help="run every [expect] table (regression gate)")
@@ -146,6 +155,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="problem files or folders (searched for *.toml); default: ./problems")
     p.add_argument("--json", action="store_true",
                    help="print one JSON document with one record per file")
+    _data_rtol_option(p)
     p.set_defaults(func=_cmd_check)
 
     p = sub.add_parser("report", parents=[common], help="write Markdown/JSON reports")
@@ -160,6 +170,30 @@ def build_parser() -> argparse.ArgumentParser:
                    help="output directory (default: the benchmark's own, reports/)")
     p.set_defaults(func=_cmd_bench)
     return parser
+
+
+def _data_rtol_value(text: str) -> float:
+    """``--data-rtol``: a number in ``[0, 1)`` (a usage error otherwise)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, found {text!r}") from None
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be a number in [0, 1), found {text!r}")
+    return value
+
+
+def _data_rtol_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--data-rtol", type=_data_rtol_value, default=None, metavar="X",
+                   help="relative precision of the data (overrides [tolerances] data_rtol): "
+                        "verdicts hold for every system within it")
+
+
+def _with_data_rtol(problem: Problem, data_rtol: float | None) -> Problem:
+    """``problem`` with ``--data-rtol`` applied to its tolerances."""
+    if data_rtol is None:
+        return problem
+    return dataclasses.replace(problem, tolerances=problem.tolerances.with_(data_rtol=data_rtol))
 
 
 # --------------------------------------------------------------------------- entry points
@@ -199,7 +233,7 @@ def main() -> None:
 
 # --------------------------------------------------------------------------- certify
 def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
-    problem = load_problem(args.file)
+    problem = _with_data_rtol(load_problem(args.file), args.data_rtol)
     outcome = _evaluate(problem, exact=True if args.exact else None)
     cert, report = outcome.certificate, outcome.report
     code = _VERDICT_EXIT[str(cert.verdict)]
@@ -208,7 +242,8 @@ def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
             "command": "certify", "verdict": str(cert.verdict), "exit_code": code,
             "problem": problem.name, "file": str(args.file),
             "verification": cert.verification, "reason": cert.reason,
-            "certificate": cert.to_dict(), "observability": report.to_dict()})
+            "distance": _distance_record(cert), "certificate": cert.to_dict(),
+            "observability": report.to_dict()})
     elif console.quiet:
         console.out(f"{problem.name}: {cert.verdict}")
     else:
@@ -245,6 +280,33 @@ def _evaluate(problem: Problem, exact: bool | None = None) -> ProblemOutcome:
         raise problem_error(problem, "certify", exc) from None
 
 
+def _distance_record(cert: Any) -> dict[str, Any] | None:
+    """The bracket for ``--json``: proven bounds (exact binary64 values) and the precision."""
+    dist = getattr(cert, "distance", None)
+    if dist is None:
+        return None
+    return {"lower": dist.lower, "upper": dist.upper, "data_rtol": cert.data_rtol}
+
+
+def distance_text(bracket: Any, data_rtol: float | None) -> str:
+    """``"[lower, upper] relative (data precision X)"``: the proven bracket of the relative
+    distance to non-detectability, ``lower`` rounded down and ``upper`` up to 2 significant
+    digits (:func:`obscert.tolerances.fmt_lower`), so no platform-dependent digit is shown.
+
+    Parameters
+    ----------
+    bracket : DistanceBracket
+    data_rtol : float or None
+        The precision the verdict was decided at (``None``: a verdict about the binary64
+        numbers only, ``robust=False``).
+    """
+    low = fmt_lower(bracket.lower, 2) if bracket.lower > 0 else "0"
+    high = fmt_upper(bracket.upper, 2) if math.isfinite(bracket.upper) else "not proven"
+    prec = (f"data precision {data_rtol:g}" if data_rtol is not None else
+            "verdict about the binary64 numbers, robust=False")
+    return f"[{low}, {high}] relative ({prec})"
+
+
 def format_summary(certificate: Any, report: Any = None, problem: Problem | None = None) -> str:
     """Readable multi-line summary of a certificate and its observability report.
 
@@ -267,6 +329,10 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
     outputs = f"{sys_.p} output" + ("" if sys_.p == 1 else "s")
     lines.append(f"system:       {sys_.n} states, {outputs}, {domain}")
     lines.append(f"verdict:      {certificate.verdict}")
+    dist = getattr(certificate, "distance", None)
+    if dist is not None:
+        lines.append("distance to non-detectability: "
+                     + distance_text(dist, getattr(certificate, "data_rtol", None)))
     if rep is not None:
         ev = rep.rank_evidence
         lines.append(f"rank:         {rep.rank} of {rep.n} ({_rank_text(rep)})")
@@ -349,7 +415,7 @@ def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
     if args.json and args.export is not None and not args.output:
         console.error("--json and --export both write to standard output; give -o FILE for the export")
         return EXIT_USAGE
-    problem = load_problem(args.file)
+    problem = _with_data_rtol(load_problem(args.file), args.data_rtol)
     opts = problem.synthesize
     objective = args.objective or opts.objective
     kwargs: dict[str, Any] = {}
@@ -371,7 +437,8 @@ def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
                          + ", ".join(ignored))
         kwargs = {k: v for k, v in kwargs.items() if k in OBJECTIVE_KEYWORDS[objective]}
     try:
-        design = synthesize_observer(problem.system, objective=objective, **kwargs)
+        design = synthesize_observer(problem.system, objective=objective,
+                                     tol=problem.tolerances, **kwargs)
     except ProblemFileError:
         raise
     except ModelError as exc:  # a [synthesize] value the objective cannot use
@@ -425,6 +492,10 @@ def _design_summary(problem: Problem, objective: str, design: Any, evidence: boo
         lines.append(f"vertices:   {len(design.systems)} (one gain, one common P)")
     if design.bound is not None:
         lines.append(f"bound:      {design.bound:.6g}")
+    dist = getattr(design, "distance", None)
+    if dist is not None:
+        lines.append("robustness radius of this gain, and the distance to non-detectability: "
+                     + distance_text(dist, design.data_rtol))
     eigs = design.closed_loop_eigenvalues
     if eigs is not None:
         rows = np.atleast_2d(np.asarray(eigs))
@@ -462,7 +533,7 @@ def _cmd_check(args: argparse.Namespace, console: _Console) -> int:
     records = []
     for i, path in enumerate(files):
         progress.show(i, path.name)
-        line, record = _check_one(path, console)
+        line, record = _check_one(path, console, args.data_rtol)
         progress.clear()
         status = record["status"]
         if not args.json and (status != "pass" or not console.quiet):
@@ -496,7 +567,8 @@ def _expectation_record(result: Any) -> dict[str, Any]:
             "message": result.message}
 
 
-def _check_one(path: Path, console: _Console) -> tuple[str, dict[str, Any]]:
+def _check_one(path: Path, console: _Console,
+               data_rtol: float | None = None) -> tuple[str, dict[str, Any]]:
     """The text line and the JSON record of one problem file under ``obscert check``."""
     record: dict[str, Any] = {"file": str(path), "problem": None, "status": "", "exit_code": 0,
                               "verdict": None, "passed": [], "failed": [], "error": None}
@@ -506,7 +578,7 @@ def _check_one(path: Path, console: _Console) -> tuple[str, dict[str, Any]]:
         return line, record
 
     try:
-        problem = load_problem(path)
+        problem = _with_data_rtol(load_problem(path), data_rtol)
         record["problem"] = problem.name
         outcome = _evaluate(problem)
     except (ProblemFileError, ModelError) as exc:
@@ -520,6 +592,7 @@ def _check_one(path: Path, console: _Console) -> tuple[str, dict[str, Any]]:
         return done("error", f"ERROR   {path}: internal error {type(exc).__name__}: {exc}")
     verdict = str(outcome.certificate.verdict)
     record["verdict"] = verdict
+    record["distance"] = _distance_record(outcome.certificate)
     bad = [r for r in outcome.results if not r.ok]
     record["passed"] = [_expectation_record(r) for r in outcome.results if r.ok]
     record["failed"] = [_expectation_record(r) for r in bad]

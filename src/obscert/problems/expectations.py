@@ -10,6 +10,11 @@ reports).
 Decay rates.  ``[expect] min_decay_rate`` is always a rate per unit time: the certified
 rate must be at least this large, and in discrete time the certified factor ``rho`` is
 compared as ``-ln(rho) / dt``.
+
+Distances.  ``distance_lower_min`` / ``distance_upper_max`` bound the certificate's proven
+bracket (``certificate.distance``); the messages show the bounds rounded in the safe
+direction (:func:`obscert.tolerances.fmt_lower`, :func:`~obscert.tolerances.fmt_upper`),
+never their platform-dependent digits.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..system import LinearSystem
+from ..tolerances import fmt_lower, fmt_upper
 from .loading import Problem
 
 __all__ = ["ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"]
@@ -78,7 +84,37 @@ def check_expectations(problem: Problem, report: Any, certificate: Any = None) -
         rate = _certified_rate(problem.system, certificate)
         add("min_decay_rate", exp.min_decay_rate, rate, rate is not None and rate >= exp.min_decay_rate,
             "certified rate per unit time" if rate is not None else "no detectability certificate")
+    dist = getattr(certificate, "distance", None)
+    for key, want in (("distance_lower_min", exp.distance_lower_min),
+                      ("distance_upper_max", exp.distance_upper_max)):
+        if want is not None:
+            out.append(_distance_result(key, want, dist, getattr(certificate, "data_rtol", None)))
     return out
+
+
+def _distance_result(key: str, want: float, dist: Any, data_rtol: float | None
+                     ) -> ExpectationResult:
+    """One distance expectation; the message names the bound, the bracket and data_rtol."""
+    lower_end = key == "distance_lower_min"
+    if dist is None:
+        return ExpectationResult(key, want, None, False, f"{key}: expected a proven "
+                                 f"{'lower' if lower_end else 'upper'} bound of the distance to "
+                                 f"non-detectability {'>=' if lower_end else '<='} {want:g}, "
+                                 "found no bracket (no certificate)")
+    found = float(dist.lower if lower_end else dist.upper)
+    ok = found >= want if lower_end else found <= want
+    shown = fmt_lower(found) if lower_end else fmt_upper(found)
+    side = "lower" if lower_end else "upper"
+    bracket = f"[{fmt_lower(dist.lower)}, {fmt_upper(dist.upper)}]"
+    at = f", decided at data_rtol {data_rtol:g}" if data_rtol is not None else ""
+    if ok:
+        msg = (f"{key}: the proven {side} bound is {'>=' if lower_end else '<='} {want:g} "
+               f"(bracket {bracket}{at})")
+    else:
+        msg = (f"{key}: expected a proven {side} bound of the relative distance to "
+               f"non-detectability {'>=' if lower_end else '<='} {want:g}, found "
+               f"{'only ' if lower_end else ''}{shown} (bracket {bracket}{at})")
+    return ExpectationResult(key, want, found, ok, msg)
 
 
 @dataclass(frozen=True, eq=False)

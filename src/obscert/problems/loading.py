@@ -10,7 +10,8 @@ error)::
     [model]       builder (str, required), params (table of builder keywords)
     [system]      A, C (matrices, required), B, D (matrices), dt (float > 0),
                   state_names, output_names, input_names (lists of str)
-    [tolerances]  rank_rtol, stability_rtol, stability_atol, gap_warn (floats)
+    [tolerances]  rank_rtol, stability_rtol, stability_atol, gap_warn, data_rtol (floats;
+                  data_rtol in [0, 1), default rank_rtol: the data's relative precision)
     [certify]     exact (bool), decay_rate (float), method ("auto" | "lyapunov" | "lmi")
     [synthesize]  objective ("decay" | "region" | "h2" | "hinf"), decay_rate (float),
                   maximize_decay (bool), Q, R, G, N, weight, E (matrices), region (table),
@@ -20,6 +21,8 @@ error)::
                   see :mod:`obscert.lmi.regions`)
     [expect]      rank (int), observable (bool), verdict (str), unobservable_states
                   (list of str, compared as a set), min_decay_rate (float),
+                  distance_lower_min, distance_upper_max (floats >= 0: bounds on the proven
+                  bracket of the relative distance to non-detectability),
                   paper_claim (str, not checked), note (str, not checked)
 
 Exactly one of ``[model]`` and ``[system]`` must be present.  A matrix is a TOML array of
@@ -36,8 +39,15 @@ strings, booleans or flat arrays of them; a builder whose arithmetic overflows o
 refused.  ``decay_rate`` of ``[certify]`` and ``[synthesize]`` obeys the rule of
 :func:`obscert.certify_detectability` for the system's time domain, ``max_gain_norm`` is
 positive and finite, every ``[synthesize.region]`` part is built once to check it,
-``[expect] rank`` lies in ``0..n`` and ``min_decay_rate`` is not NaN, and ``name`` is not
-blank.
+``[expect] rank`` lies in ``0..n``, ``min_decay_rate`` is not NaN, ``distance_lower_min``
+and ``distance_upper_max`` are finite and ``>= 0``, and ``name`` is not blank.
+
+Distances.  ``[expect] distance_lower_min = x`` requires the certificate's proven lower
+bound ``distance.lower >= x``, ``distance_upper_max = y`` its proven upper bound
+``distance.upper <= y`` (relative distance of the balanced pair to non-detectability,
+:class:`obscert.DistanceBracket`).  The bracket a certificate reports is what decided its
+verdict at ``data_rtol``: a bound not needed for the verdict may be loose (``lower = 0``
+when the witness decided), so expect what the verdict proves.
 
 Decay rates.  ``[certify] decay_rate`` is passed unchanged to
 :func:`obscert.certify_detectability` (continuous time: the rate ``a >= 0``; discrete time:
@@ -145,6 +155,8 @@ class Expectation:
     verdict: str | None = None
     unobservable_states: frozenset[str] | None = None
     min_decay_rate: float | None = None
+    distance_lower_min: float | None = None
+    distance_upper_max: float | None = None
     paper_claim: str = ""
     note: str = ""
 
@@ -154,7 +166,8 @@ class Expectation:
         return all(getattr(self, k) is None for k in _CHECKED)
 
 
-_CHECKED = ("rank", "observable", "verdict", "unobservable_states", "min_decay_rate")
+_CHECKED = ("rank", "observable", "verdict", "unobservable_states", "min_decay_rate",
+            "distance_lower_min", "distance_upper_max")
 
 
 @dataclass(frozen=True, eq=False)
@@ -441,6 +454,12 @@ class _Loader:
             if math.isnan(table["min_decay_rate"]):
                 raise self.fail("expect.min_decay_rate", "must be a number, found nan (a comparison "
                                 "with nan never holds)")
+        for key in ("distance_lower_min", "distance_upper_max"):
+            if key in table:
+                value = table[key] = float(table[key])
+                if not (math.isfinite(value) and value >= 0.0):
+                    raise self.fail(f"expect.{key}", f"must be a finite number >= 0 (a relative "
+                                    f"distance), found {value!r}")
         return Expectation(**table)
 
 

@@ -36,13 +36,14 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "system": {"A": _MATRIX, "C": _MATRIX, "B": _MATRIX, "D": _MATRIX, "dt": _FLOAT,
                "state_names": _NAMES, "output_names": _NAMES, "input_names": _NAMES},
     "tolerances": {"rank_rtol": _FLOAT, "stability_rtol": _FLOAT, "stability_atol": _FLOAT,
-                   "gap_warn": _FLOAT},
+                   "gap_warn": _FLOAT, "data_rtol": _FLOAT},
     "certify": {"exact": _BOOL, "decay_rate": _FLOAT, "method": _STR},
     "synthesize": {"objective": _STR, "decay_rate": _FLOAT, "maximize_decay": _BOOL,
                    "Q": _MATRIX, "R": _MATRIX, "G": _MATRIX, "N": _MATRIX, "weight": _MATRIX,
                    "E": _MATRIX, "region": _TABLE, "max_gain_norm": _FLOAT, "vertices": _TABLES},
     "expect": {"rank": _INT, "observable": _BOOL, "verdict": _STR, "unobservable_states": _NAMES,
-               "min_decay_rate": _FLOAT, "paper_claim": _STR, "note": _STR},
+               "min_decay_rate": _FLOAT, "distance_lower_min": _FLOAT,
+               "distance_upper_max": _FLOAT, "paper_claim": _STR, "note": _STR},
 }
 _REGION_KINDS = {"half_plane": 1, "sector": 1, "disk": 2, "vertical_strip": 2}
 _REQUIRED = {"problem": ("name",), "model": ("builder",), "system": ("A", "C")}
