@@ -527,3 +527,61 @@ def test_check_json_one_record_per_file(tmp_path: Path) -> None:
 def test_check_json_with_no_files_is_still_json(tmp_path: Path) -> None:
     exit_code, doc = _json_run("check", str(tmp_path), "--json")
     assert exit_code == doc["exit_code"] == 4 and doc["files"] == [] and "no problem files" in doc["error"]["message"]
+
+
+
+# --------------------------------------------------------------------------- distance bracket
+def test_certify_text_shows_the_bracket_and_data_rtol_overrides(capsys) -> None:
+    from obscert.tolerances import fmt_lower, fmt_upper
+
+    path = PAPER / "c4-spatial-manoeuvre.toml"
+    code, out, _ = _run(capsys, "certify", str(path))
+    assert code == 0 and "verdict:      detectable" in out
+    cert = obscert.certify_detectability(load_problem(path).system)
+    d = cert.distance
+    line = (f"distance to non-detectability: [{fmt_lower(d.lower, 2)}, {fmt_upper(d.upper, 2)}] "
+            "relative (data precision 1e-09)")
+    assert line in out.splitlines()
+    # the printed data carry 1-3 digits: at data_rtol 1e-3 the model is within the data's
+    # precision of a non-detectable one
+    code, out, _ = _run(capsys, "certify", str(path), "--data-rtol", "1e-3")
+    assert code == 1 and "verdict:      not_detectable" in out
+    assert "relative (data precision 0.001)" in out
+
+
+def test_certify_json_has_the_distance_at_top_level(capsys) -> None:
+    code, out, _ = _run(capsys, "certify", str(PAPER / "c4-spatial-manoeuvre.toml"), "--json")
+    doc = json.loads(out)
+    assert code == 0 and set(doc["distance"]) == {"lower", "upper", "data_rtol"}
+    assert doc["distance"]["data_rtol"] == 1e-9
+    assert 0 < doc["distance"]["lower"] <= doc["distance"]["upper"]
+    cert = doc["certificate"]["distance"]
+    assert (cert["lower"], cert["upper"]) == (doc["distance"]["lower"], doc["distance"]["upper"])
+
+
+@pytest.mark.parametrize("value", ["2", "-1", "abc", "nan"])
+def test_data_rtol_option_is_validated(capsys, value: str) -> None:
+    for command in ("certify", "check", "synthesize"):
+        args = [command, str(PAPER / "c1-single-channel.toml"), "--data-rtol", value]
+        code, _, err = _run(capsys, *args)
+        assert code == 2 and "--data-rtol" in err
+
+
+def test_check_data_rtol_override_reaches_every_file(capsys, tmp_path: Path) -> None:
+    shutil.copy(PAPER / "c4-spatial-manoeuvre.toml", tmp_path / "c4.toml")
+    code, out, _ = _run(capsys, "check", str(tmp_path), "--json")
+    assert code == 0 and json.loads(out)["files"][0]["distance"]["data_rtol"] == 1e-9
+    code, out, _ = _run(capsys, "check", str(tmp_path), "--data-rtol", "1e-3", "--json")
+    rec = json.loads(out)["files"][0]
+    assert code == 1 and rec["verdict"] == "not_detectable"
+    assert rec["distance"]["data_rtol"] == 1e-3
+
+
+def test_synthesize_shows_the_radius_and_data_rtol_reaches_the_export(capsys, tmp_path: Path) -> None:
+    path = VALID / "hand-written.toml"
+    code, out, _ = _run(capsys, "synthesize", str(path))
+    assert code == 0
+    assert "robustness radius of this gain, and the distance to non-detectability: [" in out
+    code, out, err = _run(capsys, "synthesize", str(path), "--export", "json", "-o",
+                          str(tmp_path / "g.json"), "--data-rtol", "0.9")
+    assert code == 3 and "export refused" in err and "data_rtol = 0.9" in err

@@ -65,3 +65,49 @@ def test_expectation_names_are_re_exported_from_problems():
 
     for name in ("ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"):
         assert getattr(problems, name) is getattr(expectations, name)
+
+
+def test_distance_expectations_hold_and_fail_with_the_bracket() -> None:
+    model = ('builder = "single_channel_augmented"\n'
+             "params = { alpha_gyro = -0.001, alpha_accel = -0.001 }")
+    prob = _problem("distance_lower_min = 0\ndistance_upper_max = 1", model=model)
+    out = evaluate_problem(prob)
+    d = out.certificate.distance
+    assert out.passed and [r.key for r in out.results] == ["distance_lower_min",
+                                                          "distance_upper_max"]
+    assert out.results[0].found == d.lower and out.results[1].found == d.upper
+    # bounds just beyond the bracket fail, and say what was proven and at which precision
+    bad = _problem(f"distance_lower_min = {2 * d.upper!r}\ndistance_upper_max = {0.5 * d.lower!r}",
+                   model=model)
+    low, high = check_expectations(bad, out.report, out.certificate)
+    assert not low.ok and not high.ok
+    assert low.message.startswith("distance_lower_min: expected a proven lower bound of the "
+                                  "relative distance to non-detectability >= ")
+    assert "decided at data_rtol 1e-09" in low.message and "(bracket [" in low.message
+    assert high.message.startswith("distance_upper_max: expected a proven upper bound")
+    [missing] = check_expectations(_problem("distance_upper_max = 1", model=model), out.report)
+    assert not missing.ok and "no bracket" in missing.message
+
+
+def test_distance_messages_carry_no_rounding_level_digits() -> None:
+    """The shown bounds are rounded in the safe direction to 3 digits."""
+    from obscert.tolerances import fmt_lower, fmt_upper
+
+    model = ('builder = "single_channel_augmented"\n'
+             "params = { alpha_gyro = -0.001, alpha_accel = -0.001 }")
+    out = evaluate_problem(_problem("distance_upper_max = 0", model=model))
+    [res] = out.results
+    d = out.certificate.distance
+    assert f"found {fmt_upper(d.upper)} (bracket [{fmt_lower(d.lower)}, {fmt_upper(d.upper)}]" \
+        in res.message
+    assert repr(d.upper) not in res.message
+
+
+def test_data_rtol_of_the_file_decides_the_verdict(tmp_path: Path) -> None:
+    text = ('[problem]\nname = "p"\n[model]\nbuilder = "sins16"\n[tolerances]\n'
+            'data_rtol = 1e-3\n[expect]\nverdict = "not_detectable"\ndistance_upper_max = 1e-3\n')
+    prob = parse_problem(text)
+    assert prob.tolerances.data_rtol == 1e-3 and prob.tolerances.rank_rtol == 1e-9
+    out = evaluate_problem(prob)
+    assert out.passed, [r.message for r in out.results]
+    assert out.certificate.data_rtol == 1e-3

@@ -265,6 +265,17 @@ _HOSTILE = [
     ("expect-rank-above-n", _HEAD + _SYS + "[expect]\nrank = 3\n", "expect.rank", 7, "found 3"),
     ("expect-min-decay-rate-nan", _HEAD + _SYS + "[expect]\nmin_decay_rate = nan\n",
      "expect.min_decay_rate", 7, "found nan"),
+    # data precision and distance expectations
+    ("data-rtol-above-one", _HEAD + _SYS + "[tolerances]\ndata_rtol = 2\n",
+     "tolerances.data_rtol", 7, "tolerance data_rtol must be < 1, found 2.0"),
+    ("data-rtol-negative", _HEAD + _SYS + "[tolerances]\ndata_rtol = -1e-3\n",
+     "tolerances.data_rtol", 7, "must be finite and >= 0"),
+    ("data-rtol-string", _HEAD + _SYS + "[tolerances]\ndata_rtol = \"1e-3\"\n",
+     "tolerances.data_rtol", 7, "must be a number, found a string"),
+    ("distance-lower-min-negative", _HEAD + _SYS + "[expect]\ndistance_lower_min = -1\n",
+     "expect.distance_lower_min", 7, "must be a finite number >= 0"),
+    ("distance-upper-max-nan", _HEAD + _SYS + "[expect]\ndistance_upper_max = nan\n",
+     "expect.distance_upper_max", 7, "found nan"),
     # [synthesize] values accepted at load and refused only by `obscert synthesize`
     ("region-disk-negative-radius", _HEAD + _SYS + "[synthesize.region]\ndisk = [0, -1]\n",
      "synthesize.region.disk", 7, "disk radius must be positive"),
