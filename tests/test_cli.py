@@ -532,14 +532,14 @@ def test_check_json_with_no_files_is_still_json(tmp_path: Path) -> None:
 
 # --------------------------------------------------------------------------- distance bracket
 def test_certify_text_shows_the_bracket_and_data_rtol_overrides(capsys) -> None:
-    from obscert.tolerances import fmt_lower, fmt_upper
+    from obscert.tolerances import fmt_bracket
 
     path = PAPER / "c4-spatial-manoeuvre.toml"
     code, out, _ = _run(capsys, "certify", str(path))
     assert code == 0 and "verdict:      detectable" in out
     cert = obscert.certify_detectability(load_problem(path).system)
     d = cert.distance
-    line = (f"distance to non-detectability: [{fmt_lower(d.lower, 2)}, {fmt_upper(d.upper, 2)}] "
+    line = (f"distance to non-detectability: {fmt_bracket(d.lower, d.upper)} "
             "relative (data precision 1e-09)")
     assert line in out.splitlines()
     # the printed data carry 1-3 digits: at data_rtol 1e-3 the model is within the data's

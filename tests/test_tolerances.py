@@ -100,3 +100,15 @@ def test_continuous_and_discrete_margins_differ_for_a_large_matrix():
 def test_numpy_real_scalars_accepted(value):
     t = Tolerances(stability_atol=value)
     assert t.stability_atol == float(value)
+
+
+def test_fmt_bracket_rounds_outward_and_hides_rounding_level_digits() -> None:
+    from obscert.tolerances import fmt_bracket
+
+    assert fmt_bracket(1.5868e-05, 7.9479e-05) == "[1.5e-05, 8e-05]"
+    assert fmt_bracket(1.5868e-05, 7.9479e-05, 3) == "[1.58e-05, 7.95e-05]"
+    # a marginal mode: the witness bound is at rounding level, shown as a weaker true bound
+    assert fmt_bracket(0.0, 1.1566976869630922e-16) == "[0, 1e-12]"
+    assert fmt_bracket(3e-17, 0.5) == "[0, 0.5]"
+    assert fmt_bracket(0.0, float("inf")) == "[0, not proven]"
+    assert fmt_bracket(0.0, 0.0) == "[0, 0]"

@@ -52,7 +52,7 @@ from .problems import (
     load_problem,
     problem_error,
 )
-from .tolerances import ROUNDING_LEVEL, fmt_lower, fmt_rate, fmt_small, fmt_upper, margin_texts
+from .tolerances import ROUNDING_LEVEL, fmt_bracket, fmt_rate, fmt_small, margin_texts
 
 __all__ = ["run", "main", "build_parser", "format_summary", "EXIT_CODES"]
 
@@ -291,7 +291,8 @@ def _distance_record(cert: Any) -> dict[str, Any] | None:
 def distance_text(bracket: Any, data_rtol: float | None) -> str:
     """``"[lower, upper] relative (data precision X)"``: the proven bracket of the relative
     distance to non-detectability, ``lower`` rounded down and ``upper`` up to 2 significant
-    digits (:func:`obscert.tolerances.fmt_lower`), so no platform-dependent digit is shown.
+    digits, a bound at rounding level replaced by a weaker one
+    (:func:`obscert.tolerances.fmt_bracket`), so no platform-dependent digit is shown.
 
     Parameters
     ----------
@@ -300,11 +301,9 @@ def distance_text(bracket: Any, data_rtol: float | None) -> str:
         The precision the verdict was decided at (``None``: a verdict about the binary64
         numbers only, ``robust=False``).
     """
-    low = fmt_lower(bracket.lower, 2) if bracket.lower > 0 else "0"
-    high = fmt_upper(bracket.upper, 2) if math.isfinite(bracket.upper) else "not proven"
     prec = (f"data precision {data_rtol:g}" if data_rtol is not None else
             "verdict about the binary64 numbers, robust=False")
-    return f"[{low}, {high}] relative ({prec})"
+    return f"{fmt_bracket(bracket.lower, bracket.upper)} relative ({prec})"
 
 
 def format_summary(certificate: Any, report: Any = None, problem: Problem | None = None) -> str:

@@ -53,7 +53,7 @@ import numpy as np
 from .errors import ModelError
 
 __all__ = ["Tolerances", "DEFAULT_TOLERANCES", "ROUNDING_LEVEL", "SMALL_RATE", "fmt_small",
-           "fmt_lower", "fmt_upper", "fmt_rate", "fmt_bound", "margin_texts"]
+           "fmt_lower", "fmt_upper", "fmt_rate", "fmt_bound", "fmt_bracket", "margin_texts"]
 
 
 @dataclass(frozen=True)
@@ -250,6 +250,34 @@ def fmt_bound(x: float, scale: float = 1.0, scale_name: str = "") -> str:
     if abs(float(x)) <= ROUNDING_LEVEL * abs(float(scale)):
         return fmt_small(x, scale, scale_name=scale_name)
     return f">= {fmt_lower(x, 1)}"
+
+
+def fmt_bracket(lower: float, upper: float, digits: int = 2) -> str:
+    """A proven bracket ``lower <= d <= upper`` of a relative distance as text, ``"[1.5e-05,
+    8e-05]"``: ``lower`` rounded down and ``upper`` up to ``digits`` significant digits.
+
+    A bound at rounding level (``<= ROUNDING_LEVEL``, relative) is replaced by a weaker one
+    without platform-dependent digits: ``lower`` by ``0``, ``upper`` by ``1e-12``; the text
+    stays a true bracket.  A non-finite ``upper`` is ``"not proven"``.
+
+    Parameters
+    ----------
+    lower, upper : float
+        Proven relative bounds.
+    digits : int, optional
+
+    Returns
+    -------
+    str
+    """
+    low = "0" if not float(lower) > ROUNDING_LEVEL else fmt_lower(lower, digits)
+    if not math.isfinite(float(upper)):
+        high = "not proven"
+    elif float(upper) <= ROUNDING_LEVEL:
+        high = f"{ROUNDING_LEVEL:g}" if upper > 0 else "0"
+    else:
+        high = fmt_upper(upper, digits)
+    return f"[{low}, {high}]"
 
 
 def margin_texts(margins: dict[str, float], norm_A: float, norm_P: float) -> dict[str, str]:

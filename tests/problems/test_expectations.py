@@ -83,7 +83,7 @@ def test_distance_expectations_hold_and_fail_with_the_bracket() -> None:
     assert not low.ok and not high.ok
     assert low.message.startswith("distance_lower_min: expected a proven lower bound of the "
                                   "relative distance to non-detectability >= ")
-    assert "decided at data_rtol 1e-09" in low.message and "(bracket [" in low.message
+    assert "found the bracket [" in low.message and "decided at data_rtol 1e-09" in low.message
     assert high.message.startswith("distance_upper_max: expected a proven upper bound")
     [missing] = check_expectations(_problem("distance_upper_max = 1", model=model), out.report)
     assert not missing.ok and "no bracket" in missing.message
@@ -91,15 +91,14 @@ def test_distance_expectations_hold_and_fail_with_the_bracket() -> None:
 
 def test_distance_messages_carry_no_rounding_level_digits() -> None:
     """The shown bounds are rounded in the safe direction to 3 digits."""
-    from obscert.tolerances import fmt_lower, fmt_upper
+    from obscert.tolerances import fmt_bracket
 
     model = ('builder = "single_channel_augmented"\n'
              "params = { alpha_gyro = -0.001, alpha_accel = -0.001 }")
     out = evaluate_problem(_problem("distance_upper_max = 0", model=model))
     [res] = out.results
     d = out.certificate.distance
-    assert f"found {fmt_upper(d.upper)} (bracket [{fmt_lower(d.lower)}, {fmt_upper(d.upper)}]" \
-        in res.message
+    assert f"found the bracket {fmt_bracket(d.lower, d.upper, 3)}, decided at" in res.message
     assert repr(d.upper) not in res.message
 
 

@@ -13,8 +13,7 @@ compared as ``-ln(rho) / dt``.
 
 Distances.  ``distance_lower_min`` / ``distance_upper_max`` bound the certificate's proven
 bracket (``certificate.distance``); the messages show the bounds rounded in the safe
-direction (:func:`obscert.tolerances.fmt_lower`, :func:`~obscert.tolerances.fmt_upper`),
-never their platform-dependent digits.
+direction (:func:`obscert.tolerances.fmt_bracket`), never their platform-dependent digits.
 """
 
 from __future__ import annotations
@@ -24,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..system import LinearSystem
-from ..tolerances import fmt_lower, fmt_upper
+from ..tolerances import fmt_bracket
 from .loading import Problem
 
 __all__ = ["ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"]
@@ -103,17 +102,16 @@ def _distance_result(key: str, want: float, dist: Any, data_rtol: float | None
                                  "found no bracket (no certificate)")
     found = float(dist.lower if lower_end else dist.upper)
     ok = found >= want if lower_end else found <= want
-    shown = fmt_lower(found) if lower_end else fmt_upper(found)
     side = "lower" if lower_end else "upper"
-    bracket = f"[{fmt_lower(dist.lower)}, {fmt_upper(dist.upper)}]"
+    bracket = fmt_bracket(dist.lower, dist.upper, 3)
     at = f", decided at data_rtol {data_rtol:g}" if data_rtol is not None else ""
     if ok:
         msg = (f"{key}: the proven {side} bound is {'>=' if lower_end else '<='} {want:g} "
                f"(bracket {bracket}{at})")
     else:
         msg = (f"{key}: expected a proven {side} bound of the relative distance to "
-               f"non-detectability {'>=' if lower_end else '<='} {want:g}, found "
-               f"{'only ' if lower_end else ''}{shown} (bracket {bracket}{at})")
+               f"non-detectability {'>=' if lower_end else '<='} {want:g}, found the bracket "
+               f"{bracket}{at}")
     return ExpectationResult(key, want, found, ok, msg)
 
 
