@@ -401,3 +401,37 @@ def test_number_display_rules() -> None:
     assert fmt_rate(0.30828, 1.0) == "a >= 0.308"
     assert fmt_rate(0.95123, 1.0, discrete=True) == "rho <= 0.952"
     assert fmt_rate(0.9991234, 1.0, discrete=True) == "rho <= 0.999124"  # 3 digits would show 1
+
+
+# --------------------------------------------------------------------------- data precision
+def test_every_case_shows_its_bracket_and_the_verdict_at_the_printed_precision(paper: _Paper) -> None:
+    from obscert.report.claims import PRINTED_PRECISION
+    from obscert.tolerances import fmt_bracket
+
+    assert PRINTED_PRECISION == 1e-3
+    table = _table(paper.md, "## Verdicts at the data's precision")
+    assert len(table) == len(paper.rows)
+    survived = 0
+    for cells in table:
+        name = re.match(r"\[([^\]]+)\]", cells[0]).group(1)
+        row = paper.rows[name]
+        lo, up = row["distance_lower"], row["distance_upper"]
+        assert 0.0 <= lo <= up and row["data_rtol"] == 1e-9
+        assert cells[2] == fmt_bracket(lo, up)
+        # the bracket decides where it can, in the direction the verdict rules say
+        if lo > PRINTED_PRECISION:
+            assert row["coarse_verdict"] == "detectable" and row["coarse_by"] == "bracket"
+        elif up <= PRINTED_PRECISION:
+            assert row["coarse_verdict"] == "not_detectable" and row["coarse_by"] == "bracket"
+        else:
+            assert row["coarse_by"] == "certified at 0.001"
+        assert cells[4] == ("yes" if row["coarse_verdict"] == row["verdict"] else "no")
+        survived += cells[4] == "yes"
+        assert f"- **Distance to non-detectability:** {fmt_bracket(lo, up)} relative" in paper.md
+    assert f"{survived} of {len(table)} verdicts survive data_rtol = 0.001." in paper.md
+    # a marginal mode is not detectable at any precision; the printed sins16 model is within
+    # 1e-4 of a non-detectable one, so its verdict does not survive 1e-3
+    assert paper.rows["c6-zero-alphas"]["coarse_verdict"] == "not_detectable"
+    c4 = paper.rows["c4-spatial-manoeuvre"]
+    assert c4["verdict"] == "detectable" and c4["coarse_verdict"] == "not_detectable"
+    assert c4["distance_upper"] < 1e-3

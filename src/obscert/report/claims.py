@@ -30,8 +30,8 @@ if TYPE_CHECKING:
     from ..certify.certificate import DetectabilityCertificate
     from ..structure import ObservabilityReport
 
-__all__ = ["PAPER_CLAIMS", "CONVENTIONS", "COLUMNS", "ReportRow", "Reference", "Case",
-           "claim_id", "reference", "compare", "finds", "certified_by", "with_row",
+__all__ = ["PAPER_CLAIMS", "CONVENTIONS", "COLUMNS", "PRINTED_PRECISION", "ReportRow", "Reference", "Case",
+           "claim_id", "reference", "compare", "finds", "certified_by", "with_row", "coarse_verdict",
            "convention_groups"]
 
 #: The seed paper's claims: id -> (case, what the paper states).
@@ -57,6 +57,10 @@ CONVENTIONS: dict[str, dict[str, str]] = {"sins16": {
     "measure": "measured errors (the paper prints no C for eq. 2)",
 }}
 
+#: The data precision of the section "Verdicts at the data's precision": the paper prints
+#: its data with 1-3 significant digits.
+PRINTED_PRECISION = 1e-3
+
 #: Markdown summary columns; :meth:`ReportRow.cells` gives them in this order.
 COLUMNS = ("claim", "problem", "paper says", "obscert finds", "how it is certified", "why they differ")
 
@@ -67,7 +71,11 @@ class ReportRow:
     """One problem file in a report (the Markdown row is :meth:`cells`).
 
     ``agrees`` is None when the file states nothing to compare with; ``seconds`` (wall
-    time of load and certification) appears only in the JSON.
+    time of load and certification) appears only in the JSON.  ``distance_lower`` /
+    ``distance_upper`` are the certificate's proven bracket of the relative distance to
+    non-detectability (decided at ``data_rtol``), ``coarse_verdict`` the verdict at
+    :data:`PRINTED_PRECISION` (``coarse_by``: the bracket already decided it, or a
+    certification at that precision).
     """
 
     claim: str
@@ -90,6 +98,11 @@ class ReportRow:
     expectations: tuple[str, ...]
     figure: str
     seconds: float
+    distance_lower: float | None = None
+    distance_upper: float | None = None
+    data_rtol: float | None = None
+    coarse_verdict: str = ""
+    coarse_by: str = ""
 
     def cells(self) -> tuple[str, ...]:
         """The Markdown summary cells, in the order of :data:`COLUMNS`."""
@@ -127,6 +140,40 @@ class Case:
     figure: str
     seconds: float
     row: ReportRow | None = None
+    coarse: tuple[str, str] = ("", "")
+    """The verdict at :data:`PRINTED_PRECISION` and how it was obtained (:func:`coarse_verdict`)."""
+
+
+def coarse_verdict(outcome: ProblemOutcome) -> tuple[str, str]:
+    """The verdict at the data precision :data:`PRINTED_PRECISION`, and how it was found.
+
+    The certificate's proven bracket ``[lower, upper]`` decides it when ``lower >
+    PRINTED_PRECISION`` (detectable) or ``upper <= PRINTED_PRECISION`` (not detectable);
+    otherwise the problem is certified again with ``data_rtol = PRINTED_PRECISION``
+    (DESIGN.md, verdict rules).
+
+    Parameters
+    ----------
+    outcome : obscert.problems.ProblemOutcome
+
+    Returns
+    -------
+    (str, str)
+        The verdict and ``"bracket"`` or ``"certified at 1e-3"``.
+    """
+    cert, prob = outcome.certificate, outcome.problem
+    dist = cert.distance
+    if dist is not None and dist.lower > PRINTED_PRECISION:
+        return "detectable", "bracket"
+    if dist is not None and dist.upper <= PRINTED_PRECISION:
+        return "not_detectable", "bracket"
+    from ..certify import certify_detectability
+
+    opts = prob.certify
+    again = certify_detectability(prob.system, decay_rate=opts.decay_rate, method=opts.method,
+                                  exact=opts.exact,
+                                  tol=prob.tolerances.with_(data_rtol=PRINTED_PRECISION))
+    return str(again.verdict), f"certified at {PRINTED_PRECISION:g}"
 
 
 # --------------------------------------------------------------------------- reading claims
@@ -360,8 +407,12 @@ def with_row(case: Case, siblings: Sequence[Case]) -> Case:
         backward_error=None if w is None else float(w.backward_error),
         expectations_ok=case.outcome.passed,
         expectations=tuple(r.message for r in case.outcome.results if not r.ok),
-        figure=case.figure, seconds=case.seconds)
-    return Case(case.problem, case.outcome, case.claim, case.ref, case.figure, case.seconds, row)
+        figure=case.figure, seconds=case.seconds,
+        distance_lower=None if cert.distance is None else float(cert.distance.lower),
+        distance_upper=None if cert.distance is None else float(cert.distance.upper),
+        data_rtol=cert.data_rtol, coarse_verdict=case.coarse[0], coarse_by=case.coarse[1])
+    return Case(case.problem, case.outcome, case.claim, case.ref, case.figure, case.seconds, row,
+                case.coarse)
 
 
 # --------------------------------------------------------------------------- conventions

@@ -12,17 +12,18 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, convention_groups
+from .claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, PRINTED_PRECISION, Case, convention_groups
 from .facts import rank_AC, x5_check
 from .findings import case_names, findings_md, units_md
 from .text import compress_names, fmt, fmt_eig, fmt_eigs, fmt_value, md_anchor, md_table, params_text
-from ..tolerances import ROUNDING_LEVEL, fmt_rate, fmt_small, margin_texts
+from ..tolerances import ROUNDING_LEVEL, fmt_bracket, fmt_rate, fmt_small, margin_texts
 
 if TYPE_CHECKING:
     from ..certify.certificate import DetectabilityCertificate
     from ..structure import ObservabilityReport
 
-__all__ = ["markdown", "glance_md", "conventions_md", "case_md", "certificate_detail"]
+__all__ = ["markdown", "glance_md", "conventions_md", "case_md", "certificate_detail",
+           "precision_md", "distance_detail"]
 
 
 def glance_md(cases: Sequence[Case]) -> list[str]:
@@ -109,6 +110,88 @@ def conventions_md(cases: Sequence[Case]) -> list[str]:
     return out
 
 
+def _verdict_words(verdict: str) -> str:
+    return verdict.replace("_", " ")
+
+
+def precision_md(cases: Sequence[Case]) -> list[str]:
+    """The section "Verdicts at the data's precision": per case the proven bracket of the
+    relative distance to non-detectability and the verdict at :data:`PRINTED_PRECISION`.
+
+    Parameters
+    ----------
+    cases : sequence of Case
+        With their rows.
+
+    Returns
+    -------
+    list of str
+    """
+    rows, kept = [], 0
+    for c in cases:
+        r = c.row
+        assert r is not None
+        bracket = ("-" if r.distance_lower is None or r.distance_upper is None else
+                   fmt_bracket(r.distance_lower, r.distance_upper))
+        coarse = r.coarse_verdict or "-"
+        same = coarse == r.verdict
+        kept += same
+        how = "bracket" if r.coarse_by == "bracket" else f"certified at {PRINTED_PRECISION:g}"
+        rows.append((f"[{r.problem}](#{md_anchor(r.problem)})", _verdict_words(r.verdict),
+                     bracket, f"{_verdict_words(coarse)} ({how})",
+                     "yes" if same else "no"))
+    rtols = sorted({f"{c.row.data_rtol:g}" for c in cases if c.row is not None and
+                    c.row.data_rtol is not None})
+    at = " and ".join(rtols) or "the binary64 numbers"
+    return ["## Verdicts at the data's precision", "",
+            "A verdict is a statement about every system within the data's relative precision "
+            "`data_rtol`, measured on the balanced pair (A_b = D^-1 A D, C_b = E^-1 C D): "
+            "*detectable* needs a proven lower bound of the relative distance "
+            "||[dA; dC]||_2 / ||[A_b; C_b]||_2 to the nearest non-detectable pair above it, "
+            "*not detectable* a verified witness perturbation at most that large. The "
+            f"verdicts above are decided at data_rtol = {at}. The bracket below is the proven "
+            "one (rounded outward; a bound at rounding level is shown as the weaker 0 or "
+            "1e-12); it is the bracket that decided the verdict, so a bound the verdict did "
+            "not need may be loose. The paper prints its data with 1-3 significant digits: "
+            f"at data_rtol = {PRINTED_PRECISION:g} a model whose distance is below that is "
+            "indistinguishable, within its printed data, from one that is not detectable. "
+            "The verdict there comes from the bracket when it already decides, else from a "
+            f"certification at data_rtol = {PRINTED_PRECISION:g}.", ""] + \
+        md_table(("problem", "verdict", "distance to non-detectability (relative)",
+                  f"verdict at data_rtol = {PRINTED_PRECISION:g}", "survives"), rows) + \
+        [f"{kept} of {len(rows)} verdicts survive data_rtol = {PRINTED_PRECISION:g}.", ""]
+
+
+def distance_detail(c: Case) -> str:
+    """The case bullet on the distance to non-detectability (bracket and its proofs).
+
+    Parameters
+    ----------
+    c : Case
+        With its row.
+
+    Returns
+    -------
+    str
+    """
+    cert, r = c.outcome.certificate, c.row
+    assert r is not None
+    d = cert.distance
+    if d is None:
+        return "- **Distance to non-detectability:** not computed."
+    at = (f"decided at data_rtol = {cert.data_rtol:g}" if cert.data_rtol is not None
+          else "robust=False")
+    low = ("lower end from a verified bounded-real (robust) certificate"
+           if d.lower_method.startswith("certificate") else
+           "lower end from the global covering bound" if d.lower_method.startswith("covering")
+           else "no lower bound was needed for the verdict")
+    how = "bracket" if r.coarse_by == "bracket" else f"certified at {PRINTED_PRECISION:g}"
+    return (f"- **Distance to non-detectability:** {fmt_bracket(d.lower, d.upper)} relative to "
+            f"||[A_b; C_b]||_2 ({at}; {low}; upper end from a verified witness "
+            f"perturbation). At data_rtol = {PRINTED_PRECISION:g}: "
+            f"{_verdict_words(r.coarse_verdict)} ({how}).")
+
+
 def certificate_detail(rep: ObservabilityReport, cert: DetectabilityCertificate) -> str:
     """The evidence of a certificate in one sentence (margins, or the witness and its residuals).
 
@@ -191,6 +274,7 @@ def case_md(c: Case, level: str = "####") -> list[str]:
                    f"eigenvalue {fmt_eig(x5[1], 0.0)} (paper: dx5/dt = alpha_w x5).")
     out.append(f"- **Certificate:** {row.verdict} ({cert.verification}, {cert.solver.method}). "
                + certificate_detail(rep, cert))
+    out.append(distance_detail(c))
     failed = [r.message for r in c.outcome.results if not r.ok]
     checked = ", ".join(r.key for r in c.outcome.results)
     out.append("- **Expectations:** " + (f"FAILED: {'; '.join(failed)}" if failed else
@@ -241,6 +325,7 @@ def markdown(cases: Sequence[Case], title: str, command: str, versions: Mapping[
     out += ["## Summary", ""] + md_table(header, rows)
     if paper:
         out += findings_md(cases)
+    out += precision_md(cases)
     out += conventions_md(cases) + units_md(cases) + ["## Cases", ""]
     current = None
     for c in cases:

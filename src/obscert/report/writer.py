@@ -34,8 +34,8 @@ from pathlib import Path
 from ..errors import ProblemFileError
 from ..problems import Problem, discover, evaluate_problem, load_problem
 from .claims import (
-    COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, ReportRow, claim_id, convention_groups, reference,
-    with_row,
+    COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, ReportRow, claim_id, coarse_verdict,
+    convention_groups, reference, with_row,
 )
 from .markdown import markdown
 from .text import command_line
@@ -78,7 +78,8 @@ def _evaluate(item: Problem | str | Path, out_dir: Path, used: set[str]) -> Case
     from .plots import plot_case
 
     plot_case(outcome.report, problem.system.state_names, out_dir / figure, title=problem.name)
-    return Case(problem, outcome, claim_id(problem), reference(problem), figure, seconds)
+    return Case(problem, outcome, claim_id(problem), reference(problem), figure, seconds,
+                coarse=coarse_verdict(outcome))
 
 
 def _inputs(folder: Path, members: Sequence[Case]) -> list[Path]:
