@@ -10,6 +10,10 @@ reports).
 Decay rates.  ``[expect] min_decay_rate`` is always a rate per unit time: the certified
 rate must be at least this large, and in discrete time the certified factor ``rho`` is
 compared as ``-ln(rho) / dt``.
+
+Distances.  ``distance_lower_min`` / ``distance_upper_max`` bound the certificate's proven
+bracket (``certificate.distance``); the messages show the bounds rounded in the safe
+direction (:func:`obscert.tolerances.fmt_bracket`), never their platform-dependent digits.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ from typing import Any
 
 from ..errors import ModelError
 from ..system import LinearSystem
+from ..tolerances import fmt_bracket
 from .loading import ExpectationResult, Problem
 
 __all__ = ["ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"]
@@ -68,7 +73,36 @@ def check_expectations(problem: Problem, report: Any, certificate: Any = None) -
         rate = _certified_rate(problem.system, certificate)
         add("min_decay_rate", exp.min_decay_rate, rate, rate is not None and rate >= exp.min_decay_rate,
             "certified rate per unit time" if rate is not None else "no detectability certificate")
+    dist = getattr(certificate, "distance", None)
+    for key, want in (("distance_lower_min", exp.distance_lower_min),
+                      ("distance_upper_max", exp.distance_upper_max)):
+        if want is not None:
+            out.append(_distance_result(key, want, dist, getattr(certificate, "data_rtol", None)))
     return out
+
+
+def _distance_result(key: str, want: float, dist: Any, data_rtol: float | None
+                     ) -> ExpectationResult:
+    """One distance expectation; the message names the bound, the bracket and data_rtol."""
+    lower_end = key == "distance_lower_min"
+    if dist is None:
+        return ExpectationResult(key, want, None, False, f"{key}: expected a proven "
+                                 f"{'lower' if lower_end else 'upper'} bound of the distance to "
+                                 f"non-detectability {'>=' if lower_end else '<='} {want:g}, "
+                                 "found no bracket (no certificate)")
+    found = float(dist.lower if lower_end else dist.upper)
+    ok = found >= want if lower_end else found <= want
+    side = "lower" if lower_end else "upper"
+    bracket = fmt_bracket(dist.lower, dist.upper, 3)
+    at = f", decided at data_rtol {data_rtol:g}" if data_rtol is not None else ""
+    if ok:
+        msg = (f"{key}: the proven {side} bound is {'>=' if lower_end else '<='} {want:g} "
+               f"(bracket {bracket}{at})")
+    else:
+        msg = (f"{key}: expected a proven {side} bound of the relative distance to "
+               f"non-detectability {'>=' if lower_end else '<='} {want:g}, found the bracket "
+               f"{bracket}{at}")
+    return ExpectationResult(key, want, found, ok, msg)
 
 
 @dataclass(frozen=True, eq=False)

@@ -44,7 +44,7 @@ _SCHEMA: dict[str, dict[str, str]] = {
     "system": {"A": _MATRIX, "C": _MATRIX, "B": _MATRIX, "D": _MATRIX, "dt": _FLOAT,
                "state_names": _NAMES, "output_names": _NAMES, "input_names": _NAMES},
     "tolerances": {"rank_rtol": _FLOAT, "stability_rtol": _FLOAT, "stability_atol": _FLOAT,
-                   "gap_warn": _FLOAT},
+                   "gap_warn": _FLOAT, "data_rtol": _FLOAT},
     "certify": {"exact": _BOOL, "decay_rate": _FLOAT, "method": _STR, "robust": _BOOL},
     "synthesize": {"objective": _STR, "decay_rate": _FLOAT, "maximize_decay": _BOOL,
                    "Q": _MATRIX, "R": _MATRIX, "G": _MATRIX, "N": _MATRIX, "weight": _MATRIX,
@@ -55,7 +55,8 @@ _SCHEMA: dict[str, dict[str, str]] = {
                "degree": _TABLE},
     "expect": {"rank": _INT, "observable": _BOOL, "verdict": _STR, "unobservable_states": _NAMES,
                "min_decay_rate": _FLOAT, "interval_rank": _INT, "ratio_max": _TABLE,
-               "ratio_min": _TABLE, "paper_claim": _STR, "note": _STR},
+               "ratio_min": _TABLE, "distance_lower_min": _FLOAT,
+               "distance_upper_max": _FLOAT, "paper_claim": _STR, "note": _STR},
 }
 #: ``[flight.degree]``: the inputs of :func:`obscert.degree_of_observability`.
 _FLIGHT_DEGREE = {"P0": _COVARIANCE, "R": _COVARIANCE, "Q": _COVARIANCE, "G": _MATRIX}
