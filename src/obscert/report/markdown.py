@@ -310,9 +310,14 @@ def markdown(cases: Sequence[Case], title: str, command: str, versions: Mapping[
     str
     """
     paper = any(c.claim for c in cases)
-    evidence = ("Every verdict stands on evidence re-checked without the solver: "
-                "\"detectable\" on a verified Lyapunov pair (P, L), \"not detectable\" on a verified "
-                "unobservable eigenpair (witness), anything else is \"inconclusive\". *exact* means "
+    evidence = ("Every verdict stands on evidence re-checked without the solver and is a statement "
+                "about every system within the data's precision `data_rtol` (default 1e-9), measured "
+                "by the proven bracket of the relative distance of the balanced pair to a "
+                "non-detectable one: \"detectable\" when a verified bounded-real certificate proves "
+                "the lower end above `data_rtol`, \"not detectable\" when a verified witness "
+                "perturbation of relative size at most `data_rtol` leaves an unobservable mode on the "
+                "unstable side (or the exact procedure proves it), \"inconclusive\" only when the "
+                "bracket straddles `data_rtol`. *exact* means "
                 "checked in rational arithmetic on the binary64 data (a proof about the numbers "
                 "given); *rigorous-float* means floating point with a proven bound on rounding."
                 if cases else "The flights below are analysed over their intervals (section Flights).")
