@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from fractions import Fraction
 
 import numpy as np
+from flint import fmpq
 import pytest
 import scipy.linalg
 
@@ -21,7 +21,12 @@ from obscert.verify.rational import mat_mul, to_fractions
 from obscert.verify.elimination import rank_exact
 from obscert.structure.exact import ExactObservability, exact_observability
 
-F = Fraction
+
+def F(p: int | float | fmpq, q: int = 1) -> fmpq:
+    """Exact rational (``flint.fmpq``); a float is taken at its exact binary64 value."""
+    if isinstance(p, float):
+        return fmpq(*p.as_integer_ratio())
+    return fmpq(p, q) if q != 1 else fmpq(p)
 
 
 # --------------------------------------------------------------------------- planted systems
@@ -41,7 +46,7 @@ def _unimodular(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarra
     return t, ti
 
 
-def _planted(n1: int, a22: list[list[Fraction]], p: int, rng: np.random.Generator):
+def _planted(n1: int, a22: list[list[fmpq]], p: int, rng: np.random.Generator):
     """(A, C, T) with A = T A0 T^-1, C = C0 T^-1, A0 = [[A11, 0], [A21, A22]], C0 = [C1, 0].
 
     (A11, C1) is in observability form: C1 = e_1', rows 1..n1-1 of A11 are e_2', ..., so
@@ -66,7 +71,7 @@ def _planted(n1: int, a22: list[list[Fraction]], p: int, rng: np.random.Generato
     return t.dot(a0).dot(ti), c0.dot(ti), t
 
 
-def _upper(diag: list[Fraction], rng: np.random.Generator) -> list[list[Fraction]]:
+def _upper(diag: list[fmpq], rng: np.random.Generator) -> list[list[fmpq]]:
     k = len(diag)
     return [[diag[i] if i == j else (F(int(rng.integers(-3, 4)), 4) if j > i else F(0))
              for j in range(k)] for i in range(k)]

@@ -7,9 +7,9 @@ floating-point roots far from the boundary.
 
 from __future__ import annotations
 
-from fractions import Fraction
 
 import numpy as np
+from flint import fmpq
 import pytest
 
 from obscert import ModelError
@@ -21,13 +21,18 @@ from obscert.structure.polystab import (
     unstable_rational_roots,
 )
 
-F = Fraction
 
-# A root is a Fraction (real) or a pair (a, b) meaning the conjugate pair a +/- b i.
-Root = Fraction | tuple[Fraction, Fraction]
+def F(p: int | float | fmpq, q: int = 1) -> fmpq:
+    """Exact rational (``flint.fmpq``); a float is taken at its exact binary64 value."""
+    if isinstance(p, float):
+        return fmpq(*p.as_integer_ratio())
+    return fmpq(p, q) if q != 1 else fmpq(p)
+
+# A root is a fmpq (real) or a pair (a, b) meaning the conjugate pair a +/- b i.
+Root = fmpq | tuple[fmpq, fmpq]
 
 
-def _poly(roots: list[Root], lead: Fraction = F(1)) -> list[Fraction]:
+def _poly(roots: list[Root], lead: fmpq = F(1)) -> list[fmpq]:
     p = [lead]
     for r in roots:
         q = [F(1), -2 * r[0], r[0] ** 2 + r[1] ** 2] if isinstance(r, tuple) else [F(1), -r]
@@ -172,7 +177,7 @@ def test_unstable_rational_roots() -> None:
     p = _poly([F(5, 3), F(0), F(-2), (F(1), F(1)), F(5, 3)])
     assert unstable_rational_roots(p, discrete=False) == [F(5, 3), F(0)]
     assert unstable_rational_roots(p, discrete=True) == [F(-2), F(5, 3)]
-    # a binary64 root with a huge denominator: found from the floating-point root
+    # a binary64 root with a huge denominator: found exactly by factorisation
     a = F(0.001)
     q = _poly([a, a, F(-0.04)])
     assert unstable_rational_roots(q, discrete=False) == [a]

@@ -6,9 +6,9 @@ property of the result checked against exact rational arithmetic (obscert.verify
 
 from __future__ import annotations
 
-from fractions import Fraction
 
 import numpy as np
+from flint import fmpq
 import pytest
 import scipy.linalg as sla
 from hypothesis import given, settings
@@ -44,11 +44,18 @@ def fib(k: int) -> int:
     return a
 
 
+def Q(p: int | float | fmpq, q: int = 1) -> fmpq:
+    """Exact rational (``flint.fmpq``); a float is taken at its exact binary64 value."""
+    if isinstance(p, float):
+        return fmpq(*p.as_integer_ratio())
+    return fmpq(p, q) if q != 1 else fmpq(p)
+
+
 def exact_pd_minus(M: np.ndarray, shift: float) -> bool:
     """Exactly: is M - shift I positive definite?"""
     F = to_fractions(M)
     for i in range(len(F)):
-        F[i][i] -= Fraction(shift)
+        F[i][i] -= Q(shift)
     return is_positive_definite_exact(F)
 
 
@@ -75,10 +82,10 @@ def observer_certificate(rng: np.random.Generator, n: int, p: int, discrete: boo
 
 
 def exact_residual(A, C, P, L, rate, discrete):
-    """R in Fractions, straight from the definition."""
+    """R in exact rationals, straight from the definition."""
     Af, Cf, Pf, Lf = (to_fractions(x) for x in (A, C, P, L))
     K = mat_sub(Af, mat_mul(Lf, Cf))
-    r = Fraction(float(rate))
+    r = Q(float(rate))
     if discrete:
         KPK = mat_mul(transpose(K), mat_mul(Pf, K))
         return [[r * r * p - q for p, q in zip(rp, rq)] for rp, rq in zip(Pf, KPK)]
@@ -211,7 +218,7 @@ def test_pd_error_ball_is_sound_at_its_vertices():
         for _ in range(8):
             S = np.sign(rng.standard_normal((4, 4)))
             S = np.triu(S) + np.triu(S, 1).T
-            X = [[Mf[i][j] + int(S[i, j]) * Ef[i][j] - (Fraction(chk.lower_bound) if i == j else 0)
+            X = [[Mf[i][j] + int(S[i, j]) * Ef[i][j] - (Q(chk.lower_bound) if i == j else 0)
                   for j in range(4)] for i in range(4)]
             assert is_positive_definite_exact(X)
 
@@ -235,8 +242,8 @@ def test_norm_bounds_are_rigorous():
         hi, lo, s = norm2_upper(X), norm2_lower(X), np.linalg.norm(X, 2)
         G = mat_mul(transpose(to_fractions(X)), to_fractions(X))    # exact X'X
 
-        def minus(c: float) -> list[list[Fraction]]:       # c^2 I - X'X
-            return [[(Fraction(c) ** 2 if i == j else 0) - G[i][j] for j in range(len(G))]
+        def minus(c: float) -> list[list[fmpq]]:       # c^2 I - X'X
+            return [[(Q(c) ** 2 if i == j else 0) - G[i][j] for j in range(len(G))]
                     for i in range(len(G))]
 
         assert is_positive_definite_exact(minus(hi))        # hi^2 I - X'X > 0: hi > ||X||
@@ -260,10 +267,10 @@ def test_residual_error_bound_encloses_exact_residual(discrete):
         assert np.array_equal(F, F.T)
         for i in range(5):
             for j in range(5):
-                assert abs(Fraction(float(F[i, j])) - R[i][j]) <= Fraction(float(E[i, j]))
+                assert abs(Q(float(F[i, j])) - R[i][j]) <= Q(float(E[i, j]))
         # the integer residual is the exact one up to a positive power of two
         Z = (discrete_residual_exact if discrete else continuous_residual_exact)(A, C, P, L, rate)
-        ratios = {Fraction(int(Z[i, j])) / R[i][j] for i in range(5) for j in range(5) if R[i][j]}
+        ratios = {Q(int(Z[i, j])) / R[i][j] for i in range(5) for j in range(5) if R[i][j]}
         (ratio,) = ratios
         assert all(k > 0 and k & (k - 1) == 0 for k in (ratio.numerator, ratio.denominator))
 
@@ -284,7 +291,7 @@ def test_lyapunov_certificates_verify_in_both_modes(discrete, seed):
         R = np.array(Rf, dtype=float)
         lam_r, lam_p = np.linalg.eigvalsh(R)[0], np.linalg.eigvalsh(Ps)[0]
         # proven bounds, checked exactly: R - lb I > 0 and P - lb I > 0
-        shifted = [[x - (Fraction(chk.residual_lower_bound) if i == j else 0) for j, x in enumerate(r)]
+        shifted = [[x - (Q(chk.residual_lower_bound) if i == j else 0) for j, x in enumerate(r)]
                    for i, r in enumerate(Rf)]
         assert 0 < chk.residual_lower_bound and is_positive_definite_exact(shifted)
         assert 0 < chk.p_lower_bound and exact_pd_minus(Ps, chk.p_lower_bound)
@@ -492,9 +499,9 @@ def test_stable_side_and_margin():
 def test_exact_witnesses():
     # A = diag(2, -1), C = [0, 1]: e1 is an unobservable eigenvector with eigenvalue 2.
     A, C = [[2.0, 0.0], [0.0, -1.0]], [[0.0, 1.0]]
-    chk = verify_witness(A, C, Fraction(2), np.array([Fraction(1), Fraction(0)], dtype=object))
+    chk = verify_witness(A, C, Q(2), np.array([Q(1), Q(0)], dtype=object))
     assert chk.ok and chk.exact and chk.backward_error == 0.0
-    off = verify_witness(A, C, Fraction(2) + Fraction(1, 10**30), np.array([1, 0], dtype=object))
+    off = verify_witness(A, C, Q(2) + Q(1, 10**30), np.array([1, 0], dtype=object))
     assert not off.ok and off.exact and "do not hold exactly" in off.reason
     # rotation block: A v = i v for v = (1, i); Re(i) = 0 is on the (closed) unstable side
     R, Cr = [[0.0, 1.0], [-1.0, 0.0]], [[0.0, 0.0]]

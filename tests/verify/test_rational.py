@@ -8,11 +8,12 @@ well-conditioned integer data.
 
 from __future__ import annotations
 
+import fractions
 import math
 from decimal import Decimal
-from fractions import Fraction
 
 import numpy as np
+from flint import fmpq
 import pytest
 
 from obscert import ModelError
@@ -33,7 +34,12 @@ from obscert.verify.rational import (
 )
 from obscert.verify.elimination import charpoly_exact, nullspace_exact, rank_exact, rref_exact
 
-F = Fraction
+
+def F(p: int | float | fmpq, q: int = 1) -> fmpq:
+    """Exact rational (``flint.fmpq``); a float is taken at its exact binary64 value."""
+    if isinstance(p, float):
+        return fmpq(*p.as_integer_ratio())
+    return fmpq(p, q) if q != 1 else fmpq(p)
 
 
 # --------------------------------------------------------------------------- conversion
@@ -56,6 +62,9 @@ def test_to_fractions_accepts_ints_fractions_decimals_and_object_arrays() -> Non
     obj = np.array([[F(2, 3), F(-1, 5)]], dtype=object)
     assert to_fractions(obj) == [[F(2, 3), F(-1, 5)]]
     assert to_fractions(np.array([[1.5]], dtype=np.float32)) == [[F(3, 2)]]
+    # any numbers.Rational is taken exactly (the standard library's fractions included)
+    std = to_fractions([[fractions.Fraction(-2, 6), fractions.Fraction(5)]])
+    assert std == [[F(-1, 3), F(5)]] and all(isinstance(x, fmpq) for x in std[0])
 
 
 @pytest.mark.parametrize(
@@ -125,11 +134,11 @@ def test_arithmetic_matches_integer_numpy() -> None:
 # --------------------------------------------------------------------------- definiteness
 
 
-def _hilbert(n: int) -> list[list[Fraction]]:
+def _hilbert(n: int) -> list[list[fmpq]]:
     return [[F(1, i + j + 1) for j in range(n)] for i in range(n)]
 
 
-def _hilbert_det(n: int) -> Fraction:
+def _hilbert_det(n: int) -> fmpq:
     """det H_n = c_n**4 / c_(2n), c_n = prod_(i<n) i!  (Choi, Amer. Math. Monthly 90, 1983)."""
     def c(m: int) -> int:
         return math.prod(math.factorial(i) for i in range(1, m))
@@ -231,7 +240,7 @@ def test_rank_nullspace_edge_shapes() -> None:
     assert rank_exact([[1e-300, 0.0], [0.0, 1e300]]) == 2  # exact: tiny is not zero
 
 
-def _is_rref(r: list[list[Fraction]], piv: tuple[int, ...]) -> bool:
+def _is_rref(r: list[list[fmpq]], piv: tuple[int, ...]) -> bool:
     for i, c in enumerate(piv):
         if r[i][c] != 1 or any(r[k][c] != 0 for k in range(len(r)) if k != i):
             return False
@@ -287,7 +296,7 @@ def test_charpoly_hand_and_companion() -> None:
         charpoly_exact([[1, 2]], "K")
 
 
-def _poly_of_matrix(coeffs: list[Fraction], k: list[list[Fraction]]) -> list[list[Fraction]]:
+def _poly_of_matrix(coeffs: list[fmpq], k: list[list[fmpq]]) -> list[list[fmpq]]:
     out = [[F(0)] * len(k) for _ in k]
     for c in coeffs:  # Horner: out = out K + c I
         out = mat_add(mat_mul(out, k), mat_scale(c, identity(len(k))))

@@ -22,7 +22,6 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from enum import Enum
-from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -33,6 +32,7 @@ from .._arrays import frozen_or_none, matrix_from_json, matrix_to_json
 from ..errors import ModelError, VerificationError
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from ..verify.rational import parse_rational
 
 __all__ = [
     "Verdict",
@@ -351,8 +351,8 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
             return CertificateCheck(False, mode, "not_detectable certificate without a witness")
         rate = cert.requested_rate
         if w.rational is not None:
-            lam = Fraction(w.rational[0])
-            vec = [Fraction(x) for x in w.rational[1]]
+            lam = parse_rational(w.rational[0])
+            vec = np.array([parse_rational(x) for x in w.rational[1]], dtype=object)
             plain = rate == (1.0 if sys.discrete else 0.0)
             if not plain:
                 return CertificateCheck(False, "exact", "exact witnesses are stored for the plain rate only")

@@ -42,7 +42,7 @@ from ..verify.floating import (
 )
 from ..verify.definiteness import norm2_upper
 from ..verify.inputs import certificate_data
-from ..verify.residual import _align, _closed_loop_exact, _dyadic, closed_loop
+from ..verify.residual import _align, _closed_loop_exact_object, _dyadic, closed_loop
 from ..errors import ModelError
 from ..lmi.regions import Region, RegionPart
 from ..verify import certify_positive_definite
@@ -144,7 +144,7 @@ def region_residual_exact(A: ArrayLike, C: ArrayLike, P: ArrayLike, L: ArrayLike
     """Per region part: an integer matrix ``Z_j`` with ``R_j = Z_j * 2**-e_j`` exactly."""
     a, c, p, l_ = certificate_data(A, C, P, L)
     n = a.shape[0]
-    zk, ek = _closed_loop_exact(a, c, l_)
+    zk, ek = _closed_loop_exact_object(a, c, l_)
     zp, ep = _dyadic(p, "P")
     zn = zp.dot(zk)                              # N = P K, exponent ep + ek
     out = []

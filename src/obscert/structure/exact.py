@@ -1,7 +1,8 @@
 """Exact observability and detectability of the numbers exactly as given.
 
 ``exact_observability(A, C, dt)`` decides, in rational arithmetic on the binary64 data
-(:mod:`obscert.verify.rational`), the observable dimension, the unobservable subspace ``N``
+(FLINT, through :mod:`obscert.verify.rational` and :mod:`obscert.verify.elimination`),
+the observable dimension, the unobservable subspace ``N``
 (the largest A-invariant subspace in ``ker C``), the matrix ``K`` of ``A`` restricted to it
 (``A N = N K``), the characteristic polynomial of ``K`` (that of ``A22`` in the Kalman
 decomposition, seed eq. 10) and whether every root of it is strictly stable.  The verdict
@@ -19,19 +20,21 @@ the same float) the two must agree, and a disagreement is a finding worth report
 
 Method.  The observable row space is the smallest space of row vectors that contains the
 rows of ``C`` and is invariant under right multiplication by ``A`` (Kalman's criterion,
-seed section 2): the Krylov chains ``c_i, c_i A, c_i A^2, ...`` are followed, on the
-integer-scaled data, until each becomes dependent, with independence decided by
-incremental fraction-free (Bareiss) elimination.  Its annihilator
-``ker [C; CA; ...; CA^(n-1)]`` is the unobservable subspace (the limit of
-``N_0 = ker C, N_(k+1) = N_k & A^(-1) N_k``), returned as the reduced (RREF-based)
-rational kernel basis; ``K`` is read off the free coordinates, where ``N`` is the
-identity.  Stability of the characteristic polynomial: Routh-Hurwitz in continuous time
-(:func:`routh_hurwitz`); in discrete time Routh-Hurwitz after the Moebius map of the unit
-disk onto the left half plane (:func:`bilinear_routh`), which gives the same answers as
-the Schur-Cohn recursion (:func:`schur_cohn`, also provided) with shorter integers.
-Either decision is exact; any zero in a Routh column means "not stable".  An unstable
-rational root (:func:`unstable_rational_roots`) yields an exact witness ``A v = lam v``,
-``C v = 0``.
+seed section 2).  It is grown in blocks: ``W_0 = rowspace C`` and ``W_(k+1) = W_k +
+W_k A``; with ``D_k`` the rows of the reduced echelon basis of ``W_k`` whose pivots are
+new at step ``k``, ``W_(k+1) = W_k + span(D_k A)`` (as ``W_(k-1) A`` lies in ``W_k``),
+so each step multiplies only the new rows by ``A`` and re-reduces one ``fmpq_mat``
+(FLINT's RREF).  The rank stops growing after at most ``n`` steps (the observability
+index).  Its annihilator ``ker [C; CA; ...; CA^(n-1)]`` is the unobservable subspace,
+returned as the reduced (RREF-based) rational kernel basis; ``K`` is read off the free
+coordinates, where ``N`` is the identity, and ``A N = N K`` is checked exactly.  The
+characteristic polynomial of ``K`` is FLINT's.  Stability of it: Routh-Hurwitz in
+continuous time (:func:`routh_hurwitz`); in discrete time Routh-Hurwitz after the
+Moebius map of the unit disk onto the left half plane (:func:`bilinear_routh`), which
+gives the same answers as the Schur-Cohn recursion (:func:`schur_cohn`, also provided)
+with shorter integers.  Either decision is exact; any zero in a Routh column means "not
+stable".  Every unstable rational root (:func:`unstable_rational_roots`, exact and
+complete by factorisation) yields an exact witness ``A v = lam v``, ``C v = 0``.
 """
 
 from __future__ import annotations
@@ -39,22 +42,15 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from fractions import Fraction
-from operator import mul
 from typing import Any
 
 import numpy as np
+from flint import fmpq, fmpq_mat
 from numpy.typing import NDArray
 
 from .._arrays import frozen
-from ..verify.rational import content_free, exact_ratios, lcm_scale, to_float_array
-from ..verify.elimination import (
-    charpoly_exact,
-    charpoly_integer,
-    nullspace_integer,
-    rank_exact,
-    row_integer,
-)
+from ..verify.rational import content_free, to_float_array, to_fmpq_mat
+from ..verify.elimination import charpoly_exact, kernel_fmpq, rank_exact, rref_fmpq
 from ..errors import ModelError
 from .polystab import (
     PolynomialStability,
@@ -76,8 +72,7 @@ __all__ = [
     "exact_observability",
 ]
 
-RationalTuple = tuple[tuple[Fraction, ...], ...]
-
+RationalTuple = tuple[tuple[fmpq, ...], ...]
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,11 +85,11 @@ class ExactObservability:
         State dimension and exact observable dimension.
     discrete : bool
         Discrete time (stability region: open unit disk) or continuous (open left half plane).
-    unobservable_basis : tuple of tuples of Fraction, shape (n, n - rank)
+    unobservable_basis : tuple of tuples of fmpq, shape (n, n - rank)
         Columns span the unobservable subspace; identity on the free coordinates.
-    restricted_matrix : tuple of tuples of Fraction, shape (n - rank, n - rank)
+    restricted_matrix : tuple of tuples of fmpq, shape (n - rank, n - rank)
         ``K`` with ``A N = N K`` exactly.
-    charpoly : tuple of Fraction
+    charpoly : tuple of fmpq
         ``det(x I - K)``, monic, highest power first (``(1,)`` when ``rank == n``).
     stability : PolynomialStability
         The Routh-Hurwitz (continuous) or bilinear Routh (discrete) decision on
@@ -103,12 +98,12 @@ class ExactObservability:
         All unobservable modes strictly stable (True when ``rank == n``).
     verdict : str
         ``"detectable"`` or ``"not_detectable"``.
-    witness : tuple (Fraction, tuple of Fraction) or None
+    witness : tuple (fmpq, tuple of fmpq) or None
         ``(lam, v)`` with ``v != 0``, ``A v = lam v``, ``C v = 0`` and ``lam`` on the
         unstable side, when an unstable rational eigenvalue was found.
     elapsed : float
         Wall-clock seconds of the computation.
-    A, C : tuple of tuples of Fraction
+    A, C : tuple of tuples of fmpq
         The exact input data (for :meth:`verify`).
     """
 
@@ -117,11 +112,11 @@ class ExactObservability:
     discrete: bool
     unobservable_basis: RationalTuple
     restricted_matrix: RationalTuple
-    charpoly: tuple[Fraction, ...]
+    charpoly: tuple[fmpq, ...]
     stability: PolynomialStability
     stable: bool
     verdict: str
-    witness: tuple[Fraction, tuple[Fraction, ...]] | None
+    witness: tuple[fmpq, tuple[fmpq, ...]] | None
     elapsed: float
     A: RationalTuple
     C: RationalTuple
@@ -142,44 +137,37 @@ class ExactObservability:
 
     def charpoly_float(self) -> NDArray[np.float64]:
         """``charpoly`` rounded to binary64 (``numpy.poly`` convention), read-only."""
-        return frozen(np.array([float(c) for c in self.charpoly], dtype=float))
+        return frozen(to_float_array([list(self.charpoly)], len(self.charpoly))[0])
 
     def witness_float(self) -> tuple[float, NDArray[np.float64]] | None:
         """The witness rounded to binary64, or None."""
         if self.witness is None:
             return None
         lam, v = self.witness
-        return float(lam), frozen(np.array([float(x) for x in v], dtype=float))
+        return to_float_array([[lam]], 1)[0, 0].item(), frozen(to_float_array([list(v)], len(v))[0])
 
     def verify(self) -> bool:
         """Re-check every claim exactly, without reusing the construction.
 
         ``N`` has full column rank ``n - rank``; ``C N = 0`` and ``A N = N K``; the rank of
-        the Kalman observability matrix ``[C; CA; ...; CA^(n-1)]`` (formed explicitly) is
-        ``rank``, so ``N`` is the whole unobservable subspace; ``charpoly`` is that of
-        ``K``; the stability decision and verdict follow from it; the witness satisfies
-        its equations exactly.
+        the Kalman observability matrix ``[C; CA; ...; CA^j]`` (formed explicitly, block
+        by block until its rank stops growing) is ``rank``, so ``N`` is the whole
+        unobservable subspace; ``charpoly`` is that of ``K``; the stability decision and
+        verdict follow from it; the witness satisfies its equations exactly.
         """
         n, k = self.n, self.n - self.rank
-        N = [list(r) for r in self.unobservable_basis]
-        K = [list(r) for r in self.restricted_matrix]
-        A = [list(r) for r in self.A]
-        C = [list(r) for r in self.C]
-        if len(N) != n or any(len(r) != k for r in N) or len(K) != k:
+        if len(self.unobservable_basis) != n or any(len(r) != k for r in self.unobservable_basis) \
+                or len(self.restricted_matrix) != k:
             return False
-        if k and rank_exact(N) != k:
-            return False
-        for j in range(k):
-            col = [N[i][j] for i in range(n)]
-            if any(_dot(c, col) != 0 for c in C):
-                return False
-            an = [_dot(a, col) for a in A]
-            nk = [sum((N[i][l] * K[l][j] for l in range(k)), Fraction(0)) for i in range(n)]
-            if an != nk:
+        A, C = fmpq_mat(n, n, [x for r in self.A for x in r]), _rows_mat(self.C, n)
+        if k:
+            N = fmpq_mat(n, k, [x for r in self.unobservable_basis for x in r])
+            K = fmpq_mat(k, k, [x for r in self.restricted_matrix for x in r])
+            if rank_exact(N) != k or not _is_zero(C * N) or A * N != N * K:
                 return False
         if _kalman_rank(A, C, n) != self.rank:
             return False
-        if tuple(charpoly_exact(K) if k else [Fraction(1)]) != self.charpoly:
+        if tuple(charpoly_exact(self.restricted_matrix) if k else [fmpq(1)]) != self.charpoly:
             return False
         if polynomial_stability(list(self.charpoly), self.discrete).stable != self.stable:
             return False
@@ -188,9 +176,10 @@ class ExactObservability:
         if self.witness is not None:
             lam, v = self.witness
             side = abs(lam) >= 1 if self.discrete else lam >= 0
-            if not side or all(x == 0 for x in v) or any(_dot(c, v) != 0 for c in C):
+            col = fmpq_mat(n, 1, list(v))
+            if not side or all(x == 0 for x in v) or not _is_zero(C * col):
                 return False
-            if any(_dot(a, v) != lam * x for a, x in zip(A, v)):
+            if A * col != col * lam:
                 return False
         return True
 
@@ -211,58 +200,51 @@ class ExactObservability:
         }
 
 
-def _dot(a: Any, b: Any) -> Fraction:
-    return sum((x * y for x, y in zip(a, b)), Fraction(0))
+def _rows_mat(rows: Any, n: int) -> fmpq_mat:
+    """``fmpq_mat`` of a row tuple; ``n`` columns also when there are no rows."""
+    return fmpq_mat(len(rows), n, [x for r in rows for x in r]) if rows else fmpq_mat(0, n)
 
 
-def _kalman_rank(A: list[list[Fraction]], C: list[list[Fraction]], n: int) -> int:
-    """Exact rank of ``[C; CA; ...; CA^(n-1)]`` formed by repeated multiplication."""
-    za, _ = lcm_scale([[x.as_integer_ratio() for x in r] for r in A])
-    block = row_integer([[x.as_integer_ratio() for x in r] for r in C])
-    zat = list(zip(*za))
-    rows: list[list[int]] = []
+def _is_zero(q: fmpq_mat) -> bool:
+    return q.nrows() == 0 or q.ncols() == 0 or q == fmpq_mat(q.nrows(), q.ncols())
+
+
+def _kalman_rank(A: fmpq_mat, C: fmpq_mat, n: int) -> int:
+    """Exact rank of ``[C; CA; ...; CA^(n-1)]`` formed by repeated multiplication.
+
+    The blocks are appended until the rank stops growing; it cannot grow afterwards (the
+    row space of the blocks so far is then A-invariant), nor beyond ``n``.
+    """
+    block, rows, rank = C, [], 0
     for _ in range(n):
-        rows.extend(block)
-        block = [content_free([sum(map(mul, r, col)) for col in zat]) for r in block]
-    return rank_exact(rows) if rows else 0
+        if block.nrows() == 0:
+            break
+        rows.extend(block.tolist())
+        new = rank_exact(fmpq_mat(rows))
+        if new == rank or new == n:
+            return new
+        rank, block = new, block * A
+    return rank
 
 
-def _bareiss_insert(
-    u: list[int], echelon: list[tuple[int, list[int]]]
-) -> tuple[int, list[int]] | None:
-    """Eliminate ``u`` by the fraction-free pivots so far; ``(pivot column, row)`` or None.
+def _observable_basis(qa: fmpq_mat, qc: fmpq_mat, n: int) -> tuple[fmpq_mat, tuple[int, ...]]:
+    """Reduced echelon basis of ``span{C, CA, CA^2, ...}`` and its pivot columns.
 
-    Row ``k`` of ``echelon`` is the raw row ``k`` after ``k`` Bareiss steps, with its pivot
-    column; by Sylvester's identity every division is exact and every entry is a minor of
-    the raw rows, for any order of the pivot columns (Bareiss 1968).
+    Block Krylov iteration (module docstring): only the rows with new pivots are
+    multiplied by ``A`` at each step.
     """
-    prev = 1
-    for c, e in echelon:
-        p, f = e[c], u[c]
-        u = [(p * x - f * y) // prev for x, y in zip(u, e)]
-        prev = p
-    col = next((i for i, x in enumerate(u) if x), None)
-    return None if col is None else (col, u)
-
-
-def _observable_rows(za: list[list[int]], crows: list[list[int]], n: int) -> list[list[int]]:
-    """Independent rows ``c_i A^j`` spanning ``span{C, CA, CA^2, ...}`` (row-scaled to integers).
-
-    Chains are followed one output at a time: ``c_i A^j`` is kept until it depends on the
-    rows kept so far; the span of the kept rows is then A-invariant (Krylov argument).
-    """
-    zat = [list(col) for col in zip(*za)]
-    raw: list[list[int]] = []
-    echelon: list[tuple[int, list[int]]] = []
-    for u in crows:
-        while len(raw) < n:
-            red = _bareiss_insert(u, echelon)
-            if red is None:
-                break
-            raw.append(u)
-            echelon.append(red)
-            u = content_free([sum(map(mul, u, col)) for col in zat])
-    return raw
+    basis, pivots = rref_fmpq(qc)
+    new = basis
+    while new.nrows() and len(pivots) < n:
+        grown = basis.tolist() + (new * qa).tolist()
+        basis2, pivots2 = rref_fmpq(fmpq_mat(grown))
+        if len(pivots2) == len(pivots):
+            break
+        old = set(pivots)
+        rows = [i for i, c in enumerate(pivots2) if c not in old]
+        new = fmpq_mat([[basis2[i, j] for j in range(n)] for i in rows])
+        basis, pivots = basis2, pivots2
+    return basis, pivots
 
 
 def _check_dt(dt: Any) -> bool:
@@ -277,23 +259,30 @@ def _check_dt(dt: Any) -> bool:
     return True
 
 
-def _frac_tuple(ratios: list[list[tuple[int, int]]]) -> RationalTuple:
-    return tuple(tuple(Fraction(p, q) for p, q in r) for r in ratios)
+def _frac_tuple(q: fmpq_mat) -> RationalTuple:
+    return tuple(tuple(r) for r in q.tolist()) if q.ncols() else tuple(() for _ in range(q.nrows()))
 
 
 def _find_witness(
-    K: list[list[Fraction]], nz: list[list[int]], cp: list[Fraction], discrete: bool
-) -> tuple[Fraction, tuple[Fraction, ...]] | None:
-    """``(lam, v)`` for the most unstable rational root of ``cp`` found, or None."""
-    k = len(K)
-    for lam in unstable_rational_roots(cp, discrete, [K[i][i] for i in range(k)]):
-        shifted = [[(x - lam if i == j else x).as_integer_ratio() for j, x in enumerate(r)]
-                   for i, r in enumerate(K)]
-        w, _, _ = nullspace_integer(row_integer(shifted), k)
-        if w and w[0]:
-            v = content_free([sum(nz[i][l] * w[l][0] for l in range(k)) for i in range(len(nz))])
-            sign = 1 if next(x for x in v if x) > 0 else -1
-            return lam, tuple(Fraction(sign * x) for x in v)
+    K: fmpq_mat, N: fmpq_mat, cp: list[fmpq], discrete: bool
+) -> tuple[fmpq, tuple[fmpq, ...]] | None:
+    """``(lam, v)`` for the most unstable rational root of ``cp``, or None if it has none.
+
+    ``v = N w`` with ``K w = lam w`` (the reduced kernel vector of ``K - lam I``), scaled to
+    a content-free integer vector whose first nonzero entry is positive.
+    """
+    k = K.nrows()
+    for lam in unstable_rational_roots(cp, discrete):
+        shifted = K - fmpq_mat([[lam if i == j else 0 for j in range(k)] for i in range(k)])
+        r, pivots = rref_fmpq(shifted)
+        w, free = kernel_fmpq(r, pivots, k)
+        if not free:
+            continue
+        col = fmpq_mat(k, 1, [w[i, 0] for i in range(k)])
+        num, _ = (N * col).numer_denom()
+        v = content_free([int(x) for x in num.entries()])
+        sign = 1 if next(x for x in v if x) > 0 else -1
+        return lam, tuple(fmpq(sign * x) for x in v)
     return None
 
 
@@ -303,7 +292,7 @@ def exact_observability(A: Any, C: Any, dt: float | None = None) -> ExactObserva
     Parameters
     ----------
     A : array_like, shape (n, n)
-        State matrix: floats (taken exactly), integers or Fractions.
+        State matrix: floats (taken exactly), integers or rationals (``fmpq``, ``Fraction``).
     C : array_like, shape (p, n)
         Output matrix (``p = 0`` allowed when given as an array of shape ``(0, n)``).
     dt : float, optional
@@ -323,43 +312,43 @@ def exact_observability(A: Any, C: Any, dt: float | None = None) -> ExactObserva
 
     Notes
     -----
-    Cost: at most ``n + p`` row reductions of length ``n`` for the rank, ``O(n^3)`` for
-    the kernel and ``O(k^4)`` (Berkowitz) for the characteristic polynomial of the
-    ``k``-dimensional unobservable block, all on integers.
+    Cost: one FLINT RREF of at most ``rank + p`` rows per Krylov step (the number of steps
+    is the observability index plus one, at most ``n``), one product ``A N`` for ``K``,
+    and FLINT's characteristic polynomial of the ``k``-dimensional block ``K``.
     """
     t0 = time.perf_counter()
     discrete = _check_dt(dt)
-    ra, n, na = exact_ratios(A, "A")
+    qa = to_fmpq_mat(A, "A")
+    n, na = qa.nrows(), qa.ncols()
     if n == 0 or n != na:
         raise ModelError(
             f"matrix A must be square and non-empty with shape (n, n), found ({n}, {na})"
         )
-    rc, p, nc = exact_ratios(C, "C")
+    qc = to_fmpq_mat(C, "C")
+    p, nc = qc.nrows(), qc.ncols()
     if nc != n and not (p == 0 and not isinstance(C, np.ndarray)):
         raise ModelError(f"matrix C must have shape (p, {n}) to match A, found ({p}, {nc})")
-    za, da = lcm_scale(ra)
-    crows = [r for r in row_integer(rc) if any(r)]
-    rows = _observable_rows(za, crows, n)
-    rank = len(rows)
-    if rank == n:
-        nz, d, free = [[] for _ in range(n)], 1, []
-    else:
-        nz, d, free = nullspace_integer(rows, n)
+    if nc != n:
+        qc = fmpq_mat(0, n)
+    basis, pivots = _observable_basis(qa, qc, n)
+    rank = len(pivots)
+    N, free = kernel_fmpq(basis, pivots, n)
     k = n - rank
-    azn = [[sum(za[i][l] * nz[l][j] for l in range(n)) for j in range(k)] for i in range(n)]
-    kz = [azn[f] for f in free]  # K = kz / (da * d), since N[free] = I
-    if any(azn[i][j] * d != sum(nz[i][l] * kz[l][j] for l in range(k))
-           for i in range(n) for j in range(k)):
-        raise RuntimeError("internal error: the computed unobservable subspace is not A-invariant")
-    scale = da * d
-    K = [[Fraction(x, scale) for x in r] for r in kz]
-    cp = [Fraction(c, scale**j) for j, c in enumerate(charpoly_integer(kz))]
+    if k:
+        AN = qa * N
+        K = fmpq_mat([[AN[f, j] for j in range(k)] for f in free])  # N[free] = I
+        if AN != N * K:
+            raise RuntimeError("internal error: the computed unobservable subspace is not "
+                               "A-invariant")
+        cp = [fmpq(c) for c in reversed(K.charpoly().coeffs())]
+    else:
+        K, cp = fmpq_mat(0, 0), [fmpq(1)]
     stab = polynomial_stability(cp, discrete)
-    witness = None if stab.stable else _find_witness(K, nz, cp, discrete)
+    witness = None if stab.stable else _find_witness(K, N, cp, discrete)
     return ExactObservability(
         n=n, rank=rank, discrete=discrete,
-        unobservable_basis=tuple(tuple(Fraction(x, d) for x in r) for r in nz),
-        restricted_matrix=tuple(tuple(r) for r in K), charpoly=tuple(cp), stability=stab,
+        unobservable_basis=_frac_tuple(N), restricted_matrix=_frac_tuple(K),
+        charpoly=tuple(cp), stability=stab,
         stable=stab.stable, verdict="detectable" if stab.stable else "not_detectable",
-        witness=witness, elapsed=time.perf_counter() - t0, A=_frac_tuple(ra), C=_frac_tuple(rc),
+        witness=witness, elapsed=time.perf_counter() - t0, A=_frac_tuple(qa), C=_frac_tuple(qc),
     )

@@ -1,7 +1,9 @@
 """Exact stability of integer/rational polynomials (continuous and discrete time).
 
 Used by :mod:`obscert.structure.exact` on the characteristic polynomial of the unobservable
-block.  All decisions are exact (Python integers and fractions):
+block.  All decisions are exact: the Routh and Schur-Cohn recursions run on integer
+coefficient vectors, and the polynomial algebra (primitive parts, the bilinear map,
+deflation, rational roots by factorisation) is FLINT's ``fmpz_poly`` / ``fmpq_poly``:
 
 * :func:`routh_hurwitz`: all roots in the open left half plane iff every entry of the
   first Routh column is nonzero and of one sign (Routh 1877; Hurwitz 1895);
@@ -9,17 +11,17 @@ block.  All decisions are exact (Python integers and fractions):
   root count, "Geometry of Polynomials", AMS 1966, ch. X);
 * :func:`bilinear_routh`: the same discrete-time question by the bilinear map
   ``z = (1 + s) / (1 - s)`` and Routh-Hurwitz (faster at high degree);
-* :func:`unstable_rational_roots`: exact rational roots on the unstable side, for witnesses.
+* :func:`unstable_rational_roots`: every rational root on the unstable side (exact, from
+  FLINT's factorisation over the integers), for witnesses.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 from typing import Any
 
-import numpy as np
+from flint import fmpq, fmpq_poly, fmpz_poly
 
 from ..verify.rational import content_free, exact_ratios, lcm_scale
 from ..errors import ModelError
@@ -136,16 +138,13 @@ def _strip_trailing_zeros(a: list[int]) -> list[int]:
 
 
 def _deflate(a: list[int], root: int) -> tuple[list[int], int]:
-    """Divide out ``(x - root)`` as often as it divides ``a`` (synthetic division)."""
+    """Divide out ``(x - root)`` as often as it divides ``a`` (FLINT exact division)."""
+    p = fmpz_poly(a[::-1])
+    lin = fmpz_poly([-root, 1])
     count = 0
-    while len(a) > 1:
-        quot = [a[0]]
-        for x in a[1:]:
-            quot.append(x + root * quot[-1])
-        if quot[-1] != 0:
-            break
-        a, count = quot[:-1], count + 1
-    return a, count
+    while p.degree() > 0 and p(root) == 0:
+        p, count = p // lin, count + 1
+    return [int(c) for c in reversed(p.coeffs())], count
 
 
 def _shrink(c: list[int], d: int) -> list[int]:
@@ -229,19 +228,13 @@ def schur_cohn(coeffs: Any) -> PolynomialStability:
 def _bilinear(a: list[int]) -> list[int]:
     """``(1 - s)^n a((1 + s) / (1 - s))``, highest first (``a`` highest first, degree ``n``)."""
     n = len(a) - 1
-    plus, minus = [[1]], [[1]]
-    for _ in range(n):
-        plus.append(_times_linear(plus[-1], 1, 1))
-        minus.append(_times_linear(minus[-1], -1, 1))
-    out = [0] * (n + 1)
+    plus, minus = fmpz_poly([1, 1]), fmpz_poly([1, -1])
+    out = fmpz_poly([])
     for i, c in enumerate(reversed(a)):  # c is the coefficient of z^i
         if c:
-            prod = [0] * (n + 1)
-            for j, x in enumerate(plus[i]):
-                for k, y in enumerate(minus[n - i]):
-                    prod[j + k] += x * y
-            out = [u + c * v for u, v in zip(out, prod)]
-    return out
+            out += c * plus**i * minus ** (n - i)
+    coeffs = [int(x) for x in out.coeffs()] + [0] * (n + 1 - len(out.coeffs()))
+    return coeffs[::-1]
 
 
 def bilinear_routh(coeffs: Any) -> PolynomialStability:
@@ -274,124 +267,17 @@ def polynomial_stability(coeffs: Any, discrete: bool) -> PolynomialStability:
     return bilinear_routh(coeffs) if discrete else routh_hurwitz(coeffs)
 
 
-def _is_root(a: list[int], c: Fraction) -> bool:
-    """Exact ``a(c) == 0`` by homogeneous Horner evaluation on integers."""
-    u, v = c.numerator, c.denominator
-    acc, vp = a[0], 1
-    for x in a[1:]:
-        vp *= v
-        acc = acc * u + x * vp
-    return acc == 0
-
-
-def _divisors(x: int) -> list[int]:
-    small = [d for d in range(1, math.isqrt(x) + 1) if x % d == 0]
-    return sorted(set(small + [x // d for d in small]))
-
-
-def _prem(a: list[int], b: list[int]) -> list[int]:
-    """Pseudo-remainder ``lc(b)**(deg a - deg b + 1) * a mod b`` (integers, highest first)."""
-    r = a[:]
-    while len(r) >= len(b):
-        f = r[0]
-        r = [b[0] * x - f * y for x, y in zip(r, b + [0] * (len(r) - len(b)))][1:]
-    while r and r[0] == 0:
-        r = r[1:]
-    return r
-
-
-def _squarefree_mod(a: list[int], prime: int) -> bool:
-    """Sufficient test: ``gcd(a, a') = 1`` modulo ``prime`` (not dividing ``lc(a)``)
-    implies that ``a`` is square-free over the rationals."""
-    n = len(a) - 1
-    u = [x % prime for x in a]
-    v = [(c * (n - i)) % prime for i, c in enumerate(a[:-1])]
-    while v and v[0] == 0:
-        v = v[1:]
-    while len(v) > 1:
-        while len(u) >= len(v):
-            f = u[0] * pow(v[0], -1, prime) % prime
-            u = [(x - f * y) % prime for x, y in zip(u, v + [0] * (len(u) - len(v)))][1:]
-        while u and u[0] == 0:
-            u = u[1:]
-        u, v = v, u
-    return len(v) == 1
-
-
-def _squarefree(a: list[int]) -> list[int]:
-    """``a / gcd(a, a')``: the same roots, all simple.
-
-    Generic polynomials pass a modular square-freeness test and are returned as they
-    are.  Otherwise the gcd comes from the subresultant pseudo-remainder sequence, whose
-    divisions are exact and keep the coefficients polynomially bounded (Collins 1967;
-    Cohen, *A Course in Computational Algebraic Number Theory*, Algorithm 3.3.1).
-    """
-    n = len(a) - 1
-    prime = next((q for q in (2**61 - 1, 2**89 - 1, 2**107 - 1, 2**127 - 1) if a[0] % q), None)
-    if prime is not None and _squarefree_mod(a, prime):
-        return a
-    u, v = a, [c * (n - i) for i, c in enumerate(a[:-1])]
-    g = h = 1
-    while True:
-        delta = len(u) - len(v)
-        r = _prem(u, v)
-        if not r:
-            gcd = v
-            break
-        if len(r) == 1:
-            return a
-        u, v = v, [x // (g * h**delta) for x in r]
-        g = u[0]
-        h = g**delta // h ** (delta - 1) if delta else h
-    gcd = content_free(gcd)
-    quot, rem = [], a[:]
-    while len(rem) >= len(gcd):
-        q = rem[0] // gcd[0]
-        quot.append(q)
-        rem = [x - q * y for x, y in zip(rem, gcd + [0] * (len(rem) - len(gcd)))][1:]
-    return quot
-
-
 def unstable_rational_roots(
     coeffs: Any, discrete: bool, hints: Any = (), *, max_candidates: int = 2000
-) -> list[Fraction]:
-    """Rational roots on the unstable side (``x >= 0``; ``|x| >= 1`` when ``discrete``).
+) -> list[fmpq]:
+    """Every rational root on the unstable side (``x >= 0``; ``|x| >= 1`` when ``discrete``).
 
-    Every returned root is exact (checked by integer evaluation), ordered most unstable
-    first; the list need not be complete.  Candidates: ``0`` and ``+/-1``, the given
-    ``hints`` (e.g. diagonal entries of a triangular matrix), every ``p/q`` of the
-    rational root theorem when the constant and leading coefficients are below ``1e8``
-    with at most ``max_candidates`` combinations, and, for each approximately
-    real root of the square-free part computed in floating point, its exact binary64 value
-    and neighbours, its nearest integer and a best rational approximation.
+    The roots are exact and complete: FLINT factors the primitive integer polynomial, and
+    the rational roots are those of its linear factors.  Ordered most unstable first, each
+    once.  ``hints`` and ``max_candidates`` (a candidate search of an earlier method) no
+    longer influence the result; they are accepted so that calls keep working.
     """
     a = _integer_poly(coeffs)
-    cands: set[Fraction] = {Fraction(0), Fraction(1), Fraction(-1)}
-    cands.update(Fraction(h) for h in hints)
-    core = _strip_trailing_zeros(a)
-    lead, const = abs(core[0]), abs(core[-1])
-    if lead <= 10**8 and const <= 10**8:
-        dl, dc = _divisors(lead), _divisors(const)
-        if len(dl) * len(dc) <= max_candidates:
-            cands.update(Fraction(s * u, v) for u in dc for v in dl for s in (1, -1))
-    if len(core) > 1:
-        try:
-            sq = _squarefree(core)
-            fl = np.array([float(Fraction(x, sq[0])) for x in sq])
-            with np.errstate(all="ignore"):
-                roots = np.roots(fl) if np.all(np.isfinite(fl)) else np.zeros(0)
-        except (OverflowError, np.linalg.LinAlgError):
-            roots = np.zeros(0)
-        for r in roots:
-            x = float(np.real(r))
-            if abs(np.imag(r)) > 1e-6 * max(1.0, abs(x)) or not math.isfinite(x):
-                continue
-            cands.update({Fraction(round(x)), Fraction(x).limit_denominator(10**6)})
-            lo = hi = x
-            for _ in range(4):
-                lo, hi = math.nextafter(lo, -math.inf), math.nextafter(hi, math.inf)
-                cands.update({Fraction(lo), Fraction(hi)})
-            cands.add(Fraction(x))
-    side = [c for c in cands if (abs(c) >= 1 if discrete else c >= 0)]
-    found = [c for c in side if _is_root(a, c)]
-    return sorted(found, key=lambda c: -abs(c) if discrete else -c)
+    roots = [r for r, _ in fmpq_poly(a[::-1]).roots()]
+    side = [r for r in roots if (abs(r) >= 1 if discrete else r >= 0)]
+    return sorted(side, key=lambda c: -abs(c) if discrete else -c)

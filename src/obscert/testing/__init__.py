@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from . import planted
 from .assertions import assert_detectable, assert_observable, assert_verdict
-from .planted import PlantedSystem, planted_system, random_orthogonal
+from .planted import PlantedSystem, exact_block_system, planted_system, random_orthogonal
 
 __all__ = ["assert_detectable", "assert_observable", "assert_verdict",
-           "PlantedSystem", "planted_system", "random_orthogonal", "planted"]
+           "PlantedSystem", "planted_system", "random_orthogonal", "exact_block_system",
+           "planted"]

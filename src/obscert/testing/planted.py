@@ -8,6 +8,10 @@ Used by the test suite (property tests) and the benchmark.  Construction:
 
 so the unobservable subspace is ``S^{-1} Q [0; I]`` and the unobservable eigenvalues are
 those planted in ``A22``.
+
+:func:`exact_block_system` keeps the structure *exact* in binary64: dyadic entries with
+few bits, the same block form, hidden only by a permutation of the states (no rounding
+takes place), so the exact procedures and the tolerance-based ones must agree on it.
 """
 
 from __future__ import annotations
@@ -21,7 +25,7 @@ from .._arrays import frozen
 from ..errors import ModelError
 from ..system import LinearSystem
 
-__all__ = ["PlantedSystem", "planted_system", "random_orthogonal"]
+__all__ = ["PlantedSystem", "planted_system", "random_orthogonal", "exact_block_system"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,3 +140,57 @@ def planted_system(
     else:
         detectable = bool(np.all(np.abs(eigs) < 1))
     return PlantedSystem(LinearSystem(A, C, dt=dt), r, frozen(eigs), frozen(basis), detectable)
+
+
+def exact_block_system(
+    n: int,
+    unobservable_eigenvalues: NDArray | list[float],
+    *,
+    p: int | None = None,
+    dt: float | None = None,
+    rng: np.random.Generator | None = None,
+) -> PlantedSystem:
+    """Exactly structured system: dyadic block model with exact zeros, states permuted.
+
+    ``A0 = [[A11, 0], [A21, A22]]``, ``C0 = [C1, 0]`` with ``A11`` (entries ``i / 8``,
+    ``|i| <= 4``, scaled by ``1/2`` in discrete time), ``C1`` (integers in ``[-2, 2]``) and
+    ``A21`` (``i / 4``) random, and ``A22`` upper triangular with the given (dyadic)
+    eigenvalues on its diagonal and entries ``i / 16`` above it.  Then ``A = Pi A0 Pi'``,
+    ``C = C0 Pi'`` for a random permutation ``Pi``: every entry is exactly representable and
+    no arithmetic touches it, so the unobservable subspace is exactly ``Pi [0; I]`` and the
+    unobservable eigenvalues are exactly the diagonal of ``A22`` whenever ``(A11, C1)`` is
+    observable (generically so; the observable part is not checked here).
+
+    Raises
+    ------
+    ModelError
+        If an eigenvalue is not a dyadic binary64 number with at most 20 fraction bits, the
+        eigenvalues do not fit ``n``, or ``p`` is not a positive integer.
+    """
+    rng = np.random.default_rng(0) if rng is None else rng
+    eigs = np.asarray(unobservable_eigenvalues, dtype=float).ravel()
+    k = eigs.size
+    r = n - k
+    if r < 1:
+        raise ModelError(f"exact_block_system: {k} unobservable eigenvalues leave no observable "
+                         f"state in n = {n}")
+    if not np.all(np.isfinite(eigs)) or np.any(eigs * 2.0**20 != np.round(eigs * 2.0**20)):
+        raise ModelError("exact_block_system: eigenvalues must be finite multiples of 2**-20, "
+                         f"found {eigs.tolist()}")
+    p = max(1, n // 3) if p is None else p
+    if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
+        raise ModelError(f"exact_block_system: p must be an integer >= 1, found {p!r}")
+    A0 = np.zeros((n, n))
+    A0[:r, :r] = rng.integers(-4, 5, (r, r)) / (8.0 if dt is None else 16.0 * max(1.0, r**0.5))
+    A0[r:, :r] = rng.integers(-2, 3, (k, r)) / 4.0
+    A0[r:, r:] = np.triu(rng.integers(-2, 3, (k, k)) / 16.0, 1) + np.diag(eigs)
+    C0 = np.zeros((p, n))
+    C0[:, :r] = rng.integers(-2, 3, (p, r))
+    perm = rng.permutation(n)   # state j of the block form becomes state perm[j]
+    A, C, basis = np.empty((n, n)), np.empty((p, n)), np.zeros((n, k))
+    A[np.ix_(perm, perm)] = A0
+    C[:, perm] = C0
+    basis[perm[r:], np.arange(k)] = 1.0
+    detectable = bool(np.all(np.abs(eigs) < 1)) if dt is not None else bool(np.all(eigs < 0))
+    return PlantedSystem(LinearSystem(A, C, dt=dt), r, frozen(eigs.astype(complex)),
+                         frozen(basis), detectable)

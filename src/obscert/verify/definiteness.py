@@ -13,13 +13,13 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..system import as_real_matrix
+from .rational import common_denominator
 from .floating import (
     ETA,
     U,
@@ -90,8 +90,8 @@ class DefinitenessCheck:
 @functools.lru_cache(maxsize=256)
 def _cholesky_factor(n: int) -> float:
     """A float ``>= g / (1 - g)`` with ``g = gamma_(n+3)`` (see :func:`_cholesky_loss`)."""
-    g = gamma(n + 3)
-    return _frac_up(Fraction(g) / (1 - Fraction(g)))
+    num, den = gamma(n + 3).as_integer_ratio()       # g = num / den exactly
+    return _frac_up(num, den - num)
 
 
 def _cholesky_loss(S: Array, s: float) -> float | None:
@@ -275,24 +275,31 @@ def certify_positive_definite(M: ArrayLike, error: ArrayLike | None = None) -> D
 
 
 # --------------------------------------------------------------------------- norms
-def _exact_sum_squares(x: Array) -> Fraction:
-    return sum((Fraction(float(v)) ** 2 for v in np.ravel(x)), Fraction(0))
+def _exact_sum_squares(x: Array) -> tuple[int, int]:
+    """``(num, den)`` with ``sum(x_i**2) = num / den`` exactly (``den`` a power of two)."""
+    z, den = common_denominator(np.ravel(np.asarray(x, dtype=float))[None, :], "x")
+    return sum(v * v for v in z[0]), den * den
+
+
+def _sum_squares(x: ArrayLike) -> tuple[int, int]:
+    a = np.asarray(x)
+    pr, dr = _exact_sum_squares(np.real(a))
+    pi, di = _exact_sum_squares(np.imag(a))
+    return pr * di + pi * dr, dr * di
 
 
 def vector_norm_upper(x: ArrayLike) -> float:
     """Upper bound of the 2-norm of a real (or complex) array, via an exact sum of squares."""
-    a = np.asarray(x)
-    q = _exact_sum_squares(np.real(a)) + _exact_sum_squares(np.imag(a))
-    return float(up(math.sqrt(_frac_up(q))))
+    num, den = _sum_squares(x)
+    return float(up(math.sqrt(_frac_up(num, den))))
 
 
 def vector_norm_lower(x: ArrayLike) -> float:
     """Lower bound of the 2-norm of a real (or complex) array, via an exact sum of squares."""
-    a = np.asarray(x)
-    q = _exact_sum_squares(np.real(a)) + _exact_sum_squares(np.imag(a))
-    if q == 0:
+    num, den = _sum_squares(x)
+    if num == 0:
         return 0.0
-    return max(0.0, float(down(math.sqrt(max(0.0, float(down(float(q))))))))
+    return max(0.0, float(down(math.sqrt(max(0.0, float(down(num / den)))))))
 
 
 def norm2_upper(X: ArrayLike) -> float:

@@ -19,7 +19,6 @@ Proofs of positive definiteness and norm bounds built on these enclosures are in
 from __future__ import annotations
 
 import functools
-from fractions import Fraction
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,9 +55,9 @@ def down(x: ArrayLike) -> Array:
     return np.nextafter(x, -np.inf)
 
 
-def _frac_up(q: Fraction) -> float:
-    """A float ``>= q`` (``float(Fraction)`` rounds to nearest)."""
-    return float(up(float(q)))
+def _frac_up(num: int, den: int) -> float:
+    """A float ``>= num / den`` (``den > 0``; Python's ``int / int`` rounds to nearest)."""
+    return float(up(num / den))
 
 
 @functools.lru_cache(maxsize=256)
@@ -66,13 +65,13 @@ def gamma(k: int) -> float:
     """A float ``>= gamma_k = k u / (1 - k u)`` (Higham 2002, eq. 3.8)."""
     if k * U >= 0.25:
         raise ModelError(f"dimension {k} is too large for the rounding-error bounds (k u >= 1/4)")
-    return _frac_up(Fraction(k, 2**53 - k))
+    return _frac_up(k, 2**53 - k)
 
 
 @functools.lru_cache(maxsize=256)
 def _recip_one_minus_gamma(k: int) -> float:
     """A float ``>= 1 / (1 - gamma_k) = (1 - k u) / (1 - 2 k u)``."""
-    return _frac_up(Fraction(2**53 - k, 2**53 - 2 * k))
+    return _frac_up(2**53 - k, 2**53 - 2 * k)
 
 
 def add_up(*terms: ArrayLike) -> Array:

@@ -22,9 +22,11 @@ Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers gi
   so ill-scaled data verifies whenever the scaled inequality holds by more than about
   ``n**2 u``.  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using
   standard (non-Strassen) arithmetic, as NumPy does by default.
-* ``"exact"``: ``R`` is formed in integer arithmetic and decided by Sylvester's criterion
-  (:mod:`obscert.verify.rational`): a proof about the numbers given, with no assumption on the
-  floating-point environment.
+* ``"exact"``: ``R`` is formed in integer arithmetic (FLINT) and its definiteness, and
+  that of ``P``, decided exactly (:func:`~obscert.verify.rational.is_positive_definite_exact`:
+  a preconditioned congruence proven diagonally dominant, else the exact characteristic
+  polynomial): a proof about the numbers given, with no assumption on the floating-point
+  environment.
 
 Evidence of *non*-detectability (witnesses, dual matrices, the distance to
 non-detectability) is checked by :func:`verify_witness`, :func:`verify_dual` and
@@ -54,9 +56,8 @@ from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
 from .residual import (
     closed_loop,
     continuous_residual,
-    continuous_residual_exact,
     discrete_residual,
-    discrete_residual_exact,
+    residual_exact_fmpz,
 )
 from .witness import WitnessCheck, verify_witness, verify_witness_exact
 from ..errors import ModelError
@@ -195,7 +196,7 @@ def verify_lyapunov(
     float_ok = p_chk.ok and r_chk.ok
     reason = _reason(p_chk, r_chk, discrete)
     if mode == "exact":
-        z = (discrete_residual_exact if discrete else continuous_residual_exact)(a, c, p, l_, rate)
+        z = residual_exact_fmpz(a, c, p, l_, rate, discrete)
         p_ok = is_positive_definite_exact(p, "P")
         r_ok = is_positive_definite_exact(z, "R")
         ok = p_ok and r_ok

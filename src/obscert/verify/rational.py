@@ -1,20 +1,34 @@
-"""Exact rational linear algebra on the numbers exactly as given.
+"""Exact rational arithmetic on the numbers exactly as given, on FLINT.
 
 Every binary64 number is a dyadic rational ``m * 2**e``; :func:`to_fractions` converts it
-without rounding, and a matrix of such numbers becomes an *integer* matrix after
-multiplication by a common power of two (:func:`common_denominator`).  The procedures here
-and in :mod:`obscert.verify.elimination` work on Python integers (fraction-free, Bareiss),
-whose intermediate entries stay polynomially bounded in size, and return
-:class:`fractions.Fraction` results.  No floating-point operation takes part in a decision.
+without rounding (``float.as_integer_ratio``), and a matrix of such numbers becomes an
+*integer* matrix after multiplication by a common power of two
+(:func:`common_denominator`).  The arithmetic is FLINT's (``python-flint``: ``fmpz``,
+``fmpq``, ``fmpz_mat``, ``fmpq_mat``; W. Hart et al., *FLINT: Fast Library for Number
+Theory*, https://flintlib.org); :mod:`obscert.verify.elimination` adds rank, echelon
+form, kernel and characteristic polynomial.  No floating-point operation takes part in a
+decision.
 
-Rational matrices are plain ``list[list[Fraction]]`` (row-major).  Inputs may be numpy
-arrays (integer, float or object dtype holding Fractions) or nested sequences of ``int``,
-``float``, :class:`~fractions.Fraction` or :class:`~decimal.Decimal`.
+Rational matrices are plain ``list[list[fmpq]]`` (row-major, :data:`RationalMatrix`).
+Inputs may be numpy arrays (integer, float or object dtype holding rationals), FLINT
+matrices, or nested sequences of ``int``, ``float``, any :class:`numbers.Rational` (such
+as ``fractions.Fraction``), ``fmpz``/``fmpq`` or :class:`~decimal.Decimal`.
+
+Exact definiteness (:func:`is_positive_definite_exact`) is a proof in three stages, the
+first that applies deciding: a *preconditioned congruence* ``Y = V' M V`` with ``V``
+an upper-triangular dyadic matrix with nonzero diagonal (rounded from the inverse
+Cholesky factor), which has the inertia of ``M`` (Sylvester's law of inertia) and is
+shown positive definite by the strict diagonal dominance of a power-of-two scaling of
+``Y`` (Gershgorin); a dyadic vector ``x`` with ``x' M x <= 0`` (not positive definite);
+otherwise the signs of the exact characteristic polynomial (a real-rooted polynomial has
+as many positive roots as sign changes, Descartes' rule being exact for it).
 
 References
 ----------
 E. H. Bareiss, "Sylvester's identity and multistep integer-preserving Gaussian
-elimination", Math. Comp. 22 (1968) 565-578.
+elimination", Math. Comp. 22 (1968) 565-578 (the fraction-free elimination FLINT uses).
+S. M. Rump, "Verification of positive definiteness", BIT 46 (2006) 433-452 (the
+preconditioned test, here in exact arithmetic).
 """
 
 from __future__ import annotations
@@ -22,11 +36,11 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from decimal import Decimal
-from fractions import Fraction
 from numbers import Integral, Rational
 from typing import Any
 
 import numpy as np
+from flint import fmpq, fmpq_mat, fmpz, fmpz_mat
 from numpy.typing import NDArray
 
 from ..errors import ModelError
@@ -34,9 +48,13 @@ from ..errors import ModelError
 __all__ = [
     "RationalMatrix",
     "to_fractions",
+    "to_fmpq_mat",
+    "to_fmpz_mat",
     "common_denominator",
     "dyadic_scaling",
     "to_float_array",
+    "rational_to_float",
+    "parse_rational",
     "transpose",
     "mat_add",
     "mat_sub",
@@ -50,7 +68,7 @@ __all__ = [
     "lcm_scale",
 ]
 
-RationalMatrix = list[list[Fraction]]
+RationalMatrix = list[list[fmpq]]
 
 _Ratio = tuple[int, int]
 
@@ -62,13 +80,15 @@ def _ratio(x: Any, name: str, index: tuple[int, int]) -> _Ratio:
     """Exact ``(numerator, denominator > 0)`` of one scalar entry, or ModelError."""
     if isinstance(x, (bool, np.bool_)):
         raise ModelError(f"matrix {name} must be numeric, found boolean {x!r} at index {index}")
-    if isinstance(x, (Integral, np.integer)):
+    if isinstance(x, (Integral, np.integer, fmpz)):
         return int(x), 1
     if isinstance(x, (float, np.floating)):
         value = float(x)  # exact for float16/32/64
         if not math.isfinite(value):
             raise ModelError(f"matrix {name} must be finite, found {value!r} at index {index}")
         return value.as_integer_ratio()
+    if isinstance(x, fmpq):
+        return int(x.p), int(x.q)
     if isinstance(x, Rational):
         return int(x.numerator), int(x.denominator)
     if isinstance(x, Decimal):
@@ -76,13 +96,15 @@ def _ratio(x: Any, name: str, index: tuple[int, int]) -> _Ratio:
             raise ModelError(f"matrix {name} must be finite, found {x!r} at index {index}")
         return x.as_integer_ratio()
     raise ModelError(
-        f"matrix {name} must hold real int/float/Fraction entries, found "
+        f"matrix {name} must hold real int/float/Fraction/fmpq entries, found "
         f"{type(x).__name__} {x!r} at index {index}"
     )
 
 
 def _shape_rows(a: Any, name: str) -> tuple[list[list[Any]], int, int]:
     """Rows of a 2-D input as Python lists, with ``(rows, cols)``; ModelError otherwise."""
+    if isinstance(a, (fmpq_mat, fmpz_mat)):
+        return [list(r) for r in a.tolist()], a.nrows(), a.ncols()
     if isinstance(a, np.ndarray):
         if a.ndim != 2:
             raise ModelError(
@@ -125,7 +147,7 @@ def content_free(v: list[int]) -> list[int]:
 
 
 def to_fractions(a: Any, name: str = "matrix") -> RationalMatrix:
-    """Convert a 2-D real matrix to Fractions, exactly (binary64 entries are dyadic).
+    """Convert a 2-D real matrix to exact rationals (``fmpq``); binary64 entries are dyadic.
 
     Raises
     ------
@@ -133,7 +155,68 @@ def to_fractions(a: Any, name: str = "matrix") -> RationalMatrix:
         For non-2-D or ragged input, non-numeric, complex, boolean, NaN or infinite entries.
     """
     ratios, _, _ = exact_ratios(a, name)
-    return [[Fraction(p, q) for p, q in r] for r in ratios]
+    return [[fmpq(p, q) for p, q in r] for r in ratios]
+
+
+def _float_integer(a: NDArray[np.floating], name: str) -> tuple[list[list[int]], int, int, int]:
+    """Integer rows ``Z`` and ``e`` with ``a == Z * 2**-e`` exactly, ``e`` least (may be < 0).
+
+    Vectorised split ``a = m * 2**x`` with odd integer ``m`` (``numpy.frexp`` is exact).
+    """
+    arr = np.asarray(a, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        i, j = (int(v) for v in np.argwhere(~np.isfinite(arr))[0])
+        raise ModelError(f"matrix {name} must be finite, found {arr[i, j]!r} at index {(i, j)}")
+    frac, ex = np.frexp(arr)
+    mant = (frac * 2.0**53).astype(np.int64)
+    ex = ex.astype(np.int64) - 53
+    nz = mant != 0
+    if not np.any(nz):
+        return [[0] * arr.shape[1] for _ in range(arr.shape[0])], 0, *arr.shape
+    low = np.where(nz, mant & -mant, 1)
+    tz = np.round(np.log2(low.astype(float))).astype(np.int64)
+    mant = np.where(nz, mant >> tz, 0)
+    ex = ex + tz
+    e = int(-ex[nz].min())
+    shift = np.where(nz, ex + e, 0).tolist()
+    rows = [[m << s if m else 0 for m, s in zip(mr, sr)] for mr, sr in zip(mant.tolist(), shift)]
+    return rows, e, int(arr.shape[0]), int(arr.shape[1])
+
+
+def _integer_rows(a: Any, name: str) -> tuple[list[list[int]], int, int, int]:
+    """``(Z, den, rows, cols)`` with ``a == Z / den`` exactly and ``den > 0`` least."""
+    if isinstance(a, np.ndarray) and a.dtype.kind == "f":
+        if a.ndim != 2:
+            raise ModelError(
+                f"matrix {name} must be 2-D, found {a.ndim}-D array of shape {a.shape}"
+            )
+        z, e, m, n = _float_integer(a, name)
+        if e >= 0:
+            return z, 1 << e, m, n
+        return [[x << -e for x in r] for r in z], 1, m, n
+    ratios, m, n = exact_ratios(a, name)
+    z, den = lcm_scale(ratios)
+    return z, den, m, n
+
+
+def to_fmpz_mat(a: Any, name: str = "matrix") -> tuple[fmpz_mat, int]:
+    """``(Z, den)``: an ``fmpz_mat`` and the least ``den > 0`` with ``a == Z / den`` exactly."""
+    if isinstance(a, fmpz_mat):
+        return a, 1
+    if isinstance(a, fmpq_mat):
+        z, den = a.numer_denom()
+        return z, int(den)
+    z, den, m, n = _integer_rows(a, name)
+    return fmpz_mat(m, n, [x for r in z for x in r]), den
+
+
+def to_fmpq_mat(a: Any, name: str = "matrix") -> fmpq_mat:
+    """The exact rational matrix of ``a`` as an ``fmpq_mat``."""
+    if isinstance(a, fmpq_mat):
+        return a
+    z, den = to_fmpz_mat(a, name)
+    q = fmpq_mat(z)
+    return q if den == 1 else q * fmpq(1, den)
 
 
 def lcm_scale(ratios: list[list[_Ratio]]) -> tuple[list[list[int]], int]:
@@ -151,8 +234,8 @@ def common_denominator(a: Any, name: str = "matrix") -> tuple[list[list[int]], i
 
     For binary64 data ``d`` is a power of two (see :func:`dyadic_scaling`).
     """
-    ratios, _, _ = exact_ratios(a, name)
-    return lcm_scale(ratios)
+    z, den, _, _ = _integer_rows(a, name)
+    return z, den
 
 
 def dyadic_scaling(a: Any, name: str = "matrix") -> tuple[list[list[int]], int]:
@@ -161,7 +244,7 @@ def dyadic_scaling(a: Any, name: str = "matrix") -> tuple[list[list[int]], int]:
     Raises
     ------
     ModelError
-        If an entry is not a dyadic rational (e.g. the Fraction 1/3).
+        If an entry is not a dyadic rational (e.g. the fraction 1/3).
     """
     z, den = common_denominator(a, name)
     if den & (den - 1):
@@ -169,9 +252,47 @@ def dyadic_scaling(a: Any, name: str = "matrix") -> tuple[list[list[int]], int]:
     return z, den.bit_length() - 1
 
 
-def to_float_array(m: Sequence[Sequence[Any]], ncols: int | None = None) -> NDArray[np.float64]:
-    """Nearest binary64 array of a rational matrix (``float(Fraction)`` rounds correctly)."""
-    rows = [[float(x) for x in r] for r in m]
+def rational_to_float(x: Any) -> float:
+    """Nearest binary64 number to an exact rational (``int / int`` is correctly rounded).
+
+    Magnitudes beyond the binary64 range give ``+/-inf``.
+    """
+    if isinstance(x, float):
+        return x
+    p, q = _ratio(x, "value", (0, 0))
+    try:
+        return p / q
+    except OverflowError:
+        return math.inf if p > 0 else -math.inf
+
+
+def parse_rational(text: Any) -> fmpq:
+    """An exact rational from ``"p/q"`` or ``"p"`` text (or from a number, exactly).
+
+    Raises
+    ------
+    ModelError
+        If the text is not an integer or an integer ratio with a nonzero denominator.
+    """
+    if not isinstance(text, str):
+        p, q = _ratio(text, "value", (0, 0))
+        return fmpq(p, q)
+    num, sep, den = text.strip().partition("/")
+    try:
+        p, q = int(num), int(den) if sep else 1
+    except ValueError:
+        raise ModelError(f"rational value must be 'p/q' or 'p' with integers, found {text!r}") \
+            from None
+    if q == 0:
+        raise ModelError(f"rational value {text!r} has a zero denominator")
+    return fmpq(p, q)
+
+
+def to_float_array(m: Any, ncols: int | None = None) -> NDArray[np.float64]:
+    """Nearest binary64 array of a rational matrix (each entry correctly rounded)."""
+    if isinstance(m, (fmpq_mat, fmpz_mat)):
+        ncols, m = m.ncols(), m.tolist()
+    rows = [[rational_to_float(x) for x in r] for r in m]
     cols = ncols if ncols is not None else (len(rows[0]) if rows else 0)
     return np.array(rows, dtype=float).reshape(len(rows), cols)
 
@@ -179,100 +300,211 @@ def to_float_array(m: Sequence[Sequence[Any]], ncols: int | None = None) -> NDAr
 # --------------------------------------------------------------------------- arithmetic
 
 
-def transpose(m: RationalMatrix, ncols: int | None = None) -> RationalMatrix:
+def _as_lists(q: fmpq_mat) -> RationalMatrix:
+    return [list(r) for r in q.tolist()]
+
+
+def _shape(a: Any, ncols: int | None, name: str) -> fmpq_mat:
+    """``fmpq_mat`` of a list matrix; ``ncols`` gives the column count of one without rows."""
+    if isinstance(a, fmpq_mat):
+        return a
+    if isinstance(a, (list, tuple)) and not a:
+        return fmpq_mat(0, ncols or 0)
+    return to_fmpq_mat(a, name)
+
+
+def transpose(m: Any, ncols: int | None = None) -> RationalMatrix:
     """Transpose; ``ncols`` gives the column count of a matrix with no rows."""
-    cols = ncols if ncols is not None else (len(m[0]) if m else 0)
-    return [[m[i][j] for i in range(len(m))] for j in range(cols)]
+    q = _shape(m, ncols, "matrix")
+    return [[] for _ in range(q.ncols())] if q.nrows() == 0 else _as_lists(q.transpose())
 
 
-def _check_same(a: RationalMatrix, b: RationalMatrix, what: str) -> None:
-    if len(a) != len(b) or any(len(x) != len(y) for x, y in zip(a, b)):
-        raise ModelError(f"{what}: shapes differ")
+def _check_same(a: fmpq_mat, b: fmpq_mat, what: str) -> None:
+    if (a.nrows(), a.ncols()) != (b.nrows(), b.ncols()):
+        raise ModelError(f"{what}: shapes differ ({a.nrows()} x {a.ncols()} and "
+                         f"{b.nrows()} x {b.ncols()})")
 
 
-def mat_add(a: RationalMatrix, b: RationalMatrix) -> RationalMatrix:
+def mat_add(a: Any, b: Any) -> RationalMatrix:
     """Entrywise ``a + b``."""
-    _check_same(a, b, "mat_add")
-    return [[x + y for x, y in zip(ra, rb)] for ra, rb in zip(a, b)]
+    qa, qb = _shape(a, None, "a"), _shape(b, None, "b")
+    _check_same(qa, qb, "mat_add")
+    return _as_lists(qa + qb)
 
 
-def mat_sub(a: RationalMatrix, b: RationalMatrix) -> RationalMatrix:
+def mat_sub(a: Any, b: Any) -> RationalMatrix:
     """Entrywise ``a - b``."""
-    _check_same(a, b, "mat_sub")
-    return [[x - y for x, y in zip(ra, rb)] for ra, rb in zip(a, b)]
+    qa, qb = _shape(a, None, "a"), _shape(b, None, "b")
+    _check_same(qa, qb, "mat_sub")
+    return _as_lists(qa - qb)
 
 
-def mat_scale(c: Fraction | int, a: RationalMatrix) -> RationalMatrix:
+def mat_scale(c: Any, a: Any) -> RationalMatrix:
     """``c * a``."""
-    return [[c * x for x in r] for r in a]
+    return _as_lists(_shape(a, None, "a") * parse_rational(c))
 
 
-def mat_mul(a: RationalMatrix, b: RationalMatrix, ncols: int | None = None) -> RationalMatrix:
+def mat_mul(a: Any, b: Any, ncols: int | None = None) -> RationalMatrix:
     """Exact product ``a @ b``; ``ncols`` is the column count of ``b`` when ``b`` has no rows."""
-    inner = len(b)
-    if any(len(r) != inner for r in a):
-        raise ModelError(f"mat_mul: inner dimensions differ (b has {inner} rows)")
-    bt = transpose(b, ncols)
-    return [[sum((x * y for x, y in zip(r, c)), Fraction(0)) for c in bt] for r in a]
+    qa = _shape(a, None, "a")
+    if isinstance(b, (list, tuple)) and not b:
+        qb = fmpq_mat(0, ncols or 0)
+    else:
+        qb = _shape(b, ncols, "b")
+    if qa.ncols() != qb.nrows():
+        raise ModelError(f"mat_mul: inner dimensions differ (a has {qa.ncols()} columns, "
+                         f"b has {qb.nrows()} rows)")
+    out = qa * qb
+    return [[fmpq(0)] * qb.ncols() for _ in range(qa.nrows())] if qa.ncols() == 0 else _as_lists(out)
 
 
 def identity(n: int) -> RationalMatrix:
-    """The ``n x n`` identity with Fraction entries."""
-    return [[Fraction(int(i == j)) for j in range(n)] for i in range(n)]
+    """The ``n x n`` identity with ``fmpq`` entries."""
+    return [[fmpq(int(i == j)) for j in range(n)] for i in range(n)]
 
 
-def is_zero_matrix(a: Sequence[Sequence[Any]]) -> bool:
+def is_zero_matrix(a: Any) -> bool:
     """Whether every entry is exactly zero."""
+    if isinstance(a, (fmpq_mat, fmpz_mat)):
+        return all(x == 0 for x in a.entries())
     return all(x == 0 for r in a for x in r)
 
 
 # --------------------------------------------------------------------------- definiteness
 
 
-def _symmetric_integer(m: Any, name: str) -> list[list[int]]:
-    ratios, rows, cols = exact_ratios(m, name)
+def _symmetric_integer(m: Any, name: str) -> fmpz_mat:
+    z, _ = to_fmpz_mat(m, name)
+    rows, cols = z.nrows(), z.ncols()
     if rows != cols:
         raise ModelError(f"matrix {name} must be square, found shape ({rows}, {cols})")
-    z, _ = lcm_scale(ratios)
-    for i in range(rows):
-        for j in range(i + 1, rows):
-            if z[i][j] != z[j][i]:
-                raise ModelError(
-                    f"matrix {name} must be exactly symmetric: entries ({i}, {j}) and ({j}, {i}) "
-                    f"differ ({Fraction(*ratios[i][j])} vs {Fraction(*ratios[j][i])})"
-                )
+    if z != z.transpose():
+        i, j = next((i, j) for i in range(rows) for j in range(i + 1, rows) if z[i, j] != z[j, i])
+        q = to_fmpq_mat(m, name) if not isinstance(m, fmpz_mat) else fmpq_mat(z)
+        raise ModelError(
+            f"matrix {name} must be exactly symmetric: entries ({i}, {j}) and ({j}, {i}) "
+            f"differ ({q[i, j]} vs {q[j, i]})"
+        )
     return z
 
 
-def _integer_pd(z: list[list[int]]) -> bool:
-    """Sylvester's criterion by symmetric Bareiss elimination (upper triangle only).
+#: Bits kept of each column of the preconditioner ``V`` (its entries are ``k * 2**-s``).
+_PRECONDITIONER_BITS = 40
 
-    After step ``k`` the active entry ``a[k][k]`` is the leading principal minor of order
-    ``k + 1`` (Bareiss 1968, eq. 2.5), so the first non-positive pivot decides.
+
+def _scaled_floats(z: list[int], n: int, t: list[int]) -> NDArray[np.float64]:
+    """``S_ij ~ Z_ij / 2**(t_i + t_j)`` (each correctly rounded) as a float array."""
+    out = np.empty((n, n))
+    for i in range(n):
+        row, ti = z[i * n:(i + 1) * n], t[i]
+        out[i] = [x / (1 << (ti + tj)) if ti + tj >= 0 else x * (1 << -(ti + tj))
+                  for x, tj in zip(row, t)]
+    return out
+
+
+def _dyadic_columns(V: NDArray[np.float64], bits: int) -> list[int]:
+    """Integers ``round(V_ij * 2**s_j)`` with ``s_j`` giving column maxima of about ``2**bits``
+    (``bits <= 52``, so the integers fit in int64), row-major."""
+    cmax = np.max(np.abs(V), axis=0)
+    _, e = np.frexp(np.where(cmax > 0, cmax, 1.0))
+    K = np.round(np.ldexp(V, (bits - e)[None, :]))
+    return [int(x) for x in K.astype(np.int64).ravel()]
+
+
+def _congruence_proves_pd(z: fmpz_mat, ints: list[int], n: int, t: list[int]) -> bool | None:
+    """True when ``V' Z V`` is proven positive definite; None when the test is not decisive.
+
+    ``V = D^-1 G^-T`` (``Z ~ D G G' D``, ``D = diag(2**t)``), rounded column-wise to dyadic
+    numbers: upper triangular with a nonzero diagonal, hence nonsingular, so ``V' Z V``
+    has the inertia of ``Z``.  It is proven positive definite by strict diagonal dominance
+    after the power-of-two scaling ``E = diag(2**u)``, ``u_i ~ log2(Y_ii) / 2``
+    (Gershgorin's theorem).
     """
-    n = len(z)
-    a = [row[:] for row in z]
-    prev = 1
-    for k in range(n):
-        p = a[k][k]
-        if p <= 0:
-            return False
-        rowk = a[k]
-        for i in range(k + 1, n):
-            f = rowk[i]  # equals a[i][k] by symmetry of the active block
-            rowi = a[i]
-            rowi[i:] = [(p * x - f * y) // prev for x, y in zip(rowi[i:], rowk[i:])]
-        prev = p
+    S = _scaled_floats(ints, n, t)
+    if not np.all(np.isfinite(S)):
+        return None
+    try:
+        G = np.linalg.cholesky(S)
+        W = np.linalg.solve(G.T, np.eye(n))
+    except np.linalg.LinAlgError:
+        return None
+    W = np.triu(W) * np.ldexp(1.0, [-x for x in t])[:, None]   # D^-1 G^-T
+    if not np.all(np.isfinite(W)):
+        return None
+    vi = _dyadic_columns(W, _PRECONDITIONER_BITS)
+    if any(vi[i * n + i] == 0 for i in range(n)):
+        return None
+    V = fmpz_mat(n, n, vi)
+    y = [int(x) for x in (V.transpose() * z * V).entries()]
+    d = [y[i * n + i] for i in range(n)]
+    if any(x <= 0 for x in d):
+        return None
+    u = [(x.bit_length() - 1) // 2 for x in d]
+    umax = max(u)
+    w = [1 << (umax - x) for x in u]
+    for i in range(n):
+        row = y[i * n:(i + 1) * n]
+        off = sum(abs(x) * wj for j, (x, wj) in enumerate(zip(row, w)) if j != i)
+        if d[i] * w[i] <= off:
+            return None
     return True
+
+
+def _negative_direction(z: fmpz_mat, ints: list[int], n: int, t: list[int]) -> bool:
+    """True when a dyadic ``x`` with ``x' Z x <= 0`` is found (from the float eigenvector)."""
+    S = _scaled_floats(ints, n, t)
+    if not np.all(np.isfinite(S)):
+        return False
+    with np.errstate(all="ignore"):
+        try:
+            _, vecs = np.linalg.eigh(S)
+        except np.linalg.LinAlgError:
+            return False
+    x = vecs[:, 0] * np.ldexp(1.0, [-v for v in t])
+    if not np.all(np.isfinite(x)):
+        return False
+    xi = _dyadic_columns(x[:, None], 50)
+    if not any(xi):
+        return False
+    xv = fmpz_mat(n, 1, xi)
+    return (xv.transpose() * z * xv)[0, 0] <= 0
+
+
+def _descartes_pd(z: fmpz_mat) -> bool:
+    """``det(x I - Z)`` of a symmetric ``Z`` (real roots): all roots positive iff its
+    coefficients strictly alternate in sign (Descartes' rule is exact for real-rooted
+    polynomials)."""
+    c = [int(x) for x in z.charpoly().coeffs()]  # lowest first, monic
+    n = len(c) - 1
+    return all(x != 0 and (x > 0) == ((n - j) % 2 == 0) for j, x in enumerate(c))
+
+
+def _integer_pd(z: fmpz_mat) -> bool:
+    """Exact ``Z > 0`` for a symmetric integer matrix (module docstring: three stages)."""
+    n = z.nrows()
+    if n == 0:
+        return True
+    ints = [int(x) for x in z.entries()]
+    diag = [ints[i * n + i] for i in range(n)]
+    if any(x <= 0 for x in diag):
+        return False
+    t = [(x.bit_length() - 1) // 2 for x in diag]
+    if _congruence_proves_pd(z, ints, n, t):
+        return True
+    if _negative_direction(z, ints, n, t):
+        return False
+    return _descartes_pd(z)
 
 
 def is_positive_definite_exact(m: Any, name: str = "M") -> bool:
     """Decide ``m > 0`` exactly for a symmetric real matrix given as floats or rationals.
 
-    The entries are taken exactly (no rounding), scaled by their common denominator to an
-    integer matrix, and all leading principal minors are tested for positivity (Sylvester's
-    criterion) via fraction-free symmetric elimination.  The empty ``0 x 0`` matrix is
-    positive definite (vacuously).  Cost ``~n**3 / 6`` integer operations.
+    The entries are taken exactly (no rounding) and scaled by their common denominator to
+    an integer matrix ``Z``; the decision is then a proof on ``Z`` (module docstring): a
+    preconditioned congruence shown diagonally dominant proves ``Z > 0``, an exact
+    ``x' Z x <= 0`` disproves it, and otherwise the sign pattern of the exact
+    characteristic polynomial decides.  A nonpositive diagonal entry disproves at once.
+    The empty ``0 x 0`` matrix is positive definite (vacuously).
 
     Raises
     ------
@@ -284,5 +516,4 @@ def is_positive_definite_exact(m: Any, name: str = "M") -> bool:
 
 def is_negative_definite_exact(m: Any, name: str = "M") -> bool:
     """Decide ``m < 0`` exactly (i.e. ``-m > 0``); see :func:`is_positive_definite_exact`."""
-    z = _symmetric_integer(m, name)
-    return _integer_pd([[-x for x in r] for r in z])
+    return _integer_pd(-_symmetric_integer(m, name))

@@ -9,16 +9,19 @@ For a gain ``L`` and a symmetric ``P`` the inequality to be verified is ``R > 0`
 Theory", SIAM 1994, sec. 5.1).  The floating-point functions return ``F = fl(R)`` and an
 entrywise bound ``E >= |F - R|`` from the model of :mod:`obscert.verify.floating`; the exact
 functions return an integer matrix ``Z`` with ``R = Z * 2**-e`` for some ``e``, computed
-from the binary64 data without rounding.  ``P`` must be exactly symmetric (the callers
+from the binary64 data without rounding (FLINT ``fmpz_mat`` products).  ``P`` must be exactly symmetric (the callers
 symmetrise it, see :mod:`obscert.verify.inputs`).
 """
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from flint import fmpz_mat
 from numpy.typing import NDArray
 
-from .rational import dyadic_scaling
+from .rational import dyadic_scaling, to_fmpz_mat
 from .floating import (
     ETA,
     U,
@@ -36,6 +39,7 @@ __all__ = [
     "discrete_residual",
     "continuous_residual_exact",
     "discrete_residual_exact",
+    "residual_exact_fmpz",
 ]
 
 Array = NDArray[np.float64]
@@ -101,11 +105,69 @@ def discrete_residual(A: Array, C: Array, P: Array, L: Array, rho: float) -> tup
 
 
 # --------------------------------------------------------------------------- exact
+_Scaled = tuple[fmpz_mat, int]   # (Z, d): the exact matrix Z / d, d > 0
+
+
+def _exact(a: Array | float, name: str) -> _Scaled:
+    return to_fmpz_mat(np.atleast_2d(np.asarray(a, dtype=float)), name)
+
+
+def _combine(x: _Scaled, y: _Scaled, sign: int) -> _Scaled:
+    """``x + sign * y`` over the least common denominator (a power of two for binary64)."""
+    (zx, dx), (zy, dy) = x, y
+    d = dx * dy // math.gcd(dx, dy)
+    zx = zx if d == dx else zx * (d // dx)
+    zy = zy if d == dy else zy * (d // dy)
+    return (zx + zy if sign > 0 else zx - zy), d
+
+
+def _mul(x: _Scaled, y: _Scaled) -> _Scaled:
+    return x[0] * y[0], x[1] * y[1]
+
+
+def _closed_loop_exact(A: Array, C: Array, L: Array) -> _Scaled:
+    return _combine(_exact(A, "A"), _mul(_exact(L, "L"), _exact(C, "C")), -1)
+
+
+def residual_exact_fmpz(A: Array, C: Array, P: Array, L: Array, rate: float,
+                        discrete: bool) -> fmpz_mat:
+    """Integer ``Z`` (``fmpz_mat``) with ``Z / d = R`` exactly for some ``d > 0``.
+
+    ``R = -[(A-LC)'P + P(A-LC) + 2 a P]`` (continuous, ``rate = a``) or ``rho^2 P -
+    (A-LC)' P (A-LC)`` (discrete, ``rate = rho``).  The positive factor ``d`` does not
+    change definiteness.
+    """
+    K = _closed_loop_exact(A, C, L)
+    Pm = _exact(P, "P")
+    zr, dr = _exact(rate, "decay_rate")
+    r = int(zr[0, 0])
+    if not discrete:
+        PK = _mul(Pm, K)
+        sym = (PK[0] + PK[0].transpose(), PK[1])
+        z, _ = _combine(sym, (Pm[0] * (2 * r), Pm[1] * dr), +1)
+        return -z
+    KPK = _mul(_mul((K[0].transpose(), K[1]), Pm), K)
+    z, _ = _combine((Pm[0] * (r * r), Pm[1] * dr * dr), KPK, -1)
+    return z
+
+
+def _object_array(z: fmpz_mat) -> NDArray[np.object_]:
+    out = np.empty((z.nrows(), z.ncols()), dtype=object)
+    for i, row in enumerate(z.tolist()):
+        out[i, :] = [int(x) for x in row]
+    return out
+
+
+# Integer object arrays with a power-of-two exponent, for the region residuals of
+# :mod:`obscert.observer.region_check`.
 def _dyadic(a: Array | float, name: str) -> tuple[NDArray[np.object_], int]:
     """Integer object array ``Z`` and ``e >= 0`` with ``a == Z * 2**-e`` exactly."""
     arr = np.atleast_2d(np.asarray(a, dtype=float))
     z, e = dyadic_scaling(arr, name)
-    return np.array(z, dtype=object).reshape(arr.shape), e
+    out = np.empty(arr.shape, dtype=object)
+    for i, row in enumerate(z):
+        out[i, :] = row
+    return out, e
 
 
 def _align(
@@ -116,29 +178,17 @@ def _align(
     return x * (1 << (e - ex)), y * (1 << (e - ey)), e
 
 
-def _closed_loop_exact(A: Array, C: Array, L: Array) -> tuple[NDArray[np.object_], int]:
-    za, ea = _dyadic(A, "A")
-    zc, ec = _dyadic(C, "C")
-    zl, el = _dyadic(L, "L")
-    x, y, e = _align(za, ea, zl.dot(zc), el + ec)
-    return x - y, e
+def _closed_loop_exact_object(A: Array, C: Array, L: Array) -> tuple[NDArray[np.object_], int]:
+    """``(Z, e)`` with ``A - L C = Z * 2**-e`` exactly (FLINT product), as an object array."""
+    z, d = _closed_loop_exact(A, C, L)
+    return _object_array(z), d.bit_length() - 1
 
 
 def continuous_residual_exact(A: Array, C: Array, P: Array, L: Array, a: float) -> NDArray[np.object_]:
     """Integer ``Z`` with ``Z * 2**-e = -[(A-LC)'P + P(A-LC) + 2 a P]`` exactly (some ``e``)."""
-    zk, ek = _closed_loop_exact(A, C, L)
-    zp, ep = _dyadic(P, "P")
-    za, ea = _dyadic(a, "decay_rate")
-    zpk = zp.dot(zk)
-    x, y, _ = _align(zpk + zpk.T, ek + ep, 2 * int(za[0, 0]) * zp, ea + ep)
-    return -(x + y)
+    return _object_array(residual_exact_fmpz(A, C, P, L, a, False))
 
 
 def discrete_residual_exact(A: Array, C: Array, P: Array, L: Array, rho: float) -> NDArray[np.object_]:
     """Integer ``Z`` with ``Z * 2**-e = rho^2 P - (A-LC)' P (A-LC)`` exactly (some ``e``)."""
-    zk, ek = _closed_loop_exact(A, C, L)
-    zp, ep = _dyadic(P, "P")
-    zr, er = _dyadic(rho, "decay_rate")
-    r = int(zr[0, 0])
-    x, y, _ = _align((r * r) * zp, 2 * er + ep, zk.T.dot(zp).dot(zk), 2 * ek + ep)
-    return x - y
+    return _object_array(residual_exact_fmpz(A, C, P, L, rho, True))

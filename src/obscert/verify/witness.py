@@ -15,14 +15,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 from numbers import Rational
 from typing import Any
 
 import numpy as np
+from flint import fmpq, fmpq_mat, fmpz
 from numpy.typing import ArrayLike, NDArray
 
-from .rational import to_fractions
+from .rational import parse_rational, rational_to_float, to_fmpq_mat, to_fractions
 from .floating import add_up, down, matmul_error, rounding_error, up
 from .definiteness import norm2_lower, vector_norm_lower, vector_norm_upper
 from .inputs import state_space, time_domain
@@ -91,7 +91,7 @@ def _ratio_up(num: float, den_low: float) -> float:
     return float(up(num / den_low))
 
 
-def _unstable_side(alpha: Fraction, beta: Fraction, discrete: bool, margin: Fraction) -> bool:
+def _unstable_side(alpha: fmpq, beta: fmpq, discrete: bool, margin: fmpq) -> bool:
     if not discrete:
         return alpha >= -margin
     if margin >= 1:
@@ -99,49 +99,55 @@ def _unstable_side(alpha: Fraction, beta: Fraction, discrete: bool, margin: Frac
     return alpha * alpha + beta * beta >= (1 - margin) ** 2
 
 
-def _eigenvalue_parts(eigenvalue: Any) -> tuple[Fraction, Fraction]:
+def _is_rational(x: Any) -> bool:
+    return isinstance(x, (Rational, fmpq, fmpz)) and not isinstance(x, (bool, np.bool_))
+
+
+def _eigenvalue_parts(eigenvalue: Any) -> tuple[fmpq, fmpq]:
     if isinstance(eigenvalue, (bool, np.bool_)):
         raise ModelError(f"eigenvalue must be a number, found {eigenvalue!r}")
-    if isinstance(eigenvalue, Rational):
-        return Fraction(eigenvalue), Fraction(0)
+    if _is_rational(eigenvalue):
+        return parse_rational(eigenvalue), fmpq(0)
     try:
         z = complex(eigenvalue)
     except (TypeError, ValueError):
         raise ModelError(f"eigenvalue must be a number, found {eigenvalue!r}") from None
     if not (math.isfinite(z.real) and math.isfinite(z.imag)):
         raise ModelError(f"eigenvalue must be finite, found {eigenvalue!r}")
-    return Fraction(z.real), Fraction(z.imag)
+    return parse_rational(z.real), parse_rational(z.imag)
 
 
-def _vector_parts(vector: Any, n: int) -> tuple[list[Fraction], list[Fraction], bool]:
+def _vector_parts(vector: Any, n: int) -> tuple[list[fmpq], list[fmpq], bool]:
     """Exact real and imaginary parts of ``vector`` and whether it held rationals."""
     arr = np.asarray(vector)
     if arr.ndim == 2 and arr.shape[1] == 1:
         arr = arr[:, 0]
     if arr.shape != (n,):
         raise ModelError(f"vector must have shape ({n},) or ({n}, 1), found {np.shape(vector)}")
-    if arr.dtype == object and any(isinstance(x, Rational) for x in arr):
+    if arr.dtype == object and any(_is_rational(x) for x in arr):
         re = [row[0] for row in to_fractions([[x] for x in arr], "vector")]
-        return re, [Fraction(0)] * n, True
+        return re, [fmpq(0)] * n, True
     try:
         z = arr.astype(complex)
     except (TypeError, ValueError):
         raise ModelError("vector must hold numbers") from None
     if not np.all(np.isfinite(z)):
         raise ModelError("vector must be finite")
-    return [Fraction(float(x)) for x in z.real], [Fraction(float(x)) for x in z.imag], False
+    re = to_fractions(z.real[None, :], "vector")[0]
+    im = to_fractions(z.imag[None, :], "vector")[0]
+    return re, im, False
 
 
-def _exact_witness(a: Array, c: Array, al: Fraction, be: Fraction,
-                   x: list[Fraction], y: list[Fraction]) -> tuple[list[Fraction], list[Fraction]]:
-    """Exact ``[A x - (al x - be y); C x]`` and ``[A y - (be x + al y); C y]``."""
-    A, C = to_fractions(a, "A"), to_fractions(c, "C")
-    def mv(M: list[list[Fraction]], v: list[Fraction]) -> list[Fraction]:
-        return [sum((m * w for m, w in zip(row, v)), Fraction(0)) for row in M]
-    ax, ay = mv(A, x), mv(A, y)
-    r_re = [p - (al * u - be * w) for p, u, w in zip(ax, x, y)]
-    r_im = [p - (be * u + al * w) for p, u, w in zip(ay, x, y)]
-    return r_re + mv(C, x), r_im + mv(C, y)
+def _exact_witness(a: Array, c: Array, al: fmpq, be: fmpq,
+                   x: list[fmpq], y: list[fmpq]) -> tuple[list[fmpq], list[fmpq]]:
+    """Exact ``[A x - (al x - be y); C x]`` and ``[A y - (be x + al y); C y]`` (FLINT)."""
+    n = len(x)
+    A, C = to_fmpq_mat(a, "A"), to_fmpq_mat(c, "C")
+    X = fmpq_mat(n, 2, [v for pair in zip(x, y) for v in pair])
+    AX, CX = A * X, C * X
+    r_re = [AX[i, 0] - (al * x[i] - be * y[i]) for i in range(n)]
+    r_im = [AX[i, 1] - (be * x[i] + al * y[i]) for i in range(n)]
+    return r_re + [CX[i, 0] for i in range(CX.nrows())], r_im + [CX[i, 1] for i in range(CX.nrows())]
 
 
 def _float_residuals(a: Array, c: Array, al: float, be: float, x: Array, y: Array
@@ -166,24 +172,24 @@ def _float_residuals(a: Array, c: Array, al: float, be: float, x: Array, y: Arra
 def _sigma_min_lower(x: Array, y: Array) -> float:
     """Lower bound of ``sigma_min([x, y])`` from the exact 2 x 2 Gram matrix:
     ``lambda_min = det / (t + sqrt(t^2 - det))`` with ``t`` half the trace."""
-    fx, fy = [Fraction(float(v)) for v in x], [Fraction(float(v)) for v in y]
-    g11 = sum((v * v for v in fx), Fraction(0))
-    g22 = sum((v * v for v in fy), Fraction(0))
-    g12 = sum((u * v for u, v in zip(fx, fy)), Fraction(0))
+    U = to_fmpq_mat(np.column_stack([x, y]), "U")
+    G = U.transpose() * U                     # exact 2 x 2 Gram matrix
+    g11, g22, g12 = G[0, 0], G[1, 1], G[0, 1]
     det = g11 * g22 - g12 * g12
     if det <= 0:
         return 0.0
     t = (g11 + g22) / 2
     disc = ((g11 - g22) / 2) ** 2 + g12 * g12
-    den = float(up(float(up(float(t))) + float(up(math.sqrt(float(up(float(disc))))))))
-    lam = float(down(float(down(float(det))) / den))
+    f = rational_to_float
+    den = float(up(float(up(f(t))) + float(up(math.sqrt(float(up(f(disc))))))))
+    lam = float(down(float(down(f(det))) / den))
     return max(0.0, float(down(math.sqrt(lam)))) if lam > 0 else 0.0
 
 
 def verify_witness(
     A: ArrayLike,
     C: ArrayLike,
-    eigenvalue: complex | Fraction,
+    eigenvalue: complex | fmpq,
     vector: ArrayLike,
     *,
     dt: float | None = None,
@@ -197,10 +203,11 @@ def verify_witness(
     ----------
     A, C : array_like
         The pair, shapes ``(n, n)`` and ``(p, n)``.
-    eigenvalue : complex or Fraction
+    eigenvalue : complex or rational
+        Complex float, or an exact rational (``fmpq``, ``fractions.Fraction``, int).
     vector : array_like, shape (n,)
-        Complex floats, or rationals (Fractions/ints in an object array) for an exact
-        witness.
+        Complex floats, or rationals (``fmpq``/Fractions/ints in an object array) for an
+        exact witness.
     dt : float, optional
         ``None`` for continuous time (unstable side ``Re(lambda) >= -margin``), a sample
         time for discrete time (``|lambda| >= 1 - margin``).
@@ -231,15 +238,15 @@ def verify_witness(
     x, y, rational = _vector_parts(vector, n)
     if all(v == 0 for v in x + y):
         raise ModelError("vector must be nonzero (a witness is an eigenvector)")
-    use_exact = (rational or isinstance(eigenvalue, Rational)) if exact is None else bool(exact)
+    use_exact = (rational or _is_rational(eigenvalue)) if exact is None else bool(exact)
     stacked = np.vstack([a, c])
     nA, nC, nAC = norm2_lower(a), norm2_lower(c), norm2_lower(stacked)
     if use_exact:
-        side = _unstable_side(al, be, discrete, Fraction(float(margin)))
+        side = _unstable_side(al, be, discrete, parse_rational(float(margin)))
         rr, ri = _exact_witness(a, c, al, be, x, y)
         zero = all(v == 0 for v in rr + ri)
-        def sq(v: list[Fraction]) -> float:
-            return float(sum((q * q for q in v), Fraction(0)))
+        def sq(v: list[fmpq]) -> float:
+            return rational_to_float(sum((q * q for q in v), fmpq(0)))
         nr = math.sqrt(sq(rr[:n]) + sq(ri[:n]))
         ns = math.sqrt(sq(rr[n:]) + sq(ri[n:]))
         nv = math.sqrt(sq(x) + sq(y))
@@ -250,10 +257,11 @@ def verify_witness(
         problems = [] if zero else [f"A v = lambda v and C v = 0 do not hold exactly "
                                     f"(relative residuals {res_eig:.2e}, {res_out:.2e})"]
     else:
-        xf = np.array([float(q) for q in x])
-        yf = np.array([float(q) for q in y])
-        alf, bef = float(al), float(be)
-        side = _unstable_side(Fraction(alf), Fraction(bef), discrete, Fraction(float(margin)))
+        xf = np.array([rational_to_float(q) for q in x])
+        yf = np.array([rational_to_float(q) for q in y])
+        alf, bef = rational_to_float(al), rational_to_float(be)
+        side = _unstable_side(parse_rational(alf), parse_rational(bef), discrete,
+                              parse_rational(float(margin)))
         p_re, p_im, e_re, e_im = _float_residuals(a, c, alf, bef, xf, yf)
         def bound(sl: slice) -> float:
             return float(up(vector_norm_upper(np.concatenate([p_re[sl], p_im[sl]]))
@@ -278,7 +286,7 @@ def verify_witness(
         problems = [] if real_be <= tolerances.rank_rtol else [
             f"real backward error {real_be:.3e} exceeds rank_rtol {tolerances.rank_rtol:.1e} "
             f"(relative residuals: A v - lambda v {res_eig:.2e}, C v {res_out:.2e})"]
-    lam = complex(float(al), float(be))
+    lam = complex(rational_to_float(al), rational_to_float(be))
     if not side:
         where = f"|lambda| = {abs(lam):.17g} < 1 - margin" if discrete else \
             f"Re(lambda) = {lam.real:.17g} < -margin"
@@ -291,7 +299,7 @@ def verify_witness(
 def verify_witness_exact(
     A: ArrayLike,
     C: ArrayLike,
-    eigenvalue: complex | Fraction,
+    eigenvalue: complex | fmpq,
     vector: ArrayLike,
     *,
     dt: float | None = None,
