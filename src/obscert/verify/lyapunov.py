@@ -42,7 +42,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .rational import is_positive_definite_exact
+from .rational import _integer_pd
 from .distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
 from .floating import down, up
 from .definiteness import (
@@ -57,7 +57,7 @@ from .residual import (
     closed_loop,
     continuous_residual,
     discrete_residual,
-    residual_exact_fmpz,
+    exact_residual_and_p,
 )
 from .witness import WitnessCheck, verify_witness, verify_witness_exact
 from ..errors import ModelError
@@ -133,10 +133,19 @@ class LyapunovCheck:
 # --------------------------------------------------------------------------- float checks
 def _float_checks(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rate: float
                   ) -> tuple[DefinitenessCheck, DefinitenessCheck, float]:
+    p_chk, r_chk, ebound, _ = _float_checks_with_residual(a, c, p, l_, discrete, rate)
+    return p_chk, r_chk, ebound
+
+
+def _float_checks_with_residual(a: Array, c: Array, p: Array, l_: Array, discrete: bool,
+                                rate: float
+                                ) -> tuple[DefinitenessCheck, DefinitenessCheck, float, Array]:
+    """The float checks and the computed residual ``fl(R)`` (a preconditioner for the
+    exact test)."""
     p_chk = _certify(p, None)
     F, E = (discrete_residual if discrete else continuous_residual)(a, c, p, l_, rate)
     r_chk = _certify(F, E)
-    return p_chk, r_chk, _row_sum_norm_upper(E)
+    return p_chk, r_chk, _row_sum_norm_upper(E), F
 
 
 def _reason(p_chk: DefinitenessCheck, r_chk: DefinitenessCheck, discrete: bool) -> str:
@@ -192,13 +201,13 @@ def verify_lyapunov(
         raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
     a, c, p, l_ = certificate_data(A, C, P, L)
     discrete, rate = time_domain(dt, decay_rate)
-    p_chk, r_chk, ebound = _float_checks(a, c, p, l_, discrete, rate)
+    p_chk, r_chk, ebound, F = _float_checks_with_residual(a, c, p, l_, discrete, rate)
     float_ok = p_chk.ok and r_chk.ok
     reason = _reason(p_chk, r_chk, discrete)
     if mode == "exact":
-        z = residual_exact_fmpz(a, c, p, l_, rate, discrete)
-        p_ok = is_positive_definite_exact(p, "P")
-        r_ok = is_positive_definite_exact(z, "R")
+        z, zp = exact_residual_and_p(a, c, p, l_, rate, discrete)
+        p_ok = _integer_pd(zp, p)
+        r_ok = _integer_pd(z, F)
         ok = p_ok and r_ok
         if ok:
             reason = ""

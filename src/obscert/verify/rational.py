@@ -161,18 +161,33 @@ def to_fractions(a: Any, name: str = "matrix") -> RationalMatrix:
 def _float_integer(a: NDArray[np.floating], name: str) -> tuple[list[list[int]], int, int, int]:
     """Integer rows ``Z`` and ``e`` with ``a == Z * 2**-e`` exactly, ``e`` least (may be < 0).
 
-    Vectorised split ``a = m * 2**x`` with odd integer ``m`` (``numpy.frexp`` is exact).
+    When the exponents span at most 960 binades, ``a * 2**(53 - min exponent)`` is formed
+    in floating point (exact: integer-valued, no overflow); otherwise each entry is split
+    as ``m * 2**x`` with odd integer ``m`` (``numpy.frexp`` is exact).  Either way the
+    common power of two is then removed, so ``e`` is least.
     """
     arr = np.asarray(a, dtype=float)
     if not np.all(np.isfinite(arr)):
         i, j = (int(v) for v in np.argwhere(~np.isfinite(arr))[0])
         raise ModelError(f"matrix {name} must be finite, found {arr[i, j]!r} at index {(i, j)}")
     frac, ex = np.frexp(arr)
-    mant = (frac * 2.0**53).astype(np.int64)
-    ex = ex.astype(np.int64) - 53
-    nz = mant != 0
+    nz = frac != 0
     if not np.any(nz):
         return [[0] * arr.shape[1] for _ in range(arr.shape[0])], 0, *arr.shape
+    lo, hi = int(ex[nz].min()), int(ex[nz].max())
+    if hi - lo <= 960:
+        # fast path: a * 2**(53 - lo) is integer-valued and representable (no rounding)
+        flat = [int(x) for x in np.ldexp(arr, 53 - lo).ravel().tolist()]
+        acc = 0
+        for x in flat:
+            acc |= x
+        tz = ((acc & -acc).bit_length() - 1) if acc else 0
+        if tz:
+            flat = [x >> tz for x in flat]
+        m, n = arr.shape
+        return [flat[i * n:(i + 1) * n] for i in range(m)], 53 - lo - tz, int(m), int(n)
+    mant = (frac * 2.0**53).astype(np.int64)
+    ex = ex.astype(np.int64) - 53
     low = np.where(nz, mant & -mant, 1)
     tz = np.round(np.log2(low.astype(float))).astype(np.int64)
     mant = np.where(nz, mant >> tz, 0)
@@ -392,14 +407,16 @@ def _symmetric_integer(m: Any, name: str) -> fmpz_mat:
 _PRECONDITIONER_BITS = 40
 
 
-def _scaled_floats(z: list[int], n: int, t: list[int]) -> NDArray[np.float64]:
-    """``S_ij ~ Z_ij / 2**(t_i + t_j)`` (each correctly rounded) as a float array."""
-    out = np.empty((n, n))
-    for i in range(n):
-        row, ti = z[i * n:(i + 1) * n], t[i]
-        out[i] = [x / (1 << (ti + tj)) if ti + tj >= 0 else x * (1 << -(ti + tj))
-                  for x, tj in zip(row, t)]
-    return out
+def _approximation(z: fmpz_mat, n: int) -> NDArray[np.float64]:
+    """A float matrix proportional to ``Z`` (entries shifted to a common safe range).
+
+    Only a preconditioner is computed from it, so its accuracy affects the success of
+    the test, never its correctness.
+    """
+    entries = z.entries()
+    top = max((x.bit_length() for x in entries), default=0)
+    shift = max(0, top - 900)
+    return np.array([float(x >> shift) if shift else float(x) for x in entries]).reshape(n, n)
 
 
 def _dyadic_columns(V: NDArray[np.float64], bits: int) -> list[int]:
@@ -411,56 +428,62 @@ def _dyadic_columns(V: NDArray[np.float64], bits: int) -> list[int]:
     return [int(x) for x in K.astype(np.int64).ravel()]
 
 
-def _congruence_proves_pd(z: fmpz_mat, ints: list[int], n: int, t: list[int]) -> bool | None:
-    """True when ``V' Z V`` is proven positive definite; None when the test is not decisive.
+def _congruence_proves_pd(z: fmpz_mat, approx: NDArray[np.float64]) -> bool:
+    """True when ``Y = V' Z V`` is proven positive definite (False: not decided here).
 
-    ``V = D^-1 G^-T`` (``Z ~ D G G' D``, ``D = diag(2**t)``), rounded column-wise to dyadic
-    numbers: upper triangular with a nonzero diagonal, hence nonsingular, so ``V' Z V``
-    has the inertia of ``Z``.  It is proven positive definite by strict diagonal dominance
-    after the power-of-two scaling ``E = diag(2**u)``, ``u_i ~ log2(Y_ii) / 2``
-    (Gershgorin's theorem).
+    ``approx`` is a float matrix proportional to ``Z``.  With ``D = diag(2**t)`` from its
+    diagonal and ``D^-1 approx D^-1 ~ G G'`` (float Cholesky), ``V = D^-1 G^-T`` rounded
+    column-wise to dyadic numbers is upper triangular with a nonzero diagonal, hence
+    nonsingular, so ``Y`` has the inertia of ``Z``.  ``Y`` (exact, FLINT) is proven
+    positive definite by Gershgorin's theorem for ``E^-1 Y E^-1``, ``E = diag(2**u)``:
+    ``2**(b(Y_ii) - 1 - 2 u_i) > (n - 1) max_j 2**(b(Y_ij) - u_i - u_j)``, with ``b`` the
+    bit length (``2**(b-1) <= |y| < 2**b``), all in integers.
     """
-    S = _scaled_floats(ints, n, t)
-    if not np.all(np.isfinite(S)):
-        return None
+    n = z.nrows()
+    d = np.diag(approx)
+    if not (np.all(np.isfinite(approx)) and np.all(d > 0)):
+        return False
+    _, t = np.frexp(d)
+    t = t // 2
+    S = np.ldexp(approx, -(t[:, None] + t[None, :]))
     try:
         G = np.linalg.cholesky(S)
         W = np.linalg.solve(G.T, np.eye(n))
     except np.linalg.LinAlgError:
-        return None
-    W = np.triu(W) * np.ldexp(1.0, [-x for x in t])[:, None]   # D^-1 G^-T
-    if not np.all(np.isfinite(W)):
-        return None
+        return False
+    W = np.ldexp(np.triu(W), -t[:, None])                  # D^-1 G^-T
+    if not np.all(np.isfinite(W)) or np.any(np.diag(W) == 0):
+        return False
     vi = _dyadic_columns(W, _PRECONDITIONER_BITS)
     if any(vi[i * n + i] == 0 for i in range(n)):
-        return None
-    V = fmpz_mat(n, n, vi)
-    y = [int(x) for x in (V.transpose() * z * V).entries()]
-    d = [y[i * n + i] for i in range(n)]
-    if any(x <= 0 for x in d):
-        return None
-    u = [(x.bit_length() - 1) // 2 for x in d]
-    umax = max(u)
-    w = [1 << (umax - x) for x in u]
-    for i in range(n):
-        row = y[i * n:(i + 1) * n]
-        off = sum(abs(x) * wj for j, (x, wj) in enumerate(zip(row, w)) if j != i)
-        if d[i] * w[i] <= off:
-            return None
-    return True
-
-
-def _negative_direction(z: fmpz_mat, ints: list[int], n: int, t: list[int]) -> bool:
-    """True when a dyadic ``x`` with ``x' Z x <= 0`` is found (from the float eigenvector)."""
-    S = _scaled_floats(ints, n, t)
-    if not np.all(np.isfinite(S)):
         return False
-    with np.errstate(all="ignore"):
-        try:
-            _, vecs = np.linalg.eigh(S)
-        except np.linalg.LinAlgError:
-            return False
-    x = vecs[:, 0] * np.ldexp(1.0, [-v for v in t])
+    V = fmpz_mat(n, n, vi)
+    Y = V.transpose() * z * V
+    diag = [Y[i, i] for i in range(n)]
+    if any(x <= 0 for x in diag):
+        return False
+    b = np.array([x.bit_length() for x in Y.entries()], dtype=np.int64).reshape(n, n)
+    u = (b.diagonal() - 1) // 2
+    lhs = b.diagonal() - 1 - 2 * u                          # 2**lhs <= Y_ii / 4**u_i
+    off = np.where(np.eye(n, dtype=bool), -(1 << 40), b - u[:, None] - u[None, :])
+    bound = off.max(axis=1) + max(1, int(n - 1).bit_length())  # >= log2 of the off-sum
+    return bool(np.all(lhs > bound))
+
+
+def _negative_direction(z: fmpz_mat, approx: NDArray[np.float64]) -> bool:
+    """True when a dyadic ``x`` with ``x' Z x <= 0`` is found (from the float eigenvector)."""
+    n = z.nrows()
+    d = np.abs(np.diag(approx))
+    if not np.all(np.isfinite(approx)):
+        return False
+    _, t = np.frexp(np.where(d > 0, d, 1.0))
+    t = t // 2
+    S = np.ldexp(approx, -(t[:, None] + t[None, :]))
+    try:
+        _, vecs = np.linalg.eigh(S)
+    except np.linalg.LinAlgError:
+        return False
+    x = np.ldexp(vecs[:, 0], -t)
     if not np.all(np.isfinite(x)):
         return False
     xi = _dyadic_columns(x[:, None], 50)
@@ -479,19 +502,21 @@ def _descartes_pd(z: fmpz_mat) -> bool:
     return all(x != 0 and (x > 0) == ((n - j) % 2 == 0) for j, x in enumerate(c))
 
 
-def _integer_pd(z: fmpz_mat) -> bool:
-    """Exact ``Z > 0`` for a symmetric integer matrix (module docstring: three stages)."""
+def _integer_pd(z: fmpz_mat, approx: NDArray[np.float64] | None = None) -> bool:
+    """Exact ``Z > 0`` for a symmetric integer matrix (module docstring: three stages).
+
+    ``approx``, optional: a float matrix proportional to ``Z`` (for the preconditioner).
+    """
     n = z.nrows()
     if n == 0:
         return True
-    ints = [int(x) for x in z.entries()]
-    diag = [ints[i * n + i] for i in range(n)]
-    if any(x <= 0 for x in diag):
+    if any(z[i, i] <= 0 for i in range(n)):
         return False
-    t = [(x.bit_length() - 1) // 2 for x in diag]
-    if _congruence_proves_pd(z, ints, n, t):
+    if approx is None or np.shape(approx) != (n, n):
+        approx = _approximation(z, n)
+    if _congruence_proves_pd(z, approx):
         return True
-    if _negative_direction(z, ints, n, t):
+    if _negative_direction(z, approx):
         return False
     return _descartes_pd(z)
 
@@ -511,9 +536,11 @@ def is_positive_definite_exact(m: Any, name: str = "M") -> bool:
     ModelError
         If ``m`` is not square, not exactly symmetric, or has a non-finite or non-real entry.
     """
-    return _integer_pd(_symmetric_integer(m, name))
+    approx = m if isinstance(m, np.ndarray) and m.dtype.kind == "f" else None
+    return _integer_pd(_symmetric_integer(m, name), approx)
 
 
 def is_negative_definite_exact(m: Any, name: str = "M") -> bool:
     """Decide ``m < 0`` exactly (i.e. ``-m > 0``); see :func:`is_positive_definite_exact`."""
-    return _integer_pd(-_symmetric_integer(m, name))
+    approx = -m if isinstance(m, np.ndarray) and m.dtype.kind == "f" else None
+    return _integer_pd(-_symmetric_integer(m, name), approx)

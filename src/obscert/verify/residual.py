@@ -40,6 +40,7 @@ __all__ = [
     "continuous_residual_exact",
     "discrete_residual_exact",
     "residual_exact_fmpz",
+    "exact_residual_and_p",
 ]
 
 Array = NDArray[np.float64]
@@ -137,6 +138,13 @@ def residual_exact_fmpz(A: Array, C: Array, P: Array, L: Array, rate: float,
     (A-LC)' P (A-LC)`` (discrete, ``rate = rho``).  The positive factor ``d`` does not
     change definiteness.
     """
+    return exact_residual_and_p(A, C, P, L, rate, discrete)[0]
+
+
+def exact_residual_and_p(A: Array, C: Array, P: Array, L: Array, rate: float,
+                         discrete: bool) -> tuple[fmpz_mat, fmpz_mat]:
+    """:func:`residual_exact_fmpz` and the integer matrix of ``P`` (``P`` times a
+    positive power of two), converted once."""
     K = _closed_loop_exact(A, C, L)
     Pm = _exact(P, "P")
     zr, dr = _exact(rate, "decay_rate")
@@ -145,10 +153,10 @@ def residual_exact_fmpz(A: Array, C: Array, P: Array, L: Array, rate: float,
         PK = _mul(Pm, K)
         sym = (PK[0] + PK[0].transpose(), PK[1])
         z, _ = _combine(sym, (Pm[0] * (2 * r), Pm[1] * dr), +1)
-        return -z
+        return -z, Pm[0]
     KPK = _mul(_mul((K[0].transpose(), K[1]), Pm), K)
     z, _ = _combine((Pm[0] * (r * r), Pm[1] * dr * dr), KPK, -1)
-    return z
+    return z, Pm[0]
 
 
 def _object_array(z: fmpz_mat) -> NDArray[np.object_]:
