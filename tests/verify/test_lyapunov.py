@@ -315,10 +315,19 @@ def test_decay_rate_boundary_is_located_sharply():
 def test_exact_mode_decides_below_the_float_rounding_level():
     # Scalar A = -1, C = 1, L = 0, P = 1: R = 2 - 2 a.  a = 1 - 2**-52 gives R = 2**-51 > 0
     # exactly, below the rounding bound of its evaluation; a = 1 gives R = 0.
+    # The a-priori rounding bound cannot prove it; the ball-arithmetic enclosure (which
+    # sees that every operation here is exact) can.
     args = ([[-1.0]], [[1.0]], [[1.0]], [[0.0]])
     a = 1.0 - 2.0**-52
     assert verify_lyapunov(*args, decay_rate=a, mode="exact").ok
-    assert not verify_lyapunov(*args, decay_rate=a).ok
+    F, E = continuous_residual(*(np.array(x) for x in args), a)
+    assert not certify_positive_definite(F, E).ok
+    assert verify_lyapunov(*args, decay_rate=a).ok
+    # P = 0.1, a = 1 - 2**-53: R = 2 P 2**-53 > 0 exactly, below the rounding of a P, which
+    # neither floating-point enclosure can resolve
+    low = ([[-1.0]], [[1.0]], [[0.1]], [[0.0]])
+    assert verify_lyapunov(*low, decay_rate=1.0 - 2.0**-53, mode="exact").ok
+    assert not verify_lyapunov(*low, decay_rate=1.0 - 2.0**-53).ok
     for a in (1.0, 1.0 + 2.0**-52):
         chk = verify_lyapunov(*args, decay_rate=a, mode="exact")
         assert not chk.ok and "R > 0 is false" in chk.reason

@@ -321,3 +321,40 @@ def test_charpoly_n30_ill_scaled() -> None:
     a = rng.standard_normal((30, 30)) * np.logspace(-7, 1, 30)
     cp = charpoly_exact(a)
     assert float(cp[1]) == pytest.approx(-np.trace(a), rel=1e-12)
+
+
+def _sylvester_pd(m: np.ndarray) -> bool:
+    """All leading principal minors positive (FLINT determinants of the exact integers)."""
+    from flint import fmpz_mat
+
+    from obscert.verify.rational import common_denominator
+    z, _ = common_denominator(m)
+    return all(fmpz_mat([r[:k] for r in z[:k]]).det() > 0 for k in range(1, len(z) + 1))
+
+
+@pytest.mark.parametrize("n", [5, 12, 30])
+def test_pd_stages_agree_with_sylvester_near_the_boundary(n: int) -> None:
+    # X X' + s I with s at, just above and just below -lambda_min of the float matrix:
+    # every stage (congruence, negative direction, characteristic polynomial) is reached
+    from obscert.verify.rational import _descartes_pd, _symmetric_integer
+    rng = np.random.default_rng(40 + n)
+    x = rng.standard_normal((n, n)) * np.logspace(-3, 1, n)[:, None]
+    base = x @ x.T
+    lam = float(np.linalg.eigvalsh(base)[0])
+    for shift in (0.0, -0.5 * lam, -lam, -lam * (1 - 1e-9), -2.0 * lam, 1e-3):
+        m = base + shift * np.eye(n)
+        m = (m + m.T) / 2
+        want = _sylvester_pd(m)
+        assert is_positive_definite_exact(m) == want
+        assert _descartes_pd(_symmetric_integer(m, "M")) == want
+
+
+def test_pd_exact_at_n100_ill_scaled() -> None:
+    rng = np.random.default_rng(41)
+    x = rng.standard_normal((100, 100)) * np.logspace(-7, 1, 100)[:, None]
+    p = x @ x.T + 1e-12 * np.eye(100)
+    p = (p + p.T) / 2
+    assert is_positive_definite_exact(p)
+    v = rng.standard_normal(100)
+    q = p - 1e3 * np.outer(v, v)          # v' q v < 0: indefinite
+    assert not is_positive_definite_exact((q + q.T) / 2)

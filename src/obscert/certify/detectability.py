@@ -50,7 +50,7 @@ from .. import verify as _verify
 __all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]
 
 #: Largest n for which the exact procedure runs automatically (near the boundary).
-EXACT_AUTO_MAX_N = 40
+EXACT_AUTO_MAX_N = 100
 
 _METHODS = ("auto", "lyapunov", "lmi")
 

@@ -20,7 +20,9 @@ Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers gi
   matrix in that error ball is proven by a shifted Cholesky test
   (:func:`certify_positive_definite`).  The test works in diagonally scaled coordinates,
   so ill-scaled data verifies whenever the scaled inequality holds by more than about
-  ``n**2 u``.  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using
+  ``n**2 u``.  When that fails, the residual is enclosed once more in Arb ball arithmetic
+  (:mod:`obscert.verify.balls`: the rounding actually committed rather than the a-priori
+  worst case, typically 10 to 90 times tighter) and the same definiteness test is applied.  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using
   standard (non-Strassen) arithmetic, as NumPy does by default.
 * ``"exact"``: ``R`` is formed in integer arithmetic (FLINT) and its definiteness, and
   that of ``P``, decided exactly (:func:`~obscert.verify.rational.is_positive_definite_exact`:
@@ -42,6 +44,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .balls import residual_enclosure_arb
 from .rational import _integer_pd
 from .distance import DistanceEstimate, DualCheck, distance_to_non_detectability, verify_dual
 from .floating import down, up
@@ -145,6 +148,12 @@ def _float_checks_with_residual(a: Array, c: Array, p: Array, l_: Array, discret
     p_chk = _certify(p, None)
     F, E = (discrete_residual if discrete else continuous_residual)(a, c, p, l_, rate)
     r_chk = _certify(F, E)
+    if not r_chk.ok and np.all(np.isfinite(F)):
+        # the tighter (slower) ball-arithmetic enclosure may prove what the a-priori one cannot
+        Fb, Eb = residual_enclosure_arb(a, c, p, l_, rate, discrete)
+        b_chk = _certify(Fb, Eb)
+        if b_chk.ok:
+            return p_chk, b_chk, _row_sum_norm_upper(Eb), Fb
     return p_chk, r_chk, _row_sum_norm_upper(E), F
 
 
