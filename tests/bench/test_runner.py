@@ -49,7 +49,7 @@ def test_json_has_every_row_and_ratio_column(tiny):
     for r in doc["rows"]:
         for key in RATIO_KEYS + ("median_seconds", "target", "met", "repeats", "times"):
             assert key in r
-    assert len(doc["targets"]) == 4
+    assert len(doc["targets"]) == 6
     assert doc["config"]["sizes"] == list(SIZES)
     assert doc["machine"]["versions"]["numpy"] == np.__version__
 
@@ -94,7 +94,7 @@ def test_every_certificate_detectable(tiny):
 
 def test_targets_computed_from_the_same_run(tiny):
     res, _, _ = tiny
-    by_system = {(t.case, t.system): t for t in res.targets}
+    by_system = {(t.case, t.system): t for t in res.targets if t.quantity != "ratio_baseline"}
     for key in ("sins16", "sins16-printed"):
         t16 = by_system[("certify_auto", key)]
         # measured back to back against the CARE solve, not as a ratio of two medians
@@ -107,6 +107,12 @@ def test_targets_computed_from_the_same_run(tiny):
     tex = by_system[("verify_exact", "sins16")]
     assert tex.met == (tex.measured < 0.05) and tex.how == "median"
     assert res.row("verify_exact", "sins16").target == "< 50 ms"
+    # exact against rigorous-float verification: paired, back to back
+    tpair = next(t for t in res.targets if t.quantity == "ratio_baseline" and t.case == "verify_exact")
+    assert tpair.how == "paired" and tpair.measured is not None and tpair.measured > 0
+    assert tpair.met == (tpair.measured <= 2.0)
+    tblock = next(t for t in res.targets if t.case == "certify_exact")
+    assert tblock.measured is None and tblock.met is None  # no block model in a quick run
     assert res.all_targets_met is False  # one target was not measured
 
 

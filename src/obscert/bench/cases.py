@@ -9,6 +9,10 @@ Systems
 * The seed paper's 16-state SINS instrument-error model (:func:`obscert.models.sins16`)
   with its printed Markov rates made negative (:data:`SINS16_PARAMS`): the first-order
   Gauss-Markov models ``d x / dt = -alpha x + xi`` are then stable.
+* Exactly structured block models (:func:`obscert.testing.planted.exact_block_system`):
+  ``n`` states, ``p = n // 3`` outputs, ``n // 4`` unobservable eigenvalues
+  ``-(1 + j / 8)``, dyadic entries, states permuted (no rounding), for the exact route
+  (:data:`EXACT_BLOCK_CASES`) against the floating-point one.
 
 Cases
 -----
@@ -40,13 +44,13 @@ import scipy.linalg as sla
 
 from ..errors import ObscertError
 from ..models import sins16
-from ..testing.planted import planted_system
+from ..testing.planted import exact_block_system, planted_system
 from ..system import LinearSystem
 
 __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "Case", "SINS16_PARAMS",
            "OBSERVER_DECAY_RATE", "planted_bench_system", "sins16_bench_system",
-           "sins16_printed_bench_system", "pbh_test",
-           "CASES", "SINS16_CASES", "TARGETS", "warm_up", "bare_care", "machine_info",
+           "sins16_printed_bench_system", "exact_block_bench_system", "pbh_test",
+           "CASES", "SINS16_CASES", "EXACT_BLOCK_CASES", "TARGETS", "warm_up", "bare_care", "machine_info",
            "blas_limited"]
 
 SINS16_PARAMS = {"alpha_gyro": (-0.001, -0.04, -0.025), "alpha_accel": (-0.001, -0.04, -0.025)}
@@ -66,6 +70,10 @@ TARGETS = (
      "n = 100 certified in <= 2% of the plain SDP's time"),
     ("verify_exact", "sins16", "median_seconds", 0.05,
      "exact verification of the 16-state certificate < 50 ms"),
+    ("verify_exact", "sins16", "ratio_baseline", 2.0,
+     "exact verification of the 16-state certificate in <= 2x the rigorous-float one"),
+    ("certify_exact", "exact-block-n100", "ratio_baseline", 10.0,
+     "exact structure + certificate of a 100-state model in <= 10x the float route"),
 )
 """The benchmark's targets: ``(case, system key, row quantity, threshold, description)``;
 a target is met when the row's quantity (a ratio, or seconds) is at most the threshold."""
@@ -116,6 +124,17 @@ def planted_bench_system(n: int, *, seed: int, spread: float = 1.0) -> BenchSyst
     text = (f"planted, n = {n}, p = {p}, {k} unobservable eigenvalues in [-2, -0.5], "
             f"spread {spread:g}, seed {seed + n}")
     return BenchSystem(f"planted-n{n}", planted.system, text)
+
+
+def exact_block_bench_system(n: int, *, seed: int) -> BenchSystem:
+    """Exactly structured block model with ``n`` states, ``n // 3`` outputs and ``n // 4``
+    stable unobservable eigenvalues ``-(1 + j / 8)`` (generator seeded with ``seed + n``)."""
+    k = n // 4
+    ps = exact_block_system(n, [-(1.0 + j / 8.0) for j in range(k)],
+                            rng=np.random.default_rng(seed + n))
+    text = (f"exact block model, n = {n}, p = {ps.system.p}, {k} unobservable eigenvalues "
+            f"-(1 + j/8), dyadic entries, states permuted, seed {seed + n}")
+    return BenchSystem(f"exact-block-n{n}", ps.system, text)
 
 
 def sins16_bench_system() -> BenchSystem:
@@ -301,6 +320,38 @@ def _certify(method: str) -> Callable[[BenchSystem], Timed]:
     return prepare
 
 
+def _certify_exact(bs: BenchSystem) -> Timed:
+    from ..certify.detectability import certify_detectability
+
+    def run() -> str:
+        cert = certify_detectability(bs.system, exact=True)
+        _require_detectable(cert, f"{bs.key} certify_detectability(exact=True)")
+        return f"{cert.verdict!s}, {cert.verification}, route {cert.solver.method}"
+    return run
+
+
+def _residual_bound(kind: str) -> Callable[[BenchSystem], Timed]:
+    def prepare(bs: BenchSystem) -> Timed:
+        from ..certify.detectability import certify_detectability
+        from ..verify.balls import residual_enclosure_arb
+        from ..verify.inputs import certificate_data
+        from ..verify.residual import continuous_residual, discrete_residual
+
+        cert = certify_detectability(bs.system)
+        _require_detectable(cert, f"{bs.key} certificate for the residual enclosure")
+        a, c, p, l_ = certificate_data(bs.system.A, bs.system.C, cert.P, cert.L)
+        rate, discrete = cert.decay_rate, bs.system.discrete
+
+        def run() -> str:
+            if kind == "ball":
+                _, E = residual_enclosure_arb(a, c, p, l_, rate, discrete)
+            else:
+                _, E = (discrete_residual if discrete else continuous_residual)(a, c, p, l_, rate)
+            return f"median entrywise bound {float(np.median(E)):.3g}"
+        return run
+    return prepare
+
+
 def _verify(mode: str) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
         from ..certify.detectability import certify_detectability
@@ -387,6 +438,10 @@ SINS16_CASES: tuple[Case, ...] = (
          _verify("rigorous-float")),
     Case("verify_exact", "verify_lyapunov(mode='exact') of the certificate", _verify("exact"),
          baseline="verify_float"),
+    Case("residual_bound", "a-priori (hand-proven) enclosure of the certificate residual",
+         _residual_bound("hand")),
+    Case("residual_ball", "Arb ball enclosure of the certificate residual",
+         _residual_bound("ball"), baseline="residual_bound"),
     Case("kalman_filter", "obscert.filters.riccati.kalman_filter, Q = I, R = I, G = B", _kalman),
     Case("observer_h2", "synthesize_observer(sys, 'h2', Q = I, R = I)", _observer("h2"),
          baseline="kalman_filter"),
@@ -397,6 +452,13 @@ SINS16_CASES: tuple[Case, ...] = (
 )
 """Additional cases run on the 16-state model only."""
 
+EXACT_BLOCK_CASES: tuple[Case, ...] = (
+    Case("certify_auto", "certify_detectability(method='auto')", _certify("auto")),
+    Case("certify_exact", "certify_detectability(exact=True): exact structure and exact "
+         "verification", _certify_exact, baseline="certify_auto"),
+)
+"""Cases run on the exactly structured block models (exact route against the float one)."""
+
 
 def warm_up(seed: int) -> None:
     """One untimed pass over every case on small systems (imports, first-call set-up)."""
@@ -404,3 +466,6 @@ def warm_up(seed: int) -> None:
         for case in CASES + (SINS16_CASES if bs.key == "sins16" else ()):
             with contextlib.suppress(Unavailable):
                 case.prepare(bs)()
+    small = exact_block_bench_system(8, seed=seed)
+    for case in EXACT_BLOCK_CASES:
+        case.prepare(small)()

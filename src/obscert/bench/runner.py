@@ -15,7 +15,9 @@ the same system.  Shared machines are noisy, so the report gives
 
 Targets (pass/fail from the same run): the 16-state model certified (rigorous-float) in
 at most 3x the time of a bare CARE solve; ``n = 100`` certified in at most 2 % of the
-plain SDP's time; exact verification of the 16-state certificate under 50 ms.
+plain SDP's time; exact verification of the 16-state certificate under 50 ms and in at
+most 2x its rigorous-float verification (paired); exact structure + certificate of the
+100-state exactly structured block model in at most 10x the float route (paired).
 """
 
 from __future__ import annotations
@@ -31,9 +33,10 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from .cases import (CASES, SINS16_CASES, TARGETS, BenchmarkError, BenchSystem, Case,
-                          Unavailable, blas_limited, machine_info, planted_bench_system,
-                          sins16_bench_system, sins16_printed_bench_system, warm_up)
+from .cases import (CASES, EXACT_BLOCK_CASES, SINS16_CASES, TARGETS, BenchmarkError,
+                    BenchSystem, Case, Unavailable, blas_limited, exact_block_bench_system,
+                    machine_info, planted_bench_system, sins16_bench_system,
+                    sins16_printed_bench_system, warm_up)
 from .markdown import render_markdown
 from .result import BenchResult, BenchRow, BenchTarget
 from ..errors import ModelError
@@ -43,6 +46,8 @@ __all__ = ["BenchRow", "BenchTarget", "BenchResult", "BenchmarkError", "run_benc
 
 FULL_SIZES = (8, 16, 32, 64, 100)
 """Planted-system sizes of the full run."""
+EXACT_SIZES = (30, 60, 100)
+"""Sizes of the exactly structured block models of the full run (none in a quick run)."""
 FULL_REPEATS, QUICK_REPEATS = 7, 3
 QUICK_SDP_MAX_N = 32
 """The quick run skips the SDP-sized cases (plain SDP, ``method='lmi'``) above this n."""
@@ -133,6 +138,12 @@ PAIRED_ROUNDS_PER_REPEAT = 5
 _BASE_OF = {"ratio_care": "scipy_care", "ratio_sdp": "plain_sdp"}
 
 
+def _cases_of(bs: BenchSystem) -> tuple[Case, ...]:
+    if bs.key.startswith("exact-block-"):
+        return EXACT_BLOCK_CASES
+    return CASES + (SINS16_CASES if bs.key == "sins16" else ())
+
+
 def _paired_targets(rows: list[BenchRow], systems: Sequence[BenchSystem], repeats: int,
                     long_seconds: float, say: Callable[[str], None]
                     ) -> dict[tuple[str, str], float]:
@@ -141,11 +152,12 @@ def _paired_targets(rows: list[BenchRow], systems: Sequence[BenchSystem], repeat
     A baseline that takes ``long_seconds`` or more (the plain SDP at n = 100) was timed
     by single calls; its ratio of medians stands as it is.
     """
-    by_name = {c.name: c for c in CASES + SINS16_CASES}
+    by_name = {c.name: c for c in CASES + SINS16_CASES + EXACT_BLOCK_CASES}
     med = {(r.case, r.system): r.median_seconds for r in rows if r.available}
     out: dict[tuple[str, str], float] = {}
     for case, system, quantity, _threshold, _text in TARGETS:
-        base = _BASE_OF.get(quantity)
+        base = _BASE_OF.get(quantity) or (by_name[case].baseline
+                                          if quantity == "ratio_baseline" else None)
         bs = next((b for b in systems if b.key == system), None)
         m_case, m_base = med.get((case, system)), med.get((base, system))
         if base is None or bs is None or m_case is None or m_base is None:
@@ -170,14 +182,15 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
         idx = next((i for i, r in enumerate(rows) if r.case == case and r.system == system), None)
         value = None if idx is None else getattr(rows[idx], quantity)
         how = "median" if quantity == "median_seconds" else "ratio of medians"
-        if idx is not None and value is not None and (case, system) in paired:
+        if idx is not None and value is not None and quantity != "median_seconds" \
+                and (case, system) in paired:
             value, how = paired[(case, system)], "paired"
         met = None if value is None else bool(value <= threshold)
         if met and case == "certify_auto" and "rigorous-float" not in rows[idx].outcome:
             met = False
         targets.append(BenchTarget(text, case, system, quantity, threshold, value, met,
                                    how if value is not None else ""))
-        if idx is not None:
+        if idx is not None and not rows[idx].target:   # a row shows its first target
             rows[idx] = replace(rows[idx], target=_target_text(quantity, threshold), met=met)
     return rows, tuple(targets)
 
@@ -185,6 +198,8 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
 def _target_text(quantity: str, threshold: float) -> str:
     if quantity == "median_seconds":
         return f"< {threshold * 1e3:g} ms"
+    if quantity == "ratio_baseline":
+        return f"<= {threshold:g}x baseline"
     return f"<= {threshold:g}x {'CARE' if quantity == 'ratio_care' else 'plain SDP'}"
 
 
@@ -194,7 +209,8 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
                    sizes: Sequence[int] | None = None, repeats: int | None = None,
                    sdp_max_n: int | None = None, include_sins16: bool = True,
                    blas_threads: int | None = 1, long_seconds: float = LONG_SECONDS,
-                   seed: int = SEED, spread: float = 1.0) -> BenchResult:
+                   seed: int = SEED, spread: float = 1.0,
+                   exact_sizes: Sequence[int] | None = None) -> BenchResult:
     """Run the benchmark and write ``benchmarks.md`` and ``benchmarks.json`` to ``out_dir``.
 
     Parameters
@@ -218,6 +234,9 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
         A case whose first call takes at least this long is timed by that call alone.
     seed, spread
         Planted systems' seed offset and ill-scaling spread.
+    exact_sizes
+        Sizes of the exactly structured block models, timed with the exact route against
+        the float one (default :data:`EXACT_SIZES`, none for quick).
 
     Returns
     -------
@@ -240,14 +259,15 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
     systems = [planted_bench_system(int(n), seed=seed, spread=spread) for n in sizes]
     if include_sins16:
         systems += [sins16_bench_system(), sins16_printed_bench_system()]
+    exact_sizes = (() if quick else EXACT_SIZES) if exact_sizes is None else tuple(exact_sizes)
+    systems += [exact_block_bench_system(int(n), seed=seed) for n in exact_sizes]
     with blas_limited(blas_threads) as blas_note:
         machine = machine_info()
         machine["blas_threads_during_run"] = blas_note
         warm_up(seed)
         rows: list[BenchRow] = []
         for bs in systems:
-            cases = CASES + (SINS16_CASES if bs.key == "sins16" else ())
-            for case in cases:
+            for case in _cases_of(bs):
                 if case.solver_heavy and bs.n > sdp_max_n:
                     rows.append(BenchRow(case.name, case.title, bs.key, bs.n, bs.system.p, False,
                                          "skipped", f"n > sdp_max_n = {sdp_max_n}",
@@ -264,7 +284,7 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
               "include_sins16": include_sins16, "blas_threads": blas_threads,
               "long_seconds": long_seconds, "min_batch_seconds": MIN_BATCH_SECONDS,
               "paired_rounds": PAIRED_ROUNDS_PER_REPEAT * repeats,
-              "seed": seed, "spread": spread,
+              "seed": seed, "spread": spread, "exact_sizes": list(exact_sizes),
               "systems": {bs.key: bs.description for bs in systems},
               "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
     out = Path(out_dir)
