@@ -1,7 +1,8 @@
 """Helpers for test suites: pytest assertions with readable explanations, planted systems.
 
 Public: assert_detectable, assert_observable, assert_verdict; PlantedSystem, planted_system,
-random_orthogonal (random systems with a known unobservable subspace and eigenvalues).
+random_orthogonal (random systems with a known unobservable subspace and eigenvalues),
+exact_block_system (exactly structured block models, states permuted).
 May import: every package below it (core up to problems).
 """
 
