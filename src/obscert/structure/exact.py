@@ -25,7 +25,11 @@ W_k A``; with ``D_k`` the rows of the reduced echelon basis of ``W_k`` whose piv
 new at step ``k``, ``W_(k+1) = W_k + span(D_k A)`` (as ``W_(k-1) A`` lies in ``W_k``),
 so each step multiplies only the new rows by ``A`` and re-reduces one ``fmpq_mat``
 (FLINT's RREF).  The rank stops growing after at most ``n`` steps (the observability
-index).  Its annihilator ``ker [C; CA; ...; CA^(n-1)]`` is the unobservable subspace,
+index).  Before that, rank ``n`` is tried modulo a word-size prime (a lower bound of the
+rank over the rationals, so rank ``n`` there proves observability at once): generic data,
+whose exact Krylov rows grow by the bits of ``A`` at every step, are decided in
+word-size arithmetic.  Its annihilator ``ker [C; CA; ...; CA^(n-1)]`` is the unobservable
+subspace,
 returned as the reduced (RREF-based) rational kernel basis; ``K`` is read off the free
 coordinates, where ``N`` is the identity, and ``A N = N K`` is checked exactly.  The
 characteristic polynomial of ``K`` is FLINT's.  Stability of it: Routh-Hurwitz in
@@ -45,7 +49,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from flint import fmpq, fmpq_mat
+from flint import fmpq, fmpq_mat, nmod_mat
 from numpy.typing import NDArray
 
 from .._arrays import frozen
@@ -215,6 +219,8 @@ def _kalman_rank(A: fmpq_mat, C: fmpq_mat, n: int) -> int:
     The blocks are appended until the rank stops growing; it cannot grow afterwards (the
     row space of the blocks so far is then A-invariant), nor beyond ``n``.
     """
+    if _full_rank_mod_p(A, C, n):
+        return n
     block, rows, rank = C, [], 0
     for _ in range(n):
         if block.nrows() == 0:
@@ -225,6 +231,39 @@ def _kalman_rank(A: fmpq_mat, C: fmpq_mat, n: int) -> int:
             return new
         rank, block = new, block * A
     return rank
+
+
+#: Word-size prime of the modular rank test (any prime not dividing the denominators
+#: works; binary64 data have power-of-two denominators).
+_PRIME = 2**61 - 1
+
+
+def _full_rank_mod_p(qa: fmpq_mat, qc: fmpq_mat, n: int) -> bool:
+    """True when ``[C; CA; CA^2; ...]`` is proven to have rank ``n`` by its rank modulo a prime.
+
+    With ``A = Z_A / d_A`` and ``C = Z_C / d_C`` the Krylov rows of ``(Z_A, Z_C)`` are
+    those of ``(A, C)`` times nonzero constants, and an integer matrix has at least its
+    rank modulo any prime: rank ``n`` modulo ``p`` is a proof of rank ``n``.  The chain is
+    grown as in :func:`_observable_basis`, in word-size arithmetic, until its rank
+    modulo ``p`` is ``n`` or stops growing (then False: nothing is concluded).
+    """
+    if qc.nrows() == 0:
+        return False
+    za, _ = qa.numer_denom()
+    zc, _ = qc.numer_denom()
+    ap = nmod_mat(za, _PRIME)
+    basis, rank = nmod_mat(zc, _PRIME).rref()
+    rows = basis.tolist()[:rank]
+    new = nmod_mat(rows, _PRIME) if rank else None
+    while new is not None and rank < n:
+        grown, r2 = nmod_mat(rows + (new * ap).tolist(), _PRIME).rref()
+        if r2 == rank:
+            return False
+        full = grown.tolist()[:r2]
+        old = {next(j for j, x in enumerate(r) if x) for r in rows}
+        fresh = [r for r in full if next(j for j, x in enumerate(r) if x) not in old]
+        rows, rank, new = full, r2, nmod_mat(fresh, _PRIME)
+    return rank == n
 
 
 def _observable_basis(qa: fmpq_mat, qc: fmpq_mat, n: int) -> tuple[fmpq_mat, tuple[int, ...]]:
@@ -330,7 +369,11 @@ def exact_observability(A: Any, C: Any, dt: float | None = None) -> ExactObserva
         raise ModelError(f"matrix C must have shape (p, {n}) to match A, found ({p}, {nc})")
     if nc != n:
         qc = fmpq_mat(0, n)
-    basis, pivots = _observable_basis(qa, qc, n)
+    if _full_rank_mod_p(qa, qc, n):
+        basis, pivots = fmpq_mat(n, n, [int(i == j) for i in range(n) for j in range(n)]), \
+            tuple(range(n))
+    else:
+        basis, pivots = _observable_basis(qa, qc, n)
     rank = len(pivots)
     N, free = kernel_fmpq(basis, pivots, n)
     k = n - rank
