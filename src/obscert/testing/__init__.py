@@ -1,7 +1,8 @@
 """Helpers for test suites: pytest assertions with readable explanations, planted systems.
 
 Public: assert_detectable, assert_observable, assert_verdict; PlantedSystem, planted_system,
-random_orthogonal (random systems with a known unobservable subspace and eigenvalues).
+random_orthogonal (random systems with a known unobservable subspace and eigenvalues),
+exact_block_system (exactly structured block models, states permuted).
 May import: every package below it (core up to problems).
 """
 
@@ -9,7 +10,8 @@ from __future__ import annotations
 
 from . import planted
 from .assertions import assert_detectable, assert_observable, assert_verdict
-from .planted import PlantedSystem, planted_system, random_orthogonal
+from .planted import PlantedSystem, exact_block_system, planted_system, random_orthogonal
 
 __all__ = ["assert_detectable", "assert_observable", "assert_verdict",
-           "PlantedSystem", "planted_system", "random_orthogonal", "planted"]
+           "PlantedSystem", "planted_system", "random_orthogonal", "exact_block_system",
+           "planted"]

@@ -20,11 +20,15 @@ Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers gi
   matrix in that error ball is proven by a shifted Cholesky test
   (:func:`certify_positive_definite`).  The test works in diagonally scaled coordinates,
   so ill-scaled data verifies whenever the scaled inequality holds by more than about
-  ``n**2 u``.  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using
+  ``n**2 u``.  When that fails, the residual is enclosed once more in Arb ball arithmetic
+  (:mod:`obscert.verify.balls`: the rounding actually committed rather than the a-priori
+  worst case, typically 10 to 90 times tighter) and the same definiteness test is applied.  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using
   standard (non-Strassen) arithmetic, as NumPy does by default.
-* ``"exact"``: ``R`` is formed in integer arithmetic and decided by Sylvester's criterion
-  (:mod:`obscert.verify.rational`): a proof about the numbers given, with no assumption on the
-  floating-point environment.
+* ``"exact"``: ``R`` is formed in integer arithmetic (FLINT) and its definiteness, and
+  that of ``P``, decided exactly (:func:`~obscert.verify.rational.is_positive_definite_exact`:
+  a preconditioned congruence proven diagonally dominant, else the exact characteristic
+  polynomial): a proof about the numbers given, with no assumption on the floating-point
+  environment.
 
 Evidence of *non*-detectability (witnesses, dual matrices, the distance to
 non-detectability) is checked by :func:`verify_witness`, :func:`verify_dual` and
@@ -41,7 +45,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .rational import is_positive_definite_exact
+from .balls import residual_enclosure_arb
+from .rational import _integer_pd
 from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .floating import down, up
 from .definiteness import (
@@ -55,9 +60,8 @@ from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
 from .residual import (
     closed_loop,
     continuous_residual,
-    continuous_residual_exact,
     discrete_residual,
-    discrete_residual_exact,
+    exact_residual_and_p,
 )
 from .witness import WitnessCheck, verify_witness, verify_witness_exact
 from ..errors import ModelError
@@ -133,10 +137,25 @@ class LyapunovCheck:
 # --------------------------------------------------------------------------- float checks
 def _float_checks(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rate: float
                   ) -> tuple[DefinitenessCheck, DefinitenessCheck, float]:
+    p_chk, r_chk, ebound, _ = _float_checks_with_residual(a, c, p, l_, discrete, rate)
+    return p_chk, r_chk, ebound
+
+
+def _float_checks_with_residual(a: Array, c: Array, p: Array, l_: Array, discrete: bool,
+                                rate: float
+                                ) -> tuple[DefinitenessCheck, DefinitenessCheck, float, Array]:
+    """The float checks and the computed residual ``fl(R)`` (a preconditioner for the
+    exact test)."""
     p_chk = _certify(p, None)
     F, E = (discrete_residual if discrete else continuous_residual)(a, c, p, l_, rate)
     r_chk = _certify(F, E)
-    return p_chk, r_chk, _row_sum_norm_upper(E)
+    if not r_chk.ok and np.all(np.isfinite(F)):
+        # the tighter (slower) ball-arithmetic enclosure may prove what the a-priori one cannot
+        Fb, Eb = residual_enclosure_arb(a, c, p, l_, rate, discrete)
+        b_chk = _certify(Fb, Eb)
+        if b_chk.ok:
+            return p_chk, b_chk, _row_sum_norm_upper(Eb), Fb
+    return p_chk, r_chk, _row_sum_norm_upper(E), F
 
 
 def _reason(p_chk: DefinitenessCheck, r_chk: DefinitenessCheck, discrete: bool) -> str:
@@ -192,13 +211,13 @@ def verify_lyapunov(
         raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
     a, c, p, l_ = certificate_data(A, C, P, L)
     discrete, rate = time_domain(dt, decay_rate)
-    p_chk, r_chk, ebound = _float_checks(a, c, p, l_, discrete, rate)
+    p_chk, r_chk, ebound, F = _float_checks_with_residual(a, c, p, l_, discrete, rate)
     float_ok = p_chk.ok and r_chk.ok
     reason = _reason(p_chk, r_chk, discrete)
     if mode == "exact":
-        z = (discrete_residual_exact if discrete else continuous_residual_exact)(a, c, p, l_, rate)
-        p_ok = is_positive_definite_exact(p, "P")
-        r_ok = is_positive_definite_exact(z, "R")
+        z, zp = exact_residual_and_p(a, c, p, l_, rate, discrete)
+        p_ok = _integer_pd(zp, p)
+        r_ok = _integer_pd(z, F)
         ok = p_ok and r_ok
         if ok:
             reason = ""
