@@ -15,9 +15,9 @@ the exact one.
 from __future__ import annotations
 
 import math
-from fractions import Fraction
 
 import numpy as np
+from flint import fmpq
 from numpy.typing import ArrayLike
 
 from .._arrays import frozen
@@ -30,6 +30,11 @@ from ..verify.scaled_pair import ScaledPair, rescale
 
 __all__ = ["scaled_pair", "pair_from_scales", "plain_rate", "shifted_matrix", "shift_error_bound"]
 
+
+
+def _exact(x: float) -> fmpq:
+    """The binary64 number ``x`` as an exact rational."""
+    return fmpq(*float(x).as_integer_ratio())
 
 def plain_rate(rate: float, discrete: bool) -> bool:
     """Whether ``rate`` is plain detectability (``a = 0``, ``rho = 1``): no shift."""
@@ -66,9 +71,9 @@ def shift_error_bound(A: ArrayLike, shifted: ArrayLike, rate: float, pair: Scale
         return 0.0
     a, s = np.asarray(A, dtype=float), np.asarray(shifted, dtype=float)
     if not pair.discrete:
-        r = Fraction(float(rate))
-        err = max((abs(Fraction(float(s[i, i])) - Fraction(float(a[i, i])) - r)
-                   for i in range(a.shape[0])), default=Fraction(0))
+        r = _exact(rate)
+        err = max((abs(_exact(s[i, i]) - _exact(a[i, i]) - r)
+                   for i in range(a.shape[0])), default=fmpq(0))
         return float(up(float(err))) if err else 0.0
     d = np.asarray(pair.state_scale, dtype=float)
     frob = float(up(math.sqrt(float(up(np.sum(np.asarray(pair.A) ** 2))))))

@@ -45,9 +45,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from fractions import Fraction
 
 import numpy as np
+from flint import fmpq
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
@@ -105,7 +105,7 @@ def in_region(lam: complex, discrete: bool) -> bool:
     """Whether ``lam`` lies in ``Omega`` exactly (rational arithmetic in discrete time)."""
     if not discrete:
         return lam.real >= 0.0
-    re, im = Fraction(lam.real), Fraction(lam.imag)
+    re, im = fmpq(*lam.real.as_integer_ratio()), fmpq(*lam.imag.as_integer_ratio())
     return re * re + im * im >= 1
 
 
