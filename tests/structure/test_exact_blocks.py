@@ -83,8 +83,12 @@ def test_exact_and_float_answers_agree_on_block_models(n, eigs, dt, verdict) -> 
     assert cert.verdict.value == verdict
     exact_cert = oc.certify_detectability(sys, exact=True)
     assert exact_cert.verdict.value == verdict
+    # the exact procedure proves the structure of the numbers as given; the verdict itself is
+    # about every system within data_rtol and rests on the robust evidence (rigorous-float)
+    assert exact_cert.exact is not None and exact_cert.exact.rank == ps.rank
+    assert exact_cert.exact.verdict == verdict
     if verdict == "detectable":
-        assert exact_cert.verification == "exact"
+        assert exact_cert.verification == "rigorous-float"
     assert exact_cert.verify()
 
 
