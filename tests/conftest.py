@@ -7,8 +7,8 @@ from collections.abc import Callable
 import numpy as np
 import pytest
 
-from obscert.testing import planted_system
 from obscert.system import LinearSystem
+from obscert.testing import planted_system
 
 
 def planted_family(dt: float | None, seed: int, count: int) -> list[LinearSystem]:

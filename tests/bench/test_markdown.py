@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from obscert.bench.runner import BenchResult, BenchRow, BenchTarget
 from obscert.bench.markdown import render_markdown
+from obscert.bench.runner import BenchResult, BenchRow, BenchTarget
 
 
 def _result() -> BenchResult:

@@ -14,9 +14,17 @@ import sys as _sys
 import numpy as np
 import pytest
 
+from obscert.bench.cases import (
+    CASES,
+    SINS16_CASES,
+    BenchSystem,
+    Unavailable,
+    bare_care,
+    pbh_test,
+    planted_bench_system,
+    sins16_bench_system,
+)
 from obscert.bench.runner import BenchmarkError, main, run_benchmarks
-from obscert.bench.cases import (CASES, SINS16_CASES, BenchSystem, Unavailable, bare_care,
-                                 pbh_test, planted_bench_system, sins16_bench_system)
 from obscert.errors import ModelError
 from obscert.testing.planted import planted_system
 

@@ -9,13 +9,13 @@ import math
 import numpy as np
 import pytest
 
+from obscert.certify.balanced_pair import scaled_pair
+from obscert.certify.bracket import DistanceBracket, distance_to_non_detectability
+from obscert.certify.robust import hinf_riccati
 from obscert.errors import ModelError
 from obscert.models import ned15, sins16
-from obscert.testing import planted_system
-from obscert.certify.bracket import DistanceBracket, distance_to_non_detectability
-from obscert.certify.balanced_pair import scaled_pair
-from obscert.certify.robust import hinf_riccati
 from obscert.system import LinearSystem
+from obscert.testing import planted_system
 
 
 def _best_single_gain_radius(sys, upper):

@@ -7,8 +7,8 @@ import pytest
 
 from obscert import verify
 from obscert.certify.candidates import decay_headroom, lyapunov_candidate
-from obscert.testing.planted import planted_system
 from obscert.structure import observability
+from obscert.testing.planted import planted_system
 
 
 @pytest.mark.parametrize("discrete", [False, True])

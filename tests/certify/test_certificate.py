@@ -18,9 +18,9 @@ from obscert.certify.certificate import (
     Verdict,
     Witness,
 )
+from obscert.certify.stored import verify_certificate
 from obscert.models import single_channel_augmented, sins16
 from obscert.testing.planted import planted_system
-from obscert.certify.stored import verify_certificate
 
 
 def _same_bits(a, b) -> bool:

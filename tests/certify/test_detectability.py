@@ -10,12 +10,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import obscert as oc
-from obscert import certify as certify_mod
 from obscert.certify.certificate import DetectabilityCertificate, Verdict
+from obscert.certify.stored import verify_certificate
 from obscert.lmi.solver import SolveOutcome, SolveStatus
 from obscert.models import single_channel_augmented, sins16
 from obscert.testing.planted import planted_system
-from obscert.certify.stored import verify_certificate
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))
 

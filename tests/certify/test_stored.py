@@ -10,9 +10,9 @@ import pytest
 
 import obscert as oc
 from obscert.certify.certificate import DetectabilityCertificate, Verdict
+from obscert.certify.stored import CertificateCheck, check_certificate, verify_certificate
 from obscert.models import single_channel_augmented, sins16
 from obscert.testing.planted import planted_system
-from obscert.certify.stored import CertificateCheck, check_certificate, verify_certificate
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))
 

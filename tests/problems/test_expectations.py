@@ -6,8 +6,8 @@ import math
 from pathlib import Path
 
 from obscert.certify.detectability import certify_detectability
-from obscert.problems.expectations import check_expectations, evaluate_problem
 from obscert.problems import Problem, load_problem, parse_problem
+from obscert.problems.expectations import check_expectations, evaluate_problem
 from obscert.structure import observability
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -60,8 +60,8 @@ def test_min_decay_rate_continuous_and_discrete() -> None:
 
 
 def test_expectation_names_are_re_exported_from_problems():
-    import obscert.problems.expectations as expectations
     import obscert.problems as problems
+    import obscert.problems.expectations as expectations
 
     for name in ("ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"):
         assert getattr(problems, name) is getattr(expectations, name)

@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from obscert.errors import ProblemFileError
-from obscert.models import BUILDERS, sins16, single_channel_augmented
-from obscert.testing.planted import planted_system
+from obscert.models import BUILDERS, single_channel_augmented, sins16
 from obscert.problems import (
     Expectation,
     check_expectations,
@@ -22,6 +21,7 @@ from obscert.problems import (
     parse_problem,
 )
 from obscert.structure import observability
+from obscert.testing.planted import planted_system
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parents[1] / "data" / "problems"

@@ -15,9 +15,16 @@ import obscert as oc
 from obscert.cli import EXIT_CODES, run
 from obscert.errors import ProblemFileError
 from obscert.problems import load_problem, parse_problem
-from obscert.report.writer import COLUMNS, PAPER_CLAIMS, REPORT_FORMAT, ReportResult, build_report, write_reports
 from obscert.report.claims import claim_id, reference
 from obscert.report.text import command_line, compress_names, fmt_eig, fmt_eigs, md_table
+from obscert.report.writer import (
+    COLUMNS,
+    PAPER_CLAIMS,
+    REPORT_FORMAT,
+    ReportResult,
+    build_report,
+    write_reports,
+)
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "problems" / "paper"

@@ -12,14 +12,14 @@ import dataclasses
 import json
 
 import numpy as np
-from flint import fmpq
 import pytest
 import scipy.linalg
+from flint import fmpq
 
 from obscert import ModelError
-from obscert.verify.rational import mat_mul, to_fractions
-from obscert.verify.elimination import rank_exact
 from obscert.structure.exact import ExactObservability, exact_observability
+from obscert.verify.elimination import rank_exact
+from obscert.verify.rational import mat_mul, to_fractions
 
 
 def F(p: int | float | fmpq, q: int = 1) -> fmpq:

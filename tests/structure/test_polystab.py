@@ -7,10 +7,9 @@ floating-point roots far from the boundary.
 
 from __future__ import annotations
 
-
 import numpy as np
-from flint import fmpq
 import pytest
+from flint import fmpq
 
 from obscert import ModelError
 from obscert.structure.polystab import (

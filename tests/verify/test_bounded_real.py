@@ -6,10 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from obscert.certify.robust import hinf_riccati, robust_certificate
 from obscert.errors import ModelError
 from obscert.testing import planted_system
 from obscert.verify.bounded_real import verify_bounded_real
-from obscert.certify.robust import hinf_riccati, robust_certificate
 
 
 def _system(dt, seed=11, n=10):

@@ -9,14 +9,14 @@ import math
 import numpy as np
 import pytest
 
-from obscert.errors import ModelError
-from obscert.testing import planted_system
-from obscert.certify.bracket import distance_to_non_detectability
-from obscert.verify.covering import covering_lower_bound
 from obscert.certify.balanced_pair import scaled_pair
+from obscert.certify.bracket import distance_to_non_detectability
 from obscert.certify.robust import robust_certificate
-from obscert.verify.witness_bound import witness_upper_bound
+from obscert.errors import ModelError
 from obscert.system import LinearSystem
+from obscert.testing import planted_system
+from obscert.verify.covering import covering_lower_bound
+from obscert.verify.witness_bound import witness_upper_bound
 
 
 def _sampled_min(pair, count=4000, seed=0):

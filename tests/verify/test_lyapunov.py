@@ -6,23 +6,13 @@ property of the result checked against exact rational arithmetic (obscert.verify
 
 from __future__ import annotations
 
-
 import numpy as np
-from flint import fmpq
 import pytest
 import scipy.linalg as sla
+from flint import fmpq
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from obscert.verify.rational import is_positive_definite_exact, mat_mul, mat_sub, to_fractions, transpose
-from obscert.verify.floating import U
-from obscert.verify.definiteness import norm2_lower, norm2_upper
-from obscert.verify.residual import (
-    continuous_residual,
-    continuous_residual_exact,
-    discrete_residual,
-    discrete_residual_exact,
-)
 from obscert.errors import ModelError
 from obscert.verify import (
     SYMMETRY_RTOL,
@@ -33,6 +23,15 @@ from obscert.verify import (
     verify_lyapunov,
     verify_witness,
     verify_witness_exact,
+)
+from obscert.verify.definiteness import norm2_lower, norm2_upper
+from obscert.verify.floating import U
+from obscert.verify.rational import is_positive_definite_exact, mat_mul, mat_sub, to_fractions, transpose
+from obscert.verify.residual import (
+    continuous_residual,
+    continuous_residual_exact,
+    discrete_residual,
+    discrete_residual_exact,
 )
 
 

@@ -13,10 +13,11 @@ import math
 from decimal import Decimal
 
 import numpy as np
-from flint import fmpq
 import pytest
+from flint import fmpq
 
 from obscert import ModelError
+from obscert.verify.elimination import charpoly_exact, nullspace_exact, rank_exact, rref_exact
 from obscert.verify.rational import (
     common_denominator,
     dyadic_scaling,
@@ -32,7 +33,6 @@ from obscert.verify.rational import (
     to_fractions,
     transpose,
 )
-from obscert.verify.elimination import charpoly_exact, nullspace_exact, rank_exact, rref_exact
 
 
 def F(p: int | float | fmpq, q: int = 1) -> fmpq:

@@ -8,9 +8,9 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+from obscert.certify.balanced_pair import scaled_pair
 from obscert.errors import ModelError
 from obscert.testing import planted_system
-from obscert.certify.balanced_pair import scaled_pair
 from obscert.verify.scaled_pair import rescale
 from obscert.verify.witness_bound import (
     _into_region,

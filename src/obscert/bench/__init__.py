@@ -6,6 +6,6 @@ May import: every package below it (core up to testing).
 
 from __future__ import annotations
 
-from .runner import BenchResult, BenchRow, BenchTarget, BenchmarkError, main, run_benchmarks
+from .runner import BenchmarkError, BenchResult, BenchRow, BenchTarget, main, run_benchmarks
 
 __all__ = ["run_benchmarks", "BenchResult", "BenchRow", "BenchTarget", "BenchmarkError", "main"]

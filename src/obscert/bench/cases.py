@@ -44,8 +44,8 @@ import scipy.linalg as sla
 
 from ..errors import ObscertError
 from ..models import sins16
-from ..testing.planted import exact_block_system, planted_system
 from ..system import LinearSystem
+from ..testing.planted import exact_block_system, planted_system
 
 __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "Case", "SINS16_PARAMS",
            "OBSERVER_DECAY_RATE", "planted_bench_system", "sins16_bench_system",

@@ -31,15 +31,27 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import Any
 
-from .cases import (CASES, EXACT_BLOCK_CASES, SINS16_CASES, TARGETS, BenchmarkError,
-                    BenchSystem, Case, Unavailable, blas_limited, exact_block_bench_system,
-                    machine_info, planted_bench_system, sins16_bench_system,
-                    sins16_printed_bench_system, warm_up)
+from ..errors import ModelError
+from .cases import (
+    CASES,
+    EXACT_BLOCK_CASES,
+    SINS16_CASES,
+    TARGETS,
+    BenchmarkError,
+    BenchSystem,
+    Case,
+    Unavailable,
+    blas_limited,
+    exact_block_bench_system,
+    machine_info,
+    planted_bench_system,
+    sins16_bench_system,
+    sins16_printed_bench_system,
+    warm_up,
+)
 from .markdown import render_markdown
 from .result import BenchResult, BenchRow, BenchTarget
-from ..errors import ModelError
 
 __all__ = ["BenchRow", "BenchTarget", "BenchResult", "BenchmarkError", "run_benchmarks",
            "machine_info", "render_markdown", "main", "FULL_SIZES", "MIN_BATCH_SECONDS"]
@@ -286,7 +298,7 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
               "paired_rounds": PAIRED_ROUNDS_PER_REPEAT * repeats,
               "seed": seed, "spread": spread, "exact_sizes": list(exact_sizes),
               "systems": {bs.key: bs.description for bs in systems},
-              "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
+              "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     result = BenchResult(tuple(rows), targets, machine, config, time.perf_counter() - t_start,

@@ -62,8 +62,8 @@ def run_sweep_benchmark(points: int = 2000, rounds: int = 4, out_dir: str | Path
     """Run the benchmark (module docstring); return the JSON document written."""
     from threadpoolctl import threadpool_limits
 
-    from .cases import machine_info
     from ..sweep.run import sweep
+    from .cases import machine_info
 
     grid = benchmark_grid(points)
     size = -(-points // rounds)

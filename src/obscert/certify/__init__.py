@@ -8,6 +8,8 @@ May import: the core, verify, structure, models, filters, lmi.
 
 from __future__ import annotations
 
+from .balanced_pair import scaled_pair
+from .bracket import DistanceBracket, distance_to_non_detectability
 from .certificate import (
     CertificateCheck,
     DetectabilityCertificate,
@@ -16,8 +18,6 @@ from .certificate import (
     Witness,
     check_certificate,
 )
-from .balanced_pair import scaled_pair
-from .bracket import DistanceBracket, distance_to_non_detectability
 from .detectability import certify_detectability
 from .evidence import Perturbation, RobustEvidence
 from .max_rate import MaxDecayRate, max_decay_rate

@@ -44,9 +44,9 @@ from ..errors import ModelError
 from ..system import LinearSystem
 from ..tolerances import Tolerances
 from ..verify.covering import CoveringBound, covering_lower_bound
+from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
 from .balanced_pair import scaled_pair
 from .robust import RobustCertificate, robust_certificate
-from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
 
 __all__ = ["DistanceBracket", "distance_to_non_detectability", "bracket_from_parts"]
 
@@ -109,7 +109,7 @@ class DistanceBracket:
         })
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> "DistanceBracket":
+    def from_dict(cls, data: dict[str, Any]) -> DistanceBracket:
         """Inverse of :meth:`to_dict`.
 
         Raises

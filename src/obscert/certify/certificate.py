@@ -40,9 +40,9 @@ from .._arrays import frozen_or_none, matrix_from_json, matrix_to_json
 from ..errors import ModelError, VerificationError
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from ..verify.rational import parse_rational
 from .bracket import DistanceBracket
 from .evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
-from ..verify.rational import parse_rational
 
 __all__ = [
     "Verdict",
@@ -134,7 +134,7 @@ class Witness:
         }
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "Witness":
+    def from_dict(cls, d: dict[str, Any]) -> Witness:
         re, im = d["eigenvalue"]
         vec = matrix_from_json(d["vector"])
         rat = d.get("rational")
@@ -174,7 +174,7 @@ class SolverRecord:
                 "raw_status": self.raw_status, "seconds": self.seconds}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "SolverRecord":
+    def from_dict(cls, d: dict[str, Any]) -> SolverRecord:
         return cls(d["method"], tuple(d.get("attempts", ())), d.get("raw_status", ""),
                    float(d.get("seconds", 0.0)))
 
@@ -291,7 +291,7 @@ class DetectabilityCertificate:
         return json.dumps(self.to_dict(), **kwargs)
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any], system: LinearSystem | None = None) -> "DetectabilityCertificate":
+    def from_dict(cls, d: dict[str, Any], system: LinearSystem | None = None) -> DetectabilityCertificate:
         """Rebuild from :meth:`to_dict` output.
 
         Parameters
@@ -358,7 +358,7 @@ class DetectabilityCertificate:
         )
 
     @classmethod
-    def from_json(cls, text: str, system: LinearSystem | None = None) -> "DetectabilityCertificate":
+    def from_json(cls, text: str, system: LinearSystem | None = None) -> DetectabilityCertificate:
         """Rebuild from :meth:`to_json` text."""
         return cls.from_dict(json.loads(text), system)
 

@@ -62,13 +62,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import verify as _verify
 from .._arrays import frozen
-from .balanced_pair import scaled_pair, shifted_matrix
-from .bracket import DistanceBracket
-from .candidates import decay_headroom, lyapunov_candidate
-from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
-from .evidence import Perturbation, check_perturbation
-from .robust_route import RobustOutcome, robust_outcome
 from ..errors import ModelError
 from ..structure.balance import nearest_power_of_two
 from ..structure.observability import ObservabilityReport, observability
@@ -77,7 +72,12 @@ from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances, fmt_lower, fmt_upper
 from ..verify.definiteness import norm2_upper
 from ..verify.floating import down, up
-from .. import verify as _verify
+from .balanced_pair import scaled_pair, shifted_matrix
+from .bracket import DistanceBracket
+from .candidates import decay_headroom, lyapunov_candidate
+from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
+from .evidence import Perturbation, check_perturbation
+from .robust_route import RobustOutcome, robust_outcome
 
 __all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]
 

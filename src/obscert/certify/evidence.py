@@ -102,7 +102,7 @@ class Perturbation:
                 "time_scale": _hexf(self.time_scale), "size": _hexf(self.size)}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "Perturbation":
+    def from_dict(cls, d: dict[str, Any]) -> Perturbation:
         """Inverse of :meth:`to_dict`; ``ModelError`` names a missing or malformed key."""
         if not isinstance(d, dict):
             raise ModelError(f"robust evidence: perturbation must be a table, found {d!r}")
@@ -159,7 +159,7 @@ class RobustEvidence:
                 self.upper_witness.to_dict()}
 
     @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> "RobustEvidence":
+    def from_dict(cls, d: dict[str, Any]) -> RobustEvidence:
         """Inverse of :meth:`to_dict`; ``ModelError`` names a missing or malformed key."""
         if not isinstance(d, dict):
             raise ModelError(f"robust evidence must be a table, found {d!r}")

@@ -16,13 +16,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .candidates import decay_headroom
-from .certificate import DetectabilityCertificate, Verdict
-from .detectability import certify_detectability
 from ..structure.balance import nearest_power_of_two
 from ..structure.observability import observability
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .candidates import decay_headroom
+from .certificate import DetectabilityCertificate, Verdict
+from .detectability import certify_detectability
 
 __all__ = ["MaxDecayRate", "max_decay_rate"]
 

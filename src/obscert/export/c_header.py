@@ -18,7 +18,7 @@ import math
 
 from ..tolerances import fmt_lower, fmt_upper
 from .json_document import _decimal, _provenance
-from .rounding import ExportError, RoundingCheck, _rate_text, _Source, radius_refusal
+from .rounding import ExportError, RoundingCheck, _Source, radius_refusal
 
 _C_TYPE = {"float32": "float", "float64": "double"}
 

@@ -48,6 +48,7 @@ from numpy.typing import ArrayLike
 
 from ..errors import ModelError
 from ..system import LinearSystem
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .design import (  # re-exported: the names importable from here before the split
     DESIGN_FORMAT,
     DESIGN_VERSION,
@@ -56,7 +57,6 @@ from .design import (  # re-exported: the names importable from here before the 
 )
 from .h2_hinf import h2_design, hinf_design
 from .lmi_design import lmi_design
-from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
     from ..lmi.regions import Region

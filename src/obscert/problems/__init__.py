@@ -17,10 +17,10 @@ from .loading import (
     Problem,
     SynthesizeOptions,
     discover,
+    is_sweep_file,
     load_problem,
     parse_problem,
     problem_error,
-    is_sweep_file,
 )
 from .schema import CERTIFY_METHODS, FLIGHT_VERDICTS, MANOEUVRES, OBJECTIVES, VERDICTS
 

@@ -96,6 +96,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
+from ..errors import ModelError, ProblemFileError
+from ..system import LinearSystem, as_real_matrix
+from ..tolerances import Tolerances
+from .flight import FlightSpec, parse_flight
 from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
     _CHOICES,
     _FLIGHT_ONLY,
@@ -116,10 +120,6 @@ from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
     _parser_limit_site,
     _short,
 )
-from ..errors import ModelError, ProblemFileError
-from ..system import LinearSystem, as_real_matrix
-from ..tolerances import Tolerances
-from .flight import FlightSpec, parse_flight
 
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation",

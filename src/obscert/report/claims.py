@@ -22,9 +22,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ..problems import Problem, ProblemOutcome
+from ..tolerances import fmt_rate, fmt_small
 from .facts import directions, mode_cause, rank_AC, resolved_params, stable_text, x5_check
 from .text import display_path, fmt, fmt_eig, fmt_eigs, params_text
-from ..tolerances import fmt_rate, fmt_small
 
 if TYPE_CHECKING:
     from ..certify.certificate import DetectabilityCertificate

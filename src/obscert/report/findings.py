@@ -8,15 +8,15 @@ rule, the refuted detectability claims (positive or zero Markov rates), the C6 r
 from __future__ import annotations
 
 import math
-from typing import Any
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
+from ..tolerances import fmt_rate
 from .claims import Case
 from .facts import rank_AC, rates, resolved_params, worst_mode
 from .text import compress_names, fmt, fmt_value
-from ..tolerances import fmt_rate
 
 __all__ = ["findings_md", "units_md", "case_names"]
 

@@ -12,12 +12,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from ..tolerances import ROUNDING_LEVEL, fmt_bracket, fmt_rate, fmt_small, margin_texts
 from .claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, PRINTED_PRECISION, Case, convention_groups
 from .facts import rank_AC, x5_check
-from .flights import FlightCase, flights_md
 from .findings import case_names, findings_md, units_md
+from .flights import FlightCase, flights_md
 from .text import compress_names, fmt, fmt_eig, fmt_eigs, fmt_value, md_anchor, md_table, params_text
-from ..tolerances import ROUNDING_LEVEL, fmt_bracket, fmt_rate, fmt_small, margin_texts
 
 if TYPE_CHECKING:
     from ..certify.certificate import DetectabilityCertificate

@@ -36,8 +36,16 @@ from pathlib import Path
 from ..errors import ProblemFileError
 from ..problems import Problem, discover, evaluate_problem, load_problem
 from .claims import (
-    COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, ReportRow, claim_id, coarse_verdict,
-    convention_groups, reference, with_row,
+    COLUMNS,
+    CONVENTIONS,
+    PAPER_CLAIMS,
+    Case,
+    ReportRow,
+    claim_id,
+    coarse_verdict,
+    convention_groups,
+    reference,
+    with_row,
 )
 from .flights import FlightCase, flight_case, flight_record
 from .markdown import markdown
@@ -177,8 +185,8 @@ def build_report(
         fl = flown.get(folder, [])
         paper = any(c.claim for c in members)
         stem = _slug(folder.name or "report") + ("-reproduction" if paper else "")
-        head = title or (f"Reproduction of Kortunov & Proskura (2006): observability and detectability "
-                         f"of SINS instrument errors" if paper else f"obscert report: {folder.name}")
+        head = title or ("Reproduction of Kortunov & Proskura (2006): observability and detectability "
+                         "of SINS instrument errors" if paper else f"obscert report: {folder.name}")
         if title and len(folders) > 1:
             head = f"{title}: {folder.name}"
         command = command_line(_inputs(folder, [*members, *fl]), out)

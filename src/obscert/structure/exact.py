@@ -53,9 +53,9 @@ from flint import fmpq, fmpq_mat, nmod_mat
 from numpy.typing import NDArray
 
 from .._arrays import frozen
-from ..verify.rational import content_free, to_float_array, to_fmpq_mat
-from ..verify.elimination import charpoly_exact, kernel_fmpq, rank_exact, rref_fmpq
 from ..errors import ModelError
+from ..verify.elimination import charpoly_exact, kernel_fmpq, rank_exact, rref_fmpq
+from ..verify.rational import content_free, to_float_array, to_fmpq_mat
 from .polystab import (
     PolynomialStability,
     bilinear_routh,

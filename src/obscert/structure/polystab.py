@@ -23,8 +23,8 @@ from typing import Any
 
 from flint import fmpq, fmpq_poly, fmpz_poly
 
-from ..verify.rational import content_free, exact_ratios, lcm_scale
 from ..errors import ModelError
+from ..verify.rational import content_free, exact_ratios, lcm_scale
 
 __all__ = [
     "PolynomialStability",

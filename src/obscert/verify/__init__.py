@@ -8,10 +8,10 @@ May import: the core (system, errors, tolerances, _arrays) only.
 
 from __future__ import annotations
 
-from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .bounded_real import BoundedRealCheck, verify_bounded_real
 from .covering import CoveringBound, covering_lower_bound
 from .definiteness import DefinitenessCheck, certify_positive_definite
+from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .inputs import SYMMETRY_RTOL
 from .lyapunov import LyapunovCheck, robustness_radius, verify_lyapunov
 from .scaled_pair import ScaledPair, rescale

@@ -58,11 +58,11 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import ModelError
+from ..system import as_real_matrix
 from .definiteness import DefinitenessCheck, certify_positive_definite, norm2_upper
 from .floating import abs_matmul_upper, add_up, down, matmul_error, rounding_error, symmetrised, up
 from .residual import closed_loop
-from ..errors import ModelError
-from ..system import as_real_matrix
 from .scaled_pair import rescale
 
 __all__ = ["BoundedRealCheck", "verify_bounded_real", "continuous_brl_residual",

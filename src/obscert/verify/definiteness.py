@@ -19,7 +19,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..system import as_real_matrix
-from .rational import common_denominator
 from .floating import (
     ETA,
     U,
@@ -33,6 +32,7 @@ from .floating import (
     symmetrised,
     up,
 )
+from .rational import common_denominator
 
 __all__ = [
     "DefinitenessCheck",

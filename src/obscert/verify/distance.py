@@ -17,8 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import svdvals
 from scipy.optimize import minimize, minimize_scalar
 
-from .inputs import state_space, symmetric_matrix, time_domain
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .inputs import state_space, symmetric_matrix, time_domain
 
 __all__ = ["DualCheck", "verify_dual", "DistanceEstimate", "distance_estimate"]
 

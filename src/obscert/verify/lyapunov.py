@@ -45,10 +45,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import ModelError
 from .balls import residual_enclosure_arb
-from .rational import _integer_pd
-from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
-from .floating import down, up
 from .definiteness import (
     DefinitenessCheck,
     _certify,
@@ -56,7 +54,10 @@ from .definiteness import (
     certify_positive_definite,
     norm2_upper,
 )
+from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
+from .floating import down, up
 from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
+from .rational import _integer_pd
 from .residual import (
     closed_loop,
     continuous_residual,
@@ -64,7 +65,6 @@ from .residual import (
     exact_residual_and_p,
 )
 from .witness import WitnessCheck, verify_witness, verify_witness_exact
-from ..errors import ModelError
 
 __all__ = [
     "SYMMETRY_RTOL",

@@ -21,7 +21,6 @@ import numpy as np
 from flint import fmpz_mat
 from numpy.typing import NDArray
 
-from .rational import dyadic_scaling, to_fmpz_mat
 from .floating import (
     ETA,
     U,
@@ -32,6 +31,7 @@ from .floating import (
     symmetrised,
     up,
 )
+from .rational import dyadic_scaling, to_fmpz_mat
 
 __all__ = [
     "closed_loop",

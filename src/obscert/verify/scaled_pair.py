@@ -25,8 +25,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
-from .definiteness import norm2_lower, norm2_upper
 from ..errors import ModelError
 from ..system import as_real_matrix
 

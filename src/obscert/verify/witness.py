@@ -22,12 +22,12 @@ import numpy as np
 from flint import fmpq, fmpq_mat, fmpz
 from numpy.typing import ArrayLike, NDArray
 
-from .rational import parse_rational, rational_to_float, to_fmpq_mat, to_fractions
-from .floating import add_up, down, matmul_error, rounding_error, up
-from .definiteness import norm2_lower, vector_norm_lower, vector_norm_upper
-from .inputs import state_space, time_domain
 from ..errors import ModelError
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from .definiteness import norm2_lower, vector_norm_lower, vector_norm_upper
+from .floating import add_up, down, matmul_error, rounding_error, up
+from .inputs import state_space, time_domain
+from .rational import parse_rational, rational_to_float, to_fmpq_mat, to_fractions
 
 __all__ = ["WitnessCheck", "verify_witness", "verify_witness_exact"]
 
