@@ -229,14 +229,15 @@ def run(argv: Sequence[str] | None = None) -> int:
     console = _Console(getattr(args, "quiet", False), getattr(args, "verbose", False))
     if args.command is None:
         parser.print_usage(sys.stderr)
-        console.error("a command is required (certify, synthesize, check, report, bench, sweep, sweep-report)")
+        console.error("a command is required "
+                      "(certify, synthesize, check, report, bench, sweep, sweep-report)")
         return EXIT_USAGE
     try:
         return int(args.func(args, console))
     except (ProblemFileError, ModelError) as exc:
         console.error(str(exc))
         code, failure = EXIT_INVALID, exc
-    except Exception as exc:  # the promised exit 5: class name, message, traceback with -v
+    except Exception as exc:  # noqa: BLE001 - top level: the promised exit 5, traceback with -v
         console.internal(exc)
         code, failure = EXIT_INTERNAL, exc
     if getattr(args, "json", False):  # --json promises one document on standard output
@@ -625,7 +626,7 @@ def _check_one(path: Path, console: _Console,
         record["error"] = _error_detail(exc)
         named = isinstance(exc, ProblemFileError) and exc.file is not None
         return done("invalid", f"INVALID {exc}" if named else f"INVALID {path}: {exc}")
-    except Exception as exc:  # collected, reported, and turned into exit 5
+    except Exception as exc:  # noqa: BLE001 - per-file boundary: collected, reported, turned into exit 5
         if console.verbose:
             traceback.print_exception(exc, file=sys.stderr)
         record["error"] = _error_detail(exc)
@@ -637,7 +638,8 @@ def _check_one(path: Path, console: _Console,
     record["passed"] = [_expectation_record(r) for r in outcome.results if r.ok]
     record["failed"] = [_expectation_record(r) for r in bad]
     if bad:
-        return done("fail", f"FAIL    {problem.name} [{verdict}] {path}: " + "; ".join(r.message for r in bad))
+        return done("fail", f"FAIL    {problem.name} [{verdict}] {path}: "
+                    + "; ".join(r.message for r in bad))
     checked = ", ".join(r.key for r in outcome.results) or "no expectations"
     return done("pass", f"PASS    {problem.name} [{verdict}] ({checked})")
 

@@ -220,7 +220,8 @@ def test_tampered_certificates_fail():
     P = np.array(cert.P)
     w, V = np.linalg.eigh(P)
     P_bad = P - 2 * w[-1] * np.outer(V[:, -1], V[:, -1])
-    assert not DetectabilityCertificate(cert.verdict, "", cert.system, P_bad, cert.L, cert.decay_rate).verify()
+    assert not DetectabilityCertificate(cert.verdict, "", cert.system, P_bad, cert.L,
+                                        cert.decay_rate).verify()
     # a claimed rate the pair cannot reach
     assert not DetectabilityCertificate(cert.verdict, "", cert.system, cert.P, cert.L, 10.0).verify()
 

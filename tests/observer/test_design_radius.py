@@ -18,7 +18,7 @@ from obscert.testing.planted import planted_system
 
 def _balanced(sys, L):
     pair = scaled_pair(sys.A, sys.C, discrete=sys.discrete)
-    d, e, tau = np.asarray(pair.state_scale), np.asarray(pair.output_scale), pair.time_scale
+    tau = pair.time_scale
     Ab, Cb = np.asarray(pair.A) * tau, np.asarray(pair.C) * tau
     return Ab, Cb, scaled_gain(L, pair), pair
 

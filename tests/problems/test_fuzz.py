@@ -355,8 +355,8 @@ def bad_choices(draw: st.DrawFn) -> Case:
         return case(doc, "certify.decay_rate", "continuous-time decay_rate")
     if which == "dt_rate":
         doc["system"]["dt"] = 0.1
-        doc["certify"]["decay_rate"] = draw(st.one_of(st.floats(max_value=0.0), st.floats(min_value=1.0 + 1e-15),
-                                                      non_finite))
+        doc["certify"]["decay_rate"] = draw(st.one_of(st.floats(max_value=0.0),
+                                                      st.floats(min_value=1.0 + 1e-15), non_finite))
         return case(doc, "certify.decay_rate", "discrete-time decay factor")
     if which == "region":
         kind, value = draw(st.sampled_from([("disk", [0.0, -1.0]), ("disk", [0.0, 0.0]), ("sector", 2.0),
@@ -395,8 +395,8 @@ def corrupted(draw: st.DrawFn) -> Case:
         pos = draw(st.integers(0, len(text)))
         op = draw(st.sampled_from(["insert", "delete", "truncate"]))
         if op == "insert":
-            text = text[:pos] + draw(st.sampled_from(list("=[]{}\"'\\#.,\n\t") + ["\x00", "\x7f", "\ufeff",
-                                                                               "[[", "]]", "=="])) + text[pos:]
+            pieces = list("=[]{}\"'\\#.,\n\t") + ["\x00", "\x7f", "\ufeff", "[[", "]]", "=="]
+            text = text[:pos] + draw(st.sampled_from(pieces)) + text[pos:]
         elif op == "delete":
             text = text[:pos] + text[pos + 1:]
         else:
@@ -464,7 +464,8 @@ def bad_flights(draw: st.DrawFn) -> Case:
 
 ALWAYS_INVALID = st.one_of(wrong_types(), hostile_matrices(), wrong_shapes(), huge_integers(),
                            non_finite_numbers(), unknown_keys(), deep_nesting(), long_lines(),
-                           bad_choices(), duplicates(), undecodable(), bad_flights()).filter(lambda c: c.invalid)
+                           bad_choices(), duplicates(), undecodable(), bad_flights()
+                           ).filter(lambda c: c.invalid)
 
 
 # --------------------------------------------------------------------------- helpers

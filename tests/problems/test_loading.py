@@ -138,7 +138,10 @@ def test_planted_explicit_systems_round_trip_exactly(tmp_path: Path) -> None:
     for trial in range(4):
         planted = planted_system(6, [-0.3, -2.0], spread=1e4, rng=rng)
         sys_ = planted.system
-        rows = lambda M: "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in r) + "]" for r in M) + "]"
+
+        def rows(M: np.ndarray) -> str:
+            return "[" + ", ".join("[" + ", ".join(repr(float(x)) for x in r) + "]" for r in M) + "]"
+
         path = tmp_path / f"planted{trial}.toml"
         path.write_text(f'[problem]\nname = "planted{trial}"\n[system]\nA = {rows(sys_.A)}\n'
                         f'C = {rows(sys_.C)}\n[expect]\nrank = {planted.rank}\n', encoding="utf-8")
@@ -309,7 +312,8 @@ def test_problem_error_names_the_key_the_message_mentions(tmp_path: Path) -> Non
     from obscert.problems import problem_error
 
     path = tmp_path / "s.toml"
-    path.write_text(_HEAD + _SYS + "[synthesize]\nobjective = \"decay\"\ndecay_rate = 0.5\n", encoding="utf-8")
+    path.write_text(_HEAD + _SYS + "[synthesize]\nobjective = \"decay\"\ndecay_rate = 0.5\n",
+                    encoding="utf-8")
     prob = load_problem(path)
     exc = problem_error(prob, "synthesize", ModelError("decay_rate must be finite and >= 0"))
     assert (exc.file, exc.key, exc.line) == (str(path), "synthesize.decay_rate", 8)

@@ -219,7 +219,8 @@ def test_paper_report_c2_finding_and_x5(paper: _Paper) -> None:
 
 # --------------------------------------------------------------------------- the committed report
 def test_committed_report_is_regenerated_from_the_repository_root() -> None:
-    md_path, js_path = ROOT / "reports" / "paper-reproduction.md", ROOT / "reports" / "paper-reproduction.json"
+    md_path = ROOT / "reports" / "paper-reproduction.md"
+    js_path = ROOT / "reports" / "paper-reproduction.json"
     md, js = md_path.read_text(encoding="utf-8"), js_path.read_text(encoding="utf-8")
     assert "regenerate with `obscert report problems/paper -o reports/`" in md
     assert json.loads(js)["command"] == "obscert report problems/paper -o reports/"
@@ -238,7 +239,8 @@ def test_report_over_an_explicit_matrix_problem_in_a_temporary_folder(tmp_path: 
     result = build_report(["mine"], "out")
     md = (tmp_path / "out" / "mine.md").read_text(encoding="utf-8")
     doc = json.loads((tmp_path / "out" / "mine.json").read_text(encoding="utf-8"))
-    assert "regenerate with `obscert report mine -o out/`" in md and doc["command"] == "obscert report mine -o out/"
+    assert "regenerate with `obscert report mine -o out/`" in md
+    assert doc["command"] == "obscert report mine -o out/"
     for text in (md, json.dumps(doc)):
         assert str(tmp_path) not in text and str(tmp_path.resolve()) not in text
     problem = load_problem(tmp_path / "mine" / "one.toml")
@@ -344,7 +346,8 @@ def test_report_case_facts_name_a_fragile_rank(tmp_path: Path, monkeypatch) -> N
     assert "fragile rank: the neighbouring decision gives 1" in rows["mine/fragile.toml"].finds
     assert "fragile" not in rows["mine/calm.toml"].finds
     section = md[md.index("fragile-explicit"):]
-    assert "Fragile: decided within a factor 1.5 of the threshold; the neighbouring decision gives rank 1." in section
+    assert ("Fragile: decided within a factor 1.5 of the threshold; "
+            "the neighbouring decision gives rank 1.") in section
     calm = md[md.index("### calm-explicit"):md.index("### fragile-explicit")] if md.index(
         "### calm-explicit") < md.index("### fragile-explicit") else md[md.index("### calm-explicit"):]
     assert "Fragile" not in calm

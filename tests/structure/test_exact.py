@@ -251,7 +251,8 @@ def test_bad_input_raises(a, c, dt, fragment) -> None:
         exact_observability(a, c, dt)
 
 
-# --------------------------------------------------------------------------- sizes (timed by `obscert bench`, not here)
+# --------------------------------------------------------------------------- sizes
+# (timed by `obscert bench`, not here)
 
 
 def _sins16_shape(rng: np.random.Generator, zero_markov: bool) -> tuple[np.ndarray, np.ndarray]:

@@ -31,7 +31,10 @@ def F(p: int | float | fmpq, q: int = 1) -> fmpq:
 Root = fmpq | tuple[fmpq, fmpq]
 
 
-def _poly(roots: list[Root], lead: fmpq = F(1)) -> list[fmpq]:
+ONE = F(1)
+
+
+def _poly(roots: list[Root], lead: fmpq = ONE) -> list[fmpq]:
     p = [lead]
     for r in roots:
         q = [F(1), -2 * r[0], r[0] ** 2 + r[1] ** 2] if isinstance(r, tuple) else [F(1), -r]

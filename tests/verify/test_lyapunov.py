@@ -241,7 +241,7 @@ def test_norm_bounds_are_rigorous():
         hi, lo, s = norm2_upper(X), norm2_lower(X), np.linalg.norm(X, 2)
         G = mat_mul(transpose(to_fractions(X)), to_fractions(X))    # exact X'X
 
-        def minus(c: float) -> list[list[fmpq]]:       # c^2 I - X'X
+        def minus(c: float, G: list[list[fmpq]] = G) -> list[list[fmpq]]:       # c^2 I - X'X
             return [[(Q(c) ** 2 if i == j else 0) - G[i][j] for j in range(len(G))]
                     for i in range(len(G))]
 

@@ -83,7 +83,9 @@ def run_sweep_benchmark(points: int = 2000, rounds: int = 4, out_dir: str | Path
             _loop(blocks[0][:5])
             sweep("sins16", blocks[0][:5], fixed=fixed, executor=client)  # warm the workers
             for r, block in enumerate(blocks):
-                t = time.perf_counter(); ref = _loop(block); times["loop"].append(time.perf_counter() - t)
+                t = time.perf_counter()
+                ref = _loop(block)
+                times["loop"].append(time.perf_counter() - t)
                 runs = {"serial": dict(executor="serial", out=Path(tmp) / f"s{r}"),
                         "pool1": dict(executor="process", workers=1),
                         "pool2": dict(executor="process", workers=2),
@@ -130,7 +132,8 @@ def _markdown(doc: dict[str, Any]) -> str:
              "compare ratios, not seconds.", "",
              "| target | measured | required | met |", "| --- | --- | --- | --- |"]
     for key, (what, op, t) in TARGETS.items():
-        lines.append(f"| {what} | {doc['values'][key]:.3g} | {op} {t:g} | {'yes' if doc['met'][key] else 'NO'} |")
+        met = "yes" if doc["met"][key] else "NO"
+        lines.append(f"| {what} | {doc['values'][key]:.3g} | {op} {t:g} | {met} |")
     lines += ["", f"- every executor gave the loop's verdicts on every point: {doc['verdicts_agree']}",
               f"- pool with 2 workers: {doc['pool2_rate_per_core']:.3g} points/s per core",
               f"- Dask LocalCluster(2) start-up, not in the ratios: {doc['dask_startup_seconds']:.2g} s",

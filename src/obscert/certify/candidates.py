@@ -109,20 +109,20 @@ def _observable_part(A11: NDArray, C1: NDArray, rate: float, discrete: bool
                      ) -> tuple[NDArray, NDArray, NDArray]:
     """Gain ``L1``, Lyapunov matrix ``P1`` and residual ``Q1`` of the observable block."""
     r, p = A11.shape[0], C1.shape[0]
-    I = np.eye(r)
+    eye_r = np.eye(r)
     if discrete:
         As = A11 / rate
-        X = sla.solve_discrete_are(As.T, C1.T, I, np.eye(p))
+        X = sla.solve_discrete_are(As.T, C1.T, eye_r, np.eye(p))
         X = 0.5 * (X + X.T)
         K = As @ X @ C1.T @ np.linalg.inv(C1 @ X @ C1.T + np.eye(p))
         P1 = _spd_inverse(X)
         F = As - K @ C1
         Q1 = P1 - F.T @ P1 @ F
         return rate * K, P1, 0.5 * (Q1 + Q1.T)
-    Ar = A11 + rate * I
+    Ar = A11 + rate * eye_r
     X = _filter_care_schur(Ar, C1)
     if X is None:
-        X = sla.solve_continuous_are(Ar.T, C1.T, I, np.eye(p))
+        X = sla.solve_continuous_are(Ar.T, C1.T, eye_r, np.eye(p))
         X = 0.5 * (X + X.T)
     P1 = _spd_inverse(X)
     return X @ C1.T, P1, P1 @ P1 + C1.T @ C1

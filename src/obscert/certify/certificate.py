@@ -394,7 +394,8 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
     tol = DEFAULT_TOLERANCES if tol is None else tol
     if sys.fingerprint() != cert.system.fingerprint():
         return CertificateCheck(False, "none", "the certificate is about a different system")
-    mode = mode or (cert.verification if cert.verification in ("exact", "rigorous-float") else "rigorous-float")
+    mode = mode or (cert.verification if cert.verification in ("exact", "rigorous-float")
+                    else "rigorous-float")
     if cert.verdict is Verdict.DETECTABLE:
         robust = cert.data_rtol is not None
         if robust and cert.robust is None:

@@ -155,7 +155,8 @@ class _Verified:
     route: str
 
 
-def _lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any) -> tuple[NDArray | None, NDArray | None, str, str]:
+def _lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any
+                   ) -> tuple[NDArray | None, NDArray | None, str, str]:
     """Solve the detectability LMI on balanced, time-scaled data; map back."""
     from ..lmi.detectability import detectability_lmi
 
@@ -560,7 +561,8 @@ def certify_detectability(
         return result(Verdict.INCONCLUSIVE, "an unobservable mode looks unstable but " + why)
     if ex is not None and plain_rate and ex.verdict == "not_detectable":
         wit = _exact_witness(sys, ex)
-        attempts.append("exact-witness: " + ("verified" if wit else "none found (irrational boundary eigenvalue)"))
+        attempts.append("exact-witness: "
+                        + ("verified" if wit else "none found (irrational boundary eigenvalue)"))
         if wit is not None:
             return result(Verdict.NOT_DETECTABLE, witness=wit, verification="exact", route="exact-witness")
 

@@ -8,8 +8,8 @@ so a correctly rounding C compiler reproduces ``L_r`` bit for bit; the macros
 predictor form ``x_hat[k+1] = A x_hat[k] + L (y[k] - C x_hat[k])``) and the re-verification
 after rounding, with the robustness radius proven for the rounded gain (rounded down,
 :func:`obscert.tolerances.fmt_lower`).  A forced export whose rounded gain fails the
-certificate or the data precision says so in a ``WARNING`` line.  Names and problem text are kept from closing the comment
-(:func:`_comment_safe`).
+certificate or the data precision says so in a ``WARNING`` line.  Names and problem text
+are kept from closing the comment (:func:`_comment_safe`).
 """
 
 from __future__ import annotations

@@ -464,7 +464,8 @@ class _Loader:
         ok = (_is_number(value) if not pair else
               isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value))
         if not ok:
-            raise self.fail(key, f"must be {'a list of 2 numbers' if pair else 'a number'}, found {_short(value)}")
+            expected = "a list of 2 numbers" if pair else "a number"
+            raise self.fail(key, f"must be {expected}, found {_short(value)}")
         return (float(value[0]), float(value[1])) if pair else float(value)
 
     def check_region(self, parts: Mapping[str, float | tuple[float, float]]) -> None:

@@ -4,11 +4,12 @@
 this module holds the table it checks against (``_SCHEMA``: table -> key -> type tag),
 the required keys, the allowed choices (:data:`VERDICTS`, :data:`OBJECTIVES`,
 :data:`CERTIFY_METHODS`, :data:`FLIGHT_VERDICTS`, :data:`MANOEUVRES`), the type tests
-behind the tags, the short descriptions of a found value used in messages, and the best-effort search for the line of a dotted key
-(:func:`_find_line`), and the document-wide checks that the TOML parser leaves to its
-caller: integers outside the 64-bit range (:func:`_oversized_integer`), builder parameter
-values (:func:`_is_param_value`), and where a too deeply nested value or an overlong
-integer sits when the parser gives up without a position (:func:`_parser_limit_site`).
+behind the tags, the short descriptions of a found value used in messages, and the
+best-effort search for the line of a dotted key (:func:`_find_line`), and the document-wide
+checks that the TOML parser leaves to its caller: integers outside the 64-bit range
+(:func:`_oversized_integer`), builder parameter values (:func:`_is_param_value`), and where
+a too deeply nested value or an overlong integer sits when the parser gives up without a
+position (:func:`_parser_limit_site`).
 """
 
 from __future__ import annotations

@@ -151,7 +151,8 @@ def mode_cause(problem: Problem, rep: ObservabilityReport, cert: DetectabilityCe
     if rep.discrete:
         where = "on" if abs(abs(z) - 1.0) <= margin else ("outside" if abs(z) > 1.0 else "inside")
         text = f"the unobservable mode at z = {fmt_eig(z, 0.0)} lies {where} the unit circle"
-        return text + ("" if where != "inside" else f", not below the requested factor {fmt(cert.requested_rate)}")
+        return text + ("" if where != "inside"
+                       else f", not below the requested factor {fmt(cert.requested_rate)}")
     if abs(z.real) <= margin:
         zero = [k for k, v in found.items() if any(x == 0.0 for x in v)]
         what = "random constants" if len(zero) > 1 else "a random constant"
@@ -160,7 +161,8 @@ def mode_cause(problem: Problem, rep: ObservabilityReport, cert: DetectabilityCe
         return f"the unobservable mode at {fmt_eig(z, margin)} is marginal, not Hurwitz{note}"
     if z.real > 0:
         same = [k for k, v in found.items() if any(abs(x - z.real) <= 1e-9 * max(1.0, abs(x)) for x in v)]
-        note = (f" (positive Markov rate {' = '.join(same)} = {fmt(z.real)}: the state grows)" if same else "")
+        note = (f" (positive Markov rate {' = '.join(same)} = {fmt(z.real)}: the state grows)"
+                if same else "")
         return f"the unobservable mode at {fmt_eig(z, margin)} is unstable{note}"
     return (f"the unobservable mode at {fmt_eig(z, margin)} is slower than the requested decay rate "
             f"{fmt(cert.requested_rate)}")
@@ -186,7 +188,8 @@ def stable_text(rep: ObservabilityReport) -> str:
     eigs = fmt_eigs(rep.unobservable_eigenvalues, margin)
     if rep.discrete:
         best = max(abs(complex(z)) for z in rep.unobservable_eigenvalues)
-        return f"the unobservable modes ({eigs}) are inside the unit circle; no observer beats factor {fmt(best)}"
+        return (f"the unobservable modes ({eigs}) are inside the unit circle; "
+                f"no observer beats factor {fmt(best)}")
     best = -max(complex(z).real for z in rep.unobservable_eigenvalues)
     return f"the unobservable modes ({eigs}) are strictly stable; no observer decays faster than {fmt(best)}"
 

@@ -99,7 +99,8 @@ def _c6_finding(cases: Sequence[Case]) -> list[str]:
         ranks.setdefault(c.outcome.report.rank, []).append(c)
     caps = [rank_AC(c.outcome.report) for c in c6]
     capped = all(r == c.outcome.report.rank for r, c in zip(caps, c6))
-    found = "; ".join(f"rank {r} in {len(v)} ({case_names(v)})" for r, v in sorted(ranks.items(), reverse=True))
+    found = "; ".join(f"rank {r} in {len(v)} ({case_names(v)})"
+                      for r, v in sorted(ranks.items(), reverse=True))
     claimed_states = c6[0].ref.states
     common = [s for s in c6[0].problem.system.state_names
               if all(s in c.outcome.report.unobservable_states for c in c6)]

@@ -246,7 +246,8 @@ def case_md(c: Case, level: str = "####") -> list[str]:
     ev = rep.rank_evidence
     kind = "discrete time, dt = " + fmt(p.system.dt) if p.system.discrete else "continuous time"
     model = (f"`{p.builder}` with {params_text(p)}" if p.builder else "explicit matrices")
-    out = [f"{level} {p.name}", "", f"File `{row.file}`; {p.source}." if p.source else f"File `{row.file}`.", ""]
+    out = [f"{level} {p.name}", "",
+           f"File `{row.file}`; {p.source}." if p.source else f"File `{row.file}`.", ""]
     if p.description:
         out += [p.description, ""]
     if ev.largest_dropped == 0:
@@ -260,7 +261,8 @@ def case_md(c: Case, level: str = "####") -> list[str]:
             f"- **{'Paper says' if c.claim else 'File expects'}:** {c.ref.text}",
             f"- **Rank:** {rep.rank} of {rep.n} (orthogonal staircase on balanced data; singular "
             f"values relative to the scale {fmt(ev.scale)}: smallest kept {ev.smallest_kept / ev.scale:.1e}, "
-            f"{gap}; threshold {fmt(ev.threshold / ev.scale if ev.scale else 0.0)}); rank [A; C] = {rank_AC(rep)}."
+            f"{gap}; threshold {fmt(ev.threshold / ev.scale if ev.scale else 0.0)}); "
+            f"rank [A; C] = {rank_AC(rep)}."
             + (f" Fragile: decided within a factor {fmt(ev.deciding_ratio, 2)} of the threshold; the "
                f"neighbouring decision gives rank {ev.alternative_rank}." if ev.fragile else "")]
     if not rep.observable:
@@ -351,7 +353,8 @@ def _time_invariant_md(cases: Sequence[Case], paper: bool) -> list[str]:
     header = list(COLUMNS) if paper else ["problem"] + ["the file expects" if h == "paper says" else h
                                                           for h in COLUMNS[2:]]
     cells = [c.row.cells() if paper else c.row.cells()[1:] for c in cases if c.row is not None]
-    rows = [(r[0], f"[{r[1]}](#{md_anchor(r[1])})", *r[2:]) if paper else (f"[{r[0]}](#{md_anchor(r[0])})", *r[1:])
+    rows = [(r[0], f"[{r[1]}](#{md_anchor(r[1])})", *r[2:]) if paper
+            else (f"[{r[0]}](#{md_anchor(r[0])})", *r[1:])
             for r in cells]
     out += ["## Summary", ""] + md_table(header, rows)
     if paper:

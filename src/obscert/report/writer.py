@@ -5,9 +5,9 @@ checks: :func:`obscert.problems.evaluate_problem`), draws one figure per problem
 (:func:`obscert.report.plots.plot_case`) and writes, per folder of problem files, a Markdown report
 and a JSON file with the same rows.  ``[flight]`` problems get their own section "Flights"
 (:mod:`obscert.report.flights`: rank growth along the interval and the ratio per state)
-and the JSON key ``flights``; a folder without them has neither.  A folder whose files cite the seed paper's claims
-(``(claim C1)`` ... in ``[problem] source``) gives ``<folder>-reproduction.md``, any other
-``<folder>.md``.
+and the JSON key ``flights``; a folder without them has neither.  A folder whose files
+cite the seed paper's claims (``(claim C1)`` ... in ``[problem] source``) gives
+``<folder>-reproduction.md``, any other ``<folder>.md``.
 
 Each row compares what obscert finds with a reference statement: the file's
 ``[expect] paper_claim`` (or, without one, its ``[expect]`` table); the reading of claims

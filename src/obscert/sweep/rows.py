@@ -77,7 +77,7 @@ def compute_point(builder: str | Callable[..., LinearSystem], fixed: Mapping[str
             distance_upper=_finite_or_none(getattr(distance, "upper", None)),
             unobservable_states=list(rep.unobservable_states), reason=str(cert.reason),
             error=None)
-    except Exception as exc:  # recorded in the row, never a crashed sweep
+    except Exception as exc:  # noqa: BLE001 - worker boundary: recorded in the row, never a crashed sweep
         row.update({k: None for k in RESULT_COLUMNS})
         row["error"] = f"{type(exc).__name__}: {exc}"
     row["seconds"] = time.perf_counter() - t0

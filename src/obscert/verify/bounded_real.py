@@ -31,11 +31,11 @@ conditioned, whereas the dual form ``-(F Y + Y F' + B B' + delta^2 Y^2)`` with
 
 the Stein bounded-real inequality of the transposed system ``x+ = F^T x + w``,
 ``z = B^T x`` (the discrete-time bounded-real lemma: Zhou-Doyle-Glover 1996, the
-discrete-time chapter; de Souza and Xie, "On the discrete-time bounded real lemma with application in the characterization of
-static state feedback H-infinity controllers", Systems & Control Letters 18 (1992)
-61-71).  It gives ``F`` Schur stable and ``||(zI - F)^{-1} B||_inf < 1/delta`` on the unit
-circle, hence by the small-gain theorem ``F + B Delta`` is Schur stable for every
-``||Delta||_2 <= delta``.
+discrete-time chapter; de Souza and Xie, "On the discrete-time bounded real lemma with
+application in the characterization of static state feedback H-infinity controllers",
+Systems & Control Letters 18 (1992) 61-71).  It gives ``F`` Schur stable and
+``||(zI - F)^{-1} B||_inf < 1/delta`` on the unit circle, hence by the small-gain theorem
+``F + B Delta`` is Schur stable for every ``||Delta||_2 <= delta``.
 
 **Rigour.**  ``R`` is evaluated in binary64 with an entrywise bound of its rounding error
 (the model and helpers of :mod:`obscert.verify.floating`: ``gamma_k`` bounds of products,

@@ -246,7 +246,8 @@ def _refine_boundary(f: _Objective, grid: Array, to_lambda: Any, keep: int = 4) 
 
 def distance_estimate(A: ArrayLike, C: ArrayLike, dt: float | None = None) -> DistanceEstimate:
     """Floating-point estimate (an upper bound, not proven; the proven bracket is
-    :func:`obscert.distance_to_non_detectability`) of ``min over the closed unstable region of sigma_min([A - lambda I; C])``.
+    :func:`obscert.distance_to_non_detectability`) of
+    ``min over the closed unstable region of sigma_min([A - lambda I; C])``.
 
     This is the distance (in the 2-norm of ``[dA; dC]``, complex perturbations) from
     ``(A, C)`` to the nearest pair that is not detectable (Eising-type formula; R. Eising,

@@ -22,8 +22,9 @@ Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers gi
   so ill-scaled data verifies whenever the scaled inequality holds by more than about
   ``n**2 u``.  When that fails, the residual is enclosed once more in Arb ball arithmetic
   (:mod:`obscert.verify.balls`: the rounding actually committed rather than the a-priori
-  worst case, typically 10 to 90 times tighter) and the same definiteness test is applied.  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using
-  standard (non-Strassen) arithmetic, as NumPy does by default.
+  worst case, typically 10 to 90 times tighter) and the same definiteness test is applied.
+  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using standard
+  (non-Strassen) arithmetic, as NumPy does by default.
 * ``"exact"``: ``R`` is formed in integer arithmetic (FLINT) and its definiteness, and
   that of ``P``, decided exactly (:func:`~obscert.verify.rational.is_positive_definite_exact`:
   a preconditioned congruence proven diagonally dominant, else the exact characteristic

@@ -9,8 +9,8 @@ For a gain ``L`` and a symmetric ``P`` the inequality to be verified is ``R > 0`
 Theory", SIAM 1994, sec. 5.1).  The floating-point functions return ``F = fl(R)`` and an
 entrywise bound ``E >= |F - R|`` from the model of :mod:`obscert.verify.floating`; the exact
 functions return an integer matrix ``Z`` with ``R = Z * 2**-e`` for some ``e``, computed
-from the binary64 data without rounding (FLINT ``fmpz_mat`` products).  ``P`` must be exactly symmetric (the callers
-symmetrise it, see :mod:`obscert.verify.inputs`).
+from the binary64 data without rounding (FLINT ``fmpz_mat`` products).  ``P`` must be
+exactly symmetric (the callers symmetrise it, see :mod:`obscert.verify.inputs`).
 """
 
 from __future__ import annotations
