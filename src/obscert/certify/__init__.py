@@ -1,9 +1,8 @@
 """Detectability certificates: certify_detectability, candidates, the certificate object, max rate.
 
-Public: certify_detectability, DetectabilityCertificate, Verdict, Witness, SolverRecord,
-CertificateCheck, check_certificate, verify_certificate, max_decay_rate, MaxDecayRate,
-DistanceBracket, distance_to_non_detectability (the proven bracket), robust_certificate,
-RobustCertificate, scaled_pair, Perturbation, RobustEvidence.
+Public: certify_detectability, DetectabilityCertificate, Verdict, Witness, SolverRecord, CertificateCheck,
+check_certificate, verify_certificate, max_decay_rate, MaxDecayRate, robust_certificate, RobustCertificate,
+scaled_pair, Perturbation, RobustEvidence, distance_to_non_detectability (the proven DistanceBracket).
 May import: the core, verify, structure, models, filters, lmi.
 """
 
