@@ -10,9 +10,9 @@ import pytest
 
 import obscert as oc
 from obscert.certify.certificate import DetectabilityCertificate, Verdict
+from obscert.certify.stored import CertificateCheck, check_certificate, verify_certificate
 from obscert.models import single_channel_augmented, sins16
 from obscert.testing.planted import planted_system
-from obscert.certify.stored import CertificateCheck, check_certificate, verify_certificate
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))
 
@@ -220,7 +220,8 @@ def test_tampered_certificates_fail():
     P = np.array(cert.P)
     w, V = np.linalg.eigh(P)
     P_bad = P - 2 * w[-1] * np.outer(V[:, -1], V[:, -1])
-    assert not DetectabilityCertificate(cert.verdict, "", cert.system, P_bad, cert.L, cert.decay_rate).verify()
+    assert not DetectabilityCertificate(cert.verdict, "", cert.system, P_bad, cert.L,
+                                        cert.decay_rate).verify()
     # a claimed rate the pair cannot reach
     assert not DetectabilityCertificate(cert.verdict, "", cert.system, cert.P, cert.L, 10.0).verify()
 

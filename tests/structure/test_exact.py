@@ -12,14 +12,14 @@ import dataclasses
 import json
 
 import numpy as np
-from flint import fmpq
 import pytest
 import scipy.linalg
+from flint import fmpq
 
 from obscert import ModelError
-from obscert.verify.rational import mat_mul, to_fractions
-from obscert.verify.elimination import rank_exact
 from obscert.structure.exact import ExactObservability, exact_observability
+from obscert.verify.elimination import rank_exact
+from obscert.verify.rational import mat_mul, to_fractions
 
 
 def F(p: int | float | fmpq, q: int = 1) -> fmpq:
@@ -251,7 +251,8 @@ def test_bad_input_raises(a, c, dt, fragment) -> None:
         exact_observability(a, c, dt)
 
 
-# --------------------------------------------------------------------------- sizes (timed by `obscert bench`, not here)
+# --------------------------------------------------------------------------- sizes
+# (timed by `obscert bench`, not here)
 
 
 def _sins16_shape(rng: np.random.Generator, zero_markov: bool) -> tuple[np.ndarray, np.ndarray]:

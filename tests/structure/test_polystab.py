@@ -7,10 +7,9 @@ floating-point roots far from the boundary.
 
 from __future__ import annotations
 
-
 import numpy as np
-from flint import fmpq
 import pytest
+from flint import fmpq
 
 from obscert import ModelError
 from obscert.structure.polystab import (
@@ -32,7 +31,10 @@ def F(p: int | float | fmpq, q: int = 1) -> fmpq:
 Root = fmpq | tuple[fmpq, fmpq]
 
 
-def _poly(roots: list[Root], lead: fmpq = F(1)) -> list[fmpq]:
+ONE = F(1)
+
+
+def _poly(roots: list[Root], lead: fmpq = ONE) -> list[fmpq]:
     p = [lead]
     for r in roots:
         q = [F(1), -2 * r[0], r[0] ** 2 + r[1] ** 2] if isinstance(r, tuple) else [F(1), -r]

@@ -1,13 +1,15 @@
 """Detectability certificates: certify_detectability, candidates, the certificate object, max rate.
 
-Public: certify_detectability, DetectabilityCertificate, Verdict, Witness, SolverRecord,
-CertificateCheck, check_certificate, verify_certificate, max_decay_rate, MaxDecayRate, DistanceBracket,
-distance_to_non_detectability (the proven bracket), robust_certificate, RobustCertificate, scaled_pair, Perturbation, RobustEvidence.
+Public: certify_detectability, DetectabilityCertificate, Verdict, Witness, SolverRecord, CertificateCheck,
+check_certificate, verify_certificate, max_decay_rate, MaxDecayRate, robust_certificate, RobustCertificate,
+scaled_pair, Perturbation, RobustEvidence, distance_to_non_detectability (the proven DistanceBracket).
 May import: the core, verify, structure, models, filters, lmi.
 """
 
 from __future__ import annotations
 
+from .balanced_pair import scaled_pair
+from .bracket import DistanceBracket, distance_to_non_detectability
 from .certificate import (
     CertificateCheck,
     DetectabilityCertificate,
@@ -16,8 +18,6 @@ from .certificate import (
     Witness,
     check_certificate,
 )
-from .balanced_pair import scaled_pair
-from .bracket import DistanceBracket, distance_to_non_detectability
 from .detectability import certify_detectability
 from .evidence import Perturbation, RobustEvidence
 from .max_rate import MaxDecayRate, max_decay_rate

@@ -62,13 +62,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import verify as _verify
 from .._arrays import frozen
-from .balanced_pair import scaled_pair, shifted_matrix
-from .bracket import DistanceBracket
-from .candidates import decay_headroom, lyapunov_candidate
-from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
-from .evidence import Perturbation, check_perturbation
-from .robust_route import RobustOutcome, robust_outcome
 from ..errors import ModelError
 from ..structure.balance import nearest_power_of_two
 from ..structure.observability import ObservabilityReport, observability
@@ -77,7 +72,12 @@ from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances, fmt_lower, fmt_upper
 from ..verify.definiteness import norm2_upper
 from ..verify.floating import down, up
-from .. import verify as _verify
+from .balanced_pair import scaled_pair, shifted_matrix
+from .bracket import DistanceBracket
+from .candidates import decay_headroom, lyapunov_candidate
+from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
+from .evidence import Perturbation, check_perturbation
+from .robust_route import RobustOutcome, robust_outcome
 
 __all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]
 
@@ -155,7 +155,8 @@ class _Verified:
     route: str
 
 
-def _lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any) -> tuple[NDArray | None, NDArray | None, str, str]:
+def _lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any
+                   ) -> tuple[NDArray | None, NDArray | None, str, str]:
     """Solve the detectability LMI on balanced, time-scaled data; map back."""
     from ..lmi.detectability import detectability_lmi
 
@@ -560,7 +561,8 @@ def certify_detectability(
         return result(Verdict.INCONCLUSIVE, "an unobservable mode looks unstable but " + why)
     if ex is not None and plain_rate and ex.verdict == "not_detectable":
         wit = _exact_witness(sys, ex)
-        attempts.append("exact-witness: " + ("verified" if wit else "none found (irrational boundary eigenvalue)"))
+        attempts.append("exact-witness: "
+                        + ("verified" if wit else "none found (irrational boundary eigenvalue)"))
         if wit is not None:
             return result(Verdict.NOT_DETECTABLE, witness=wit, verification="exact", route="exact-witness")
 

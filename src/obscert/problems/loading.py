@@ -96,6 +96,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
+from ..errors import ModelError, ProblemFileError
+from ..system import LinearSystem, as_real_matrix
+from ..tolerances import Tolerances
+from .flight import FlightSpec, parse_flight
 from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
     _CHOICES,
     _FLIGHT_ONLY,
@@ -116,10 +120,6 @@ from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
     _parser_limit_site,
     _short,
 )
-from ..errors import ModelError, ProblemFileError
-from ..system import LinearSystem, as_real_matrix
-from ..tolerances import Tolerances
-from .flight import FlightSpec, parse_flight
 
 __all__ = [
     "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation",
@@ -464,7 +464,8 @@ class _Loader:
         ok = (_is_number(value) if not pair else
               isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value))
         if not ok:
-            raise self.fail(key, f"must be {'a list of 2 numbers' if pair else 'a number'}, found {_short(value)}")
+            expected = "a list of 2 numbers" if pair else "a number"
+            raise self.fail(key, f"must be {expected}, found {_short(value)}")
         return (float(value[0]), float(value[1])) if pair else float(value)
 
     def check_region(self, parts: Mapping[str, float | tuple[float, float]]) -> None:

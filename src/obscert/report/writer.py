@@ -5,9 +5,9 @@ checks: :func:`obscert.problems.evaluate_problem`), draws one figure per problem
 (:func:`obscert.report.plots.plot_case`) and writes, per folder of problem files, a Markdown report
 and a JSON file with the same rows.  ``[flight]`` problems get their own section "Flights"
 (:mod:`obscert.report.flights`: rank growth along the interval and the ratio per state)
-and the JSON key ``flights``; a folder without them has neither.  A folder whose files cite the seed paper's claims
-(``(claim C1)`` ... in ``[problem] source``) gives ``<folder>-reproduction.md``, any other
-``<folder>.md``.
+and the JSON key ``flights``; a folder without them has neither.  A folder whose files
+cite the seed paper's claims (``(claim C1)`` ... in ``[problem] source``) gives
+``<folder>-reproduction.md``, any other ``<folder>.md``.
 
 Each row compares what obscert finds with a reference statement: the file's
 ``[expect] paper_claim`` (or, without one, its ``[expect]`` table); the reading of claims
@@ -36,8 +36,16 @@ from pathlib import Path
 from ..errors import ProblemFileError
 from ..problems import Problem, discover, evaluate_problem, load_problem
 from .claims import (
-    COLUMNS, CONVENTIONS, PAPER_CLAIMS, Case, ReportRow, claim_id, coarse_verdict,
-    convention_groups, reference, with_row,
+    COLUMNS,
+    CONVENTIONS,
+    PAPER_CLAIMS,
+    Case,
+    ReportRow,
+    claim_id,
+    coarse_verdict,
+    convention_groups,
+    reference,
+    with_row,
 )
 from .flights import FlightCase, flight_case, flight_record
 from .markdown import markdown
@@ -177,8 +185,8 @@ def build_report(
         fl = flown.get(folder, [])
         paper = any(c.claim for c in members)
         stem = _slug(folder.name or "report") + ("-reproduction" if paper else "")
-        head = title or (f"Reproduction of Kortunov & Proskura (2006): observability and detectability "
-                         f"of SINS instrument errors" if paper else f"obscert report: {folder.name}")
+        head = title or ("Reproduction of Kortunov & Proskura (2006): observability and detectability "
+                         "of SINS instrument errors" if paper else f"obscert report: {folder.name}")
         if title and len(folders) > 1:
             head = f"{title}: {folder.name}"
         command = command_line(_inputs(folder, [*members, *fl]), out)

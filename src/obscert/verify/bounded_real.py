@@ -31,11 +31,11 @@ conditioned, whereas the dual form ``-(F Y + Y F' + B B' + delta^2 Y^2)`` with
 
 the Stein bounded-real inequality of the transposed system ``x+ = F^T x + w``,
 ``z = B^T x`` (the discrete-time bounded-real lemma: Zhou-Doyle-Glover 1996, the
-discrete-time chapter; de Souza and Xie, "On the discrete-time bounded real lemma with application in the characterization of
-static state feedback H-infinity controllers", Systems & Control Letters 18 (1992)
-61-71).  It gives ``F`` Schur stable and ``||(zI - F)^{-1} B||_inf < 1/delta`` on the unit
-circle, hence by the small-gain theorem ``F + B Delta`` is Schur stable for every
-``||Delta||_2 <= delta``.
+discrete-time chapter; de Souza and Xie, "On the discrete-time bounded real lemma with
+application in the characterization of static state feedback H-infinity controllers",
+Systems & Control Letters 18 (1992) 61-71).  It gives ``F`` Schur stable and
+``||(zI - F)^{-1} B||_inf < 1/delta`` on the unit circle, hence by the small-gain theorem
+``F + B Delta`` is Schur stable for every ``||Delta||_2 <= delta``.
 
 **Rigour.**  ``R`` is evaluated in binary64 with an entrywise bound of its rounding error
 (the model and helpers of :mod:`obscert.verify.floating`: ``gamma_k`` bounds of products,
@@ -58,11 +58,11 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import ModelError
+from ..system import as_real_matrix
 from .definiteness import DefinitenessCheck, certify_positive_definite, norm2_upper
 from .floating import abs_matmul_upper, add_up, down, matmul_error, rounding_error, symmetrised, up
 from .residual import closed_loop
-from ..errors import ModelError
-from ..system import as_real_matrix
 from .scaled_pair import rescale
 
 __all__ = ["BoundedRealCheck", "verify_bounded_real", "continuous_brl_residual",

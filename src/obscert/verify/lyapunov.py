@@ -22,8 +22,9 @@ Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers gi
   so ill-scaled data verifies whenever the scaled inequality holds by more than about
   ``n**2 u``.  When that fails, the residual is enclosed once more in Arb ball arithmetic
   (:mod:`obscert.verify.balls`: the rounding actually committed rather than the a-priori
-  worst case, typically 10 to 90 times tighter) and the same definiteness test is applied.  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using
-  standard (non-Strassen) arithmetic, as NumPy does by default.
+  worst case, typically 10 to 90 times tighter) and the same definiteness test is applied.
+  Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using standard
+  (non-Strassen) arithmetic, as NumPy does by default.
 * ``"exact"``: ``R`` is formed in integer arithmetic (FLINT) and its definiteness, and
   that of ``P``, decided exactly (:func:`~obscert.verify.rational.is_positive_definite_exact`:
   a preconditioned congruence proven diagonally dominant, else the exact characteristic
@@ -45,10 +46,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import ModelError
 from .balls import residual_enclosure_arb
-from .rational import _integer_pd
-from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
-from .floating import down, up
 from .definiteness import (
     DefinitenessCheck,
     _certify,
@@ -56,7 +55,10 @@ from .definiteness import (
     certify_positive_definite,
     norm2_upper,
 )
+from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
+from .floating import down, up
 from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
+from .rational import _integer_pd
 from .residual import (
     closed_loop,
     continuous_residual,
@@ -64,7 +66,6 @@ from .residual import (
     exact_residual_and_p,
 )
 from .witness import WitnessCheck, verify_witness, verify_witness_exact
-from ..errors import ModelError
 
 __all__ = [
     "SYMMETRY_RTOL",
