@@ -231,6 +231,7 @@ def run(argv: Sequence[str] | None = None) -> int:
         parser.print_usage(sys.stderr)
         console.error("a command is required (certify, synthesize, check, report, bench, sweep, sweep-report)")
         return EXIT_USAGE
+    failure: Exception
     try:
         return int(args.func(args, console))
     except (ProblemFileError, ModelError) as exc:

@@ -116,9 +116,10 @@ class Tolerances:
     def with_(self, **changes: float) -> Tolerances:
         """Return a copy with some thresholds changed (``data_rtol`` follows a changed
         ``rank_rtol`` when it was left at its default)."""
-        if self._data_follows_rank and "data_rtol" not in changes:
-            changes = {**changes, "data_rtol": None}
-        return replace(self, **changes)  # type: ignore[arg-type]
+        updates: dict[str, float | None] = dict(changes)
+        if self._data_follows_rank and "data_rtol" not in updates:
+            updates["data_rtol"] = None
+        return replace(self, **updates)  # type: ignore[arg-type]
 
 
 DEFAULT_TOLERANCES = Tolerances()

@@ -37,7 +37,7 @@ import os
 import platform
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -46,6 +46,11 @@ from ..errors import ObscertError
 from ..models import sins16
 from ..testing.planted import exact_block_system, planted_system
 from ..system import LinearSystem
+from ..verify.lyapunov import Mode
+
+if TYPE_CHECKING:
+    from ..certify.certificate import DetectabilityCertificate
+    from ..lmi.detectability import LmiSolution
 
 __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "Case", "SINS16_PARAMS",
            "OBSERVER_DECAY_RATE", "planted_bench_system", "sins16_bench_system",
@@ -53,7 +58,8 @@ __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "Case", "SINS16_PARAM
            "CASES", "SINS16_CASES", "EXACT_BLOCK_CASES", "TARGETS", "warm_up", "bare_care", "machine_info",
            "blas_limited"]
 
-SINS16_PARAMS = {"alpha_gyro": (-0.001, -0.04, -0.025), "alpha_accel": (-0.001, -0.04, -0.025)}
+SINS16_PARAMS: dict[str, Any] = {"alpha_gyro": (-0.001, -0.04, -0.025),
+                                 "alpha_accel": (-0.001, -0.04, -0.025)}
 """Keyword arguments of :func:`obscert.models.sins16` for the benchmark: the paper's rates
 (section 4, first case) with a negative sign, so the Markov states are stable."""
 
@@ -290,7 +296,7 @@ def _pbh(bs: BenchSystem) -> Timed:
     return run
 
 
-def _sdp_outcome(sol) -> str:
+def _sdp_outcome(sol: LmiSolution) -> str:
     ok = "feasible (numpy check)" if sol.float_feasible else "NOT feasible (numpy check)"
     return f"{sol.outcome.status.name} ({sol.outcome.raw_status}), {ok}"
 
@@ -302,7 +308,7 @@ def _plain_sdp(bs: BenchSystem) -> Timed:
     return lambda: _sdp_outcome(plain_detectability_sdp(A, C))
 
 
-def _require_detectable(cert, what: str) -> None:
+def _require_detectable(cert: DetectabilityCertificate, what: str) -> None:
     if cert.verdict != "detectable":
         raise BenchmarkError(f"{what}: verdict {cert.verdict!s}, expected 'detectable' "
                              f"(reason: {cert.reason})")
@@ -339,6 +345,8 @@ def _residual_bound(kind: str) -> Callable[[BenchSystem], Timed]:
 
         cert = certify_detectability(bs.system)
         _require_detectable(cert, f"{bs.key} certificate for the residual enclosure")
+        if cert.P is None or cert.L is None or cert.decay_rate is None:
+            raise BenchmarkError(f"{bs.key}: detectable certificate without P, L or decay rate")
         a, c, p, l_ = certificate_data(bs.system.A, bs.system.C, cert.P, cert.L)
         rate, discrete = cert.decay_rate, bs.system.discrete
 
@@ -352,7 +360,7 @@ def _residual_bound(kind: str) -> Callable[[BenchSystem], Timed]:
     return prepare
 
 
-def _verify(mode: str) -> Callable[[BenchSystem], Timed]:
+def _verify(mode: Mode) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
         from ..certify.detectability import certify_detectability
         from ..verify import verify_lyapunov
@@ -360,6 +368,8 @@ def _verify(mode: str) -> Callable[[BenchSystem], Timed]:
         cert = certify_detectability(bs.system)
         _require_detectable(cert, f"{bs.key} certificate for verification")
         A, C, P, L = bs.system.A, bs.system.C, cert.P, cert.L
+        if P is None or L is None:
+            raise BenchmarkError(f"{bs.key}: detectable certificate without P or L")
 
         def run() -> str:
             chk = verify_lyapunov(A, C, P, L, decay_rate=cert.decay_rate, dt=bs.system.dt,
@@ -394,6 +404,7 @@ def _observer(objective: str) -> Callable[[BenchSystem], Timed]:
             from ..observer import synthesize_observer
         except Exception as exc:  # the module is optional until it lands
             raise Unavailable(f"{type(exc).__name__}: {exc}") from exc
+        kwargs: dict[str, Any]
         if objective == "h2":
             Q, R = _noise(bs.system)
             kwargs = {"Q": Q, "R": R}

@@ -77,7 +77,7 @@ def _measure(fn: Callable[[], str], repeats: int, long_seconds: float
 
 
 def _run_case(case: Case, bs: BenchSystem, repeats: int, long_seconds: float) -> BenchRow:
-    head = dict(case=case.name, title=case.title, system=bs.key, n=bs.n, p=bs.system.p,
+    head: dict[str, Any] = dict(case=case.name, title=case.title, system=bs.key, n=bs.n, p=bs.system.p,
                 baseline=case.baseline)
     try:
         fn = case.prepare(bs)
@@ -159,7 +159,8 @@ def _paired_targets(rows: list[BenchRow], systems: Sequence[BenchSystem], repeat
         base = _BASE_OF.get(quantity) or (by_name[case].baseline
                                           if quantity == "ratio_baseline" else None)
         bs = next((b for b in systems if b.key == system), None)
-        m_case, m_base = med.get((case, system)), med.get((base, system))
+        m_case = med.get((case, system))
+        m_base = None if base is None else med.get((base, system))
         if base is None or bs is None or m_case is None or m_base is None:
             continue
         if max(m_case, m_base) >= long_seconds:
@@ -186,7 +187,8 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
                 and (case, system) in paired:
             value, how = paired[(case, system)], "paired"
         met = None if value is None else bool(value <= threshold)
-        if met and case == "certify_auto" and "rigorous-float" not in rows[idx].outcome:
+        if met and idx is not None and case == "certify_auto" \
+                and "rigorous-float" not in rows[idx].outcome:
             met = False
         targets.append(BenchTarget(text, case, system, quantity, threshold, value, met,
                                    how if value is not None else ""))

@@ -36,12 +36,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import verify as _verify
-from .._arrays import frozen_or_none, matrix_from_json, matrix_to_json
+from .._arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json
 from ..errors import ModelError, VerificationError
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .bracket import DistanceBracket
 from .evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
+from ..verify.lyapunov import Mode
 from ..verify.rational import parse_rational
 
 __all__ = [
@@ -139,7 +140,7 @@ class Witness:
         vec = matrix_from_json(d["vector"])
         rat = d.get("rational")
         pert = d.get("perturbation")
-        return cls(complex(_unhex(re), _unhex(im)), frozen_or_none(np.asarray(vec, complex)),
+        return cls(complex(float.fromhex(re), float.fromhex(im)), frozen(np.asarray(vec, complex)),
                    float(d["residual_eig"]), float(d["residual_output"]),
                    float(d["backward_error"]), bool(d.get("exact", False)),
                    frozen_or_none(matrix_from_json(d.get("dual"))),
@@ -389,6 +390,16 @@ def check_certificate(cert: DetectabilityCertificate, sys: LinearSystem, *,
         return CertificateCheck(False, mode or cert.verification, f"malformed evidence: {exc}")
 
 
+def _lyapunov_mode(mode: str) -> Mode:
+    """``mode`` as a mode of :func:`~obscert.verify.verify_lyapunov`, which rejects any other
+    with the same error."""
+    if mode == "exact":
+        return "exact"
+    if mode == "rigorous-float":
+        return "rigorous-float"
+    raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
+
+
 def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
            mode: str | None, tol: Tolerances | None) -> CertificateCheck:
     tol = DEFAULT_TOLERANCES if tol is None else tol
@@ -408,7 +419,8 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
             if cert.P is None or cert.L is None:
                 return CertificateCheck(False, mode, "detectable certificate with only one of P, L")
             chk = _verify.verify_lyapunov(sys.A, sys.C, cert.P, cert.L,
-                                          decay_rate=cert.decay_rate, dt=sys.dt, mode=mode)
+                                          decay_rate=cert.decay_rate, dt=sys.dt,
+                                          mode=_lyapunov_mode(mode))
             if not chk.ok:
                 return CertificateCheck(False, mode, chk.reason)
         if not robust:
@@ -429,13 +441,14 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
             return CertificateCheck(False, mode, "not_detectable certificate without a witness")
         rate = cert.requested_rate
         if w.rational is not None:
-            lam = parse_rational(w.rational[0])
-            vec = np.array([parse_rational(x) for x in w.rational[1]], dtype=object)
+            lam_q = parse_rational(w.rational[0])
+            vec_q = np.array([parse_rational(x) for x in w.rational[1]], dtype=object)
             plain = rate == (1.0 if sys.discrete else 0.0)
             if not plain:
                 return CertificateCheck(False, "exact", "exact witnesses are stored for the plain rate only")
-            ok = _verify.verify_witness_exact(sys.A, sys.C, lam, vec, dt=sys.dt)
-            return CertificateCheck(bool(ok), "exact", "" if ok else "exact witness identities fail")
+            exact_ok = _verify.verify_witness_exact(sys.A, sys.C, lam_q, vec_q, dt=sys.dt)
+            return CertificateCheck(bool(exact_ok), "exact",
+                                    "" if exact_ok else "exact witness identities fail")
         if w.perturbation is not None:
             limit = cert.data_rtol if cert.data_rtol is not None else tol.data_rtol
             pt = w.perturbation
@@ -447,7 +460,8 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
                 lam = complex(w.eigenvalue)
                 lam_b = lam / rate if sys.discrete else lam + rate
                 lam_s = complex(lam_b.real / pt.time_scale, lam_b.imag / pt.time_scale)
-                shown_pt = Perturbation(lam_s, v / np.asarray(pt.state_scale), pt.state_scale,
+                v_s = np.asarray(v / np.asarray(pt.state_scale), dtype=complex)
+                shown_pt = Perturbation(lam_s, v_s, pt.state_scale,
                                         pt.output_scale, pt.time_scale, float(limit))
                 ok, why, _ = check_perturbation(shown_pt, sys, rate)
                 why = f"the shown witness (eigenvalue {lam}, vector): {why}" if not ok else ""
@@ -459,7 +473,7 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
                                         f"exceeds data_rtol {limit:.3e}")
             return CertificateCheck(True, "rigorous-float", "")
         margin = 1.0 - rate if sys.discrete else rate
-        chk = _verify.verify_witness(sys.A, sys.C, w.eigenvalue, w.vector, dt=sys.dt,
-                                     margin=margin, tolerances=tol)
-        return CertificateCheck(chk.ok, "rigorous-float", chk.reason)
+        wchk = _verify.verify_witness(sys.A, sys.C, w.eigenvalue, w.vector, dt=sys.dt,
+                                      margin=margin, tolerances=tol)
+        return CertificateCheck(wchk.ok, "rigorous-float", wchk.reason)
     return CertificateCheck(False, "none", "an inconclusive certificate carries nothing to verify")

@@ -77,6 +77,7 @@ from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances, fmt_lower, fmt_upper
 from ..verify.definiteness import norm2_upper
 from ..verify.floating import down, up
+from ..verify.lyapunov import Mode
 from .. import verify as _verify
 
 __all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]
@@ -200,7 +201,7 @@ def _rate_estimate(sys: LinearSystem, P: NDArray, L: NDArray, rate: float) -> fl
 
 
 def _verify_best(sys: LinearSystem, P: NDArray | None, L: NDArray | None, rate: float,
-                 mode: str) -> tuple[Any, str, float]:
+                 mode: Mode) -> tuple[Any, str, float]:
     """Verify ``(P, L)`` at the best rate it seems to prove, else at the requested one.
 
     A certificate at a faster rate is one at every slower rate (the residual grows by
@@ -349,7 +350,7 @@ def _straddle_reason(b: DistanceBracket, data_rtol: float) -> str:
 
 
 def _robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol: Tolerances,
-                    method: str, mode: str, ex: Any, plain_rate: bool, attempts: list[str],
+                    method: str, mode: Mode, ex: Any, plain_rate: bool, attempts: list[str],
                     notes: list[str], result: Any, lmi_settings: Any, clearly_bad: bool = False
                     ) -> DetectabilityCertificate:
     """The robust decision of the module docstring (``robust=True``)."""
@@ -488,7 +489,7 @@ def certify_detectability(
         raise ModelError(f"tol must be a Tolerances, found {type(tol).__name__}")
     tol = DEFAULT_TOLERANCES if tol is None else tol
     rate = _requested_rate(decay_rate, sys.discrete)
-    mode = "exact" if exact else "rigorous-float"
+    mode: Mode = "exact" if exact else "rigorous-float"
     rep = observability(sys, tol)
     attempts: list[str] = []
     notes: list[str] = []
@@ -579,13 +580,13 @@ def certify_detectability(
             if chk is None and cand.P is None:
                 why = cand.note
             attempts.append("structure+riccati: " + ("verified" if chk is not None and chk.ok else why))
-            if chk is not None and chk.ok:
+            if chk is not None and chk.ok and cand.P is not None and cand.L is not None:
                 found = _Verified(cand.P, cand.L, chk, "structure+riccati")
     if found is None and method in ("auto", "lmi"):
         P, L, raw_status, status = _lmi_candidate(rep, rate, lmi_settings)
         chk, why, certified_rate = _verify_best(sys, P, L, rate, mode)
         attempts.append(f"lmi: {status}, " + ("verified" if chk is not None and chk.ok else why))
-        if chk is not None and chk.ok:
+        if chk is not None and chk.ok and P is not None and L is not None:
             found = _Verified(P, L, chk, "lmi")
     if found is None:
         hint = ("the structure puts an unobservable mode within the stability margin; "

@@ -207,7 +207,7 @@ def _dare_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
         return None
     if not np.all(np.isfinite(L)):
         return None
-    return X, L
+    return X, np.asarray(L, dtype=np.float64)
 
 
 def hinf_riccati(A: ArrayLike, C: ArrayLike, gamma: float, *, discrete: bool

@@ -33,6 +33,7 @@ from ..system import LinearSystem
 from ..tolerances import ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
 from ..verify.covering import covering_lower_bound
 from ..verify.floating import down, up
+from ..verify.scaled_pair import ScaledPair
 from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
 from .balanced_pair import scaled_pair, shift_error_bound, shifted_matrix
 from .bracket import DistanceBracket, bracket_from_parts
@@ -85,7 +86,8 @@ def _shown(x: float, upper: bool) -> str:
     return fmt_upper(x, 2) if upper else fmt_lower(x, 2)
 
 
-def _perturbation(sys: LinearSystem, rate: float, w: WitnessBound, pair) -> Perturbation:
+def _perturbation(sys: LinearSystem, rate: float, w: WitnessBound, pair: ScaledPair
+                  ) -> Perturbation:
     tau = pair.time_scale
     lam = complex(w.eigenvalue.real / tau, w.eigenvalue.imag / tau)  # exact: tau = 2^k
     p = Perturbation(lam, frozen(np.asarray(w.vector, dtype=complex)), pair.state_scale,
@@ -117,7 +119,7 @@ def _lyapunov_candidate(cert: RobustCertificate, rate: float, discrete: bool
     return P, L
 
 
-def _storable(sys: LinearSystem, rate: float, cert: RobustCertificate, pair
+def _storable(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: ScaledPair
               ) -> RobustEvidence | None:
     """The bounded-real evidence at a radius that re-verifies as stored.
 

@@ -126,7 +126,7 @@ def _own_lyapunov(F: Array, L_s: Array, P: Array, d: Array) -> Array | None:
     return 0.5 * (Y + Y.T) if np.all(np.isfinite(Y)) else None
 
 
-def _candidates(pair: ScaledPair, L_s: Array, P: Array | None, Y: Array | None
+def _candidates(pair: ScaledPair, L_s: Array, P: Array | None, Y: ArrayLike | None
                 ) -> list[tuple[str, Array]]:
     As, Cs = np.asarray(pair.A), np.asarray(pair.C)
     n = As.shape[0]

@@ -270,6 +270,7 @@ def parse_problem(text: str, path: str | Path | None = None) -> Problem:
     64-bit range, which :mod:`tomllib` accepts although TOML 1.0 requires their rejection.
     """
     where = None if path is None else str(path)
+    line: int | None
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -326,7 +327,8 @@ class _Loader:
                             "reports and check output)")
         if "flight" in self.doc:
             return self.flight_problem(meta)
-        builder, params = None, MappingProxyType({})
+        builder = None
+        params: Mapping[str, Any] = MappingProxyType({})
         if "model" in self.doc:
             builder = self.doc["model"]["builder"]
             params = MappingProxyType(dict(self.doc["model"].get("params", {})))

@@ -17,6 +17,7 @@ import math
 import re
 import reprlib
 import sys
+from collections.abc import Callable
 from typing import Any
 
 __all__ = ["VERDICTS", "OBJECTIVES", "CERTIFY_METHODS", "FLIGHT_VERDICTS", "MANOEUVRES"]
@@ -75,7 +76,7 @@ def _is_number(v: Any) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-_TYPE_TESTS = {
+_TYPE_TESTS: dict[str, Callable[[Any], bool]] = {
     _STR: lambda v: isinstance(v, str),
     _BOOL: lambda v: isinstance(v, bool),
     _INT: lambda v: isinstance(v, int) and not isinstance(v, bool),

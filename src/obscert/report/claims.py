@@ -369,6 +369,8 @@ def certified_by(rep: ObservabilityReport, cert: DetectabilityCertificate) -> st
     """
     verdict = str(cert.verdict)
     if verdict == "detectable":
+        if cert.decay_rate is None:
+            raise RuntimeError("internal error: a detectable certificate without its decay rate")
         bound = ("factor " if rep.discrete else "decay rate ") + fmt_rate(
             cert.decay_rate, float(np.linalg.norm(np.asarray(cert.system.A), 2)), rep.discrete)
         return f"{cert.verification}: P > 0 and gain L verified ({cert.solver.method}); {bound}"

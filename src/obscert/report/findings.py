@@ -39,6 +39,15 @@ def _rate_of(case: Case) -> list[float]:
     return [x for v in rates(case.problem).values() for x in v]
 
 
+def _row_decay_rate(case: Case) -> float:
+    """The certified decay rate of a case's detectable row (a sort key)."""
+    rate = None if case.row is None else case.row.decay_rate
+    if rate is None:
+        raise RuntimeError(f"internal error: {case.problem.name}: a detectable row without its "
+                           "decay rate")
+    return rate
+
+
 def _c2_finding(cases: Sequence[Case]) -> list[str]:
     c2 = [c for c in cases if c.problem.builder == "single_channel_augmented" and c.problem.system.n == 5]
     if not c2:
@@ -169,7 +178,7 @@ def units_md(cases: Sequence[Case]) -> list[str]:
     g, radius = 9.81, 6.371e6
     observable = sorted((c for c in cases if c.problem.builder == "sins16" and c.row is not None
                          and c.row.verdict == "detectable" and c.outcome.report.observable),
-                        key=lambda c: c.row.decay_rate)  # type: ignore[union-attr]
+                        key=_row_decay_rate)
     taus = ", ".join(fmt(1.0 / a, 4) for a in d["alpha_gyro"])
     rates_line = (
         f"- Certified decay rates of the observable 16-state readings are small, from "

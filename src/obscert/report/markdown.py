@@ -207,6 +207,8 @@ def certificate_detail(rep: ObservabilityReport, cert: DetectabilityCertificate)
     """
     v = str(cert.verdict)
     if v == "detectable":
+        if cert.decay_rate is None:
+            raise RuntimeError("internal error: a detectable certificate without its decay rate")
         m = cert.margins
         scale = float(np.linalg.norm(np.asarray(cert.system.A), 2))
         what = ("factor " if rep.discrete else "decay rate ") + fmt_rate(cert.decay_rate, scale, rep.discrete)
@@ -244,7 +246,7 @@ def case_md(c: Case, level: str = "####") -> list[str]:
     p, rep, cert, row = c.problem, c.outcome.report, c.outcome.certificate, c.row
     assert row is not None
     ev = rep.rank_evidence
-    kind = "discrete time, dt = " + fmt(p.system.dt) if p.system.discrete else "continuous time"
+    kind = "discrete time, dt = " + fmt(p.system.dt) if p.system.dt is not None else "continuous time"
     model = (f"`{p.builder}` with {params_text(p)}" if p.builder else "explicit matrices")
     out = [f"{level} {p.name}", "", f"File `{row.file}`; {p.source}." if p.source else f"File `{row.file}`.", ""]
     if p.description:

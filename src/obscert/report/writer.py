@@ -185,7 +185,7 @@ def build_report(
         md, js = out / f"{stem}.md", out / f"{stem}.json"
         md.write_text(markdown(members, head, command, vers, flights=fl), encoding="utf-8")
         js.write_text(_json(members, head, command, fl), encoding="utf-8")
-        written += [md, js] + [out / c.figure for c in [*members, *fl]]
+        written += [md, js] + [out / c.figure for c in members] + [out / f.figure for f in fl]
     if progress is not None:
         progress(len(items), len(items), "done")
     return ReportResult(tuple(written), tuple(c.row for c in cases if c.row is not None))

@@ -302,7 +302,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         if time.perf_counter() - start >= max_seconds:
             stopped = "seconds"
             break
-        popped = []
+        popped: list[tuple[float, int, float, float, float]] = []
         while heap and heap[0][0] < threshold and len(popped) * 4 < batch:
             popped.append(heapq.heappop(heap))
         if any(cell[4] <= _RESOLUTION * side for cell in popped):

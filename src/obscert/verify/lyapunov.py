@@ -287,7 +287,7 @@ def robustness_radius(
     discrete, rate = time_domain(dt, decay_rate)
     reusable = (check is not None and check.discrete == discrete and check.decay_rate == rate
                 and check.residual_lower_bound > 0.0 and math.isfinite(check.p_norm_upper))
-    if reusable:
+    if reusable and check is not None:
         lam, norm_p = check.residual_lower_bound, check.p_norm_upper
     else:
         p_chk, r_chk, _ = _float_checks(a, c, p, l_, discrete, rate)

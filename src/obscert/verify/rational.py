@@ -219,8 +219,8 @@ def to_fmpz_mat(a: Any, name: str = "matrix") -> tuple[fmpz_mat, int]:
     if isinstance(a, fmpz_mat):
         return a, 1
     if isinstance(a, fmpq_mat):
-        z, den = a.numer_denom()
-        return z, int(den)
+        zq, dq = a.numer_denom()
+        return zq, int(dq)
     z, den, m, n = _integer_rows(a, name)
     return fmpz_mat(m, n, [x for r in z for x in r]), den
 
@@ -454,7 +454,7 @@ def _congruence_proves_pd(z: fmpz_mat, approx: NDArray[np.float64]) -> bool:
     W = np.ldexp(np.triu(W), -t[:, None])                  # D^-1 G^-T
     if not np.all(np.isfinite(W)) or np.any(np.diag(W) == 0):
         return False
-    vi = _dyadic_columns(W, _PRECONDITIONER_BITS)
+    vi = _dyadic_columns(np.asarray(W, dtype=np.float64), _PRECONDITIONER_BITS)
     if any(vi[i * n + i] == 0 for i in range(n)):
         return False
     V = fmpz_mat(n, n, vi)
