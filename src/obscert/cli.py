@@ -232,6 +232,7 @@ def run(argv: Sequence[str] | None = None) -> int:
         console.error("a command is required "
                       "(certify, synthesize, check, report, bench, sweep, sweep-report)")
         return EXIT_USAGE
+    failure: Exception
     try:
         return int(args.func(args, console))
     except (ProblemFileError, ModelError) as exc:
