@@ -7,6 +7,7 @@ Subcommands (DESIGN.md, "Command line")::
     obscert check [PATH ...]             (default: problems/)
     obscert report [PATH ...] -o DIR
     obscert bench [--quick] [-o DIR]
+    obscert bench reliability [--count N] [--seed S] [--workers W] [-o DIR]
 
 Global options (before or after the subcommand): ``--version``, ``-v/--verbose``
 (traceback of internal errors), ``--quiet`` (no progress bar, no informational lines).
@@ -155,7 +156,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("bench", parents=[common], help="run the benchmarks")
+    p.add_argument("suite", nargs="?", choices=("timings", "reliability"), default="timings",
+                   help="timings (default) or the reliability run on planted systems")
     p.add_argument("--quick", action="store_true", help="small sizes only")
+    p.add_argument("--count", type=int, default=None,
+                   help="reliability: number of planted systems (default 10000)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="reliability: seed (default: a new one, printed and recorded)")
+    p.add_argument("--workers", type=int, default=1, help="reliability: worker processes")
     p.add_argument("-o", "--output", metavar="DIR", default=None,
                    help="output directory (default: the benchmark's own, reports/)")
     p.set_defaults(func=_cmd_bench)
@@ -551,6 +559,8 @@ def _cmd_report(args: argparse.Namespace, console: _Console) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace, console: _Console) -> int:
+    if args.suite == "reliability":
+        return _cmd_reliability(args, console)
     from .bench import run_benchmarks
 
     kwargs: dict[str, Any] = {"quick": args.quick}
@@ -566,6 +576,21 @@ def _cmd_bench(args: argparse.Namespace, console: _Console) -> int:
     if met is not None:
         console.info("performance targets: " + ("all met" if met else "NOT all met (see the report)"))
     return EXIT_OK
+
+
+def _cmd_reliability(args: argparse.Namespace, console: _Console) -> int:
+    from .bench.reliability import DEFAULT_COUNT, run_reliability
+
+    progress = None if console.quiet else (lambda msg: print(msg, file=sys.stderr))
+    result = run_reliability(count=DEFAULT_COUNT if args.count is None else args.count,
+                             seed=args.seed, workers=args.workers,
+                             out_dir=Path(args.output or "reports"), progress=progress)
+    for path in result.get("paths", ()):
+        console.info(f"wrote {path}")
+    targets = result["summary"]["targets"]
+    console.info(f"seed {result['config']['seed']}; targets: " + ("all met" if all(targets.values())
+                 else "NOT met: " + "; ".join(k for k, v in targets.items() if not v)))
+    return EXIT_OK if all(targets.values()) else EXIT_REFUTED
 
 
 def _callback(progress: _Progress) -> Callable[[int, int, str], None]:
