@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from obscert.bench.runner import BenchmarkError, main, run_benchmarks
-from obscert.bench.cases import (CASES, SINS16_CASES, BenchSystem, Unavailable, bare_care,
+from obscert.bench.cases import (CASES, SINS16_CASES, TARGETS, BenchSystem, Unavailable, bare_care,
                                  pbh_test, planted_bench_system, sins16_bench_system)
 from obscert.errors import ModelError
 from obscert.testing.planted import planted_system
@@ -70,8 +70,10 @@ def test_rows_are_timed_and_ratios_consistent(tiny):
     assert exact.ratio_baseline == pytest.approx(exact.median_seconds / flt.median_seconds)
     timed = [ln for ln in lines if "paired against" not in ln]
     assert len(timed) == len(res.rows) - sum(r.outcome == "skipped" for r in res.rows)
-    # one paired line per fast ratio target measured in this run (the two 16-state ones)
-    assert sum("paired against scipy_care" in ln for ln in lines) == 2
+    # one paired line per fast ratio target measured in this run (robust and robust=False on
+    # the two 16-state models; fewer when robust=False is not available)
+    fast = sum(res.row("certify_fast", k).available for k in ("sins16", "sins16-printed"))
+    assert sum("paired against scipy_care" in ln for ln in lines) == 2 + fast
 
 
 def test_sdp_sized_cases_skipped_above_sdp_max_n(tiny):
@@ -86,7 +88,9 @@ def test_sdp_sized_cases_skipped_above_sdp_max_n(tiny):
 def test_every_certificate_detectable(tiny):
     res, _, _ = tiny
     certs = [r for r in res.rows if r.case.startswith("certify_") and r.available]
-    assert len(certs) == 7  # auto on 4 systems, lmi on planted-n4, sins16, sins16-printed
+    fast = [r for r in certs if r.case == "certify_fast"]
+    assert len(fast) in (0, 4)  # robust=False on every system where the switch exists
+    assert len(certs) == 7 + len(fast)  # auto on 4 systems, lmi on planted-n4, sins16, sins16-printed
     for r in certs:
         assert r.outcome.startswith("detectable, ")
     assert "exact" in res.row("verify_exact", "sins16").outcome
@@ -95,19 +99,38 @@ def test_every_certificate_detectable(tiny):
 def test_targets_computed_from_the_same_run(tiny):
     res, _, _ = tiny
     by_system = {(t.case, t.system): t for t in res.targets}
-    for key in ("sins16", "sins16-printed"):
-        t16 = by_system[("certify_auto", key)]
+    threshold = {(c, k): t for c, k, _q, t, _d in TARGETS}
+    for case, key in (("certify_auto", "sins16"), ("certify_auto", "sins16-printed"),
+                      ("certify_fast", "sins16"), ("certify_fast", "sins16-printed")):
+        t16 = by_system[(case, key)]
+        if case == "certify_fast" and not res.row(case, key).available:
+            assert t16.measured is None and t16.met is None
+            continue
         # measured back to back against the CARE solve, not as a ratio of two medians
         assert t16.how == "paired" and t16.measured is not None and t16.measured > 0
-        assert res.row("certify_auto", key).met == t16.met
-        rigorous = "rigorous-float" in res.row("certify_auto", key).outcome
-        assert t16.met == (t16.measured <= 3.0 and rigorous)
+        assert res.row(case, key).met == t16.met
+        rigorous = "rigorous-float" in res.row(case, key).outcome
+        assert t16.met == (t16.measured <= threshold[(case, key)] and rigorous)
+    assert threshold[("certify_auto", "sins16")] == 50.0
+    assert threshold[("certify_fast", "sins16")] == 3.0
     t100 = by_system[("certify_auto", "planted-n100")]
     assert t100.measured is None and t100.met is None  # n = 100 not in this run
     tex = by_system[("verify_exact", "sins16")]
     assert tex.met == (tex.measured < 0.05) and tex.how == "median"
     assert res.row("verify_exact", "sins16").target == "< 50 ms"
     assert res.all_targets_met is False  # one target was not measured
+
+
+def test_bracket_ratios_recorded_and_shown(tiny):
+    res, out, _ = tiny
+    br = res.config["bracket_ratios"]
+    for key in ("continuous", "discrete", "all"):
+        b = br[key]
+        assert 0.0 <= b["worst"] <= b["median"] <= 1.0
+        assert b["met"] == (b["median"] >= 0.5 and b["worst"] >= 0.01)
+    assert br["all"]["count"] == br["continuous"]["count"] + br["discrete"]["count"]
+    text = (out / "benchmarks.md").read_text(encoding="utf-8")
+    assert "## Distance bracket: lower / upper over planted families" in text
 
 
 def test_observer_rows_designed_or_not_available(tiny):

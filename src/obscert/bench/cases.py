@@ -57,13 +57,19 @@ OBSERVER_DECAY_RATE = 0.05
 """Decay rate ``a`` (1/s) asked of the 16-state decay observer and of its plain SDP."""
 
 TARGETS = (
-    ("certify_auto", "sins16", "ratio_care", 3.0,
-     "16-state model certified (rigorous-float) in <= 3x a bare CARE solve"),
-    ("certify_auto", "sins16-printed", "ratio_care", 3.0,
-     "16-state model, the paper's printed data, certified (rigorous-float) in <= 3x a "
+    ("certify_auto", "sins16", "ratio_care", 50.0,
+     "16-state model, robust certificate (default certify_detectability, rigorous-float) "
+     "in <= 50x a bare CARE solve"),
+    ("certify_auto", "sins16-printed", "ratio_care", 50.0,
+     "16-state model, the paper's printed data, robust certificate (rigorous-float) in "
+     "<= 50x a bare CARE solve"),
+    ("certify_fast", "sins16", "ratio_care", 3.0,
+     "16-state model, robust=False (rigorous-float) in <= 3x a bare CARE solve"),
+    ("certify_fast", "sins16-printed", "ratio_care", 3.0,
+     "16-state model, the paper's printed data, robust=False (rigorous-float) in <= 3x a "
      "bare CARE solve"),
     ("certify_auto", "planted-n100", "ratio_sdp", 0.02,
-     "n = 100 certified in <= 2% of the plain SDP's time"),
+     "n = 100 robust certificate in <= 2% of the plain SDP's time"),
     ("verify_exact", "sins16", "median_seconds", 0.05,
      "exact verification of the 16-state certificate < 50 ms"),
 )
@@ -301,6 +307,21 @@ def _certify(method: str) -> Callable[[BenchSystem], Timed]:
     return prepare
 
 
+def _certify_fast(bs: BenchSystem) -> Timed:
+    from ..certify.detectability import certify_detectability
+
+    try:
+        certify_detectability(bs.system, robust=False)
+    except TypeError as exc:  # a version without the robust/fast switch
+        raise Unavailable(f"certify_detectability has no robust=False ({exc})") from exc
+
+    def run() -> str:
+        cert = certify_detectability(bs.system, robust=False)
+        _require_detectable(cert, f"{bs.key} certify_detectability(robust=False)")
+        return f"{cert.verdict!s}, {cert.verification}, route {cert.solver.method}"
+    return run
+
+
 def _verify(mode: str) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
         from ..certify.detectability import certify_detectability
@@ -376,7 +397,10 @@ CASES: tuple[Case, ...] = (
     Case("pbh", "PBH test: eigenvalues + one SVD per eigenvalue", _pbh),
     Case("plain_sdp", "plain cvxpy + Clarabel detectability SDP, compile included",
          _plain_sdp, solver_heavy=True),
-    Case("certify_auto", "certify_detectability(method='auto')", _certify("auto")),
+    Case("certify_auto", "certify_detectability(method='auto'): the default, robust "
+         "certificate with its distance bracket", _certify("auto")),
+    Case("certify_fast", "certify_detectability(robust=False): feasibility only",
+         _certify_fast),
     Case("certify_lmi", "certify_detectability(method='lmi')", _certify("lmi"),
          solver_heavy=True),
 )

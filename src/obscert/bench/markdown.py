@@ -79,6 +79,17 @@ def render_markdown(res: BenchResult) -> str:
         met = "yes" if t.met else "no" if t.met is False else "not measured"
         lines.append(f"| {t.description} | {_fmt(t.measured, unit)} | {t.how or '-'} "
                      f"| {t.threshold:g}{unit} | {met} |")
+    br = c.get("bracket_ratios")
+    if br:
+        lines += ["", "## Distance bracket: lower / upper over planted families", "",
+                  "Detectable planted systems (n 4-40, 1-3 stable unobservable modes at least "
+                  "0.05 inside, ill-scaling up to 1e6), the default certificate's bracket; "
+                  "targets: median >= 0.5, worst >= 0.01.", "",
+                  "| systems | count | median | worst | met |", "|---|---|---|---|---|"]
+        for key in ("continuous", "discrete", "all"):
+            b = br[key]
+            lines.append(f"| {key} | {b['count']} | {b['median']:.2g} | {b['worst']:.2g} | "
+                         f"{'yes' if b['met'] else 'no'} |")
     lines += ["", "## Results", "",
               "| case | system | n | median [s] | runs | x CARE | x plain SDP | x baseline | "
               "target | met | outcome |", "|---|---|---|---|---|---|---|---|---|---|---|"]

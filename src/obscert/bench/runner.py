@@ -13,9 +13,12 @@ the same system.  Shared machines are noisy, so the report gives
   OpenBLAS threads spinning on a busy 2-core machine slowed a 32 x 32 triangular solve
   from 30 us to 10 ms, which swamps every small-n figure.
 
-Targets (pass/fail from the same run): the 16-state model certified (rigorous-float) in
-at most 3x the time of a bare CARE solve; ``n = 100`` certified in at most 2 % of the
-plain SDP's time; exact verification of the 16-state certificate under 50 ms.
+Targets (pass/fail from the same run): the 16-state model's robust certificate (the
+default ``certify_detectability``) in at most 50x the time of a bare CARE solve and
+``robust=False`` in at most 3x; ``n = 100`` certified in at most 2 % of the plain SDP's
+time; exact verification of the 16-state certificate under 50 ms.  Beside the timings, the
+run records ``lower / upper`` of the distance bracket over planted families
+(:func:`bracket_ratios`; targets: median >= 0.5, worst >= 0.01).
 """
 
 from __future__ import annotations
@@ -30,6 +33,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .cases import (CASES, SINS16_CASES, TARGETS, BenchmarkError, BenchSystem, Case,
                           Unavailable, blas_limited, machine_info, planted_bench_system,
@@ -173,7 +178,7 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
         if idx is not None and value is not None and (case, system) in paired:
             value, how = paired[(case, system)], "paired"
         met = None if value is None else bool(value <= threshold)
-        if met and case == "certify_auto" and "rigorous-float" not in rows[idx].outcome:
+        if met and case.startswith("certify_") and "rigorous-float" not in rows[idx].outcome:
             met = False
         targets.append(BenchTarget(text, case, system, quantity, threshold, value, met,
                                    how if value is not None else ""))
@@ -188,13 +193,75 @@ def _target_text(quantity: str, threshold: float) -> str:
     return f"<= {threshold:g}x {'CARE' if quantity == 'ratio_care' else 'plain SDP'}"
 
 
+# --------------------------------------------------------------------------- brackets
+BRACKET_FAMILY_COUNT = 12
+"""Planted systems per time domain in :func:`bracket_ratios`."""
+BRACKET_TARGETS = {"median": 0.5, "worst": 0.01}
+
+
+def _family(dt: float | None, seed: int, count: int) -> list:
+    """Detectable planted systems: n in [4, 40], 1-3 stable unobservable modes at least 0.05
+    inside the stable region, 1..n/4 outputs, diagonal ill-scaling up to 1e6."""
+    from ..testing.planted import planted_system
+
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        n = int(rng.integers(4, 41))
+        m = int(rng.integers(1, 4))
+        eigs = -rng.uniform(0.05, 1.0, m) if dt is None else rng.uniform(-0.95, 0.95, m)
+        p = int(rng.integers(1, max(2, n // 4) + 1))
+        out.append(planted_system(n, eigs, p=p, spread=10.0 ** rng.uniform(0, 6), dt=dt,
+                                  rng=rng).system)
+    return out
+
+
+def bracket_ratios(seed: int, count: int = BRACKET_FAMILY_COUNT) -> dict[str, Any]:
+    """``lower / upper`` of the default certificate's distance bracket over planted families.
+
+    Continuous and discrete time, ``count`` detectable systems each (seeded by ``seed``); the
+    bracket is ``cert.distance`` where the certificate carries one, else
+    :func:`obscert.distance_to_non_detectability`.
+
+    Returns
+    -------
+    dict
+        Per time domain and over both: ``count``, ``median``, ``worst``, and whether the
+        targets (:data:`BRACKET_TARGETS`) are met.
+    """
+    from ..certify.bracket import distance_to_non_detectability
+    from ..certify.detectability import certify_detectability
+
+    out: dict[str, Any] = {}
+    every: list[float] = []
+    for name, dt, off in (("continuous", None, 1), ("discrete", 0.1, 2)):
+        ratios = []
+        for sys in _family(dt, seed + off, count):
+            cert = certify_detectability(sys)
+            dist = getattr(cert, "distance", None)
+            if dist is None or not hasattr(dist, "lower"):
+                dist = distance_to_non_detectability(sys)
+            ratios.append(float(dist.ratio))
+        every += ratios
+        out[name] = _ratio_stats(ratios)
+    out["all"] = _ratio_stats(every)
+    return out
+
+
+def _ratio_stats(xs: list[float]) -> dict[str, Any]:
+    med, worst = float(statistics.median(xs)), float(min(xs))
+    return {"count": len(xs), "median": med, "worst": worst,
+            "met": bool(med >= BRACKET_TARGETS["median"] and worst >= BRACKET_TARGETS["worst"])}
+
+
 # --------------------------------------------------------------------------- entry point
 def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
                    progress: Callable[[str], None] | None = None,
                    sizes: Sequence[int] | None = None, repeats: int | None = None,
                    sdp_max_n: int | None = None, include_sins16: bool = True,
                    blas_threads: int | None = 1, long_seconds: float = LONG_SECONDS,
-                   seed: int = SEED, spread: float = 1.0) -> BenchResult:
+                   seed: int = SEED, spread: float = 1.0,
+                   include_brackets: bool = True) -> BenchResult:
     """Run the benchmark and write ``benchmarks.md`` and ``benchmarks.json`` to ``out_dir``.
 
     Parameters
@@ -218,6 +285,9 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
         A case whose first call takes at least this long is timed by that call alone.
     seed, spread
         Planted systems' seed offset and ill-scaling spread.
+    include_brackets
+        Also measure ``lower / upper`` of the distance bracket over planted families
+        (:func:`bracket_ratios`).
 
     Returns
     -------
@@ -258,13 +328,17 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
                 say(f"{bs.key:>14} {case.name:<16} " + (f"{row.median_seconds:.4g} s"
                     if row.available else f"not available: {row.error}"))
         paired = _paired_targets(rows, systems, repeats, long_seconds, say)
+        brackets = bracket_ratios(seed) if include_brackets else None
+        if brackets is not None:
+            say(f"bracket lower/upper over planted families: median "
+                f"{brackets['all']['median']:.2g}, worst {brackets['all']['worst']:.2g}")
         machine["load_average_end"] = machine_info()["load_average"]
     rows, targets = _targets(_with_ratios(rows), paired)
     config = {"quick": quick, "sizes": list(sizes), "repeats": repeats, "sdp_max_n": sdp_max_n,
               "include_sins16": include_sins16, "blas_threads": blas_threads,
               "long_seconds": long_seconds, "min_batch_seconds": MIN_BATCH_SECONDS,
               "paired_rounds": PAIRED_ROUNDS_PER_REPEAT * repeats,
-              "seed": seed, "spread": spread,
+              "seed": seed, "spread": spread, "bracket_ratios": brackets,
               "systems": {bs.key: bs.description for bs in systems},
               "created": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
     out = Path(out_dir)
