@@ -88,7 +88,7 @@ EPS = float(np.finfo(float).eps)
 FAMILY_SHARES = (("stable", 0.30), ("unstable", 0.12), ("marginal", 0.13), ("near", 0.45))
 """Share of each family in the run."""
 
-SIZE_BUCKETS = ((3, 12, 0.80), (13, 40, 0.165), (41, 60, 0.03), (61, 100, 0.005))
+SIZE_BUCKETS = ((3, 10, 0.85), (11, 30, 0.13), (31, 60, 0.015), (61, 100, 0.005))
 """``(n_min, n_max, share)``: most systems small, a few up to ``n = 100``."""
 
 K_RANGE = tuple(range(-3, 4))
