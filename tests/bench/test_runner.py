@@ -49,7 +49,7 @@ def test_json_has_every_row_and_ratio_column(tiny):
     for r in doc["rows"]:
         for key in RATIO_KEYS + ("median_seconds", "target", "met", "repeats", "times"):
             assert key in r
-    assert len(doc["targets"]) == 4
+    assert len(doc["targets"]) == len(TARGETS)
     assert doc["config"]["sizes"] == list(SIZES)
     assert doc["machine"]["versions"]["numpy"] == np.__version__
 
@@ -68,7 +68,7 @@ def test_rows_are_timed_and_ratios_consistent(tiny):
     assert res.row("plain_sdp", "sins16").ratio_sdp == pytest.approx(1.0)
     exact, flt = res.row("verify_exact", "sins16"), res.row("verify_float", "sins16")
     assert exact.ratio_baseline == pytest.approx(exact.median_seconds / flt.median_seconds)
-    timed = [ln for ln in lines if "paired against" not in ln]
+    timed = [ln for ln in lines if "paired against" not in ln and not ln.startswith("bracket")]
     assert len(timed) == len(res.rows) - sum(r.outcome == "skipped" for r in res.rows)
     # one paired line per fast ratio target measured in this run (robust and robust=False on
     # the two 16-state models; fewer when robust=False is not available)
