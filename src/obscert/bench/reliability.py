@@ -208,13 +208,17 @@ def run_case(seed: int, index: int, data_rtol: float | None = None, max_n: int |
     }
     try:
         rec.update(_certify_record(case, tol, "auto", seed * 1_000_003 + index))
-        if case.fault is not None:
-            lmi = _certify_record(case, tol, "lmi", seed * 1_000_003 + index + 1)
-            rec["lmi"] = {k: lmi[k] for k in ("verdict", "verify_ok", "json_ok", "fault_hits",
-                                              "seconds", "reason") if k in lmi}
     except Exception as exc:  # noqa: BLE001 - any exception is a finding to report
         rec["error"] = f"{type(exc).__name__}: {exc}"
         rec["traceback"] = traceback.format_exc(limit=6)
+    if case.fault is not None and "error" not in rec:
+        try:
+            lmi = _certify_record(case, tol, "lmi", seed * 1_000_003 + index + 1)
+            rec["lmi"] = {k: lmi[k] for k in ("verdict", "verify_ok", "json_ok", "fault_hits",
+                                              "seconds", "reason") if k in lmi}
+        except Exception as exc:  # noqa: BLE001 - recorded apart from the default route
+            rec["lmi"] = {"error": f"{type(exc).__name__}: {exc}",
+                          "traceback": traceback.format_exc(limit=6)}
     return _judge(rec, rtol)
 
 
@@ -295,12 +299,15 @@ def summarise(records: list[dict[str, Any]], data_rtol: float) -> dict[str, Any]
         "faulted": len(faulted),
         "fault_hits_auto": sum(r.get("fault_hits", 0) for r in faulted),
         "faulted_lmi": {
-            "count": len(lmi), "reached": sum(1 for x in lmi if x.get("fault_hits", 0) > 0),
+            "count": len(lmi), "reached": sum(1 for x in lmi if x.get("fault_hits", 0) > 0
+                                           or "injected fault" in x.get("error", "")),
             "verdicts": {v: sum(1 for x in lmi if x.get("verdict") == v)
                          for v in ("detectable", "not_detectable", "inconclusive")},
             "wrong": [r["index"] for r in faulted if r.get("lmi", {}).get("wrong")],
             "reverify_failed": [r["index"] for r in faulted
                                 if r.get("lmi", {}).get("reverify_failed")],
+            "errors": {r["index"]: r["lmi"]["error"] for r in faulted
+                       if "error" in r.get("lmi", {})},
         },
         "by_family": by_family,
         "seconds_per_case": _quantiles([r.get("seconds", 0.0) for r in records]),

@@ -85,7 +85,9 @@ def render_reliability(result: dict[str, Any]) -> str:
         f"(fault active): the fault was reached in {f['reached']} of {f['count']}; verdicts "
         + ", ".join(f"{k} {v}" for k, v in f["verdicts"].items())
         + f"; wrong {len(f['wrong'])} ({_ids(f['wrong'])}), failed re-verification "
-        f"{len(f['reverify_failed'])} ({_ids(f['reverify_failed'])}).",
+        f"{len(f['reverify_failed'])} ({_ids(f['reverify_failed'])}); exceptions "
+        f"{len(f['errors'])} ({_ids(sorted(int(i) for i in f['errors']))}"
+        + (f": {sorted(set(f['errors'].values()))[0]}" if f["errors"] else "") + ").",
         "", "## The mix", "",
         "- families (share): " + ", ".join(f"{k} {v:.0%}" for k, v in c["families"].items()),
         "- state dimension (range: share): " + ", ".join(
