@@ -38,7 +38,12 @@ def test_report_and_json_name_the_seed(small_run):
     md = (out / "reliability.md").read_text(encoding="utf-8")
     assert f"--seed {SEED}" in md and "## Targets" in md
     data = json.loads((out / "reliability.json").read_text(encoding="utf-8"))
-    assert data["config"]["seed"] == SEED and len(data["records"]) == 40
+    assert data["config"]["seed"] == SEED
+    # the file keeps the findings and the worst ratios; the rest is rebuilt from the seed
+    assert len(data["records"]) + data["records_omitted"] == 40
+    worst = min(res["records"], key=lambda r: r["lower"] / r["upper"]
+                if r.get("verdict") == "detectable" else float("inf"))
+    assert worst["index"] in {r["index"] for r in data["records"]}
 
 
 def test_case_is_a_function_of_seed_and_index():

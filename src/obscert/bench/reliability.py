@@ -53,8 +53,8 @@ from .cases import machine_info
 from .reliability_cases import (FAMILY_SHARES, FAULT_KINDS, FAULT_SHARE, K_RANGE, MAX_SPREAD,
                                 SIZE_BUCKETS, ReliabilityCase, make_case)
 
-__all__ = ["run_reliability", "run_case", "summarise", "inject_fault", "FAULT_TARGETS",
-           "DEFAULT_COUNT"]
+__all__ = ["run_reliability", "run_case", "summarise", "inject_fault", "write_reliability",
+           "notable_records", "FAULT_TARGETS", "DEFAULT_COUNT"]
 
 DEFAULT_COUNT = 10_000
 FAULT_TARGETS = (("obscert.lmi.detectability", "detectability_lmi"),)
@@ -414,16 +414,47 @@ def run_reliability(*, count: int = DEFAULT_COUNT, seed: int | None = None,
               "machine": machine_info(), "summary": summarise(records, rtol),
               "records": records}
     if out_dir is not None:
-        from .reliability_report import render_reliability
-
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "reliability.json").write_text(json.dumps(_json_safe(result), indent=1) + "\n",
-                                              encoding="utf-8")
-        (out / "reliability.md").write_text(render_reliability(result), encoding="utf-8")
-        result["paths"] = [str(out / "reliability.md"), str(out / "reliability.json")]
+        result["paths"] = write_reliability(result, out_dir)
     say(f"done in {seconds:.0f} s")
     return result
+
+
+NOTABLE_WORST = 20
+"""Detectable verdicts with the smallest ``lower / upper`` kept in the JSON file."""
+
+
+def notable_records(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The records a reader needs: every finding (wrong, failed re-verification, exception,
+    inverted or contradicting bracket, inconclusive, failed marginal mode, an exception of the
+    ``method="lmi"`` re-run) and the :data:`NOTABLE_WORST` smallest ``lower / upper`` ratios;
+    every other case is rebuilt from the seed."""
+    keep = {r["index"] for r in records
+            if r["wrong"] or r["reverify_failed"] or "error" in r or r["bracket_inverted"]
+            or r["bracket_contradicts_truth"] or r.get("verdict") == "inconclusive"
+            or (r["marginal"] and r.get("verdict") != "not_detectable")
+            or "error" in r.get("lmi", {}) or r.get("lmi", {}).get("wrong")
+            or r.get("lmi", {}).get("reverify_failed")}
+    det = sorted((r for r in records if r.get("verdict") == "detectable" and r.get("upper")),
+                 key=lambda r: r["lower"] / r["upper"])
+    keep |= {r["index"] for r in det[:NOTABLE_WORST]}
+    return [r for r in records if r["index"] in keep]
+
+
+def write_reliability(result: dict[str, Any], out_dir: str | Path) -> list[str]:
+    """Write ``reliability.md`` and ``reliability.json`` (summary, configuration, machine and
+    :func:`notable_records`) to ``out_dir``; return the two paths."""
+    from .reliability_report import render_reliability
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    records = result["records"]
+    doc = {k: v for k, v in result.items() if k not in ("records", "paths")}
+    doc["records"] = notable_records(records)
+    doc["records_omitted"] = len(records) - len(doc["records"])
+    (out / "reliability.json").write_text(json.dumps(_json_safe(doc), indent=1) + "\n",
+                                          encoding="utf-8")
+    (out / "reliability.md").write_text(render_reliability(result), encoding="utf-8")
+    return [str(out / "reliability.md"), str(out / "reliability.json")]
 
 
 def _json_safe(x: Any) -> Any:

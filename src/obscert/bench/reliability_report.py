@@ -18,6 +18,10 @@ def _ids(xs: list[int], limit: int = 20) -> str:
     return shown + (f" (and {len(xs) - limit} more)" if len(xs) > limit else "")
 
 
+def _cell(text: str) -> str:
+    return text.replace("|", "\\|").replace("\n", " ")
+
+
 def _r(x: float | None) -> str:
     return "-" if x is None else f"{x:.2g}"
 
@@ -87,7 +91,26 @@ def render_reliability(result: dict[str, Any]) -> str:
         + f"; wrong {len(f['wrong'])} ({_ids(f['wrong'])}), failed re-verification "
         f"{len(f['reverify_failed'])} ({_ids(f['reverify_failed'])}); exceptions "
         f"{len(f['errors'])} ({_ids(sorted(int(i) for i in f['errors']))}"
-        + (f": {sorted(set(f['errors'].values()))[0]}" if f["errors"] else "") + ").",
+        + (f": {sorted(set(f['errors'].values()))[0]}" if f["errors"] else "") + ")."
+        + (" The default route does not call the LMI layer on these cases, so the faults "
+           "reach only the `method=\"lmi\"` re-run; an exception there means that "
+           "`certify_detectability(method=\"lmi\")` let the backend's SolverError through "
+           "instead of returning a verdict." if s["fault_hits_auto"] == 0 and f["errors"] else ""),
+    ]
+    det = sorted((r for r in result["records"] if r.get("verdict") == "detectable"
+                  and r.get("upper")), key=lambda r: r["lower"] / r["upper"])
+    low = [r for r in det if r["lower"] / r["upper"] < 0.1][:15]
+    if low:
+        lines += ["", "## Smallest lower / upper among detectable verdicts", "",
+                  f"{sum(r['lower'] / r['upper'] < 0.01 for r in det)} below 0.01, "
+                  f"{sum(r['lower'] / r['upper'] < 0.1 for r in det)} below 0.1. "
+                  f"Reproduce one with `run_case({c['seed']}, index)`.", "",
+                  "| index | family | time | n | p | spread | lower/upper | route |",
+                  "|---|---|---|---|---|---|---|---|"]
+        lines += [f"| {r['index']} | {r['family']} | {'discrete' if r['discrete'] else 'continuous'} "
+                  f"| {r['n']} | {r['p']} | {r['spread']:.0e} | {r['lower'] / r['upper']:.2g} "
+                  f"| {_cell(r.get('route', ''))} |" for r in low]
+    lines += [
         "", "## The mix", "",
         "- families (share): " + ", ".join(f"{k} {v:.0%}" for k, v in c["families"].items()),
         "- state dimension (range: share): " + ", ".join(
