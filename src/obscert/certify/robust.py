@@ -146,12 +146,10 @@ class RobustCertificate:
 
 
 # --------------------------------------------------------------------------- Riccati
-def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
-    """``(P, L)``: ``P = X^-1`` for the stabilising ``X > 0`` of the continuous H-infinity
-    Riccati equation, and ``L = X C'``."""
-    n = A.shape[0]
-    R = np.eye(n) / (gamma * gamma) - C.T @ C
-    H = np.block([[A.T, R], [-np.eye(n), -A]])
+def _stable_basis(H: Array, n: int) -> tuple[Array, Array] | None:
+    """``(U1, U2)``: the basis ``[U1; U2]`` of the stable invariant subspace of the
+    Hamiltonian ``H`` (ordered real Schur form, Laub 1979), or ``None`` when ``H`` is not
+    finite, the Schur form fails, or the stable part is not ``n``-dimensional."""
     if not np.all(np.isfinite(H)):
         return None
     try:
@@ -160,7 +158,19 @@ def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
         return None
     if sdim != n:
         return None
-    U1, U2 = Z[:n, :n], Z[n:, :n]
+    return Z[:n, :n], Z[n:, :n]
+
+
+def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
+    """``(P, L)``: ``P = X^-1`` for the stabilising ``X > 0`` of the continuous H-infinity
+    Riccati equation, and ``L = X C'``."""
+    n = A.shape[0]
+    R = np.eye(n) / (gamma * gamma) - C.T @ C
+    H = np.block([[A.T, R], [-np.eye(n), -A]])
+    basis = _stable_basis(H, n)
+    if basis is None:
+        return None
+    U1, U2 = basis
     s = np.linalg.svd(U1, compute_uv=False)
     if not s[-1] > 1e-13 * s[0]:
         return None
@@ -308,15 +318,10 @@ def _brl_riccati(F: Array, BB: Array, q: float) -> Array | None:
     """Stabilising ``P`` of ``F'P + P F + P BB P + q I = 0`` (``None`` if not found)."""
     n = F.shape[0]
     H = np.block([[F, BB], [-q * np.eye(n), -F.T]])
-    if not np.all(np.isfinite(H)):
+    basis = _stable_basis(H, n)
+    if basis is None:
         return None
-    try:
-        _, Z, sdim = sla.schur(H, output="real", sort="lhp")
-    except (np.linalg.LinAlgError, ValueError):
-        return None
-    if sdim != n:
-        return None
-    U1, U2 = Z[:n, :n], Z[n:, :n]
+    U1, U2 = basis
     try:
         P = np.linalg.solve(U1.T, U2.T).T
     except np.linalg.LinAlgError:
