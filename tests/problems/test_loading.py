@@ -201,13 +201,15 @@ def test_bundled_problem_files_load_with_unique_names() -> None:
 
 
 # --------------------------------------------------------------------------- discovery
-def test_discover_files_folders_sorted_unique(tmp_path: Path) -> None:
+def test_discover_keeps_argument_order_sorts_folders_drops_repeats(tmp_path: Path) -> None:
     (tmp_path / "b").mkdir()
     (tmp_path / "b" / "deep").mkdir()
     for rel in ("a.toml", "b/z.toml", "b/deep/y.toml", "b/notes.txt"):
         (tmp_path / rel).write_text("", encoding="utf-8")
     found = discover([tmp_path / "b", tmp_path / "a.toml", tmp_path / "b" / "z.toml"])
-    assert found == sorted({tmp_path / "a.toml", tmp_path / "b/z.toml", tmp_path / "b/deep/y.toml"})
+    assert found == [tmp_path / "b/deep/y.toml", tmp_path / "b/z.toml", tmp_path / "a.toml"]
+    assert discover([tmp_path / "a.toml", tmp_path / "b"])[0] == tmp_path / "a.toml"
+    assert discover([tmp_path / "a.toml", tmp_path / "b" / ".." / "a.toml"]) == [tmp_path / "a.toml"]
     with pytest.raises(ProblemFileError, match="no such file"):
         discover([tmp_path / "missing"])
 

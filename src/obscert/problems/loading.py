@@ -577,25 +577,31 @@ def problem_error(problem: Problem, table: str, exc: Exception) -> ProblemFileEr
 
 # --------------------------------------------------------------------------- discovery
 def discover(paths: Iterable[str | Path]) -> list[Path]:
-    """Problem files among ``paths``: files as given, folders searched recursively for
-    ``*.toml``, skipping sweep files (a top-level ``[sweep]`` table, see
-    :mod:`obscert.sweep.spec`, :func:`is_sweep_file`); sorted, duplicates removed.
+    """Problem files among ``paths``, in the order the paths are given: a file as given, a
+    folder as its ``*.toml`` files found recursively and sorted, skipping sweep files (a
+    top-level ``[sweep]`` table, see :mod:`obscert.sweep.spec`, :func:`is_sweep_file`).
+    A file met twice (by any spelling of its path) is kept at its first place, as first spelt.
+
+    The order depends only on the arguments and the names inside each folder, never on
+    where the folders are, so a run reads the same from any working directory.
 
     Raises
     ------
     ProblemFileError
         For a path that does not exist.
     """
-    found: set[Path] = set()
+    found: dict[Path, Path] = {}  # resolved path -> the path as first given
     for item in paths:
         p = Path(item)
         if p.is_dir():
-            found.update(q for q in p.rglob("*.toml") if q.is_file() and not is_sweep_file(q))
+            inside = sorted(q for q in p.rglob("*.toml") if q.is_file() and not is_sweep_file(q))
         elif p.is_file():
-            found.add(p)
+            inside = [p]
         else:
             raise ProblemFileError("no such file or directory", file=str(p))
-    return sorted(found)
+        for q in inside:
+            found.setdefault(q.resolve(), q)
+    return list(found.values())
 
 
 def is_sweep_file(path: str | Path) -> bool:
