@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from obscert.errors import ModelError
-from obscert.system import LinearSystem, as_real_matrix
+from obscert.system import MAX_ENTRY_MAGNITUDE, LinearSystem, as_real_matrix
 
 A2 = [[0.0, 1.0], [-2.0, -3.0]]
 C2 = [[1.0, 0.0]]
@@ -97,6 +97,9 @@ def test_integer_data_becomes_float64():
     ([[1.0, np.nan], [0.0, 1.0]], C2, {}, r"matrix A must be finite, found nan at index \(0, 1\)"),
     (A2, [[np.inf, 0.0]], {}, r"matrix C must be finite, found inf at index \(0, 0\)"),
     (A2, C2, {"B": [[0.0], [-np.inf]]}, r"matrix B must be finite, found -inf at index \(1, 0\)"),
+    ([[1.0, 0.0], [0.0, -1e308]], C2, {}, r"matrix A has an entry of magnitude 1e\+308 at index \(1, 1\)"),
+    (A2, [[2.0**501, 0.0]], {},
+     r"matrix C has an entry .* at index \(0, 0\); entries must be at most 3.27e\+150"),
     (A2, C2, {"B": B2, "D": [[np.nan]]}, r"matrix D must be finite, found nan at index \(0, 0\)"),
 ])
 def test_bad_matrices_are_rejected_with_a_precise_message(A, C, kwargs, pattern):
@@ -362,7 +365,7 @@ def test_fingerprint_distinguishes_signed_zero_dt_and_shapes():
 
 
 # ----------------------------------------------------------------------------- to_dict / from_dict
-SPECIAL = [-0.0, 5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, -1.7976931348623157e308,
+SPECIAL = [-0.0, 5e-324, 2.2250738585072014e-308, 2.0**500, -(2.0**500),  # the largest accepted
            0.1, 1.0 / 3.0, -2.0**-1074]
 
 
@@ -392,11 +395,19 @@ def test_to_dict_of_continuous_input_free_system():
     assert back.m == 0 and back.dt is None and back.fingerprint() == s.fingerprint()
 
 
+def test_unbounded_magnitude_outside_systems():
+    # the verification primitives take any finite matrix; only a LinearSystem is bounded
+    assert as_real_matrix("M", [[1e300]])[0, 0] == 1e300
+    with pytest.raises(ModelError, match="matrix M has an entry of magnitude 1e\\+300"):
+        as_real_matrix("M", [[1e300]], max_magnitude=1e10)
+
+
 @settings(max_examples=50, deadline=None)
 @given(n=st.integers(1, 4), p=st.integers(1, 3), m=st.integers(0, 3),
        discrete=st.booleans(), data=st.data())
 def test_random_systems_round_trip_to_the_bit(n, p, m, discrete, data):
-    fl = st.floats(allow_nan=False, allow_infinity=False, allow_subnormal=True, width=64)
+    fl = st.floats(min_value=-MAX_ENTRY_MAGNITUDE, max_value=MAX_ENTRY_MAGNITUDE,
+                   allow_subnormal=True, width=64)
 
     def mat(r, c):
         return np.array(data.draw(st.lists(fl, min_size=r * c, max_size=r * c)),

@@ -21,11 +21,17 @@ from numpy.typing import ArrayLike, NDArray
 from ._arrays import frozen, matrix_from_json, matrix_to_json
 from .errors import ModelError
 
-__all__ = ["LinearSystem", "as_real_matrix"]
+__all__ = ["MAX_ENTRY_MAGNITUDE", "LinearSystem", "as_real_matrix"]
 
 
 def _shape_text(shape: tuple[int | str, ...]) -> str:
     return "(" + ", ".join(str(s) for s in shape) + ")"
+
+
+#: Largest accepted entry magnitude, 2**500 (about 3.3e150): squares of entries, sums of
+#: ``n**2`` of them and products of two such matrices stay far below the binary64 overflow
+#: threshold (about 1.8e308), so every rounding-error bound of :mod:`obscert.verify` is finite.
+MAX_ENTRY_MAGNITUDE = 2.0**500
 
 
 def as_real_matrix(
@@ -34,6 +40,7 @@ def as_real_matrix(
     shape: tuple[int | None, int | None] = (None, None),
     *,
     allow_empty: bool = False,
+    max_magnitude: float | None = None,
 ) -> NDArray[np.float64]:
     """Convert ``value`` to a finite real 2-D float array or raise :class:`ModelError`.
 
@@ -47,13 +54,17 @@ def as_real_matrix(
         Expected ``(rows, cols)``; ``None`` leaves a dimension free.
     allow_empty
         Whether a dimension of size 0 is acceptable.
+    max_magnitude
+        Largest accepted entry magnitude (``None``: any finite value).  The matrices of a
+        :class:`LinearSystem` use :data:`MAX_ENTRY_MAGNITUDE`.
 
     Raises
     ------
     ModelError
         For strings, ragged nesting, complex, boolean-free non-numeric, NaN or infinite
-        entries, wrong dimension count, wrong shape, or an unexpected empty matrix.  The
-        message names the matrix, the expected and the found shape, or the bad index.
+        entries, entries above ``max_magnitude`` in magnitude, wrong dimension
+        count, wrong shape, or an unexpected empty matrix.  The message names the matrix,
+        the expected and the found shape, or the bad index.
     """
     expected = _shape_text(tuple("*" if s is None else s for s in shape))
     if isinstance(value, (str, bytes)):
@@ -98,6 +109,14 @@ def as_real_matrix(
     if not finite.all():
         idx = tuple(int(i) for i in np.argwhere(~finite)[0])
         raise ModelError(f"matrix {name} must be finite, found {float(out[idx])!r} at index {idx}")
+    big = np.abs(out) > (np.inf if max_magnitude is None else max_magnitude)
+    if big.any():
+        idx = tuple(int(i) for i in np.argwhere(big)[0])
+        raise ModelError(
+            f"matrix {name} has an entry of magnitude {abs(float(out[idx])):.3g} at index {idx}; "
+            f"entries must be at most {max_magnitude:.3g} in magnitude so that products, "
+            "squares and norms stay finite: rescale the units of time, states or outputs"
+        )
     return out
 
 
@@ -192,21 +211,22 @@ class LinearSystem:
         output_names: Sequence[str] | None = None,
         input_names: Sequence[str] | None = None,
     ) -> None:
-        a = as_real_matrix("A", A)
+        a = as_real_matrix("A", A, max_magnitude=MAX_ENTRY_MAGNITUDE)
         n = a.shape[0]
         if a.shape[1] != n:
             raise ModelError(f"matrix A must be square, found shape {_shape_text(a.shape)}")
-        c = as_real_matrix("C", C, (None, n))
+        c = as_real_matrix("C", C, (None, n), max_magnitude=MAX_ENTRY_MAGNITUDE)
         p = c.shape[0]
         if B is None:
             b = np.zeros((n, 0))
         else:
-            b = as_real_matrix("B", B, (n, None))
+            b = as_real_matrix("B", B, (n, None), max_magnitude=MAX_ENTRY_MAGNITUDE)
         m = b.shape[1]
         if D is None:
             d = np.zeros((p, m))
         else:
-            d = as_real_matrix("D", D, (p, m), allow_empty=(m == 0))
+            d = as_real_matrix("D", D, (p, m), allow_empty=(m == 0),
+                               max_magnitude=MAX_ENTRY_MAGNITUDE)
         setattr_ = object.__setattr__
         setattr_(self, "A", frozen(a))
         setattr_(self, "C", frozen(c))
