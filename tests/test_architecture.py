@@ -17,7 +17,8 @@ SRC = Path(__file__).resolve().parents[1] / "src"
 ROOT_PACKAGE = SRC / "obscert"
 
 #: The layers, lowest first.  ``core`` is the top-level modules every package may use;
-#: ``api`` is the public namespace (``obscert/__init__.py``), ``__main__`` and the CLI.
+#: ``api`` is the public namespace (``obscert/__init__.py``); ``cli`` is the command line
+#: (the ``cli`` package and ``__main__``), the top.
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("core",),
     ("verify",),
@@ -34,11 +35,13 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("testing",),
     ("report", "bench"),
     ("api",),
+    ("cli",),
 )
 RANK = {package: rank for rank, layer in enumerate(LAYERS) for package in layer}
 
 CORE_MODULES = {"system", "errors", "tolerances", "_arrays"}
-API_MODULES = {"__init__", "__main__", "cli"}
+API_MODULES = {"__init__"}
+CLI_MODULES = {"__main__"}
 MAX_TOP_LEVEL_MODULES = 8
 SOLVER_LIBRARIES = {"cvxpy", "clarabel"}
 SOLVER_PACKAGE = "lmi"
@@ -61,12 +64,14 @@ MODULES = module_files()
 
 
 def package_of(module: str) -> str:
-    """The layer key of a module: its subpackage, ``core`` or ``api``."""
+    """The layer key of a module: its subpackage, ``core``, ``api`` or ``cli``."""
     parts = module.split(".")
     if len(parts) == 1:
         return "api"  # obscert/__init__.py
     if (ROOT_PACKAGE / parts[1]).is_dir():
         return parts[1]
+    if parts[1] in CLI_MODULES:
+        return "cli"
     return "core" if parts[1] in CORE_MODULES else "api"
 
 
@@ -178,7 +183,7 @@ def test_no_upward_import() -> None:
 def test_at_most_eight_modules_at_the_top() -> None:
     top = sorted(p.name for p in ROOT_PACKAGE.glob("*.py"))
     assert len(top) <= MAX_TOP_LEVEL_MODULES, f"{len(top)} modules directly in src/obscert: {top}"
-    assert {p[:-3] for p in top} <= CORE_MODULES | API_MODULES, top
+    assert {p[:-3] for p in top} <= CORE_MODULES | API_MODULES | CLI_MODULES, top
 
 
 def test_only_lmi_imports_the_solver() -> None:
@@ -229,7 +234,8 @@ def test_checker_sees_imports_inside_functions_and_type_checking_blocks(tmp_path
 
 
 @pytest.mark.parametrize(("module", "package"), [
-    ("obscert", "api"), ("obscert.cli", "api"), ("obscert.system", "core"),
+    ("obscert", "api"), ("obscert.cli", "cli"), ("obscert.cli.parser", "cli"),
+    ("obscert.__main__", "cli"), ("obscert.system", "core"),
     ("obscert._arrays", "core"), ("obscert.lmi.solver", "lmi"), ("obscert.verify", "verify"),
 ])
 def test_checker_maps_modules_to_layers(module: str, package: str) -> None:

@@ -1,0 +1,201 @@
+"""``obscert certify`` and ``obscert synthesize``: one problem file, one verdict.
+
+``certify`` prints the certificate summary (or one JSON document) of a time-invariant
+problem, or the rank over the interval of a ``[flight]`` problem; ``synthesize`` designs,
+verifies and optionally exports an observer gain.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+from typing import Any
+
+import numpy as np
+
+from ..errors import ModelError, ProblemFileError
+from ..problems import Problem, ProblemOutcome, evaluate_problem, load_problem, problem_error
+from .console import (
+    _VERDICT_EXIT,
+    EXIT_INCONCLUSIVE,
+    EXIT_OK,
+    EXIT_REFUTED,
+    EXIT_USAGE,
+    _Console,
+    _emit_json,
+)
+from .summary import _distance_record, _fmt_complex, distance_text, format_summary
+
+
+def _with_data_rtol(problem: Problem, data_rtol: float | None) -> Problem:
+    """``problem`` with ``--data-rtol`` applied to its tolerances."""
+    if data_rtol is None:
+        return problem
+    return dataclasses.replace(problem, tolerances=problem.tolerances.with_(data_rtol=data_rtol))
+
+
+
+def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
+    problem = _with_data_rtol(load_problem(args.file), args.data_rtol)
+    if problem.flight is not None:
+        return _certify_flight(args, console, problem)
+    outcome = _evaluate(problem, exact=True if args.exact else None)
+    cert, report = outcome.certificate, outcome.report
+    code = _VERDICT_EXIT[str(cert.verdict)]
+    if args.json:
+        _emit_json(console, {
+            "command": "certify", "verdict": str(cert.verdict), "exit_code": code,
+            "problem": problem.name, "file": str(args.file),
+            "verification": cert.verification, "reason": cert.reason,
+            "distance": _distance_record(cert), "certificate": cert.to_dict(),
+            "observability": report.to_dict()})
+    elif console.quiet:
+        console.out(f"{problem.name}: {cert.verdict}")
+    else:
+        console.out(format_summary(cert, report, problem))
+    return code
+
+
+
+def _certify_flight(args: argparse.Namespace, console: _Console, problem: Problem) -> int:
+    """A [flight] problem: the rank over its interval (obscert.problems.flight_check)."""
+    if args.exact:
+        console.error("--exact applies to time-invariant problems; a [flight] problem has no "
+                      "exact route")
+        return EXIT_USAGE
+    outcome = evaluate_problem(problem)
+    code = _VERDICT_EXIT[outcome.verdict]
+    if args.json:
+        payload = {"command": "certify", "exit_code": code, **outcome.to_dict()}
+        console.out(json.dumps(payload, indent=1, allow_nan=False))
+    elif console.quiet:
+        console.out(f"{problem.name}: {outcome.verdict}")
+    else:
+        console.out(outcome.summary())
+    return code
+
+
+def _evaluate(problem: Problem, exact: bool | None = None) -> ProblemOutcome:
+    """:func:`evaluate_problem`, with a bad ``[certify]`` value reported against the file."""
+    try:
+        return evaluate_problem(problem, exact=exact)
+    except ProblemFileError:
+        raise
+    except ModelError as exc:
+        raise problem_error(problem, "certify", exc) from None
+
+
+
+# --------------------------------------------------------------------------- synthesize
+def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
+    from ..export import ExportError, export_gain
+    from ..observer import OBJECTIVE_KEYWORDS, synthesize_observer
+
+    if args.json and args.export is not None and not args.output:
+        console.error("--json and --export both write to standard output; give -o FILE for the export")
+        return EXIT_USAGE
+    problem = _with_data_rtol(load_problem(args.file), args.data_rtol)
+    if problem.flight is not None:
+        raise ProblemFileError("synthesize designs a gain for a time-invariant [model] or [system]; "
+                               "a [flight] problem has none", file=str(problem.path), key="flight")
+    opts = problem.synthesize
+    objective = args.objective or opts.objective
+    kwargs: dict[str, Any] = {}
+    for key in ("decay_rate", "Q", "R", "G", "N", "weight", "E", "max_gain_norm"):
+        value = getattr(opts, key)
+        if value is not None:
+            kwargs[key] = value
+    if opts.maximize_decay:
+        kwargs["maximize_decay"] = True
+    if opts.region is not None:
+        kwargs["region"] = _region(opts.region)
+    if opts.vertices:
+        kwargs["vertices"] = [problem.system, *opts.vertices]
+    if args.objective and args.objective != opts.objective:
+        ignored = sorted(k for k in kwargs if k not in OBJECTIVE_KEYWORDS[objective])
+        if ignored:
+            console.info(f"note: --objective {objective} replaces the file's objective "
+                         f"{opts.objective!r}; [synthesize] keys not used by {objective}: "
+                         + ", ".join(ignored))
+        kwargs = {k: v for k, v in kwargs.items() if k in OBJECTIVE_KEYWORDS[objective]}
+    try:
+        design = synthesize_observer(problem.system, objective=objective,
+                                     tol=problem.tolerances, **kwargs)
+    except ProblemFileError:
+        raise
+    except ModelError as exc:  # a [synthesize] value the objective cannot use
+        raise problem_error(problem, "synthesize", exc) from None
+    evidence = bool(design.verify())
+    verdict = str(design.verdict)
+    to_stdout = args.export is not None and not args.output
+    summary = _design_summary(problem, objective, design, evidence)
+    if not to_stdout and not args.json:
+        console.info(summary)
+    record: dict[str, Any] = {"command": "synthesize", "verdict": verdict, "verified": evidence,
+                              "exit_code": EXIT_OK, "problem": problem.name, "file": str(args.file),
+                              "objective": objective, "reason": str(design.reason or "")}
+    if args.export is not None:
+        record["export"] = {"format": args.export, "path": args.output, "written": False}
+    code = EXIT_OK
+    if verdict != "designed" or not evidence:
+        if args.export is not None:
+            if to_stdout and not console.quiet:  # standard output is reserved for the export
+                print(summary, file=sys.stderr)
+            console.error(f"no verified gain ({verdict}); nothing exported")
+            record["export"]["error"] = f"no verified gain ({verdict})"
+        code = EXIT_REFUTED if verdict == "infeasible" and evidence else EXIT_INCONCLUSIVE
+    elif args.export is not None:
+        try:
+            text = export_gain(design, fmt=args.export, path=args.output, problem=problem.name)
+        except ExportError as exc:
+            console.error(f"export refused: {exc}")
+            record["export"]["error"] = f"export refused: {exc}"
+            code = EXIT_INCONCLUSIVE
+        else:
+            record["export"]["written"] = True
+            if to_stdout:
+                console.out(text.rstrip("\n"))
+            elif not args.json:
+                console.info(f"wrote the {args.export} export to {args.output}")
+    if args.json:
+        record["exit_code"] = code
+        to_dict = getattr(design, "to_dict", None)
+        record["design"] = to_dict() if callable(to_dict) else None
+        _emit_json(console, record)
+    return code
+
+
+def _design_summary(problem: Problem, objective: str, design: Any, evidence: bool) -> str:
+    what = {"designed": "gain and certificate", "infeasible": "infeasibility witness"}.get(
+        str(design.verdict), "nothing to verify")
+    lines = [f"problem:    {problem.name}", f"objective:  {objective}",
+             f"verdict:    {design.verdict}", f"verified:   {evidence} ({what})"]
+    if len(getattr(design, "systems", ())) > 1:
+        lines.append(f"vertices:   {len(design.systems)} (one gain, one common P)")
+    if design.bound is not None:
+        lines.append(f"bound:      {design.bound:.6g}")
+    dist = getattr(design, "distance", None)
+    if dist is not None:
+        lines.append("robustness radius of this gain, and the distance to non-detectability: "
+                     + distance_text(dist, design.data_rtol))
+    eigs = design.closed_loop_eigenvalues
+    if eigs is not None:
+        rows = np.atleast_2d(np.asarray(eigs))
+        for i, row in enumerate(rows):
+            label = "closed-loop eigenvalues" + (f" (vertex {i})" if len(rows) > 1 else "")
+            lines.append(f"{label}: " + ", ".join(_fmt_complex(z) for z in row))
+    if design.reason:
+        lines.append(f"reason:     {design.reason}")
+    return "\n".join(lines)
+
+
+def _region(parts: Any) -> Any:
+    """``[synthesize.region]`` entries -> one :class:`obscert.lmi.regions.Region`."""
+    from ..lmi import regions
+
+    made = [getattr(regions, kind)(*(value if isinstance(value, tuple) else (value,)))
+            for kind, value in parts.items()]
+    return made[0] if len(made) == 1 else regions.intersection(*made)
+

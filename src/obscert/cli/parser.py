@@ -1,0 +1,103 @@
+"""The argument parser of the ``obscert`` command and its ``--data-rtol`` option."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..problems import OBJECTIVES
+from .certify_cmds import _cmd_certify, _cmd_synthesize
+from .check_cmd import _cmd_check
+from .report_cmds import _cmd_bench, _cmd_report
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for documentation and tests)."""
+    from .. import __version__
+
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                        help="show the traceback of internal errors")
+    common.add_argument("--quiet", action="store_true", default=argparse.SUPPRESS,
+                        help="no progress bar and no informational output")
+    parser = argparse.ArgumentParser(
+        prog="obscert", parents=[common],
+        description="Certified observability and detectability of linear error models.",
+        epilog="exit codes: 0 certified/all expectations hold, 1 refuted/expectation failed, "
+               "2 usage error, 3 inconclusive, 4 invalid input, 5 internal error")
+    parser.add_argument("--version", action="version", version=f"obscert {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+
+    p = sub.add_parser("certify", parents=[common], help="certify detectability of one problem")
+    p.add_argument("file", metavar="PROBLEM.toml")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (verdict, exit_code, problem, file, certificate)")
+    p.add_argument("--exact", action="store_true", help="verify in exact rational arithmetic")
+    _data_rtol_option(p)
+    p.set_defaults(func=_cmd_certify)
+
+    p = sub.add_parser("synthesize", parents=[common], help="design a verified observer gain")
+    p.add_argument("file", metavar="PROBLEM.toml")
+    p.add_argument("--objective", choices=OBJECTIVES, default=None,
+                   help="override [synthesize] objective")
+    p.add_argument("--export", choices=("c", "json"), default=None, help="export the gain")
+    p.add_argument("-o", "--output", metavar="FILE", default=None,
+                   help="write the export here (default: standard output)")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (verdict, exit_code, problem, file, design)")
+    _data_rtol_option(p)
+    p.set_defaults(func=_cmd_synthesize)
+
+    p = sub.add_parser("check", parents=[common], help="run every [expect] table (regression gate)")
+    p.add_argument("paths", nargs="*", metavar="PATH", default=["problems"],
+                   help="problem files or folders (searched for *.toml); default: ./problems")
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document with one record per file")
+    _data_rtol_option(p)
+    p.set_defaults(func=_cmd_check)
+
+    p = sub.add_parser("report", parents=[common], help="write Markdown/JSON reports")
+    p.add_argument("paths", nargs="*", metavar="PATH", default=["problems"],
+                   help="problem files or folders; default: ./problems")
+    p.add_argument("-o", "--output", metavar="DIR", required=True, help="output directory")
+    p.set_defaults(func=_cmd_report)
+
+    p = sub.add_parser("bench", parents=[common], help="run the benchmarks")
+    p.add_argument("suite", nargs="?", choices=("timings", "reliability"), default="timings",
+                   help="timings (default) or the reliability run on planted systems")
+    p.add_argument("--quick", action="store_true", help="small sizes only")
+    p.add_argument("--count", type=int, default=None,
+                   help="reliability: number of planted systems (default 10000)")
+    p.add_argument("--seed", type=int, default=None,
+                   help="reliability: seed (default: a new one, printed and recorded)")
+    p.add_argument("--workers", type=int, default=1, help="reliability: worker processes")
+    p.add_argument("-o", "--output", metavar="DIR", default=None,
+                   help="output directory (default: the benchmark's own, reports/)")
+    p.set_defaults(func=_cmd_bench)
+
+    from ..sweep import command as sweep_command
+
+    p = sub.add_parser("sweep", parents=[common], help="certify every point of an envelope sweep")
+    sweep_command.add_arguments(p)
+    p.set_defaults(func=sweep_command.sweep_command)
+    p = sub.add_parser("sweep-report", parents=[common], help="maps and summary of a finished sweep")
+    sweep_command.add_report_arguments(p)
+    p.set_defaults(func=sweep_command.sweep_report_command)
+    return parser
+
+
+def _data_rtol_value(text: str) -> float:
+    """``--data-rtol``: a number in ``[0, 1)`` (a usage error otherwise)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, found {text!r}") from None
+    if not 0.0 <= value < 1.0:
+        raise argparse.ArgumentTypeError(f"must be a number in [0, 1), found {text!r}")
+    return value
+
+
+def _data_rtol_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--data-rtol", type=_data_rtol_value, default=None, metavar="X",
+                   help="relative precision of the data (overrides [tolerances] data_rtol): "
+                        "verdicts hold for every system within it")
+

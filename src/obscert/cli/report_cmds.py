@@ -1,0 +1,72 @@
+"""``obscert report`` and ``obscert bench``: the commands that write report files.
+
+``report`` writes the Markdown/JSON reports and figures of problem files
+(:func:`obscert.report.write_reports`); ``bench`` runs the timing benchmarks or the
+reliability run on planted systems (:mod:`obscert.bench`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..problems import discover, load_problem
+from .console import EXIT_INVALID, EXIT_OK, EXIT_REFUTED, _callback, _Console, _Progress
+
+
+def _cmd_report(args: argparse.Namespace, console: _Console) -> int:
+    from ..report import write_reports
+
+    files = discover(args.paths)
+    if not files:
+        console.error(f"no problem files (*.toml) found in {', '.join(args.paths)}")
+        return EXIT_INVALID
+    problems = [load_problem(f) for f in files]
+    progress = _Progress(len(problems), console)
+    written = write_reports(problems, Path(args.output), progress=_callback(progress))
+    progress.clear()
+    figures = [p for p in written or () if Path(p).suffix == ".png"]
+    for item in written or ():
+        if item not in figures:
+            console.info(f"wrote {item}")
+    if figures:
+        console.info(f"wrote {len(figures)} figure(s) in {Path(figures[0]).parent}")
+    return EXIT_OK
+
+
+def _cmd_bench(args: argparse.Namespace, console: _Console) -> int:
+    if args.suite == "reliability":
+        return _cmd_reliability(args, console)
+    from ..bench import run_benchmarks
+
+    kwargs: dict[str, Any] = {"quick": args.quick}
+    if args.output is not None:
+        kwargs["out_dir"] = Path(args.output)
+    progress = None if console.quiet else (lambda msg: print(msg, file=sys.stderr))
+    result = run_benchmarks(progress=progress, **kwargs)
+    for attr in ("markdown_path", "json_path"):
+        path = getattr(result, attr, None)
+        if path is not None:
+            console.info(f"wrote {path}")
+    met = getattr(result, "all_targets_met", None)
+    if met is not None:
+        console.info("performance targets: " + ("all met" if met else "NOT all met (see the report)"))
+    return EXIT_OK
+
+
+def _cmd_reliability(args: argparse.Namespace, console: _Console) -> int:
+    from ..bench.reliability import DEFAULT_COUNT, run_reliability
+
+    progress = None if console.quiet else (lambda msg: print(msg, file=sys.stderr))
+    result = run_reliability(count=DEFAULT_COUNT if args.count is None else args.count,
+                             seed=args.seed, workers=args.workers,
+                             out_dir=Path(args.output or "reports"), progress=progress)
+    for path in result.get("paths", ()):
+        console.info(f"wrote {path}")
+    targets = result["summary"]["targets"]
+    console.info(f"seed {result['config']['seed']}; targets: " + ("all met" if all(targets.values())
+                 else "NOT met: " + "; ".join(k for k, v in targets.items() if not v)))
+    return EXIT_OK if all(targets.values()) else EXIT_REFUTED
+

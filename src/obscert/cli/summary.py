@@ -1,0 +1,145 @@
+"""The readable certify summary and the proven distance bracket, free of rounding-level digits.
+
+:func:`format_summary` is what ``obscert certify`` prints; :func:`distance_text` is the
+one-line bracket of the relative distance to non-detectability (also in the synthesis
+summary).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..problems import Problem
+from ..tolerances import ROUNDING_LEVEL, fmt_bracket, fmt_rate, fmt_small, margin_texts
+
+__all__ = ["format_summary", "distance_text"]
+
+
+def _distance_record(cert: Any) -> dict[str, Any] | None:
+    """The bracket for ``--json``: proven bounds (exact binary64 values) and the precision."""
+    dist = getattr(cert, "distance", None)
+    if dist is None:
+        return None
+    return {"lower": dist.lower, "upper": dist.upper, "data_rtol": cert.data_rtol}
+
+
+def distance_text(bracket: Any, data_rtol: float | None) -> str:
+    """``"[lower, upper] relative (data precision X)"``: the proven bracket of the relative
+    distance to non-detectability, ``lower`` rounded down and ``upper`` up to 2 significant
+    digits, a bound at rounding level replaced by a weaker one
+    (:func:`obscert.tolerances.fmt_bracket`), so no platform-dependent digit is shown.
+
+    Parameters
+    ----------
+    bracket : DistanceBracket
+    data_rtol : float or None
+        The precision the verdict was decided at (``None``: a verdict about the binary64
+        numbers only, ``robust=False``).
+    """
+    prec = (f"data precision {data_rtol:g}" if data_rtol is not None else
+            "verdict about the binary64 numbers, robust=False")
+    return f"{fmt_bracket(bracket.lower, bracket.upper)} relative ({prec})"
+
+
+def format_summary(certificate: Any, report: Any = None, problem: Problem | None = None) -> str:
+    """Readable multi-line summary of a certificate and its observability report.
+
+    Nothing in it depends on digits at rounding level (:data:`obscert.tolerances.ROUNDING_LEVEL`):
+    a dropped singular value, an eigenvalue part or a backward error at rounding level is
+    written as such (``"below 1e-12"``, ``"~0"``), proven lower bounds (rate, margins) are
+    rounded down (the factor of a discrete-time certificate up) to few significant digits
+    (:func:`obscert.tolerances.fmt_rate`),
+    and the solver time is left out (it is in ``--json``).
+    """
+    rep = certificate.structure if report is None else report
+    sys_ = certificate.system
+    scale = _scale(sys_)
+    lines: list[str] = []
+    if problem is not None:
+        lines.append(f"problem:      {problem.name}" + (f"  ({problem.path})" if problem.path else ""))
+        if problem.source:
+            lines.append(f"source:       {problem.source}")
+    domain = "continuous time" if sys_.dt is None else f"discrete time, dt = {sys_.dt:g}"
+    outputs = f"{sys_.p} output" + ("" if sys_.p == 1 else "s")
+    lines.append(f"system:       {sys_.n} states, {outputs}, {domain}")
+    lines.append(f"verdict:      {certificate.verdict}")
+    dist = getattr(certificate, "distance", None)
+    if dist is not None:
+        lines.append("distance to non-detectability: "
+                     + distance_text(dist, getattr(certificate, "data_rtol", None)))
+    if rep is not None:
+        ev = rep.rank_evidence
+        lines.append(f"rank:         {rep.rank} of {rep.n} ({_rank_text(rep)})")
+        if ev.fragile:
+            lines.append(f"fragile rank: decided within a factor {ev.deciding_ratio:.3g} of the "
+                         f"threshold; the neighbouring decision gives rank {ev.alternative_rank}")
+        if not rep.observable:
+            lines.append("unobservable states: " + (", ".join(rep.unobservable_states) or "(none)"))
+            lines.append("unobservable directions:")
+            lines.extend(f"    {c}" for c in rep.combinations)
+            lines.append("unobservable eigenvalues: "
+                         + ", ".join(_fmt_complex(z, scale) for z in rep.unobservable_eigenvalues))
+    if str(certificate.verdict) == "detectable":
+        what = ("rate a (errors decay like exp(-a t))" if sys_.dt is None else
+                "factor rho (errors decay like rho^k)")
+        lines.append(f"certified decay {what}: "
+                     f"{fmt_rate(certificate.decay_rate, scale, sys_.dt is not None)}")
+        norm_p = float(np.linalg.norm(np.asarray(certificate.P), 2)) if certificate.P is not None else 1.0
+        margins = [f"{k} {t}" for k, t in margin_texts(certificate.margins, scale, norm_p).items()]
+        if margins:
+            lines.append("margins:      " + ", ".join(margins))
+    wit = certificate.witness
+    if wit is not None:
+        kind = "exact" if wit.exact else f"backward error {fmt_small(wit.backward_error)}"
+        lines.append(f"witness:      eigenvalue {_fmt_complex(wit.eigenvalue, 0.0 if wit.exact else scale)} "
+                     f"with A v = lambda v, C v = 0 ({kind})")
+    solver = certificate.solver
+    lines.append(f"verified:     {certificate.verification} (route {solver.method})")
+    for note in getattr(certificate, "notes", ()):
+        lines.append(f"note:         {note}")
+    if certificate.reason:
+        lines.append(f"reason:       {certificate.reason}")
+    return "\n".join(lines)
+
+
+def _scale(system: Any) -> float:
+    """``||A||_2`` (at least 1 when ``A = 0``): the scale of eigenvalue parts at rounding level."""
+    norm = float(np.linalg.norm(np.asarray(system.A), 2)) if system.n else 0.0
+    return norm if norm > 0.0 else 1.0
+
+
+def _rank_text(rep: Any) -> str:
+    """Observability and the singular-value gap at the rank decision, without rounding noise.
+
+    When the largest dropped singular value is at rounding level relative to the scale of the
+    staircase, the gap is a ratio to noise: the text says so instead of printing it.
+    """
+    ev = rep.rank_evidence
+    state = "observable" if rep.observable else "not observable"
+    if math.isinf(ev.gap):
+        return state
+    weak = " (weak)" if ev.weak else ""
+    if ev.largest_dropped <= ROUNDING_LEVEL * ev.scale:
+        return (f"{state}; dropped singular values {fmt_small(ev.largest_dropped / ev.scale)} of the "
+                f"scale, smallest kept {ev.smallest_kept / ev.scale:.2g}{weak}")
+    return f"{state}; singular-value gap {ev.gap:.2g}{weak}"
+
+
+def _fmt_complex(z: complex, scale: float = 0.0) -> str:
+    """``z`` with 6 significant digits; a part of magnitude at most ``ROUNDING_LEVEL * scale``
+    is written ``~0`` (an exact zero stays ``0``)."""
+    z = complex(z)
+
+    def part(x: float) -> str:
+        if x != 0.0 and abs(x) <= ROUNDING_LEVEL * scale:
+            return "~0"
+        return f"{x:.6g}"
+
+    tiny_imag = z.imag == 0.0 or abs(z.imag) <= ROUNDING_LEVEL * scale
+    if tiny_imag:
+        return part(z.real)
+    return f"{part(z.real)}{'+' if z.imag > 0 else '-'}{abs(z.imag):.6g}j"
+

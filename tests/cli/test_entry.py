@@ -1,0 +1,98 @@
+"""The entry points: the exit-code table, invalid input (4), internal errors (5), ``python -m``."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import obscert
+import obscert.certify.detectability
+from obscert.cli import EXIT_CODES, run
+
+ROOT = Path(__file__).resolve().parents[2]
+DATA = Path(__file__).resolve().parents[1] / "data" / "problems"
+VALID = DATA / "valid"
+INVALID = sorted((DATA / "invalid").glob("*.toml"))
+PAPER = ROOT / "problems" / "paper"
+
+
+def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = run(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_exit_code_table_matches_design() -> None:
+    assert EXIT_CODES == {"ok": 0, "refuted": 1, "usage": 2, "inconclusive": 3, "invalid": 4,
+                          "internal": 5}
+
+
+# --------------------------------------------------------------------------- invalid input
+@pytest.mark.parametrize("path", INVALID, ids=lambda p: p.stem)
+def test_invalid_files_exit_4_with_golden_message(capsys, path: Path) -> None:
+    golden = path.with_suffix(".expected").read_text(encoding="utf-8").strip()
+    code, out, err = _run(capsys, "certify", str(path))
+    assert code == 4 and out == ""
+    assert err == f"obscert: error: {golden.replace('{file}', str(path))}\n"
+
+
+def test_missing_file_exit_4(capsys, tmp_path: Path) -> None:
+    code, _, err = _run(capsys, "certify", str(tmp_path / "nope.toml"))
+    assert code == 4 and "nope.toml" in err and "cannot read problem file" in err
+    code, _, err = _run(capsys, "check", str(tmp_path / "nope"))
+    assert code == 4 and "no such file or directory" in err
+
+
+# --------------------------------------------------------------------------- internal error
+def _boom(*args, **kwargs):
+    raise RuntimeError("boom")
+
+
+def test_internal_error_exit_5_traceback_only_with_verbose(capsys, monkeypatch) -> None:
+    monkeypatch.setattr(obscert.certify, "certify_detectability", _boom)
+    path = str(VALID / "hand-written.toml")
+    code, out, err = _run(capsys, "certify", path)
+    assert code == 5
+    assert "obscert: internal error: RuntimeError: boom" in err
+    assert "Traceback" not in err and "-v" in err
+    code, out, err = _run(capsys, "certify", "-v", path)
+    assert code == 5 and "Traceback (most recent call last)" in err and "RuntimeError: boom" in err
+
+
+# --------------------------------------------------------------------------- subprocess
+def test_python_dash_m_and_entry_point(tmp_path: Path) -> None:
+    proc = subprocess.run([sys.executable, "-m", "obscert", "check", str(VALID)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.splitlines()[-1].startswith("check: 4 problem file(s): 4 passed")
+    exe = shutil.which("obscert")
+    if exe is None:
+        pytest.skip("the obscert console script is not on PATH (package not installed)")
+    proc = subprocess.run([exe, "certify", str(PAPER / "c2-equal-alphas-paper-sign.toml")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 1 and "not_detectable" in proc.stdout
+    proc = subprocess.run([exe, "certify"], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and "usage: obscert" in proc.stderr
+
+
+# --------------------------------------------------------------------------- --json at the top level
+def _json_run(*argv: str) -> tuple[int, dict]:
+    """Run the real command in a subprocess: the process exit code and its parsed stdout."""
+    proc = subprocess.run([sys.executable, "-m", "obscert", *argv], capture_output=True, text=True,
+                          timeout=300, cwd=ROOT)
+    return proc.returncode, json.loads(proc.stdout)  # exactly one strict JSON document
+
+
+def test_certify_and_synthesize_json_on_invalid_input_exit_4() -> None:
+    bad = DATA / "invalid" / "unknown-key.toml"
+    for command in ("certify", "synthesize"):
+        exit_code, doc = _json_run(command, str(bad), "--json")
+        assert exit_code == doc["exit_code"] == 4
+        assert doc["command"] == command and doc["verdict"] is None and doc["file"] == str(bad)
+        assert doc["error"]["type"] == "ProblemFileError" and doc["error"]["key"] == "certify.solver"
+        assert doc["error"]["line"] == 9

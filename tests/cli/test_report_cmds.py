@@ -1,0 +1,69 @@
+"""``obscert report`` and ``obscert bench``: wiring to their modules and the written files."""
+
+from __future__ import annotations
+
+import json
+import sys
+import types
+from pathlib import Path
+
+import pytest
+
+from obscert.cli import run
+
+DATA = Path(__file__).resolve().parents[1] / "data" / "problems"
+VALID = DATA / "valid"
+
+
+def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = run(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_report_and_bench_call_their_modules(capsys, monkeypatch, tmp_path: Path) -> None:
+    seen: dict = {}
+
+    def write_reports(problems, out_dir, progress=None):
+        seen["report"] = ([p.name for p in problems], out_dir)
+        progress(1, len(problems), problems[0].name)
+        return [out_dir / "index.md"]
+
+    def run_benchmarks(*, quick=False, out_dir="reports", progress=None):
+        seen["bench"] = (quick, out_dir, progress)
+        return types.SimpleNamespace(markdown_path=Path(out_dir) / "benchmarks.md",
+                                     json_path=Path(out_dir) / "benchmarks.json", all_targets_met=True)
+
+    monkeypatch.setitem(sys.modules, "obscert.report", types.SimpleNamespace(write_reports=write_reports))
+    monkeypatch.setitem(sys.modules, "obscert.bench", types.SimpleNamespace(run_benchmarks=run_benchmarks))
+    code, out, _ = _run(capsys, "report", str(VALID), "-o", str(tmp_path))
+    assert code == 0 and seen["report"][1] == tmp_path and len(seen["report"][0]) == 4
+    assert f"wrote {tmp_path / 'index.md'}" in out
+    code, out, _ = _run(capsys, "bench", "--quick", "-o", str(tmp_path))
+    assert code == 0 and seen["bench"][:2] == (True, tmp_path) and callable(seen["bench"][2])
+    assert f"wrote {tmp_path / 'benchmarks.md'}" in out and "performance targets: all met" in out
+    code, out, _ = _run(capsys, "--quiet", "bench")
+    assert code == 0 and seen["bench"] == (False, "reports", None) and out == ""
+
+
+def test_report_writes_markdown_json_and_figures(capsys, tmp_path: Path) -> None:
+    pytest.importorskip("obscert.report")
+    code, out, _ = _run(capsys, "report", str(VALID), "-o", str(tmp_path))
+    assert code == 0
+    assert f"wrote {tmp_path / 'valid.md'}" in out and "wrote 4 figure(s)" in out
+    rows = json.loads((tmp_path / "valid.json").read_text(encoding="utf-8"))
+    text = (tmp_path / "valid.md").read_text(encoding="utf-8")
+    assert "hand-written-explicit" in text and "valid-inconclusive" in text
+    assert len(list((tmp_path / "figures").glob("*.png"))) == 4
+    assert rows  # the JSON twin of the Markdown exists and is valid JSON
+    code, _, err = _run(capsys, "report", str(DATA / "invalid" / "unknown-key.toml"), "-o", str(tmp_path))
+    assert code == 4 and "key 'certify.solver'" in err
+
+
+def test_cli_keywords_match_the_real_report_and_bench_functions() -> None:
+    import inspect
+
+    bench = pytest.importorskip("obscert.bench")
+    inspect.signature(bench.run_benchmarks).bind(quick=True, out_dir=Path("x"), progress=print)
+    report = pytest.importorskip("obscert.report")
+    inspect.signature(report.write_reports).bind([], Path("x"), progress=print)
