@@ -1,7 +1,7 @@
-"""Problem files: schema validation (golden error messages), loading, discovery.
+"""Problem files: schema validation (golden error messages) and loading.
 
-The line search of error messages is tested in tests/test_problem_schema.py, the
-``[expect]`` checks in tests/test_expectations.py.
+The line search of error messages is tested in tests/problems/test_schema.py, the
+``[expect]`` checks in tests/problems/test_expectations.py.
 """
 
 from __future__ import annotations
@@ -12,21 +12,17 @@ import numpy as np
 import pytest
 
 from obscert.errors import ProblemFileError
-from obscert.models import BUILDERS, single_channel_augmented, sins16
+from obscert.models import BUILDERS, single_channel_augmented
 from obscert.problems import (
-    Expectation,
     check_expectations,
-    discover,
     load_problem,
     parse_problem,
 )
 from obscert.structure import observability
 from obscert.testing.planted import planted_system
 
-ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parents[1] / "data" / "problems"
 INVALID = sorted((DATA / "invalid").glob("*.toml"))
-BUNDLED = discover([ROOT / "problems"])  # problem files; sweep files are skipped
 
 
 # --------------------------------------------------------------------------- invalid files
@@ -50,16 +46,6 @@ def test_every_invalid_file_has_a_golden_message() -> None:
     assert len(INVALID) >= 20
     for path in INVALID:
         assert path.with_suffix(".expected").is_file(), path
-
-
-def test_missing_and_undecodable_files(tmp_path: Path) -> None:
-    with pytest.raises(ProblemFileError, match="cannot read problem file") as info:
-        load_problem(tmp_path / "absent.toml")
-    assert info.value.file == str(tmp_path / "absent.toml")
-    bad = tmp_path / "latin1.toml"
-    bad.write_bytes(b'[problem]\nname = "caf\xe9"\n')
-    with pytest.raises(ProblemFileError, match="cannot read problem file"):
-        load_problem(bad)
 
 
 def test_syntax_error_line_comes_from_tomllib() -> None:
@@ -152,74 +138,6 @@ def test_planted_explicit_systems_round_trip_exactly(tmp_path: Path) -> None:
         assert [r.ok for r in results] == [True]
 
 
-def test_synthesize_options_region_and_vertices() -> None:
-    text = """
-[problem]
-name = "multi"
-[model]
-builder = "sins16"
-params = { alpha_gyro = -0.01, alpha_accel = -0.01 }
-[synthesize]
-objective = "region"
-decay_rate = 1
-max_gain_norm = 100
-Q = [[1, 0], [0, 2]]
-[synthesize.region]
-half_plane = 0.001
-disk = [-1.0, 2]
-[[synthesize.vertices]]
-angles = [0.0, 0.0, 0.0]
-[[synthesize.vertices]]
-angles = [0.1, 0.2, 0.1]
-alpha_gyro = -0.02
-"""
-    opts = parse_problem(text).synthesize
-    assert opts.objective == "region" and opts.decay_rate == 1.0 and opts.max_gain_norm == 100.0
-    assert opts.Q is not None and not opts.Q.flags.writeable
-    np.testing.assert_array_equal(opts.Q, [[1.0, 0.0], [0.0, 2.0]])
-    assert dict(opts.region) == {"half_plane": 0.001, "disk": (-1.0, 2.0)}
-    assert len(opts.vertices) == 2 == len(opts.vertex_params)
-    want0 = sins16(alpha_gyro=-0.01, alpha_accel=-0.01, angles=(0.0, 0.0, 0.0))
-    want1 = sins16(alpha_gyro=-0.02, alpha_accel=-0.01, angles=(0.1, 0.2, 0.1))
-    assert opts.vertices[0].fingerprint() == want0.fingerprint()
-    assert opts.vertices[1].fingerprint() == want1.fingerprint()
-
-
-def test_bundled_problem_files_load_with_unique_names() -> None:
-    assert len(BUNDLED) >= 30
-    names = [load_problem(p).name for p in BUNDLED]
-    assert len(set(names)) == len(names)
-    paper = [load_problem(p) for p in BUNDLED if p.parent.name == "paper"]
-    claims = {p.name[:2] for p in paper}
-    assert claims == {"c1", "c2", "c3", "c4", "c5", "c6", "c7"}
-    for prob in paper:
-        assert prob.expect.paper_claim, prob.name
-        assert prob.expect.verdict is not None and prob.expect.rank is not None
-    for prob in (load_problem(p) for p in BUNDLED if p.parent.name == "ned15"):
-        assert prob.builder == "ned15" and prob.expect.note
-    assert any(load_problem(p).builder is None for p in BUNDLED)  # an explicit [system] example
-
-
-# --------------------------------------------------------------------------- discovery
-def test_discover_keeps_argument_order_sorts_folders_drops_repeats(tmp_path: Path) -> None:
-    (tmp_path / "b").mkdir()
-    (tmp_path / "b" / "deep").mkdir()
-    for rel in ("a.toml", "b/z.toml", "b/deep/y.toml", "b/notes.txt"):
-        (tmp_path / rel).write_text("", encoding="utf-8")
-    found = discover([tmp_path / "b", tmp_path / "a.toml", tmp_path / "b" / "z.toml"])
-    assert found == [tmp_path / "b/deep/y.toml", tmp_path / "b/z.toml", tmp_path / "a.toml"]
-    assert discover([tmp_path / "a.toml", tmp_path / "b"])[0] == tmp_path / "a.toml"
-    assert discover([tmp_path / "a.toml", tmp_path / "b" / ".." / "a.toml"]) == [tmp_path / "a.toml"]
-    with pytest.raises(ProblemFileError, match="no such file"):
-        discover([tmp_path / "missing"])
-
-
-def test_expectation_empty_flag() -> None:
-    assert Expectation().empty
-    assert not Expectation(rank=3).empty
-    assert Expectation(paper_claim="x", note="y").empty
-
-
 def test_builder_registry_is_what_problem_files_accept() -> None:
     for name in BUILDERS:
         text = f'[problem]\nname = "x"\n[model]\nbuilder = "{name}"\nparams = {{ nonsense = 1 }}\n'
@@ -307,27 +225,3 @@ def test_hostile_values_are_problem_file_errors(tmp_path: Path, text: str, key: 
     assert (exc.file, exc.key, exc.line) == (str(path), key, line)
     assert fragment in str(exc)
     assert len(str(exc)) < 600  # a huge value is described, not printed
-
-
-def test_problem_error_names_the_key_the_message_mentions(tmp_path: Path) -> None:
-    from obscert.errors import ModelError
-    from obscert.problems import problem_error
-
-    path = tmp_path / "s.toml"
-    path.write_text(_HEAD + _SYS + "[synthesize]\nobjective = \"decay\"\ndecay_rate = 0.5\n",
-                    encoding="utf-8")
-    prob = load_problem(path)
-    exc = problem_error(prob, "synthesize", ModelError("decay_rate must be finite and >= 0"))
-    assert (exc.file, exc.key, exc.line) == (str(path), "synthesize.decay_rate", 8)
-    exc = problem_error(prob, "synthesize", ModelError("no key of the table mentioned"))
-    assert (exc.key, exc.line) == ("synthesize", 6)
-
-
-def test_discover_skips_sweep_files_in_folders(tmp_path: Path) -> None:
-    (tmp_path / "p.toml").write_text('[problem]\nname = "p"\n[model]\nbuilder = "sins16"\n')
-    sweep = tmp_path / "s.toml"
-    sweep.write_text('[sweep]\nname = "s"\nbuilder = "sins16"\n[sweep.grid]\ng = [9.8]\n')
-    broken = tmp_path / "broken.toml"
-    broken.write_text("[sweep\n")  # not parseable: kept, so check reports it as invalid
-    assert discover([tmp_path]) == [broken, tmp_path / "p.toml"]
-    assert discover([sweep]) == [sweep]  # a file named explicitly is taken as given

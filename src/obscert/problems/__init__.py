@@ -9,19 +9,11 @@ May import: every package below it (core up to export).
 from __future__ import annotations
 
 from .expectations import ExpectationResult, ProblemOutcome, check_expectations, evaluate_problem
+from .files import discover, is_sweep_file, load_problem
 from .flight import DegreeInputs, FlightSpec
 from .flight_check import FlightOutcome, check_flight_expectations, evaluate_flight, rank_steps
-from .loading import (
-    CertifyOptions,
-    Expectation,
-    Problem,
-    SynthesizeOptions,
-    discover,
-    is_sweep_file,
-    load_problem,
-    parse_problem,
-    problem_error,
-)
+from .loading import parse_problem
+from .problem import CertifyOptions, Expectation, Problem, SynthesizeOptions, problem_error
 from .schema import CERTIFY_METHODS, FLIGHT_VERDICTS, MANOEUVRES, OBJECTIVES, VERDICTS
 
 __all__ = [

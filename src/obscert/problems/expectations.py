@@ -25,7 +25,7 @@ from typing import Any
 from ..errors import ModelError
 from ..system import LinearSystem
 from ..tolerances import fmt_bracket
-from .loading import ExpectationResult, Problem
+from .problem import ExpectationResult, Problem
 
 __all__ = ["ExpectationResult", "ProblemOutcome", "check_expectations", "evaluate_problem"]
 

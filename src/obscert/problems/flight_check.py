@@ -29,7 +29,7 @@ import numpy as np
 from .._arrays import json_safe
 from ..errors import ModelError, ProblemFileError
 from .flight import FlightSpec
-from .loading import ExpectationResult, Problem
+from .problem import ExpectationResult, Problem
 from .schema import _find_line
 
 __all__ = ["FlightOutcome", "evaluate_flight", "check_flight_expectations", "rank_steps"]

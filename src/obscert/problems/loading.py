@@ -75,45 +75,39 @@ text for the key under its table header (inline tables and dotted keys on one li
 found; for an ambiguous key the first plausible occurrence is reported, and when the key
 itself is absent the line of its table header).
 
-Package layout.  The schema table, its type tests and the line search are in
-:mod:`obscert.problems.schema`; the ``[expect]`` checks and the certify-and-check run in
-:mod:`obscert.problems.expectations`.  The package :mod:`obscert.problems.loading` exports the
-names of all three, so ``from obscert.problems import evaluate_problem`` keeps working.
+Package layout.  This module parses and checks the document (:func:`parse_problem`); the
+loaded :class:`~obscert.problems.problem.Problem` and its tables are in
+:mod:`obscert.problems.problem`, the ``[certify]``, ``[synthesize]`` and ``[expect]`` values in
+:mod:`obscert.problems.options`, reading and finding files in :mod:`obscert.problems.files`, the
+schema table, its type tests and the line search in :mod:`obscert.problems.schema`, and the
+``[expect]`` checks and the certify-and-check run in :mod:`obscert.problems.expectations`.  The
+package :mod:`obscert.problems` exports their public names.
 """
 
 from __future__ import annotations
 
-import math
 import re
 import tomllib
-from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from .._arrays import frozen
 from ..errors import ModelError, ProblemFileError
-from ..system import LinearSystem, as_real_matrix
+from ..system import LinearSystem
 from ..tolerances import Tolerances
-from .flight import FlightSpec, parse_flight
-from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
+from .flight import parse_flight
+from .options import parse_certify, parse_expect, parse_synthesize
+from .problem import CertifyOptions, Problem, SynthesizeOptions
+from .schema import (
     _CHOICES,
-    _FLIGHT_ONLY,
-    _REGION_KINDS,
     _REQUIRED,
     _SCHEMA,
-    _TIME_INVARIANT_ONLY,
-    CERTIFY_METHODS,
-    OBJECTIVES,
-    VERDICTS,
     _find_line,
     _has_type,
     _int_text,
-    _is_number,
     _is_param_value,
     _kind,
     _oversized_integer,
@@ -121,144 +115,7 @@ from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
     _short,
 )
 
-__all__ = [
-    "Problem", "CertifyOptions", "SynthesizeOptions", "Expectation",
-    "load_problem", "parse_problem", "discover", "problem_error", "is_sweep_file",
-    "VERDICTS", "OBJECTIVES", "CERTIFY_METHODS",
-]
-
-
-# --------------------------------------------------------------------------- result types
-@dataclass(frozen=True, eq=False)
-class CertifyOptions:
-    """``[certify]``: arguments of :func:`obscert.certify_detectability`."""
-
-    exact: bool = False
-    decay_rate: float | None = None
-    method: str = "auto"
-    robust: bool = True
-
-
-@dataclass(frozen=True, eq=False)
-class SynthesizeOptions:
-    """``[synthesize]``: arguments of the observer synthesis (read-only arrays).
-
-    ``vertices`` holds the systems built from ``vertex_params`` (empty: a single system);
-    the nominal ``[model]`` system is not repeated there.
-    """
-
-    objective: str = "decay"
-    decay_rate: float | None = None
-    maximize_decay: bool = False
-    Q: NDArray[np.float64] | None = None
-    R: NDArray[np.float64] | None = None
-    G: NDArray[np.float64] | None = None
-    N: NDArray[np.float64] | None = None
-    weight: NDArray[np.float64] | None = None
-    E: NDArray[np.float64] | None = None
-    region: Mapping[str, float | tuple[float, float]] | None = None
-    max_gain_norm: float | None = None
-    vertex_params: tuple[Mapping[str, Any], ...] = ()
-    vertices: tuple[LinearSystem, ...] = ()
-
-
-@dataclass(frozen=True, eq=False)
-class Expectation:
-    """``[expect]``: what must hold (``None`` / absent keys are not checked)."""
-
-    rank: int | None = None
-    observable: bool | None = None
-    verdict: str | None = None
-    unobservable_states: frozenset[str] | None = None
-    min_decay_rate: float | None = None
-    interval_rank: int | None = None
-    ratio_max: Mapping[str, float] | None = None
-    ratio_min: Mapping[str, float] | None = None
-    distance_lower_min: float | None = None
-    distance_upper_max: float | None = None
-    paper_claim: str = ""
-    note: str = ""
-
-    @property
-    def empty(self) -> bool:
-        """True when nothing is checked."""
-        return all(getattr(self, k) is None for k in _CHECKED)
-
-
-@dataclass(frozen=True, eq=False)
-class ExpectationResult:
-    """One checked ``[expect]`` key: ``message`` reads ``"rank: expected 4, found 5"``."""
-
-    key: str
-    expected: Any
-    found: Any
-    ok: bool
-    message: str
-
-
-_CHECKED = ("rank", "observable", "verdict", "unobservable_states", "min_decay_rate",
-            "interval_rank", "ratio_max", "ratio_min", "distance_lower_min",
-            "distance_upper_max")
-
-
-@dataclass(frozen=True, eq=False)
-class Problem:
-    """A loaded problem file.
-
-    Attributes
-    ----------
-    name, source, description : str
-    path : Path or None
-    system : LinearSystem
-        For a ``[flight]`` problem: the system at the interval start ``t0``.
-    builder : str or None
-        The ``[model]`` or ``[flight]`` builder (``None`` for an explicit ``[system]``).
-    params : Mapping
-        The builder keywords (empty for ``[system]``).
-    tolerances : Tolerances
-    certify : CertifyOptions
-    synthesize : SynthesizeOptions
-    expect : Expectation
-    raw : Mapping
-        The parsed TOML document.
-    flight : FlightSpec or None
-        The ``[flight]`` table (:mod:`obscert.problems.flight`); ``None`` for a
-        time-invariant ``[model]`` / ``[system]`` problem.
-    """
-
-    name: str
-    source: str
-    description: str
-    path: Path | None
-    system: LinearSystem
-    builder: str | None
-    params: Mapping[str, Any]
-    tolerances: Tolerances
-    certify: CertifyOptions
-    synthesize: SynthesizeOptions
-    expect: Expectation
-    raw: Mapping[str, Any] = field(repr=False)
-    flight: FlightSpec | None = None
-
-
-
-# --------------------------------------------------------------------------- loading
-def load_problem(path: str | Path) -> Problem:
-    """Read and validate a problem file (see the module docstring for the schema).
-
-    Raises
-    ------
-    ProblemFileError
-        For an unreadable file, a TOML syntax error, or any schema violation; the error
-        names the file, the dotted key and (where found) the line.
-    """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise ProblemFileError(f"cannot read problem file ({detail})", file=str(p)) from None
-    return parse_problem(text, path=p)
+__all__ = ["parse_problem"]
 
 
 def parse_problem(text: str, path: str | Path | None = None) -> Problem:
@@ -339,9 +196,10 @@ class _Loader:
             name=meta["name"], source=meta.get("source", ""),
             description=meta.get("description", ""), path=self.path, system=system,
             builder=builder, params=params, tolerances=self.tolerances(),
-            certify=self.certify_options(system),
-            synthesize=self.synthesize(system, builder, dict(params)),
-            expect=self.expectation(system), raw=MappingProxyType(self.doc),
+            certify=parse_certify(self.doc, system, self.fail),
+            synthesize=parse_synthesize(self.doc, system, builder, dict(params), self.fail,
+                                        self.build),
+            expect=parse_expect(self.doc, system, self.fail), raw=MappingProxyType(self.doc),
         )
 
     def flight_problem(self, meta: Mapping[str, Any]) -> Problem:
@@ -357,7 +215,8 @@ class _Loader:
             description=meta.get("description", ""), path=self.path, system=system,
             builder=spec.builder, params=spec.params, tolerances=self.tolerances(),
             certify=CertifyOptions(), synthesize=SynthesizeOptions(),
-            expect=self.expectation(system, spec), raw=MappingProxyType(self.doc), flight=spec,
+            expect=parse_expect(self.doc, system, self.fail, spec), raw=MappingProxyType(self.doc),
+            flight=spec,
         )
 
     def check_table(self, table: str, values: dict[str, Any]) -> None:
@@ -421,194 +280,3 @@ class _Loader:
         except ModelError as exc:
             m = re.search(r"tolerance (\w+)", str(exc))
             raise self.fail(f"tolerances.{m.group(1)}" if m else "tolerances", str(exc)) from None
-
-    def synthesize(self, system: LinearSystem, builder: str | None,
-                   base: dict[str, Any]) -> SynthesizeOptions:
-        from ..verify.inputs import time_domain  # the rule the observer designs apply
-
-        table = dict(self.doc.get("synthesize", {}))
-        out: dict[str, Any] = {}
-        for key in ("Q", "R", "G", "N", "weight", "E"):
-            if key in table:
-                try:
-                    out[key] = frozen(as_real_matrix(key, table.pop(key)))
-                except ModelError as exc:
-                    raise self.fail(f"synthesize.{key}", str(exc)) from None
-        region = table.pop("region", None)
-        if region is not None:
-            out["region"] = MappingProxyType({k: self.region_part(k, v) for k, v in region.items()})
-            self.check_region(out["region"])
-        vertices = table.pop("vertices", [])
-        if vertices and builder is None:
-            raise self.fail("synthesize.vertices", "vertices need a [model] builder (their tables "
-                            "are builder parameters); an explicit [system] has none")
-        out["vertex_params"] = tuple(MappingProxyType(dict(v)) for v in vertices)
-        out["vertices"] = tuple(self.build(builder, {**base, **v}, f"synthesize.vertices[{i}]")
-                                for i, v in enumerate(vertices)) if builder else ()
-        for key in ("decay_rate", "max_gain_norm"):
-            if key in table:
-                table[key] = float(table[key])
-        if "decay_rate" in table:
-            try:
-                time_domain(system.dt, table["decay_rate"])
-            except ModelError as exc:
-                raise self.fail("synthesize.decay_rate", str(exc)) from None
-        bound = table.get("max_gain_norm")
-        if bound is not None and not (math.isfinite(bound) and bound > 0.0):
-            raise self.fail("synthesize.max_gain_norm", f"must be a positive finite number, found {bound!r}")
-        return SynthesizeOptions(**table, **out)
-
-    def region_part(self, kind: str, value: Any) -> float | tuple[float, float]:
-        key = f"synthesize.region.{kind}"
-        if kind not in _REGION_KINDS:
-            raise self.fail(key, f"unknown region '{kind}'; known: {list(_REGION_KINDS)}")
-        pair = _REGION_KINDS[kind] == 2
-        ok = (_is_number(value) if not pair else
-              isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value))
-        if not ok:
-            expected = "a list of 2 numbers" if pair else "a number"
-            raise self.fail(key, f"must be {expected}, found {_short(value)}")
-        return (float(value[0]), float(value[1])) if pair else float(value)
-
-    def check_region(self, parts: Mapping[str, float | tuple[float, float]]) -> None:
-        """Build each region part with :mod:`obscert.lmi.regions`, which owns their rules."""
-        from ..lmi import regions
-
-        for kind, value in parts.items():
-            try:
-                getattr(regions, kind)(*(value if isinstance(value, tuple) else (value,)))
-            except ModelError as exc:
-                raise self.fail(f"synthesize.region.{kind}", str(exc)) from None
-
-    def certify_options(self, system: LinearSystem) -> CertifyOptions:
-        from ..certify.detectability import _requested_rate  # the rule certify_detectability applies
-
-        table = dict(self.doc.get("certify", {}))
-        if "decay_rate" in table:
-            table["decay_rate"] = float(table["decay_rate"])
-            try:
-                _requested_rate(table["decay_rate"], system.discrete)
-            except ModelError as exc:
-                raise self.fail("certify.decay_rate", str(exc)) from None
-        return CertifyOptions(**table)
-
-    def expectation(self, system: LinearSystem, flight: FlightSpec | None = None) -> Expectation:
-        table = dict(self.doc.get("expect", {}))
-        wrong = _TIME_INVARIANT_ONLY if flight is not None else _FLIGHT_ONLY
-        for key in wrong:
-            if key in table:
-                raise self.fail(f"expect.{key}", (
-                    f"a [flight] problem has no '{key}' (it is about a time-invariant system); "
-                    "over the interval use interval_rank, observable, unobservable_states, "
-                    "ratio_max, ratio_min") if flight is not None else (
-                    f"'{key}' needs a [flight] table (it is about the flight's interval)"))
-        rank = table.get("interval_rank")
-        if rank is not None and not 0 <= rank <= system.n:
-            raise self.fail("expect.interval_rank", f"must be between 0 and n = {system.n} (the "
-                            f"number of states), found {rank}")
-        for key in ("ratio_max", "ratio_min"):
-            if key in table:
-                table[key] = self.ratio_bounds(key, table[key], system, flight)
-        if "unobservable_states" in table:
-            names = table["unobservable_states"]
-            unknown = sorted(set(names) - set(system.state_names))
-            if unknown:
-                raise self.fail("expect.unobservable_states",
-                                f"{unknown} are not state names of the system; states: "
-                                f"{list(system.state_names)}")
-            table["unobservable_states"] = frozenset(names)
-        rank = table.get("rank")
-        if rank is not None and not 0 <= rank <= system.n:
-            raise self.fail("expect.rank", f"must be between 0 and n = {system.n} (the number of "
-                            f"states), found {rank}")
-        if "min_decay_rate" in table:
-            table["min_decay_rate"] = float(table["min_decay_rate"])
-            if math.isnan(table["min_decay_rate"]):
-                raise self.fail("expect.min_decay_rate", "must be a number, found nan (a comparison "
-                                "with nan never holds)")
-        for key in ("distance_lower_min", "distance_upper_max"):
-            if key in table:
-                value = table[key] = float(table[key])
-                if not (math.isfinite(value) and value >= 0.0):
-                    raise self.fail(f"expect.{key}", f"must be a finite number >= 0 (a relative "
-                                    f"distance), found {value!r}")
-        return Expectation(**table)
-
-    def ratio_bounds(self, key: str, bounds: Mapping[str, Any], system: LinearSystem,
-                     flight: FlightSpec | None) -> Mapping[str, float]:
-        """``ratio_max`` / ``ratio_min``: state name -> a number in [0, 1]."""
-        if flight is None or flight.degree is None:
-            raise self.fail(f"expect.{key}", f"'{key}' needs [flight.degree] (P0 and R) to compute "
-                            "the posterior-to-prior ratios")
-        if not bounds:
-            raise self.fail(f"expect.{key}", "must name at least one state, e.g. "
-                            f"{key} = {{ {system.state_names[0]} = 0.5 }}")
-        out: dict[str, float] = {}
-        for name, value in bounds.items():
-            if name not in system.state_names:
-                raise self.fail(f"expect.{key}.{name}", f"'{name}' is not a state name of the "
-                                f"system; states: {list(system.state_names)}")
-            if not _is_number(value) or not 0.0 <= float(value) <= 1.0:
-                raise self.fail(f"expect.{key}.{name}", "a ratio of posterior to prior standard "
-                                f"deviation lies in [0, 1], found {_kind(value)} {_short(value)}")
-            out[name] = float(value)
-        return MappingProxyType(out)
-
-
-
-def problem_error(problem: Problem, table: str, exc: Exception) -> ProblemFileError:
-    """A :class:`~obscert.errors.ModelError` raised while running a loaded problem (its
-    ``[certify]`` or ``[synthesize]`` settings), as a :class:`ProblemFileError` that names
-    the problem's file and the key of ``table`` that the message mentions first (the table
-    itself when it mentions none), with the line where found."""
-    message = str(exc)
-    spots = [(m.start(), key) for key in _SCHEMA[table]
-             if (m := re.search(rf"\b{re.escape(key)}\b", message))]
-    key = f"{table}.{min(spots)[1]}" if spots else table
-    line = None
-    if problem.path is not None:
-        try:
-            line = _find_line(problem.path.read_text(encoding="utf-8"), key)
-        except (OSError, UnicodeDecodeError):
-            line = None
-    file = None if problem.path is None else str(problem.path)
-    return ProblemFileError(message, file=file, key=key, line=line)
-
-
-# --------------------------------------------------------------------------- discovery
-def discover(paths: Iterable[str | Path]) -> list[Path]:
-    """Problem files among ``paths``, in the order the paths are given: a file as given, a
-    folder as its ``*.toml`` files found recursively and sorted, skipping sweep files (a
-    top-level ``[sweep]`` table, see :mod:`obscert.sweep.spec`, :func:`is_sweep_file`).
-    A file met twice (by any spelling of its path) is kept at its first place, as first spelt.
-
-    The order depends only on the arguments and the names inside each folder, never on
-    where the folders are, so a run reads the same from any working directory.
-
-    Raises
-    ------
-    ProblemFileError
-        For a path that does not exist.
-    """
-    found: dict[Path, Path] = {}  # resolved path -> the path as first given
-    for item in paths:
-        p = Path(item)
-        if p.is_dir():
-            inside = sorted(q for q in p.rglob("*.toml") if q.is_file() and not is_sweep_file(q))
-        elif p.is_file():
-            inside = [p]
-        else:
-            raise ProblemFileError("no such file or directory", file=str(p))
-        for q in inside:
-            found.setdefault(q.resolve(), q)
-    return list(found.values())
-
-
-def is_sweep_file(path: str | Path) -> bool:
-    """True when ``path`` parses as TOML with a top-level ``[sweep]`` table (a sweep file
-    of :mod:`obscert.sweep`, not a problem file)."""
-    try:
-        doc = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError, RecursionError, ValueError):
-        return False
-    return isinstance(doc.get("sweep"), dict)
