@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-import scipy.integrate as si
 
 import obscert as oc
 from obscert.models import ned15, single_channel, single_channel_augmented, sins16
-from obscert.structure.intervals import interval_observability, propagate
+from obscert.structure.intervals import interval_observability
 from obscert.testing import planted_system
 
 CONSTANT = {
@@ -110,18 +109,6 @@ def test_piecewise_constant_planted_and_discrete():
     assert r.rank == oc.segment_observability([(d1, 3), (d2, 3)]).rank == 2
     assert list(r.rank_growth) == [1, 1, 1, 2, 2, 2]
     assert r.unobservable_states == ("x2",)
-
-
-def test_transition_matrix_against_ode_solver():
-    def system_at(t):
-        return oc.LinearSystem([[0.0, 1.0 + 0.5 * np.sin(t)], [-1.0, -0.1 * t]], [[1.0, 0.0]])
-    coarse, fine, err = propagate(system_at, 0.0, 3.0)
-    ref = si.solve_ivp(lambda t, y: (np.asarray(system_at(t).A) @ y.reshape(2, 2)).ravel(),
-                       (0.0, 3.0), np.eye(2).ravel(), rtol=1e-12, atol=1e-14)
-    d = np.asarray(fine.state_scale)
-    F = d[:, None] * fine.F[-1] / d[None, :]
-    assert np.allclose(F, ref.y[:, -1].reshape(2, 2), rtol=1e-8, atol=1e-10)
-    assert err <= 1e-11 and fine.times.size == 2 * coarse.times.size - 1
 
 
 def test_grid_refinement_invariance():

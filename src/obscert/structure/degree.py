@@ -44,7 +44,8 @@ from .._arrays import frozen, json_safe
 from ..errors import ModelError
 from ..system import as_real_matrix
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from .intervals import Propagation, SystemAt, _r_factor, propagate
+from .intervals import _r_factor
+from .propagation import Propagation, SystemAt, propagate
 
 __all__ = ["DegreeOfObservability", "degree_of_observability"]
 
