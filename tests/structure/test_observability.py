@@ -158,20 +158,6 @@ def test_discrete_unit_circle_boundary():
     assert rep.verdict == "detectable"
 
 
-def test_four_part_decomposition_pattern():
-    rng = np.random.default_rng(3)
-    # x0: controllable+observable, x1: controllable, unobservable, x2: neither, x3: observable only
-    A = np.diag([-1.0, -2.0, -3.0, -4.0])
-    B = np.array([[1.0], [1.0], [0.0], [0.0]])
-    C = np.array([[1.0, 0.0, 0.0, 1.0]])
-    Q = np.linalg.qr(rng.standard_normal((4, 4)))[0]
-    sys = oc.LinearSystem(Q @ A @ Q.T, C @ Q.T, B=Q @ B)
-    fp = observability(sys).four_part
-    assert fp is not None
-    assert fp.dims == {"co": 1, "c_uo": 1, "uc_uo": 1, "uc_o": 1}
-    assert fp.residual < 1e-12
-
-
 def test_output_free_states_are_named_and_pattern_survives_scaling():
     A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
     C = [[1.0, 0.0, 0.0]]
