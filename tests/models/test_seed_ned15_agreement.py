@@ -35,7 +35,7 @@ from obscert.models.ned15 import (
     radii_of_curvature,
     skew,
 )
-from obscert.models.seed import QUATERNION_PRODUCTS, direction_cosines, quaternion_drift_block
+from obscert.models.seed_blocks import QUATERNION_PRODUCTS, direction_cosines, quaternion_drift_block
 
 T = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
 QV = slice(1, 4)  # l2..l4 in the seed's state vector

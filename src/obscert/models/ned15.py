@@ -53,7 +53,7 @@ from .._arrays import frozen
 from ..errors import ModelError
 from ..system import LinearSystem
 from .markov import _positive, _real, _selection, _triple, rates_from_taus
-from .seed import axis_rotation
+from .seed_blocks import axis_rotation
 
 __all__ = [
     "DR", "DV", "PHI", "BG", "BA", "N_STATES", "STATE_NAMES",
