@@ -386,7 +386,7 @@ def _perturbed(problem, k: int):
 def test_case_text_is_the_same_for_data_perturbed_at_rounding_level(name: str) -> None:
     from obscert.cli import format_summary
     from obscert.problems import evaluate_problem
-    from obscert.report.claims import certified_by
+    from obscert.report.comparison import certified_by
     from obscert.report.markdown import certificate_detail
 
     problem = load_problem(PAPER / f"{name}.toml")

@@ -1,7 +1,7 @@
 """Markdown rendering of a report: header, claims at a glance, summary, conventions, cases.
 
 :func:`markdown` lays out the document from evaluated cases (rows filled in by
-:func:`obscert.report.claims.with_row`).  The Markdown carries no timings and no dates,
+:func:`obscert.report.comparison.with_row`).  The Markdown carries no timings and no dates,
 so that it is reproducible.
 """
 

@@ -11,8 +11,8 @@ cite the seed paper's claims (``(claim C1)`` ... in ``[problem] source``) gives
 
 Each row compares what obscert finds with a reference statement: the file's
 ``[expect] paper_claim`` (or, without one, its ``[expect]`` table); the reading of claims
-and the sentence "why they differ" are :mod:`obscert.report.claims`, the Markdown layout
-is :mod:`obscert.report.markdown`.
+and the sentence "why they differ" are :mod:`obscert.report.claims` and
+:mod:`obscert.report.comparison`, the Markdown layout is :mod:`obscert.report.markdown`.
 
 The Markdown carries no timings and no dates, so that it is reproducible; the JSON rows
 add the wall time of every certification.  Both name paths as the user types them from the
@@ -45,8 +45,8 @@ from .claims import (
     coarse_verdict,
     convention_groups,
     reference,
-    with_row,
 )
+from .comparison import with_row
 from .flights import FlightCase, flight_case, flight_record
 from .markdown import markdown
 from .text import command_line
