@@ -1,4 +1,4 @@
-"""certificate: result types, the lossless JSON form, format version and system binding."""
+"""certificate: the certificate object, the lossless JSON form, format version and system binding."""
 
 from __future__ import annotations
 
@@ -10,14 +10,8 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.certify.certificate import (
-    CERTIFICATE_FORMAT,
-    CERTIFICATE_VERSION,
-    DetectabilityCertificate,
-    SolverRecord,
-    Verdict,
-    Witness,
-)
+from obscert.certify.certificate import CERTIFICATE_FORMAT, CERTIFICATE_VERSION, DetectabilityCertificate
+from obscert.certify.records import Verdict
 from obscert.certify.stored import verify_certificate
 from obscert.models import single_channel_augmented, sins16
 from obscert.testing.planted import planted_system
@@ -58,13 +52,6 @@ def certs() -> dict[str, DetectabilityCertificate]:
 
 KINDS = ["detectable", "not_detectable", "exact_witness", "inconclusive",
          "discrete_detectable", "discrete_not_detectable"]
-
-
-# ----------------------------------------------------------------------------- verdict type
-def test_verdict_compares_with_plain_strings():
-    assert Verdict.DETECTABLE == "detectable" and str(Verdict.NOT_DETECTABLE) == "not_detectable"
-    assert Verdict("inconclusive") is Verdict.INCONCLUSIVE
-    assert {v.value for v in Verdict} == {"detectable", "not_detectable", "inconclusive"}
 
 
 def test_certified_property(certs):
@@ -230,32 +217,6 @@ def test_malformed_certificate_rejected(certs, change):
         d["verdict"] = "probably"
     with pytest.raises(oc.VerificationError):
         DetectabilityCertificate.from_dict(d)
-
-
-# ----------------------------------------------------------------------------- parts
-def test_witness_round_trip_by_itself(certs):
-    for key in ("not_detectable", "exact_witness"):
-        w = certs[key].witness
-        v = Witness.from_dict(json.loads(json.dumps(w.to_dict(), allow_nan=False)))
-        assert v.eigenvalue == w.eigenvalue and v.rational == w.rational and v.exact == w.exact
-        assert _same_bits(v.vector, np.asarray(w.vector, complex))
-        assert not v.vector.flags.writeable
-
-
-def test_witness_complex_eigenvalue_and_signed_zero():
-    w = Witness(complex(-0.0, 2.5), np.array([1.0 + 0.5j, -0.0j]), 1e-17, 0.0, 2e-17)
-    v = Witness.from_dict(json.loads(json.dumps(w.to_dict())))
-    assert v.eigenvalue == w.eigenvalue and np.signbit(v.eigenvalue.real)
-    assert _same_bits(v.vector, w.vector) and v.dual is None and v.rational is None
-
-
-def test_solver_record_round_trip_and_defaults():
-    rec = SolverRecord("lmi", ("structure: failed", "lmi: verified"), "Solved", 0.25)
-    back = SolverRecord.from_dict(json.loads(json.dumps(rec.to_dict())))
-    assert (back.method, back.attempts, back.raw_status, back.seconds) == (
-        "lmi", ("structure: failed", "lmi: verified"), "Solved", 0.25)
-    bare = SolverRecord.from_dict({"method": "none"})
-    assert (bare.attempts, bare.raw_status, bare.seconds) == ((), "", 0.0)
 
 
 def test_hand_made_inconclusive_certificate_round_trips():
