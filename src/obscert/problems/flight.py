@@ -52,7 +52,7 @@ from .._arrays import frozen
 from ..errors import ModelError, ProblemFileError
 from ..models import flight as flights
 from ..system import LinearSystem, as_real_matrix
-from .schema import _FLIGHT_DEGREE, _REQUIRED, _has_type, _is_number, _is_param_value, _kind, _short
+from .schema import _FLIGHT_DEGREE, _REQUIRED, _has_type, _is_number, is_param_value, kind, short
 
 __all__ = ["FlightSpec", "DegreeInputs", "parse_flight"]
 
@@ -146,9 +146,9 @@ def _check_keywords(function: Callable[..., Any], given: Mapping[str, Any], what
                        "samples (times, attitude, velocity, specific_force) instead")
         if key not in accepted:
             raise fail(f"{where}.{key}", f"{what} has no parameter '{key}'; accepted: {accepted}")
-        if not _is_param_value(value):
+        if not is_param_value(value):
             raise fail(f"{where}.{key}", "a parameter must be a number, a string, a boolean or a "
-                       f"flat array of them, found {_kind(value)} {_short(value)}")
+                       f"flat array of them, found {kind(value)} {short(value)}")
 
 
 def _profile(table: Mapping[str, Any], params: Mapping[str, Any], builder: Callable[..., Any],
@@ -246,8 +246,8 @@ def _degree(table: Mapping[str, Any] | None, system: LinearSystem, fail: Fail) -
             raise fail(f"flight.degree.{key}", f"unknown key '{key}' in [flight.degree]; known keys: "
                        f"{sorted(_FLIGHT_DEGREE)}")
         if not _has_type(value, _FLIGHT_DEGREE[key]):
-            raise fail(f"flight.degree.{key}", f"must be {_FLIGHT_DEGREE[key]}, found {_kind(value)} "
-                       f"{_short(value)}")
+            raise fail(f"flight.degree.{key}", f"must be {_FLIGHT_DEGREE[key]}, found {kind(value)} "
+                       f"{short(value)}")
     for key in _REQUIRED["flight.degree"]:
         if key not in table:
             raise fail("flight.degree", f"[flight.degree] needs the key '{key}'")

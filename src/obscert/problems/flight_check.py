@@ -30,7 +30,7 @@ from .._arrays import json_safe
 from ..errors import ModelError, ProblemFileError
 from .flight import FlightSpec
 from .loading import ExpectationResult, Problem
-from .schema import _find_line
+from .schema import find_line
 
 __all__ = ["FlightOutcome", "evaluate_flight", "check_flight_expectations", "rank_steps"]
 
@@ -230,7 +230,7 @@ def _flight_error(problem: Problem, exc: ModelError) -> ProblemFileError:
     line = None
     if problem.path is not None:
         try:
-            line = _find_line(problem.path.read_text(encoding="utf-8"), key)
+            line = find_line(problem.path.read_text(encoding="utf-8"), key)
         except (OSError, UnicodeDecodeError):
             line = None
     return ProblemFileError(str(exc), file=None if problem.path is None else str(problem.path),

@@ -110,15 +110,15 @@ from .schema import (  # VERDICTS, OBJECTIVES, CERTIFY_METHODS re-exported
     CERTIFY_METHODS,
     OBJECTIVES,
     VERDICTS,
-    _find_line,
     _has_type,
     _int_text,
     _is_number,
-    _is_param_value,
-    _kind,
     _oversized_integer,
     _parser_limit_site,
-    _short,
+    find_line,
+    is_param_value,
+    kind,
+    short,
 )
 
 __all__ = [
@@ -304,14 +304,14 @@ class _Loader:
         self.doc, self.text, self.file, self.path = doc, text, file, path
 
     def fail(self, key: str, message: str) -> ProblemFileError:
-        return ProblemFileError(message, file=self.file, key=key, line=_find_line(self.text, key))
+        return ProblemFileError(message, file=self.file, key=key, line=find_line(self.text, key))
 
     def problem(self) -> Problem:
         for table, value in self.doc.items():
             if table not in _SCHEMA:
                 raise self.fail(table, f"unknown table [{table}]; known tables: {sorted(_SCHEMA)}")
             if not isinstance(value, dict):
-                raise self.fail(table, f"[{table}] must be a table, found {_kind(value)}")
+                raise self.fail(table, f"[{table}] must be a table, found {kind(value)}")
             self.check_table(table, value)
         if "problem" not in self.doc:
             raise self.fail("problem", "missing table [problem] (with at least name = \"...\")")
@@ -368,10 +368,10 @@ class _Loader:
                 raise self.fail(dotted, f"unknown key '{key}' in [{table}]; known keys: {sorted(spec)}")
             want = spec[key]
             if not _has_type(value, want):
-                raise self.fail(dotted, f"must be {want}, found {_kind(value)} {_short(value)}")
+                raise self.fail(dotted, f"must be {want}, found {kind(value)} {short(value)}")
             choices = _CHOICES.get((table, key))
             if choices is not None and value not in choices:
-                raise self.fail(dotted, f"must be one of {list(choices)}, found {_short(value)}")
+                raise self.fail(dotted, f"must be one of {list(choices)}, found {short(value)}")
         for key in _REQUIRED.get(table, ()):
             if key not in values:
                 raise self.fail(table, f"[{table}] needs the key '{key}'")
@@ -380,16 +380,16 @@ class _Loader:
         from ..models import BUILDERS, builder_parameters
 
         if builder not in BUILDERS:
-            raise self.fail("model.builder", f"unknown builder {_short(builder)}; known builders: "
+            raise self.fail("model.builder", f"unknown builder {short(builder)}; known builders: "
                             f"{sorted(BUILDERS)}")
         accepted = builder_parameters(builder).parameters
         for key, value in params.items():
             if key not in accepted:
                 raise self.fail(f"{where}.{key}", f"builder {builder!r} has no parameter '{key}'; "
                                 f"accepted: {list(accepted)}")
-            if not _is_param_value(value):
+            if not is_param_value(value):
                 raise self.fail(f"{where}.{key}", "a builder parameter must be a number, a string, "
-                                f"a boolean or a flat array of them, found {_kind(value)} {_short(value)}")
+                                f"a boolean or a flat array of them, found {kind(value)} {short(value)}")
         missing = [k for k, prm in accepted.items()
                    if prm.default is prm.empty and k not in params]
         if missing:
@@ -467,18 +467,18 @@ class _Loader:
               isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value))
         if not ok:
             expected = "a list of 2 numbers" if pair else "a number"
-            raise self.fail(key, f"must be {expected}, found {_short(value)}")
+            raise self.fail(key, f"must be {expected}, found {short(value)}")
         return (float(value[0]), float(value[1])) if pair else float(value)
 
     def check_region(self, parts: Mapping[str, float | tuple[float, float]]) -> None:
         """Build each region part with :mod:`obscert.lmi.regions`, which owns their rules."""
         from ..lmi import regions
 
-        for kind, value in parts.items():
+        for region, value in parts.items():
             try:
-                getattr(regions, kind)(*(value if isinstance(value, tuple) else (value,)))
+                getattr(regions, region)(*(value if isinstance(value, tuple) else (value,)))
             except ModelError as exc:
-                raise self.fail(f"synthesize.region.{kind}", str(exc)) from None
+                raise self.fail(f"synthesize.region.{region}", str(exc)) from None
 
     def certify_options(self, system: LinearSystem) -> CertifyOptions:
         from ..certify.detectability import _requested_rate  # the rule certify_detectability applies
@@ -550,7 +550,7 @@ class _Loader:
                                 f"system; states: {list(system.state_names)}")
             if not _is_number(value) or not 0.0 <= float(value) <= 1.0:
                 raise self.fail(f"expect.{key}.{name}", "a ratio of posterior to prior standard "
-                                f"deviation lies in [0, 1], found {_kind(value)} {_short(value)}")
+                                f"deviation lies in [0, 1], found {kind(value)} {short(value)}")
             out[name] = float(value)
         return MappingProxyType(out)
 
@@ -568,7 +568,7 @@ def problem_error(problem: Problem, table: str, exc: Exception) -> ProblemFileEr
     line = None
     if problem.path is not None:
         try:
-            line = _find_line(problem.path.read_text(encoding="utf-8"), key)
+            line = find_line(problem.path.read_text(encoding="utf-8"), key)
         except (OSError, UnicodeDecodeError):
             line = None
     file = None if problem.path is None else str(problem.path)

@@ -5,9 +5,9 @@ this module holds the table it checks against (``_SCHEMA``: table -> key -> type
 the required keys, the allowed choices (:data:`VERDICTS`, :data:`OBJECTIVES`,
 :data:`CERTIFY_METHODS`, :data:`FLIGHT_VERDICTS`, :data:`MANOEUVRES`), the type tests
 behind the tags, the short descriptions of a found value used in messages, and the
-best-effort search for the line of a dotted key (:func:`_find_line`), and the document-wide
+best-effort search for the line of a dotted key (:func:`find_line`), and the document-wide
 checks that the TOML parser leaves to its caller: integers outside the 64-bit range
-(:func:`_oversized_integer`), builder parameter values (:func:`_is_param_value`), and where
+(:func:`_oversized_integer`), builder parameter values (:func:`is_param_value`), and where
 a too deeply nested value or an overlong integer sits when the parser gives up without a
 position (:func:`_parser_limit_site`).
 """
@@ -21,7 +21,8 @@ import sys
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["VERDICTS", "OBJECTIVES", "CERTIFY_METHODS", "FLIGHT_VERDICTS", "MANOEUVRES"]
+__all__ = ["VERDICTS", "OBJECTIVES", "CERTIFY_METHODS", "FLIGHT_VERDICTS", "MANOEUVRES",
+           "find_line", "kind", "short", "is_param_value"]
 
 VERDICTS = ("detectable", "not_detectable", "inconclusive")
 OBJECTIVES = ("decay", "region", "h2", "hinf")
@@ -107,7 +108,7 @@ def _is_scalar(v: Any) -> bool:
     return isinstance(v, (str, bool, int, float))
 
 
-def _is_param_value(v: Any) -> bool:
+def is_param_value(v: Any) -> bool:
     """A builder keyword value: a number, string or boolean, or a flat array of them
     (every builder of :data:`obscert.models.BUILDERS` takes nothing else)."""
     return _is_scalar(v) or (isinstance(v, list) and all(_is_scalar(x) for x in v))
@@ -149,7 +150,8 @@ def _has_type(value: Any, want: str) -> bool:
     return bool(_TYPE_TESTS[want](value))
 
 
-def _kind(value: Any) -> str:
+def kind(value: Any) -> str:
+    """The TOML kind of ``value`` for messages ("a number", "a table", ...)."""
     if isinstance(value, bool):
         return "a boolean"
     if isinstance(value, (int, float)):
@@ -167,7 +169,8 @@ _SHORT_REPR = reprlib.Repr()
 _SHORT_REPR.maxlevel = 4
 
 
-def _short(value: Any) -> str:
+def short(value: Any) -> str:
+    """``repr(value)`` cut to 40 characters for messages (huge integers by their size)."""
     if isinstance(value, int) and not isinstance(value, bool) and not -(10**30) < value < 10**30:
         return f"<an integer {_int_text(value)}>"
     try:
@@ -177,7 +180,7 @@ def _short(value: Any) -> str:
     return text if len(text) <= 40 else text[:37] + "..."
 
 
-def _find_line(text: str, key: str) -> int | None:
+def find_line(text: str, key: str) -> int | None:
     """Best-effort 1-based line of dotted ``key`` (see the module docstring).
 
     Table headers are recognised only outside multi-line arrays; a key is found at the

@@ -1,25 +1,10 @@
-"""What a sweep computes: :class:`SweepSpec`, from the Python API or from a TOML sweep file.
+"""What a sweep computes: :class:`SweepSpec`, from the Python API (:func:`make_spec`) or
+from a TOML sweep file (:mod:`obscert.sweep.files`).
 
-Sweep file schema (every table and key; anything else is an error)::
-
-    [sweep]         name (str, required), builder (str, required: a key of
-                    obscert.models.BUILDERS), source (str), description (str),
-                    fixed (table: builder keywords shared by every point)
-    [sweep.grid]    name = [value, ...]: the cartesian product of these lists
-    [sweep.random]  n (int > 0, required), seed (int, required),
-                    ranges (table, required): name = [lo, hi] or [[lo, ...], [hi, ...]]
-    [sweep.run]     certify (table: keywords of obscert.certify_detectability),
-                    chunk_size (int > 0: points per saved chunk)
-
-Exactly one of ``[sweep.grid]`` and ``[sweep.random]``.  A parameter may appear in only one
-of ``fixed`` and the grid (or ranges), must be a keyword of the builder, and may not be
-named after a result column (:data:`~obscert.sweep.points.RESERVED_COLUMNS`).  The system
-of the first point is built at load time, so a bad parameter value is reported against
-the file.  A file with a top-level ``[sweep]`` table is a sweep file: ``obscert check`` and
-``obscert report`` skip such files when they search a folder.
-
-Every violation raises :class:`~obscert.errors.ProblemFileError` naming the file, the
-dotted key and (best effort, as for problem files) the line.
+A parameter may appear in only one of ``fixed`` and the grid (or ranges), must be a
+keyword of the builder, and may not be named after a result column
+(:data:`~obscert.sweep.points.RESERVED_COLUMNS`).  The system of the first point is built
+when the spec is made, so a bad parameter value is reported before any work starts.
 
 The **fingerprint** (:attr:`SweepSpec.fingerprint`) is a SHA-256 of what determines the
 rows: the builder, ``fixed``, the certify options and the points (the grid with its key
@@ -33,8 +18,6 @@ from __future__ import annotations
 import hashlib
 import inspect
 import json
-import re
-import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -43,24 +26,17 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ModelError, ProblemFileError
-from ..problems import is_sweep_file  # re-exported
-from ..problems.schema import _find_line, _is_param_value, _kind, _short
+from ..certify import certify_detectability
+from ..errors import ModelError
+from ..models import BUILDERS, build_model, builder_parameters
+from ..problems.schema import CERTIFY_METHODS
 from ..system import LinearSystem
 from .points import column_kind, grid_points, random_points
 
-__all__ = ["SweepSpec", "make_spec", "load_sweep", "parse_sweep", "is_sweep_file",
-           "CERTIFY_KEYS"]
-
-_SWEEP_KEYS = {"name": str, "builder": str, "source": str, "description": str, "fixed": dict,
-               "grid": dict, "random": dict, "run": dict}
-_RANDOM_KEYS = {"n": int, "seed": int, "ranges": dict}
-_RUN_KEYS = {"certify": dict, "chunk_size": int}
+__all__ = ["SweepSpec", "make_spec", "build_system", "check_certify", "plain", "CERTIFY_KEYS"]
 
 
 def _certify_keys() -> tuple[str, ...]:
-    from ..certify import certify_detectability
-
     params = list(inspect.signature(certify_detectability).parameters)
     return tuple(p for p in params[1:] if p not in ("tol", "lmi_settings"))
 
@@ -129,8 +105,6 @@ class SweepSpec:
 def build_system(builder: str | Callable[..., LinearSystem], params: Mapping[str, Any]) -> LinearSystem:
     """Build one point's system (a registry name through :func:`obscert.models.build_model`)."""
     if isinstance(builder, str):
-        from ..models import build_model
-
         return build_model(builder, params)
     system = builder(**params)
     if not isinstance(system, LinearSystem):
@@ -139,12 +113,12 @@ def build_system(builder: str | Callable[..., LinearSystem], params: Mapping[str
     return system
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """JSON-ready copy (tuples and arrays as lists, numpy scalars as Python numbers)."""
     if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple, np.ndarray)):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -152,7 +126,7 @@ def _plain(value: Any) -> Any:
 
 def _fingerprint(builder: str, fixed: Mapping[str, Any], certify: Mapping[str, Any],
                  source: Any) -> str:
-    doc = {"builder": builder, "fixed": _plain(fixed), "certify": _plain(certify),
+    doc = {"builder": builder, "fixed": plain(fixed), "certify": plain(certify),
            "points": source}
     text = json.dumps(doc, sort_keys=True, separators=(",", ":"), allow_nan=True)
     return hashlib.sha256(text.encode()).hexdigest()
@@ -161,8 +135,6 @@ def _fingerprint(builder: str, fixed: Mapping[str, Any], certify: Mapping[str, A
 def _accepted(builder: str | Callable[..., LinearSystem]) -> list[str] | None:
     """Keywords the builder accepts (None: any, for a callable with ``**kwargs``)."""
     if isinstance(builder, str):
-        from ..models import builder_parameters
-
         return list(builder_parameters(builder).parameters)
     try:
         sig = inspect.signature(builder)
@@ -191,8 +163,6 @@ def make_spec(builder: str | Callable[..., LinearSystem],
         Naming the bad argument and what was expected.
     """
     if isinstance(builder, str):
-        from ..models import BUILDERS
-
         if builder not in BUILDERS:
             raise ModelError(f"unknown model builder {builder!r}; known builders: {sorted(BUILDERS)}")
     elif not callable(builder):
@@ -201,12 +171,12 @@ def make_spec(builder: str | Callable[..., LinearSystem],
     certify = dict(certify or {})
     if random is not None:
         points = random_points(random["ranges"], random["n"], random["seed"])
-        source: Any = {"random": _plain({"n": random["n"], "seed": random["seed"],
+        source: Any = {"random": plain({"n": random["n"], "seed": random["seed"],
                                           "ranges": list(random["ranges"].items())})}
         grid_view = None
     elif isinstance(grid, Mapping):
         points = grid_points(grid)
-        source = {"grid": [[k, _plain(v)] for k, v in grid.items()]}
+        source = {"grid": [[k, plain(v)] for k, v in grid.items()]}
         grid_view = MappingProxyType({k: tuple(v) for k, v in grid.items()})
     elif isinstance(grid, Sequence) and not isinstance(grid, str) and grid \
             and all(isinstance(p, Mapping) for p in grid):
@@ -214,7 +184,7 @@ def make_spec(builder: str | Callable[..., LinearSystem],
         keys = set(points[0])
         if any(set(p) != keys for p in points):
             raise ModelError("explicit sweep points must all set the same parameters")
-        source = {"list": _plain(points)}
+        source = {"list": plain(points)}
         grid_view = None
     else:
         raise ModelError("grid must be a mapping of parameter names to lists or a non-empty "
@@ -262,7 +232,6 @@ def check_certify(certify: Mapping[str, Any], system: LinearSystem) -> None:
         Naming the option.
     """
     from ..certify.detectability import _requested_rate
-    from ..problems.schema import CERTIFY_METHODS
 
     method = certify.get("method", "auto")
     if method not in CERTIFY_METHODS:
@@ -279,130 +248,3 @@ def check_certify(certify: Mapping[str, Any], system: LinearSystem) -> None:
 
 def _builder_text(builder: Any) -> str:
     return repr(builder) if isinstance(builder, str) else getattr(builder, "__qualname__", repr(builder))
-
-
-# --------------------------------------------------------------------------- files
-def load_sweep(path: str | Path) -> SweepSpec:
-    """Read and validate a sweep file (schema in the module docstring).
-
-    Raises
-    ------
-    ProblemFileError
-        Naming the file, the dotted key and (where found) the line.
-    """
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise ProblemFileError(f"cannot read sweep file ({detail})", file=str(p)) from None
-    return parse_sweep(text, path=p)
-
-
-def parse_sweep(text: str, path: str | Path | None = None) -> SweepSpec:
-    """Validate the TOML ``text`` of a sweep file; ``path`` is used in messages."""
-    where = None if path is None else str(path)
-
-    def fail(key: str, message: str) -> ProblemFileError:
-        return ProblemFileError(message, file=where, key=key, line=_find_line(text, key))
-
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"at line (\d+)", str(exc))
-        line = int(m.group(1)) if m else (len(text.splitlines()) or 1)
-        raise ProblemFileError(f"TOML syntax error: {exc}", file=where, line=line) from None
-    except (RecursionError, ValueError) as exc:
-        raise ProblemFileError(f"TOML value cannot be read ({type(exc).__name__})", file=where) from None
-    extra = sorted(set(doc) - {"sweep"})
-    if "sweep" not in doc or not isinstance(doc["sweep"], dict):
-        raise fail("sweep", "a sweep file needs a [sweep] table")
-    if extra:
-        raise fail(extra[0], f"unknown table [{extra[0]}] in a sweep file; everything lives under [sweep]")
-    table = doc["sweep"]
-    _check_keys(fail, "sweep", table, _SWEEP_KEYS, required=("name", "builder"))
-    if not table["name"].strip():
-        raise fail("sweep.name", "must be a non-empty string")
-    has_grid, has_random = "grid" in table, "random" in table
-    if has_grid == has_random:
-        raise fail("sweep", "exactly one of [sweep.grid] (a cartesian product) and [sweep.random] "
-                            f"(random samples) is required, found {'both' if has_grid else 'neither'}")
-    random = None
-    if has_random:
-        random = table["random"]
-        _check_keys(fail, "sweep.random", random, _RANDOM_KEYS, required=("n", "seed", "ranges"))
-    run = table.get("run", {})
-    _check_keys(fail, "sweep.run", run, _RUN_KEYS, required=())
-    fixed = table.get("fixed", {})
-    for key, value in fixed.items():
-        if not _is_param_value(value):
-            raise fail(f"sweep.fixed.{key}", "a builder parameter must be a number, a string, a "
-                       f"boolean or a flat array of them, found {_kind(value)} {_short(value)}")
-    grid = table.get("grid")
-    if grid is not None:
-        for key, values in grid.items():
-            if not isinstance(values, list) or not values:
-                raise fail(f"sweep.grid.{key}", f"must be a non-empty list of values, found "
-                           f"{_kind(values)} {_short(values)}")
-            for v in values:
-                if not _is_param_value(v):
-                    raise fail(f"sweep.grid.{key}", "each value must be a number, a string, a "
-                               f"boolean or a flat array of them, found {_kind(v)} {_short(v)}")
-    try:
-        spec = make_spec(table["builder"], grid, fixed=fixed, certify=run.get("certify", {}),
-                         name=table["name"], chunk_size=run.get("chunk_size"), random=random,
-                         path=None if path is None else Path(path),
-                         description=table.get("description", ""))
-    except ModelError as exc:
-        raise fail(_key_of(str(exc), table), str(exc)) from None
-    return spec
-
-
-def _check_keys(fail: Callable[[str, str], ProblemFileError], where: str, table: dict[str, Any],
-                spec: Mapping[str, type], required: Sequence[str]) -> None:
-    for key, value in table.items():
-        dotted = f"{where}.{key}"
-        if key not in spec:
-            raise fail(dotted, f"unknown key '{key}' in [{where}]; known keys: {sorted(spec)}")
-        want = spec[key]
-        ok = isinstance(value, want) and not (want is int and isinstance(value, bool))
-        if not ok:
-            words = {str: "a string", int: "an integer", dict: "a table"}[want]
-            raise fail(dotted, f"must be {words}, found {_kind(value)} {_short(value)}")
-        if want is int and value <= 0 and key != "seed":
-            raise fail(dotted, f"must be a positive integer, found {value}")
-    for key in required:
-        if key not in table:
-            raise fail(where, f"[{where}] needs the key '{key}'")
-
-
-def _key_of(message: str, table: Mapping[str, Any]) -> str:
-    """The dotted key a :class:`ModelError` message is about (best effort)."""
-    ranges = (table.get("random") or {}).get("ranges") or {}
-    parts = (("grid", table.get("grid") or {}), ("fixed", table.get("fixed") or {}),
-             ("random.ranges", ranges))
-
-    def param_key(names: Sequence[str]) -> str | None:
-        for name in names:
-            for sub, part in parts:
-                if name in part:
-                    return f"sweep.{sub}.{name}"
-        return None
-
-    if "cannot be built:" in message:
-        detail = message.split("cannot be built:", 1)[1]
-        key = param_key(re.findall(r"parameter[s()]* \[?'?(\w+)", detail)
-                        + re.findall(r"'(\w+)'", detail))
-        return key or ("sweep.grid" if "grid" in table else "sweep.random")
-    if message.startswith("unknown model builder") or "builder must be" in message:
-        return "sweep.builder"
-    if message.startswith("certify"):
-        return "sweep.run.certify"
-    if "chunk_size" in message:
-        return "sweep.run.chunk_size"
-    key = param_key(re.findall(r"'(\w+)'", message))
-    if key is not None:
-        return key
-    if message.startswith("random"):
-        return "sweep.random"
-    return "sweep"

@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ProblemFileError
-from .spec import SweepSpec, _plain
+from .spec import SweepSpec, plain
 
 __all__ = ["ChunkStore", "MANIFEST", "FORMAT", "read_manifest"]
 
@@ -110,8 +110,8 @@ class ChunkStore:
         doc = {"format": FORMAT, "name": spec.name, "fingerprint": spec.fingerprint,
                "builder": spec.builder_name, "points": len(spec.points),
                "parameters": list(spec.parameters), "kinds": dict(spec.kinds),
-               "grid": None if spec.grid is None else [[k, _plain(v)] for k, v in spec.grid.items()],
-               "fixed": _plain(spec.fixed), "certify": _plain(spec.certify),
+               "grid": None if spec.grid is None else [[k, plain(v)] for k, v in spec.grid.items()],
+               "fixed": plain(spec.fixed), "certify": plain(spec.certify),
                "file": None if spec.path is None else str(spec.path)}
         text = json.dumps(doc, indent=1, allow_nan=True) + "\n"
         _atomic_write(self.out / MANIFEST, lambda p: p.write_text(text, encoding="utf-8"))
