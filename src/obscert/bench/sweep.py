@@ -1,21 +1,34 @@
 """Sweep benchmark: ``python -m obscert.bench.sweep [--points N] [--rounds R] [-o DIR]``.
 
-On the 16-state model (``sins16``, velocity and position aided, default certification)
-over a grid of ``N`` points (default 2,000: 10 attitudes x 10 specific forces x 4 gyro x
-5 accelerometer Markov-rate sets), split into ``R`` blocks.  Each round takes one block
-and runs, back to back on the same points:
+On the 16-state model (``sins16``, velocity and position aided) over a grid of ``N``
+points (default 2,000: 10 attitudes x 10 specific forces x 4 gyro x 5 accelerometer
+Markov-rate sets; a quarter of them, the zero gyro rates, are not detectable), split into
+``R`` blocks.  Each round takes one block and runs, back to back on the same points, with
+``robust=False`` (the fast route) and with the default robust certificate:
 
+* ``cert``: :func:`obscert.certify_detectability` alone on systems built beforehand (the
+  cost bound: no sweep can certify faster);
 * ``loop``: a plain Python loop ``certify_detectability(sins16(**point))``;
 * ``serial``: :func:`obscert.sweep` with ``executor="serial"``, saving chunks to disk;
+
+and, with ``robust=False`` only (the cheapest points, where overhead shows most):
+
 * ``pool1`` / ``pool2``: the local process pool with 1 and 2 workers (pool start-up
   included, as a user pays it);
-* ``dask2``: a Dask ``LocalCluster`` with 2 worker processes of one thread (started once
+* ``dask2``: a Dask ``LocalCluster`` of 2 single-thread worker processes (started once
   before the rounds; its start-up time is reported separately).
 
-The ratios are medians of the per-round ratios (paired, robust to load changing between
-rounds on a shared machine); rates are points per second per core.  BLAS is limited to
-one thread in the driver and in every worker.  Writes ``sweep-benchmarks.md`` and
-``sweep-benchmarks.json``.
+Targets (issue 12): ``serial / loop <= 1.2``, ``pool1 / pool2 >= 1.6``, ``dask2 / pool2
+<= 1.3`` (wall-time ratios, medians of the per-round ratios: paired, so robust to load
+that changes between rounds), and points per second per core of the serial sweep
+``>= 200`` with ``robust=False`` and ``>= 20`` with the robust certificate.  A rate per
+core is points over the CPU seconds the run used (driver and worker processes), which a
+shared machine disturbs far less than wall time; wall rates are recorded beside it.  The
+load average is recorded before the run and after every round: a speed-up needs two idle
+cores.  BLAS is limited to one thread in the driver and in every worker.
+
+:func:`run_sweep_benchmarks` measures and returns a :class:`SweepBenchResult`;
+:func:`write_sweep_benchmarks` writes ``sweep-benchmarks.md`` and ``sweep-benchmarks.json``.
 """
 
 from __future__ import annotations
@@ -24,17 +37,91 @@ import argparse
 import itertools
 import json
 import os
+import resource
 import statistics
 import tempfile
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
-__all__ = ["benchmark_grid", "run_sweep_benchmark", "main", "TARGETS"]
+__all__ = ["benchmark_grid", "run_sweep_benchmarks", "write_sweep_benchmarks",
+           "SweepBenchResult", "TARGETS", "main"]
 
-TARGETS = {"overhead": ("serial / loop", "<=", 1.2), "speedup": ("pool1 / pool2", ">=", 1.6),
-           "dask": ("dask2 / pool2", "<=", 1.3), "rate": ("points/s/core (serial)", ">=", 200.0)}
+TARGETS: Mapping[str, tuple[str, str, float]] = {
+    "overhead": ("serial / loop (robust=False)", "<=", 1.2),
+    "speedup": ("pool1 / pool2 (robust=False)", ">=", 1.6),
+    "dask": ("dask2 / pool2 (robust=False)", "<=", 1.3),
+    "rate_fast": ("points/s/core, serial, robust=False", ">=", 200.0),
+    "rate_robust": ("points/s/core, serial, robust certificate", ">=", 20.0),
+}
+"""Target key -> (what, comparison, threshold)."""
+
+FIXED: Mapping[str, Any] = {"measure": ["velocity", "position"]}
+MODES = {"fast": {"robust": False}, "robust": {}}
+"""Certify options of the two modes (``robust`` is the default certificate)."""
+
+
+@dataclass(frozen=True, eq=False)
+class SweepBenchResult:
+    """What one sweep benchmark run measured.
+
+    Attributes
+    ----------
+    points, rounds : int
+    wall, cpu : Mapping
+        Run name (``"loop_fast"``, ``"pool2_fast"``, ...) -> seconds per round: wall time,
+        and CPU time of this process and its finished children (``None`` for Dask, whose
+        workers outlive the round).
+    values : Mapping
+        Target key -> measured value (``None`` when not measured, e.g. Dask missing).
+    met : Mapping
+        Target key -> met (``None`` when not measured).
+    extra : Mapping
+        Further measured numbers (certification-alone rates, wall rates, overheads of the
+        robust mode, pool per-core rate).
+    verdicts_agree : bool
+        Every run gave the loop's verdict on every point (per mode).
+    dask_startup_seconds : float or None
+    loads : tuple of tuple of float
+        Load averages (1, 5, 15 min) before the run and after each round.
+    machine : Mapping
+        :func:`obscert.bench.cases.machine_info` at the start.
+    seconds : float
+        Wall time of the whole benchmark.
+    """
+
+    points: int
+    rounds: int
+    wall: Mapping[str, tuple[float, ...]]
+    cpu: Mapping[str, tuple[float | None, ...]]
+    values: Mapping[str, float | None]
+    met: Mapping[str, bool | None]
+    extra: Mapping[str, float | None]
+    verdicts_agree: bool
+    dask_startup_seconds: float | None
+    loads: tuple[tuple[float, ...], ...]
+    machine: Mapping[str, Any]
+    seconds: float
+
+    @property
+    def all_targets_met(self) -> bool:
+        """Every target was measured and met."""
+        return all(v is True for v in self.met.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document of ``sweep-benchmarks.json``."""
+        return {"format": "obscert-sweep-benchmarks", "version": 2, "points": self.points,
+                "rounds": self.rounds, "targets": {k: list(v) for k, v in TARGETS.items()},
+                "values": dict(self.values), "met": dict(self.met), "extra": dict(self.extra),
+                "verdicts_agree": self.verdicts_agree,
+                "dask_startup_seconds": self.dask_startup_seconds,
+                "wall": {k: list(v) for k, v in self.wall.items()},
+                "cpu": {k: list(v) for k, v in self.cpu.items()},
+                "loads": [list(x) for x in self.loads], "machine": dict(self.machine),
+                "seconds": self.seconds}
 
 
 def benchmark_grid(points: int = 2000) -> list[dict[str, Any]]:
@@ -49,111 +136,196 @@ def benchmark_grid(points: int = 2000) -> list[dict[str, Any]]:
     return [base[i % len(base)] for i in range(points)]
 
 
-def _loop(points: Sequence[dict[str, Any]]) -> list[str]:
+def _cpu_now() -> float:
+    """CPU seconds of this process and of its children that have finished."""
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _timed(fn: Callable[[], list[str]], cpu: bool = True) -> tuple[list[str], float, float | None]:
+    c, t = _cpu_now(), time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t, (_cpu_now() - c) if cpu else None
+
+
+def _cert(systems: Sequence[Any], opts: Mapping[str, Any]) -> list[str]:
+    from ..certify import certify_detectability
+
+    return [str(certify_detectability(x, **opts).verdict) for x in systems]
+
+
+def _loop(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any]) -> list[str]:
     from ..certify import certify_detectability
     from ..models import sins16
 
-    return [str(certify_detectability(sins16(measure=("velocity", "position"), **p)).verdict)
-            for p in points]
+    return [str(certify_detectability(sins16(**FIXED, **p), **opts).verdict) for p in block]
 
 
-def run_sweep_benchmark(points: int = 2000, rounds: int = 4, out_dir: str | Path = "reports",
-                        progress: Any = print) -> dict[str, Any]:
-    """Run the benchmark (module docstring); return the JSON document written."""
+def _sweep(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any], **kw: Any) -> list[str]:
+    from ..sweep.run import sweep
+
+    return [str(v) for v in sweep("sins16", block, fixed=FIXED, certify=opts, **kw).verdicts()]
+
+
+def _runs(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any], *, fast: bool, out: Path,
+          client: Any) -> dict[str, Callable[[], list[str]]]:
+    """The runs of one round and mode, in the order they are timed (module docstring)."""
+    from ..models import sins16
+
+    systems = [sins16(**FIXED, **p) for p in block]
+    runs: dict[str, Callable[[], list[str]]] = {
+        "cert": partial(_cert, systems, opts), "loop": partial(_loop, block, opts),
+        "serial": partial(_sweep, block, opts, executor="serial", out=out)}
+    if fast:
+        runs["pool1"] = partial(_sweep, block, opts, executor="process", workers=1)
+        runs["pool2"] = partial(_sweep, block, opts, executor="process", workers=2)
+        if client is not None:
+            runs["dask2"] = partial(_sweep, block, opts, executor=client)
+    return runs
+
+
+def _load() -> tuple[float, ...]:
+    return tuple(os.getloadavg()) if hasattr(os, "getloadavg") else ()
+
+
+def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = True,
+                         progress: Callable[[str], None] | None = None) -> SweepBenchResult:
+    """Run the sweep benchmark (module docstring); nothing is written.
+
+    Parameters
+    ----------
+    points : int
+        Grid points (:func:`benchmark_grid`); at least ``rounds``.
+    rounds : int
+        Paired rounds, each on its own block of ``points / rounds`` points.
+    dask : bool
+        Also run the Dask ``LocalCluster`` (skipped, ``None`` values, when
+        ``dask.distributed`` is not installed).
+    progress : callable, optional
+        Called with one line per finished round.
+
+    Returns
+    -------
+    SweepBenchResult
+    """
     from threadpoolctl import threadpool_limits
 
     from ..sweep.run import sweep
-    from .cases import machine_info
+    from .cases import BenchmarkError, machine_info
 
+    if rounds < 1 or points < rounds:
+        raise BenchmarkError(f"the sweep benchmark needs rounds >= 1 and points >= rounds, "
+                             f"found points={points}, rounds={rounds}")
+    t_start = time.perf_counter()
     grid = benchmark_grid(points)
     size = -(-points // rounds)
     blocks = [grid[i:i + size] for i in range(0, points, size)]
-    fixed = {"measure": ["velocity", "position"]}
-    from ..sweep.executors import local_dask_client
+    machine, loads = machine_info(), [_load()]
+    client: Any = None
+    cluster: Any = None
+    dask_start = None
+    if dask:
+        try:
+            from ..sweep.executors import local_dask_client
 
-    t0 = time.perf_counter()
-    client, cluster = local_dask_client(2, dashboard_address=None,
-                                        env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
-    dask_start = time.perf_counter() - t0
-    times: dict[str, list[float]] = {k: [] for k in ("loop", "serial", "pool1", "pool2", "dask2")}
+            t = time.perf_counter()
+            client, cluster = local_dask_client(
+                2, dashboard_address=None, env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
+            dask_start = time.perf_counter() - t
+        except ImportError:
+            client = None
+    names = [f"{run}_{mode}" for mode in MODES for run in ("cert", "loop", "serial")]
+    names += ["pool1_fast", "pool2_fast"] + (["dask2_fast"] if client is not None else [])
+    wall: dict[str, list[float]] = {k: [] for k in names}
+    cpu: dict[str, list[float | None]] = {k: [] for k in names}
     agree = True
-    info_start = machine_info()
     try:
         with threadpool_limits(1), tempfile.TemporaryDirectory() as tmp:
-            _loop(blocks[0][:5])
-            sweep("sins16", blocks[0][:5], fixed=fixed, executor=client)  # warm the workers
+            warm = blocks[0][:4]
+            for opts in MODES.values():
+                sweep("sins16", warm, fixed=FIXED, certify=opts, executor="serial")
+            if client is not None:
+                sweep("sins16", warm, fixed=FIXED, certify=MODES["fast"], executor=client)
             for r, block in enumerate(blocks):
-                t = time.perf_counter()
-                ref = _loop(block)
-                times["loop"].append(time.perf_counter() - t)
-                runs = {"serial": dict(executor="serial", out=Path(tmp) / f"s{r}"),
-                        "pool1": dict(executor="process", workers=1),
-                        "pool2": dict(executor="process", workers=2),
-                        "dask2": dict(executor=client)}
-                for name, kw in runs.items():
-                    t = time.perf_counter()
-                    res = sweep("sins16", block, fixed=fixed, **kw)
-                    times[name].append(time.perf_counter() - t)
-                    agree &= res.verdicts() == ref
+                for mode, opts in MODES.items():
+                    runs = _runs(block, opts, fast=mode == "fast", out=Path(tmp) / f"{mode}{r}",
+                                 client=client)
+                    ref: list[str] | None = None
+                    for run, fn in runs.items():
+                        verdicts, w_s, c_s = _timed(fn, cpu=run != "dask2")
+                        wall[f"{run}_{mode}"].append(w_s)
+                        cpu[f"{run}_{mode}"].append(c_s)
+                        ref = verdicts if ref is None else ref
+                        agree &= verdicts == ref
+                loads.append(_load())
                 if progress is not None:
-                    progress(f"round {r + 1}/{len(blocks)}: " + ", ".join(
-                        f"{k} {v[-1]:.2f} s" for k, v in times.items()))
+                    progress(f"round {r + 1}/{len(blocks)} ({len(block)} points): " + ", ".join(
+                        f"{k} {v[-1]:.2f} s" for k, v in wall.items()) + f"; load {loads[-1][0]:.2f}")
     finally:
-        client.close()
-        cluster.close()
+        if client is not None:
+            client.close()
+            cluster.close()
+    values, extra = _summarise(wall, cpu, points)
+    met = {k: None if values[k] is None else
+           (values[k] <= t if op == "<=" else values[k] >= t)  # type: ignore[operator]
+           for k, (_, op, t) in TARGETS.items()}
+    return SweepBenchResult(
+        points=points, rounds=len(blocks), wall={k: tuple(v) for k, v in wall.items()},
+        cpu={k: tuple(v) for k, v in cpu.items()}, values=values, met=met, extra=extra,
+        verdicts_agree=agree, dask_startup_seconds=dask_start, loads=tuple(loads),
+        machine=machine, seconds=time.perf_counter() - t_start)
 
-    def paired(a: str, b: str) -> float:
-        return statistics.median(x / y for x, y in zip(times[a], times[b]))
 
-    values = {"overhead": paired("serial", "loop"), "speedup": paired("pool1", "pool2"),
-              "dask": paired("dask2", "pool2"), "rate": points / sum(times["serial"])}
-    met = {k: (values[k] <= t if op == "<=" else values[k] >= t) for k, (_, op, t) in TARGETS.items()}
-    doc = {"points": points, "rounds": len(blocks), "times": times, "values": values, "met": met,
-           "verdicts_agree": agree, "dask_startup_seconds": dask_start,
-           "pool2_rate_per_core": points / sum(times["pool2"]) / 2,
-           "machine": info_start, "load_end": os.getloadavg()}
+def _summarise(wall: Mapping[str, Sequence[float]], cpu: Mapping[str, Sequence[float | None]],
+               points: int) -> tuple[dict[str, float | None], dict[str, float | None]]:
+    def paired(a: str, b: str) -> float | None:
+        if a not in wall or b not in wall:
+            return None
+        return statistics.median(x / y for x, y in zip(wall[a], wall[b]))
+
+    def per_core(name: str) -> float:
+        return points / sum(c for c in cpu[name] if c is not None)
+
+    values = {"overhead": paired("serial_fast", "loop_fast"),
+              "speedup": paired("pool1_fast", "pool2_fast"),
+              "dask": paired("dask2_fast", "pool2_fast"),
+              "rate_fast": per_core("serial_fast"), "rate_robust": per_core("serial_robust")}
+    extra = {"cert_rate_fast": per_core("cert_fast"), "cert_rate_robust": per_core("cert_robust"),
+             "serial_wall_rate_fast": points / sum(wall["serial_fast"]),
+             "serial_wall_rate_robust": points / sum(wall["serial_robust"]),
+             "overhead_robust": paired("serial_robust", "loop_robust"),
+             "serial_over_cert_fast": paired("serial_fast", "cert_fast"),
+             "serial_over_cert_robust": paired("serial_robust", "cert_robust"),
+             "pool1_over_serial": paired("pool1_fast", "serial_fast"),
+             "pool2_rate_per_core": per_core("pool2_fast"),
+             "pool2_wall_rate_per_worker": points / sum(wall["pool2_fast"]) / 2}
+    return values, extra
+
+
+def write_sweep_benchmarks(result: SweepBenchResult, out_dir: str | Path = "reports") -> tuple[Path, Path]:
+    """Write ``sweep-benchmarks.md`` and ``sweep-benchmarks.json`` to ``out_dir``; return them."""
+    from .sweep_report import render_sweep_markdown
+
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "sweep-benchmarks.json").write_text(json.dumps(doc, indent=1) + "\n", encoding="utf-8")
-    (out / "sweep-benchmarks.md").write_text(_markdown(doc), encoding="utf-8")
-    return doc
-
-
-def _markdown(doc: dict[str, Any]) -> str:
-    m = doc["machine"]
-    la = tuple(round(x, 2) for x in (m.get("load_average") or ()))
-    lines = ["# obscert sweep benchmark", "",
-             "Generated by `python -m obscert.bench.sweep`. The 16-state model (`sins16`, "
-             "velocity and position aided, default certification) over "
-             f"{doc['points']} grid points in {doc['rounds']} paired rounds; each ratio is the "
-             "median of the per-round ratios, measured in this run on this machine. "
-             "The machine is shared with other jobs and was loaded while this ran "
-             f"(load average at start {la}, at end {tuple(round(x, 2) for x in doc['load_end'])}): "
-             "compare ratios, not seconds.", "",
-             "| target | measured | required | met |", "| --- | --- | --- | --- |"]
-    for key, (what, op, t) in TARGETS.items():
-        met = "yes" if doc["met"][key] else "NO"
-        lines.append(f"| {what} | {doc['values'][key]:.3g} | {op} {t:g} | {met} |")
-    lines += ["", f"- every executor gave the loop's verdicts on every point: {doc['verdicts_agree']}",
-              f"- pool with 2 workers: {doc['pool2_rate_per_core']:.3g} points/s per core",
-              f"- Dask LocalCluster(2) start-up, not in the ratios: {doc['dask_startup_seconds']:.2g} s",
-              "- the robust certificate (`certify = { robust = true }`) is not measured: "
-              "certify_detectability has no such option in this version", "",
-              "| round | " + " | ".join(doc["times"]) + " |",
-              "| --- |" + " --- |" * len(doc["times"])]
-    for r in range(doc["rounds"]):
-        lines.append(f"| {r + 1} | " + " | ".join(f"{v[r]:.3g} s" for v in doc["times"].values()) + " |")
-    return "\n".join(lines) + "\n"
+    md, js = out / "sweep-benchmarks.md", out / "sweep-benchmarks.json"
+    js.write_text(json.dumps(result.to_dict(), indent=1) + "\n", encoding="utf-8")
+    md.write_text(render_sweep_markdown(result), encoding="utf-8")
+    return md, js
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Command line of ``python -m obscert.bench.sweep``."""
     p = argparse.ArgumentParser(prog="python -m obscert.bench.sweep")
     p.add_argument("--points", type=int, default=2000)
     p.add_argument("--rounds", type=int, default=4)
+    p.add_argument("--no-dask", action="store_true", help="skip the Dask LocalCluster runs")
     p.add_argument("-o", "--output", default="reports")
     a = p.parse_args(argv)
-    doc = run_sweep_benchmark(a.points, a.rounds, a.output)
-    print(json.dumps(doc["values"]), json.dumps(doc["met"]))
+    result = run_sweep_benchmarks(a.points, a.rounds, dask=not a.no_dask, progress=print)
+    for path in write_sweep_benchmarks(result, a.output):
+        print(f"wrote {path}")
+    print(json.dumps(result.values), json.dumps(result.met))
     return 0
 
 
