@@ -3,7 +3,8 @@
 On the 16-state model (``sins16``, velocity and position aided) over a grid of ``N``
 points (default 2,000: 10 attitudes x 10 specific forces x 4 gyro x 5 accelerometer
 Markov-rate sets; a quarter of them, the zero gyro rates, are not detectable), split into
-``R`` blocks.  Each round takes one block and runs, back to back on the same points, with
+``R`` blocks.  Each round takes one block and runs (in this order, backwards in every second round
+so that load drifting within a round cancels in the paired ratios) on the same points, with
 ``robust=False`` (the fast route) and with the default robust certificate:
 
 * ``cert``: :func:`obscert.certify_detectability` alone on systems built beforehand (the
@@ -250,8 +251,11 @@ def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = Tr
                 for mode, opts in MODES.items():
                     runs = _runs(block, opts, fast=mode == "fast", out=Path(tmp) / f"{mode}{r}",
                                  client=client)
+                    order = list(runs.items())
+                    if r % 2:
+                        order.reverse()  # odd rounds backwards: drift within a round cancels
                     ref: list[str] | None = None
-                    for run, fn in runs.items():
+                    for run, fn in order:
                         verdicts, w_s, c_s = _timed(fn, cpu=run != "dask2")
                         wall[f"{run}_{mode}"].append(w_s)
                         cpu[f"{run}_{mode}"].append(c_s)

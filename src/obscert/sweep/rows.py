@@ -29,6 +29,8 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
+from ..certify import certify_detectability
+from ..models import BUILDERS
 from ..system import LinearSystem
 from .points import column_value
 from .spec import build_system
@@ -60,8 +62,6 @@ def compute_point(builder: str | Callable[..., LinearSystem], fixed: Mapping[str
     Any exception from the builder or the certification becomes the row's ``error``
     (``KeyboardInterrupt`` and ``SystemExit`` still propagate).
     """
-    from ..certify import certify_detectability
-
     t0 = time.perf_counter()
     row: dict[str, Any] = {"point": int(index)}
     try:
@@ -85,8 +85,14 @@ def compute_point(builder: str | Callable[..., LinearSystem], fixed: Mapping[str
 
 
 def compute_chunk(task: ChunkTask) -> list[dict[str, Any]]:
-    """Rows of every point of ``task``, in the order given (picklable: runs in workers)."""
+    """Rows of every point of ``task``, in the order given (picklable: runs in workers).
+
+    A registry name is looked up once per chunk (its keywords were checked against the
+    builder's signature when the sweep was made), not once per point.
+    """
     builder, fixed, certify, items = task
+    if isinstance(builder, str) and builder in BUILDERS:
+        builder = BUILDERS[builder]
     return [compute_point(builder, fixed, certify, i, p) for i, p in items]
 
 

@@ -73,8 +73,16 @@ class SweepResult:
 
 
 def default_chunk_size(n_points: int, workers: int) -> int:
-    """About eight chunks per worker, at most :data:`MAX_CHUNK` points each."""
-    return max(1, min(MAX_CHUNK, math.ceil(n_points / (8 * max(1, workers)))))
+    """Points per chunk: at most :data:`MAX_CHUNK`; eight chunks for one worker, sixteen per
+    worker for several.
+
+    With ``w > 1`` workers the run ends when the last chunk does, so a worker idles for
+    about half a chunk at the end: sixteen chunks per worker keep that below about 1/32 of
+    the run, while each chunk (one Parquet file, one round trip) stays far above its own
+    cost of a few milliseconds.
+    """
+    w = max(1, workers)
+    return max(1, min(MAX_CHUNK, math.ceil(n_points / ((8 if w == 1 else 16) * w))))
 
 
 def sweep(builder: str | Callable[..., LinearSystem],
