@@ -43,86 +43,18 @@ import statistics
 import tempfile
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
 from typing import Any
 
+from .sweep_report import TARGETS, SweepBenchResult, render_sweep_markdown
+
 __all__ = ["benchmark_grid", "run_sweep_benchmarks", "write_sweep_benchmarks",
            "SweepBenchResult", "TARGETS", "main"]
-
-TARGETS: Mapping[str, tuple[str, str, float]] = {
-    "overhead": ("serial / loop (robust=False)", "<=", 1.2),
-    "speedup": ("pool1 / pool2 (robust=False)", ">=", 1.6),
-    "dask": ("dask2 / pool2 (robust=False)", "<=", 1.3),
-    "rate_fast": ("points/s/core, serial, robust=False", ">=", 200.0),
-    "rate_robust": ("points/s/core, serial, robust certificate", ">=", 20.0),
-}
-"""Target key -> (what, comparison, threshold)."""
 
 FIXED: Mapping[str, Any] = {"measure": ["velocity", "position"]}
 MODES = {"fast": {"robust": False}, "robust": {}}
 """Certify options of the two modes (``robust`` is the default certificate)."""
-
-
-@dataclass(frozen=True, eq=False)
-class SweepBenchResult:
-    """What one sweep benchmark run measured.
-
-    Attributes
-    ----------
-    points, rounds : int
-    wall, cpu : Mapping
-        Run name (``"loop_fast"``, ``"pool2_fast"``, ...) -> seconds per round: wall time,
-        and CPU time of this process and its finished children (``None`` for Dask, whose
-        workers outlive the round).
-    values : Mapping
-        Target key -> measured value (``None`` when not measured, e.g. Dask missing).
-    met : Mapping
-        Target key -> met (``None`` when not measured).
-    extra : Mapping
-        Further measured numbers (certification-alone rates, wall rates, overheads of the
-        robust mode, pool per-core rate).
-    verdicts_agree : bool
-        Every run gave the loop's verdict on every point (per mode).
-    dask_startup_seconds : float or None
-    loads : tuple of tuple of float
-        Load averages (1, 5, 15 min) before the run and after each round.
-    machine : Mapping
-        :func:`obscert.bench.cases.machine_info` at the start.
-    seconds : float
-        Wall time of the whole benchmark.
-    """
-
-    points: int
-    rounds: int
-    wall: Mapping[str, tuple[float, ...]]
-    cpu: Mapping[str, tuple[float | None, ...]]
-    values: Mapping[str, float | None]
-    met: Mapping[str, bool | None]
-    extra: Mapping[str, float | None]
-    verdicts_agree: bool
-    dask_startup_seconds: float | None
-    loads: tuple[tuple[float, ...], ...]
-    machine: Mapping[str, Any]
-    seconds: float
-
-    @property
-    def all_targets_met(self) -> bool:
-        """Every target was measured and met."""
-        return all(v is True for v in self.met.values())
-
-    def to_dict(self) -> dict[str, Any]:
-        """The JSON document of ``sweep-benchmarks.json``."""
-        return {"format": "obscert-sweep-benchmarks", "version": 2, "points": self.points,
-                "rounds": self.rounds, "targets": {k: list(v) for k, v in TARGETS.items()},
-                "values": dict(self.values), "met": dict(self.met), "extra": dict(self.extra),
-                "verdicts_agree": self.verdicts_agree,
-                "dask_startup_seconds": self.dask_startup_seconds,
-                "wall": {k: list(v) for k, v in self.wall.items()},
-                "cpu": {k: list(v) for k, v in self.cpu.items()},
-                "loads": [list(x) for x in self.loads], "machine": dict(self.machine),
-                "seconds": self.seconds}
 
 
 def benchmark_grid(points: int = 2000) -> list[dict[str, Any]]:
@@ -308,8 +240,6 @@ def _summarise(wall: Mapping[str, Sequence[float]], cpu: Mapping[str, Sequence[f
 
 def write_sweep_benchmarks(result: SweepBenchResult, out_dir: str | Path = "reports") -> tuple[Path, Path]:
     """Write ``sweep-benchmarks.md`` and ``sweep-benchmarks.json`` to ``out_dir``; return them."""
-    from .sweep_report import render_sweep_markdown
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     md, js = out / "sweep-benchmarks.md", out / "sweep-benchmarks.json"

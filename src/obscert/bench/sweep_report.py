@@ -1,17 +1,89 @@
-"""The Markdown report of the sweep benchmark (:mod:`obscert.bench.sweep`).
+"""What the sweep benchmark (:mod:`obscert.bench.sweep`) measured, its targets, its report.
 
+:data:`TARGETS`, :class:`SweepBenchResult` (one run, as written to
+``sweep-benchmarks.json``) and :func:`render_sweep_markdown` (``sweep-benchmarks.md``).
 Three significant digits throughout: the numbers are timings of a shared machine, so
 nothing shown depends on rounding-level digits.
 """
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
 
-if TYPE_CHECKING:
-    from .sweep import SweepBenchResult
+__all__ = ["TARGETS", "SweepBenchResult", "render_sweep_markdown"]
 
-__all__ = ["render_sweep_markdown"]
+TARGETS: Mapping[str, tuple[str, str, float]] = {
+    "overhead": ("serial / loop (robust=False)", "<=", 1.2),
+    "speedup": ("pool1 / pool2 (robust=False)", ">=", 1.6),
+    "dask": ("dask2 / pool2 (robust=False)", "<=", 1.3),
+    "rate_fast": ("points/s/core, serial, robust=False", ">=", 200.0),
+    "rate_robust": ("points/s/core, serial, robust certificate", ">=", 20.0),
+}
+"""Target key -> (what, comparison, threshold)."""
+
+
+@dataclass(frozen=True, eq=False)
+class SweepBenchResult:
+    """What one sweep benchmark run measured.
+
+    Attributes
+    ----------
+    points, rounds : int
+    wall, cpu : Mapping
+        Run name (``"loop_fast"``, ``"pool2_fast"``, ...) -> seconds per round: wall time,
+        and CPU time of this process and its finished children (``None`` for Dask, whose
+        workers outlive the round).
+    values : Mapping
+        Target key -> measured value (``None`` when not measured, e.g. Dask missing).
+    met : Mapping
+        Target key -> met (``None`` when not measured).
+    extra : Mapping
+        Further measured numbers (certification-alone rates, wall rates, overheads of the
+        robust mode, pool per-core rate).
+    verdicts_agree : bool
+        Every run gave the loop's verdict on every point (per mode).
+    dask_startup_seconds : float or None
+    loads : tuple of tuple of float
+        Load averages (1, 5, 15 min) before the run and after each round.
+    machine : Mapping
+        :func:`obscert.bench.cases.machine_info` at the start.
+    seconds : float
+        Wall time of the whole benchmark.
+    """
+
+    points: int
+    rounds: int
+    wall: Mapping[str, tuple[float, ...]]
+    cpu: Mapping[str, tuple[float | None, ...]]
+    values: Mapping[str, float | None]
+    met: Mapping[str, bool | None]
+    extra: Mapping[str, float | None]
+    verdicts_agree: bool
+    dask_startup_seconds: float | None
+    loads: tuple[tuple[float, ...], ...]
+    machine: Mapping[str, Any]
+    seconds: float
+
+    @property
+    def all_targets_met(self) -> bool:
+        """Every target was measured and met."""
+        return all(v is True for v in self.met.values())
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON document of ``sweep-benchmarks.json``."""
+        return {"format": "obscert-sweep-benchmarks", "version": 2, "points": self.points,
+                "rounds": self.rounds, "targets": {k: list(v) for k, v in TARGETS.items()},
+                "values": dict(self.values), "met": dict(self.met), "extra": dict(self.extra),
+                "verdicts_agree": self.verdicts_agree,
+                "dask_startup_seconds": self.dask_startup_seconds,
+                "wall": {k: list(v) for k, v in self.wall.items()},
+                "cpu": {k: list(v) for k, v in self.cpu.items()},
+                "loads": [list(x) for x in self.loads], "machine": dict(self.machine),
+                "seconds": self.seconds}
+
+
 
 
 def _g(x: float | None, unit: str = "") -> str:
@@ -24,8 +96,6 @@ def _load(load: tuple[float, ...] | list[float]) -> str:
 
 def render_sweep_markdown(res: SweepBenchResult) -> str:
     """``sweep-benchmarks.md``: the targets table, the bounds, the per-round seconds."""
-    from .sweep import TARGETS
-
     loads = [x[0] for x in res.loads if x]
     e = res.extra
     lines = [
