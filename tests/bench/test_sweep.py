@@ -29,7 +29,8 @@ def test_tiny_run_measures_both_modes_without_dask(tiny) -> None:
     res, lines = tiny
     assert res.points == 6 and res.rounds == 2 and len(lines) == 2
     assert set(res.wall) == {"cert_fast", "loop_fast", "serial_fast", "cert_robust", "loop_robust",
-                             "serial_robust", "pool1_fast", "pool2_fast"}
+                             "serial_robust", "pool1_fast", "pool2_fast",
+                             "halves2_fast"}
     assert all(len(v) == 2 and all(x > 0 for x in v) for v in res.wall.values())
     assert all(c is not None and c > 0 for v in res.cpu.values() for c in v)
     assert res.verdicts_agree

@@ -16,6 +16,9 @@ and, with ``robust=False`` only (the cheapest points, where overhead shows most)
 
 * ``pool1`` / ``pool2``: the local process pool with 1 and 2 workers (pool start-up
   included, as a user pays it);
+* ``halves2``: the plain loop split in two halves on two forked processes, so that
+  ``loop / halves2`` is the speed-up two processes got at that moment (the ceiling of
+  ``pool1 / pool2`` on a shared machine);
 * ``dask2``: a Dask ``LocalCluster`` of 2 single-thread worker processes (started once
   before the rounds; its start-up time is reported separately).
 
@@ -100,6 +103,18 @@ def _sweep(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any], **kw: An
     return [str(v) for v in sweep("sins16", block, fixed=FIXED, certify=opts, **kw).verdicts()]
 
 
+def _halves(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any]) -> list[str]:
+    """The plain loop split in two halves on two forked processes: the speed-up that two
+    processes get on this machine at this moment, whatever runs in them."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
+    half = (len(block) + 1) // 2
+    with ProcessPoolExecutor(2, mp_context=mp.get_context("fork")) as pool:
+        parts = pool.map(partial(_loop, opts=opts), [block[:half], block[half:]])
+        return [v for part in parts for v in part]
+
+
 def _runs(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any], *, fast: bool, out: Path,
           client: Any) -> dict[str, Callable[[], list[str]]]:
     """The runs of one round and mode, in the order they are timed (module docstring)."""
@@ -112,6 +127,7 @@ def _runs(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any], *, fast: 
     if fast:
         runs["pool1"] = partial(_sweep, block, opts, executor="process", workers=1)
         runs["pool2"] = partial(_sweep, block, opts, executor="process", workers=2)
+        runs["halves2"] = partial(_halves, block, opts)
         if client is not None:
             runs["dask2"] = partial(_sweep, block, opts, executor=client)
     return runs
@@ -168,7 +184,8 @@ def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = Tr
         except ImportError:
             client = None
     names = [f"{run}_{mode}" for mode in MODES for run in ("cert", "loop", "serial")]
-    names += ["pool1_fast", "pool2_fast"] + (["dask2_fast"] if client is not None else [])
+    names += ["pool1_fast", "pool2_fast", "halves2_fast"]
+    names += ["dask2_fast"] if client is not None else []
     wall: dict[str, list[float]] = {k: [] for k in names}
     cpu: dict[str, list[float | None]] = {k: [] for k in names}
     agree = True
@@ -233,6 +250,7 @@ def _summarise(wall: Mapping[str, Sequence[float]], cpu: Mapping[str, Sequence[f
              "serial_over_cert_fast": paired("serial_fast", "cert_fast"),
              "serial_over_cert_robust": paired("serial_robust", "cert_robust"),
              "pool1_over_serial": paired("pool1_fast", "serial_fast"),
+             "machine_speedup": paired("loop_fast", "halves2_fast"),
              "pool2_rate_per_core": per_core("pool2_fast"),
              "pool2_wall_rate_per_worker": points / sum(wall["pool2_fast"]) / 2}
     return values, extra
