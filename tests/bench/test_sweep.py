@@ -42,6 +42,8 @@ def test_tiny_run_measures_both_modes_without_dask(tiny) -> None:
     # the rate per core is points over the serial run's CPU seconds
     assert res.values["rate_fast"] == pytest.approx(6 / sum(res.cpu["serial_fast"]))
     assert len(res.loads) == 3 and res.dask_startup_seconds is None
+    assert res.extra["speedup_over_machine"] == pytest.approx(
+        res.values["speedup"] / res.extra["machine_speedup"])
 
 
 def test_writer_puts_targets_bounds_and_load_in_the_report(tiny, tmp_path: Path) -> None:

@@ -253,6 +253,8 @@ def _summarise(wall: Mapping[str, Sequence[float]], cpu: Mapping[str, Sequence[f
              "machine_speedup": paired("loop_fast", "halves2_fast"),
              "pool2_rate_per_core": per_core("pool2_fast"),
              "pool2_wall_rate_per_worker": points / sum(wall["pool2_fast"]) / 2}
+    speedup, ceiling = values["speedup"], extra["machine_speedup"]
+    extra["speedup_over_machine"] = None if speedup is None or not ceiling else speedup / ceiling
     return values, extra
 
 

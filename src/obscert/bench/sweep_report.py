@@ -127,7 +127,8 @@ def render_sweep_markdown(res: SweepBenchResult) -> str:
         f"(`robust = false`), {_g(e.get('serial_wall_rate_robust'))} points/s (robust)",
         f"- two bare processes (the plain loop in two halves) against one: "
         f"{_g(e.get('machine_speedup'))}x, the speed-up this machine gave two processes "
-        "during the run (the ceiling of pool1 / pool2)",
+        "during the run (the ceiling of pool1 / pool2); pool1 / pool2 over it: "
+        f"{_g(e.get('speedup_over_machine'))}",
         f"- pool with 1 worker / serial: {_g(e.get('pool1_over_serial'))}; pool with 2 workers: "
         f"{_g(e.get('pool2_rate_per_core'))} points/s per CPU second, "
         f"{_g(e.get('pool2_wall_rate_per_worker'))} points/s per worker (wall)",
