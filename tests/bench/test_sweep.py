@@ -42,6 +42,8 @@ def test_tiny_run_measures_both_modes_without_dask(tiny) -> None:
     # the rate per core is points over the serial run's CPU seconds
     assert res.values["rate_fast"] == pytest.approx(6 / sum(res.cpu["serial_fast"]))
     assert len(res.loads) == 3 and res.dask_startup_seconds is None
+    assert res.extra["overhead_cpu_fast"] == pytest.approx(
+        sum(res.cpu["serial_fast"]) / sum(res.cpu["loop_fast"]))
     assert res.extra["speedup_over_machine"] == pytest.approx(
         res.values["speedup"] / res.extra["machine_speedup"])
 

@@ -247,6 +247,8 @@ def _summarise(wall: Mapping[str, Sequence[float]], cpu: Mapping[str, Sequence[f
              "serial_wall_rate_fast": points / sum(wall["serial_fast"]),
              "serial_wall_rate_robust": points / sum(wall["serial_robust"]),
              "overhead_robust": paired("serial_robust", "loop_robust"),
+             "overhead_cpu_fast": per_core("loop_fast") / per_core("serial_fast"),
+             "overhead_cpu_robust": per_core("loop_robust") / per_core("serial_robust"),
              "serial_over_cert_fast": paired("serial_fast", "cert_fast"),
              "serial_over_cert_robust": paired("serial_robust", "cert_robust"),
              "pool1_over_serial": paired("pool1_fast", "serial_fast"),

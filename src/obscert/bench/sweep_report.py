@@ -122,7 +122,9 @@ def render_sweep_markdown(res: SweepBenchResult) -> str:
         f"{_g(e.get('cert_rate_robust'))} with the robust certificate; the serial sweep takes "
         f"{_g(e.get('serial_over_cert_fast'))}x resp. {_g(e.get('serial_over_cert_robust'))}x "
         "the certification-alone time (model build, rows, Parquet chunks)",
-        f"- serial / loop with the robust certificate: {_g(e.get('overhead_robust'))}",
+        f"- serial / loop with the robust certificate: {_g(e.get('overhead_robust'))}; in CPU "
+        f"seconds (less disturbed by load): {_g(e.get('overhead_cpu_fast'))} with `robust = "
+        f"false`, {_g(e.get('overhead_cpu_robust'))} robust",
         f"- wall rates of the serial sweep: {_g(e.get('serial_wall_rate_fast'))} points/s "
         f"(`robust = false`), {_g(e.get('serial_wall_rate_robust'))} points/s (robust)",
         f"- two bare processes (the plain loop in two halves) against one: "
