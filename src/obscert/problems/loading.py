@@ -105,14 +105,14 @@ from .schema import (
     _CHOICES,
     _REQUIRED,
     _SCHEMA,
-    _find_line,
     _has_type,
     _int_text,
-    _is_param_value,
-    _kind,
     _oversized_integer,
     _parser_limit_site,
-    _short,
+    find_line,
+    is_param_value,
+    kind,
+    short,
 )
 
 __all__ = ["parse_problem"]
@@ -161,14 +161,14 @@ class _Loader:
         self.doc, self.text, self.file, self.path = doc, text, file, path
 
     def fail(self, key: str, message: str) -> ProblemFileError:
-        return ProblemFileError(message, file=self.file, key=key, line=_find_line(self.text, key))
+        return ProblemFileError(message, file=self.file, key=key, line=find_line(self.text, key))
 
     def problem(self) -> Problem:
         for table, value in self.doc.items():
             if table not in _SCHEMA:
                 raise self.fail(table, f"unknown table [{table}]; known tables: {sorted(_SCHEMA)}")
             if not isinstance(value, dict):
-                raise self.fail(table, f"[{table}] must be a table, found {_kind(value)}")
+                raise self.fail(table, f"[{table}] must be a table, found {kind(value)}")
             self.check_table(table, value)
         if "problem" not in self.doc:
             raise self.fail("problem", "missing table [problem] (with at least name = \"...\")")
@@ -227,10 +227,10 @@ class _Loader:
                 raise self.fail(dotted, f"unknown key '{key}' in [{table}]; known keys: {sorted(spec)}")
             want = spec[key]
             if not _has_type(value, want):
-                raise self.fail(dotted, f"must be {want}, found {_kind(value)} {_short(value)}")
+                raise self.fail(dotted, f"must be {want}, found {kind(value)} {short(value)}")
             choices = _CHOICES.get((table, key))
             if choices is not None and value not in choices:
-                raise self.fail(dotted, f"must be one of {list(choices)}, found {_short(value)}")
+                raise self.fail(dotted, f"must be one of {list(choices)}, found {short(value)}")
         for key in _REQUIRED.get(table, ()):
             if key not in values:
                 raise self.fail(table, f"[{table}] needs the key '{key}'")
@@ -239,16 +239,16 @@ class _Loader:
         from ..models import BUILDERS, builder_parameters
 
         if builder not in BUILDERS:
-            raise self.fail("model.builder", f"unknown builder {_short(builder)}; known builders: "
+            raise self.fail("model.builder", f"unknown builder {short(builder)}; known builders: "
                             f"{sorted(BUILDERS)}")
         accepted = builder_parameters(builder).parameters
         for key, value in params.items():
             if key not in accepted:
                 raise self.fail(f"{where}.{key}", f"builder {builder!r} has no parameter '{key}'; "
                                 f"accepted: {list(accepted)}")
-            if not _is_param_value(value):
+            if not is_param_value(value):
                 raise self.fail(f"{where}.{key}", "a builder parameter must be a number, a string, "
-                                f"a boolean or a flat array of them, found {_kind(value)} {_short(value)}")
+                                f"a boolean or a flat array of them, found {kind(value)} {short(value)}")
         missing = [k for k, prm in accepted.items()
                    if prm.default is prm.empty and k not in params]
         if missing:

@@ -20,7 +20,7 @@ from ..errors import ModelError
 from ..system import LinearSystem, as_real_matrix
 from .flight import Fail, FlightSpec
 from .problem import CertifyOptions, Expectation, SynthesizeOptions
-from .schema import _FLIGHT_ONLY, _REGION_KINDS, _TIME_INVARIANT_ONLY, _is_number, _kind, _short
+from .schema import _FLIGHT_ONLY, _REGION_KINDS, _TIME_INVARIANT_ONLY, _is_number, kind, short
 
 __all__ = ["parse_certify", "parse_synthesize", "parse_expect"]
 
@@ -68,17 +68,17 @@ def parse_synthesize(doc: Mapping[str, Any], system: LinearSystem, builder: str 
     return SynthesizeOptions(**table, **out)
 
 
-def _region_part(kind: str, value: Any, fail: Fail) -> float | tuple[float, float]:
+def _region_part(region: str, value: Any, fail: Fail) -> float | tuple[float, float]:
     """One ``[synthesize.region]`` entry: a number, or a pair for the two-number kinds."""
-    key = f"synthesize.region.{kind}"
-    if kind not in _REGION_KINDS:
-        raise fail(key, f"unknown region '{kind}'; known: {list(_REGION_KINDS)}")
-    pair = _REGION_KINDS[kind] == 2
+    key = f"synthesize.region.{region}"
+    if region not in _REGION_KINDS:
+        raise fail(key, f"unknown region '{region}'; known: {list(_REGION_KINDS)}")
+    pair = _REGION_KINDS[region] == 2
     ok = (_is_number(value) if not pair else
           isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value))
     if not ok:
         expected = "a list of 2 numbers" if pair else "a number"
-        raise fail(key, f"must be {expected}, found {_short(value)}")
+        raise fail(key, f"must be {expected}, found {short(value)}")
     return (float(value[0]), float(value[1])) if pair else float(value)
 
 
@@ -86,11 +86,11 @@ def _check_region(parts: Mapping[str, float | tuple[float, float]], fail: Fail) 
     """Build each region part with :mod:`obscert.lmi.regions`, which owns their rules."""
     from ..lmi import regions
 
-    for kind, value in parts.items():
+    for region, value in parts.items():
         try:
-            getattr(regions, kind)(*(value if isinstance(value, tuple) else (value,)))
+            getattr(regions, region)(*(value if isinstance(value, tuple) else (value,)))
         except ModelError as exc:
-            raise fail(f"synthesize.region.{kind}", str(exc)) from None
+            raise fail(f"synthesize.region.{region}", str(exc)) from None
 
 
 def parse_certify(doc: Mapping[str, Any], system: LinearSystem, fail: Fail) -> CertifyOptions:
@@ -170,6 +170,6 @@ def _ratio_bounds(key: str, bounds: Mapping[str, Any], system: LinearSystem,
                             f"system; states: {list(system.state_names)}")
         if not _is_number(value) or not 0.0 <= float(value) <= 1.0:
             raise fail(f"expect.{key}.{name}", "a ratio of posterior to prior standard "
-                            f"deviation lies in [0, 1], found {_kind(value)} {_short(value)}")
+                            f"deviation lies in [0, 1], found {kind(value)} {short(value)}")
         out[name] = float(value)
     return MappingProxyType(out)

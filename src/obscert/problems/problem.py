@@ -21,7 +21,7 @@ from ..errors import ProblemFileError
 from ..system import LinearSystem
 from ..tolerances import Tolerances
 from .flight import FlightSpec
-from .schema import _SCHEMA, _find_line
+from .schema import _SCHEMA, find_line
 
 __all__ = ["Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
            "problem_error"]
@@ -151,7 +151,7 @@ def problem_error(problem: Problem, table: str, exc: Exception) -> ProblemFileEr
     line = None
     if problem.path is not None:
         try:
-            line = _find_line(problem.path.read_text(encoding="utf-8"), key)
+            line = find_line(problem.path.read_text(encoding="utf-8"), key)
         except (OSError, UnicodeDecodeError):
             line = None
     file = None if problem.path is None else str(problem.path)
