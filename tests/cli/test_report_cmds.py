@@ -67,3 +67,34 @@ def test_cli_keywords_match_the_real_report_and_bench_functions() -> None:
     inspect.signature(bench.run_benchmarks).bind(quick=True, out_dir=Path("x"), progress=print)
     report = pytest.importorskip("obscert.report")
     inspect.signature(report.write_reports).bind([], Path("x"), progress=print)
+
+
+def test_bench_sweep_calls_the_sweep_benchmark(capsys, monkeypatch, tmp_path: Path) -> None:
+    seen: dict = {}
+
+    def run_sweep_benchmarks(points, rounds, *, dask=True, progress=None):
+        seen["run"] = (points, rounds, dask, progress)
+        return types.SimpleNamespace(all_targets_met=False)
+
+    def write_sweep_benchmarks(result, out_dir):
+        seen["out"] = out_dir
+        return Path(out_dir) / "sweep-benchmarks.md", Path(out_dir) / "sweep-benchmarks.json"
+
+    monkeypatch.setitem(sys.modules, "obscert.bench.sweep", types.SimpleNamespace(
+        run_sweep_benchmarks=run_sweep_benchmarks, write_sweep_benchmarks=write_sweep_benchmarks))
+    code, out, _ = _run(capsys, "bench", "sweep", "--quick", "--no-dask", "-o", str(tmp_path))
+    assert code == 0 and seen["run"][:3] == (200, 2, False) and callable(seen["run"][3])
+    assert seen["out"] == tmp_path and f"wrote {tmp_path / 'sweep-benchmarks.md'}" in out
+    assert "sweep targets: NOT all met" in out
+    code, out, _ = _run(capsys, "--quiet", "bench", "sweep", "--points", "40", "--rounds", "4")
+    assert code == 0 and seen["run"] == (40, 4, True, None) and seen["out"] == Path("reports")
+    code, _, err = _run(capsys, "bench", "sweep", "--points", "3", "--rounds", "4")
+    assert code == 4 and "at least one point per round" in err
+
+
+def test_bench_sweep_keywords_match_the_real_functions() -> None:
+    import inspect
+
+    sweep_bench = pytest.importorskip("obscert.bench.sweep")
+    inspect.signature(sweep_bench.run_sweep_benchmarks).bind(200, 2, dask=False, progress=print)
+    inspect.signature(sweep_bench.write_sweep_benchmarks).bind(object(), Path("x"))

@@ -9,6 +9,7 @@ Subcommands (DESIGN.md, "Command line")::
     obscert report [PATH ...] -o DIR
     obscert bench [--quick] [-o DIR]
     obscert bench reliability [--count N] [--seed S] [--workers W] [-o DIR]
+    obscert bench sweep [--points N] [--rounds R] [--no-dask] [-o DIR]
     obscert sweep SWEEP.toml -o DIR [--workers N | --scheduler ADDRESS | --dask-local N] [--csv]
     obscert sweep-report DIR [-x PARAM] [-y PARAM] [--fix PARAM=K] [-o DIR]
 

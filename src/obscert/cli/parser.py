@@ -62,9 +62,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_report)
 
     p = sub.add_parser("bench", parents=[common], help="run the benchmarks")
-    p.add_argument("suite", nargs="?", choices=("timings", "reliability"), default="timings",
-                   help="timings (default) or the reliability run on planted systems")
-    p.add_argument("--quick", action="store_true", help="small sizes only")
+    p.add_argument("suite", nargs="?", choices=("timings", "reliability", "sweep"), default="timings",
+                   help="timings (default), the reliability run on planted systems, or the sweep "
+                        "benchmark (rates, overhead and scaling of obscert.sweep)")
+    p.add_argument("--quick", action="store_true",
+                   help="small sizes only (sweep: 200 points in 2 rounds)")
+    p.add_argument("--points", type=int, default=None,
+                   help="sweep: grid points (default 2000)")
+    p.add_argument("--rounds", type=int, default=None, help="sweep: paired rounds (default 4)")
+    p.add_argument("--no-dask", action="store_true", help="sweep: skip the Dask LocalCluster runs")
     p.add_argument("--count", type=int, default=None,
                    help="reliability: number of planted systems (default 10000)")
     p.add_argument("--seed", type=int, default=None,

@@ -1,8 +1,8 @@
 """``obscert report`` and ``obscert bench``: the commands that write report files.
 
 ``report`` writes the Markdown/JSON reports and figures of problem files
-(:func:`obscert.report.write_reports`); ``bench`` runs the timing benchmarks or the
-reliability run on planted systems (:mod:`obscert.bench`).
+(:func:`obscert.report.write_reports`); ``bench`` runs the timing benchmarks, the
+reliability run on planted systems or the sweep benchmark (:mod:`obscert.bench`).
 """
 
 from __future__ import annotations
@@ -39,6 +39,8 @@ def _cmd_report(args: argparse.Namespace, console: _Console) -> int:
 def _cmd_bench(args: argparse.Namespace, console: _Console) -> int:
     if args.suite == "reliability":
         return _cmd_reliability(args, console)
+    if args.suite == "sweep":
+        return _cmd_sweep_bench(args, console)
     from ..bench import run_benchmarks
 
     kwargs: dict[str, Any] = {"quick": args.quick}
@@ -53,6 +55,24 @@ def _cmd_bench(args: argparse.Namespace, console: _Console) -> int:
     met = getattr(result, "all_targets_met", None)
     if met is not None:
         console.info("performance targets: " + ("all met" if met else "NOT all met (see the report)"))
+    return EXIT_OK
+
+
+def _cmd_sweep_bench(args: argparse.Namespace, console: _Console) -> int:
+    from ..bench.sweep import run_sweep_benchmarks, write_sweep_benchmarks
+
+    points = args.points if args.points is not None else (200 if args.quick else 2000)
+    rounds = args.rounds if args.rounds is not None else (2 if args.quick else 4)
+    if points < 1 or rounds < 1 or points < rounds:
+        console.error(f"bench sweep: --points ({points}) and --rounds ({rounds}) must be positive, "
+                      "with at least one point per round")
+        return EXIT_INVALID
+    progress = None if console.quiet else (lambda msg: print(msg, file=sys.stderr))
+    result = run_sweep_benchmarks(points, rounds, dask=not args.no_dask, progress=progress)
+    for path in write_sweep_benchmarks(result, Path(args.output or "reports")):
+        console.info(f"wrote {path}")
+    console.info("sweep targets: " + ("all met" if result.all_targets_met
+                                      else "NOT all met (see the report)"))
     return EXIT_OK
 
 
