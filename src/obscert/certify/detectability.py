@@ -56,20 +56,16 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from .. import verify as _verify
 from .._arrays import frozen
 from ..errors import ModelError
-from ..structure.balance import nearest_power_of_two
 from ..structure.observability import ObservabilityReport, observability
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
-from ..tolerances import DEFAULT_TOLERANCES, Tolerances, fmt_lower, fmt_upper
+from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from ..verify.definiteness import norm2_upper
 from ..verify.floating import down, up
 from ..verify.lyapunov import Mode
@@ -77,8 +73,9 @@ from .balanced_pair import scaled_pair, shifted_matrix
 from .bracket import DistanceBracket
 from .candidates import decay_headroom, lyapunov_candidate
 from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
-from .evidence import Perturbation, check_perturbation
-from .robust_route import RobustOutcome, robust_outcome
+from .lyapunov_pair import VerifiedPair, certificate_margins, lmi_candidate, verify_best
+from .robust_verdict import robust_verdict
+from .witnesses import exact_witness, float_witness, point_perturbation, shift_eig
 
 __all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]
 
@@ -100,189 +97,6 @@ def _requested_rate(decay_rate: float | None, discrete: bool) -> float:
     elif not (math.isfinite(r) and r >= 0.0):
         raise ModelError(f"decay_rate of a continuous-time system must be finite and >= 0, found {r!r}")
     return r
-
-
-def _witness_margin(rate: float, discrete: bool) -> float:
-    """Margin of :func:`obscert.verify.verify_witness` for "no gain achieves ``rate``".
-
-    Continuous: ``Re lambda >= -a``; discrete: ``|lambda| >= rho = 1 - (1 - rho)``.
-    """
-    return 1.0 - rate if discrete else rate
-
-
-def _shift_eig(lam: complex, rate: float, discrete: bool) -> complex:
-    return lam / rate if discrete else lam + rate
-
-
-# --------------------------------------------------------------------------- witnesses
-def _float_witness(sys: LinearSystem, rep: ObservabilityReport, rate: float,
-                   tol: Tolerances) -> tuple[Witness | None, str]:
-    margin = rep.stability_margin
-    bad = [m for m in rep.modes if not m.observable
-           and stability_of(_shift_eig(m.value, rate, sys.discrete), margin, sys.discrete) is False]
-    if not bad:
-        return None, "no unobservable mode is clearly on the unstable side"
-    worst = max(bad, key=lambda m: (abs(m.value) if sys.discrete else m.value.real))
-    # the requested rate enters as the margin of the unstable side, on the unshifted data
-    chk = _verify.verify_witness(sys.A, sys.C, worst.value, worst.vector, dt=sys.dt,
-                                 margin=_witness_margin(rate, sys.discrete), tolerances=tol)
-    if not chk.ok:
-        return None, f"floating-point witness failed verification: {chk.reason}"
-    v = np.asarray(worst.vector, dtype=complex)
-    W = np.real(np.outer(v, v.conj()))
-    return Witness(worst.value, frozen(v), chk.residual_eig, chk.residual_output,
-                   chk.real_backward_error, False, frozen(W)), ""
-
-
-def _exact_witness(sys: LinearSystem, ex: Any) -> Witness | None:
-    if ex is None or ex.witness is None:
-        return None
-    lam, v = ex.witness
-    if not _verify.verify_witness_exact(sys.A, sys.C, lam, v, dt=sys.dt):
-        return None
-    vf = np.array([float(x) for x in v], dtype=float)
-    vf = vf / np.linalg.norm(vf)
-    W = np.outer(vf, vf)
-    return Witness(complex(float(lam)), frozen(vf.astype(complex)), 0.0, 0.0, 0.0, True,
-                   frozen(W), (str(lam), tuple(str(x) for x in v)))
-
-
-# --------------------------------------------------------------------------- (P, L)
-@dataclass(frozen=True)
-class _Verified:
-    P: NDArray
-    L: NDArray
-    check: Any
-    route: str
-
-
-def _lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any
-                   ) -> tuple[NDArray | None, NDArray | None, str, str]:
-    """Solve the detectability LMI on balanced, time-scaled data; map back."""
-    from ..lmi.detectability import detectability_lmi
-
-    bal = rep.balancing
-    As, Cs = np.asarray(bal.A), np.asarray(bal.C)
-    if rep.discrete:
-        t = 1.0
-        # lmi/ states discrete rates as a = 1 - rho
-        sol = detectability_lmi(As, Cs, decay_rate=1.0 - rate, discrete=True, settings=settings)
-    else:
-        t = nearest_power_of_two(float(np.linalg.norm(As, 2)))
-        sol = detectability_lmi(As / t, Cs, decay_rate=rate / t, discrete=False, settings=settings)
-    raw = sol.outcome.raw_status
-    if sol.P is None or sol.L is None:
-        return None, None, raw, f"LMI gave no solution ({sol.outcome.status.name}: {sol.outcome.message})"
-    Ls = np.asarray(sol.L) * t
-    return bal.gram_to_original(np.asarray(sol.P)), bal.gain_to_original(Ls), raw, sol.outcome.status.name
-
-
-def _rate_estimate(sys: LinearSystem, P: NDArray, L: NDArray, rate: float) -> float | None:
-    """A rate within 10 % of the best one ``(P, L)`` can prove, if better than ``rate``.
-
-    Continuous: the best ``a`` with ``F'P + PF + 2aP < 0`` (``F = A - LC``) is
-    ``-lambda_max(P^-1/2 (F'P + PF) P^-1/2) / 2``; discrete: the best ``rho`` with
-    ``F'PF < rho^2 P`` is ``lambda_max(P^-1/2 F'PF P^-1/2)^(1/2)``.  Floating-point
-    estimates only: whatever rate is returned is then verified.
-    """
-    F = sys.A - L @ sys.C
-    try:
-        Li = np.linalg.inv(np.linalg.cholesky(P))
-    except np.linalg.LinAlgError:
-        return None
-    if sys.discrete:
-        M = Li @ F.T @ P @ F @ Li.T
-        est = math.sqrt(max(float(np.max(np.linalg.eigvalsh(0.5 * (M + M.T)))), 0.0))
-        better = est + 0.1 * (rate - est)
-        return better if better < rate else None
-    M = Li @ (F.T @ P + P @ F) @ Li.T
-    est = -0.5 * float(np.max(np.linalg.eigvalsh(0.5 * (M + M.T))))
-    better = rate + 0.9 * (est - rate)
-    return better if better > rate else None
-
-
-def _verify_best(sys: LinearSystem, P: NDArray | None, L: NDArray | None, rate: float,
-                 mode: Mode) -> tuple[Any, str, float]:
-    """Verify ``(P, L)`` at the best rate it seems to prove, else at the requested one.
-
-    A certificate at a faster rate is one at every slower rate (the residual grows by
-    ``2 (a - a') P > 0``), so one verification usually settles both; only when the pushed
-    rate fails is the requested rate verified on its own.
-    """
-    if P is None or L is None:
-        return None, "no candidate", rate
-    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(L))):
-        return None, "candidate has non-finite entries", rate
-    def check(at: float) -> Any:
-        return _verify.verify_lyapunov(sys.A, sys.C, P, L, decay_rate=at, dt=sys.dt, mode=mode)
-
-    better = _rate_estimate(sys, P, L, rate)
-    if better is not None:
-        chk = check(better)
-        if chk.ok:
-            return chk, "", better
-    chk = check(rate)
-    return chk, ("" if chk.ok else chk.reason), rate
-
-
-def _spd_condition(P: NDArray) -> float:
-    """2-norm condition number of a symmetric positive definite ``P`` (from its spectrum)."""
-    w = np.linalg.eigvalsh(P)
-    return float(w[-1] / w[0]) if w[0] > 0 else math.inf
-
-
-def _margins(sys: LinearSystem, found: _Verified, rate: float) -> dict[str, float]:
-    chk = found.check
-    out = {
-        "p_lower_bound": float(chk.p_lower_bound),
-        "residual_lower_bound": float(chk.residual_lower_bound),
-        "evaluation_bound": float(chk.evaluation_bound),
-        "margin": float(chk.margin),
-        "cond_P": _spd_condition(found.P),
-        "gain_norm": float(np.linalg.norm(found.L, 2)),
-    }
-    try:
-        out["robustness_radius"] = float(_verify.robustness_radius(
-            sys.A, sys.C, found.P, found.L, decay_rate=rate, dt=sys.dt, check=chk))
-    except (ValueError, np.linalg.LinAlgError):
-        pass
-    return out
-
-
-# --------------------------------------------------------------------------- robust helpers
-def _witness_from_perturbation(sys: LinearSystem, rate: float, p: Perturbation) -> Witness:
-    """The :class:`Witness` of a verified perturbation: its mode in the units and coordinates
-    of ``A`` (``lambda_b - a`` resp. ``rho lambda_b``; ``v = D v_s``), the residuals of the
-    unperturbed data, ``backward_error`` the proven relative size."""
-    lam_b = complex(p.eigenvalue.real * p.time_scale, p.eigenvalue.imag * p.time_scale)
-    lam = lam_b * rate if sys.discrete else lam_b - rate
-    v = np.asarray(p.state_scale)[:, None][:, 0] * np.asarray(p.vector)
-    v = v / np.linalg.norm(v)
-    na = float(np.linalg.norm(sys.A, 2)) or 1.0
-    nc = float(np.linalg.norm(sys.C, 2)) or 1.0
-    res_eig = float(np.linalg.norm(sys.A @ v - lam * v)) / na
-    res_out = float(np.linalg.norm(sys.C @ v)) / nc if sys.C.size else 0.0
-    W = np.real(np.outer(v, v.conj()))
-    return Witness(lam, frozen(v), res_eig, res_out, p.size, False, frozen(W), None, p)
-
-
-def _point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = None,
-                        v_s: NDArray | None = None) -> tuple[Perturbation | None, Any]:
-    """A verified perturbation at one point (cheap: one SVD), for ``robust=False``: at the
-    given mode of the scaled pair, else at ``lambda = 0`` (``1`` in discrete time)."""
-    shifted = shifted_matrix(sys.A, rate, sys.discrete)
-    pair = scaled_pair(shifted, sys.C, discrete=sys.discrete)
-    if lam_s is None or v_s is None:
-        lam_s = 1.0 + 0j if sys.discrete else 0j
-        M = np.vstack([np.asarray(pair.A) - lam_s * np.eye(sys.n), np.asarray(pair.C)])
-        v_s = np.linalg.svd(M)[2][-1].conj()
-    p = Perturbation(complex(lam_s), frozen(np.asarray(v_s, dtype=complex)), pair.state_scale,
-                     pair.output_scale, pair.time_scale, math.inf)
-    ok, _, size = check_perturbation(p, sys, rate)
-    if not ok:
-        return None, pair
-    return Perturbation(p.eigenvalue, p.vector, p.state_scale, p.output_scale, p.time_scale,
-                        size), pair
 
 
 def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
@@ -321,9 +135,9 @@ def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
         lam_b = lam / rate if sys.discrete else lam + rate
         lam_s = complex(lam_b.real / pair.time_scale, lam_b.imag / pair.time_scale)
         v_s = np.asarray(witness.vector) / np.asarray(pair.state_scale)
-    pert, pair = _point_perturbation(sys, rate, lam_s, v_s)
+    pert, pair = point_perturbation(sys, rate, lam_s, v_s)
     if pert is None and lam_s is not None:
-        pert, pair = _point_perturbation(sys, rate)
+        pert, pair = point_perturbation(sys, rate)
     upper = pert.size if pert is not None else math.inf
     d, e = np.asarray(pair.state_scale), np.asarray(pair.output_scale)
     nu_up = float(up(pair.time_scale * pair.norm_upper))
@@ -340,93 +154,6 @@ def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
                            "robust=False: witness perturbation at one point, residual bounded "
                            "rigorously" if pert is not None else "not computed")
 
-
-def _straddle_reason(b: DistanceBracket, data_rtol: float) -> str:
-    lo = (f"detectable for data_rtol < {fmt_lower(b.lower)}" if b.lower > 0 else
-          "no lower bound above 0 was proven")
-    return (f"the relative distance to non-detectability (balanced coordinates) is in "
-            f"[{fmt_lower(b.lower) if b.lower > 0 else '0'}, {fmt_upper(b.upper)}], which "
-            f"straddles data_rtol = {data_rtol:g}: {lo}; not detectable for data_rtol >= "
-            f"{fmt_upper(b.upper)}")
-
-
-def _robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol: Tolerances,
-                    method: str, mode: Mode, ex: Any, plain_rate: bool, attempts: list[str],
-                    notes: list[str], result: Any, lmi_settings: Any, clearly_bad: bool = False
-                    ) -> DetectabilityCertificate:
-    """The robust decision of the module docstring (``robust=True``)."""
-    data_rtol = tol.data_rtol
-    out: RobustOutcome = robust_outcome(sys, rate, data_rtol)
-    attempts.extend(out.attempts)
-    b = out.bracket
-    common = dict(distance=b, data_rtol=data_rtol)
-    if ex is not None and plain_rate and ex.verdict == "not_detectable":
-        wit = _exact_witness(sys, ex)
-        attempts.append("exact-witness: " + ("verified" if wit else
-                                             "none found (irrational boundary eigenvalue)"))
-        if wit is not None:
-            return result(Verdict.NOT_DETECTABLE, witness=wit, verification="exact",
-                          route="exact-witness", **common)
-    if b.upper <= data_rtol:
-        wit = _witness_from_perturbation(sys, rate, out.perturbation)
-        if clearly_bad:
-            # the structure's mode is shown (as on the fast route: its residuals do not move
-            # with rounding-level changes of the data); the perturbation proves the bound
-            mode_wit, _ = _float_witness(sys, rep, rate, tol)
-            if mode_wit is not None:
-                wit = Witness(mode_wit.eigenvalue, mode_wit.vector, mode_wit.residual_eig,
-                              mode_wit.residual_output, out.perturbation.size, False,
-                              mode_wit.dual, None, out.perturbation)
-        return result(Verdict.NOT_DETECTABLE, witness=wit, verification="rigorous-float",
-                      route="witness-perturbation", **common)
-    if not b.lower > data_rtol:
-        return result(Verdict.INCONCLUSIVE, _straddle_reason(b, data_rtol), **common)
-    assert out.evidence is not None
-    # ---- detectable: a verified Lyapunov (P, L) for the decay rate and the margins
-    found: _Verified | None = None
-    certified_rate = rate
-    raw_status = ""
-    tries: list[tuple[str, Any]] = []
-    if method == "lmi":
-        tries.append(("lmi", None))
-    else:
-        # the structural candidate first: its (P, L), rate and margins are continuous in the
-        # data, whereas the gamma-iteration's choice of candidate can flip between data that
-        # differ at rounding level (shown output must not); the robust (P, L) is in .robust
-        tries.append(("structure+riccati", None))
-        tries.append(("robust", None))
-    for route, _ in tries:
-        if route == "robust":
-            P, L, why0 = out.P, out.L, "no bounded-real (P, L) (covering bound)"
-        elif route == "lmi":
-            P, L, raw_status, status = _lmi_candidate(rep, rate, lmi_settings)
-            why0 = status
-        else:
-            room = decay_headroom(rep)
-            has_room = room < rate if sys.discrete else room > rate
-            cand = lyapunov_candidate(rep, rate) if has_room else None
-            P, L = (cand.P, cand.L) if cand is not None else (None, None)
-            why0 = cand.note if cand is not None else "no headroom above the requested rate"
-        if P is None or L is None:
-            attempts.append(f"lyapunov-{route}: {why0}")
-            continue
-        chk, why, got = _verify_best(sys, P, L, rate, mode)
-        ok = chk is not None and chk.ok
-        attempts.append(f"lyapunov-{route}: " + ("verified" if ok else why))
-        if ok:
-            found, certified_rate = _Verified(P, L, chk, route), got
-            break
-    if found is None:
-        notes.append("no Lyapunov (P, L) verified for the decay rate; the verdict rests on the "
-                     "robust evidence alone")
-        return result(Verdict.DETECTABLE, decay_rate=rate, verification="rigorous-float",
-                      route=f"robust-{out.evidence.kind}", robust=out.evidence,
-                      raw_status=raw_status, **common)
-    return result(Verdict.DETECTABLE, P=frozen(found.P), L=frozen(found.L),
-                  decay_rate=certified_rate, margins=_margins(sys, found, certified_rate),
-                  verification="rigorous-float",
-                  route=f"robust-{out.evidence.kind}, P and L by {found.route}",
-                  robust=out.evidence, raw_status=raw_status, **common)
 
 
 # --------------------------------------------------------------------------- main entry
@@ -512,7 +239,7 @@ def certify_detectability(
                                         structure=rep, exact=ex, **kw)
 
     # structural position of the unobservable spectrum relative to the requested rate
-    shifted = [stability_of(_shift_eig(complex(z), rate, sys.discrete), rep.stability_margin, sys.discrete)
+    shifted = [stability_of(shift_eig(complex(z), rate, sys.discrete), rep.stability_margin, sys.discrete)
                for z in rep.unobservable_eigenvalues]
     clearly_bad = any(s is False for s in shifted)
     near = any(s is None for s in shifted)
@@ -523,7 +250,7 @@ def certify_detectability(
     if fragile:
         # a verified verdict stands on its own evidence; the note says what it was computed on
         notes.append(fragile)
-        alt = [stability_of(_shift_eig(complex(z), rate, sys.discrete), rep.stability_margin,
+        alt = [stability_of(shift_eig(complex(z), rate, sys.discrete), rep.stability_margin,
                             sys.discrete) for z in rep.rank_evidence.alternative_eigenvalues]
         near = near or any(c is not True for c in alt)
 
@@ -546,29 +273,29 @@ def certify_detectability(
     if robust:
         # an exact witness is preferred where the structure is near the boundary, as on the
         # fast route (a clearly unstable mode gets the floating-point perturbation witness)
-        return _robust_verdict(sys, rep, rate, tol, method, mode,
+        return robust_verdict(sys, rep, rate, tol, method, mode,
                                None if clearly_bad else ex, plain_rate, attempts, notes,
                                result, lmi_settings, clearly_bad)
 
     # ---- refutation
     if clearly_bad:
-        wit, why = _float_witness(sys, rep, rate, tol)
+        wit, why = float_witness(sys, rep, rate, tol)
         if wit is None and ex is not None and plain_rate:
-            wit = _exact_witness(sys, ex)
+            wit = exact_witness(sys, ex)
         attempts.append("witness: " + ("verified" if wit else why))
         if wit is not None:
             return result(Verdict.NOT_DETECTABLE, witness=wit,
                           verification="exact" if wit.exact else "rigorous-float", route="witness")
         return result(Verdict.INCONCLUSIVE, "an unobservable mode looks unstable but " + why)
     if ex is not None and plain_rate and ex.verdict == "not_detectable":
-        wit = _exact_witness(sys, ex)
+        wit = exact_witness(sys, ex)
         attempts.append("exact-witness: "
                         + ("verified" if wit else "none found (irrational boundary eigenvalue)"))
         if wit is not None:
             return result(Verdict.NOT_DETECTABLE, witness=wit, verification="exact", route="exact-witness")
 
     # ---- certificate (P, L)
-    found: _Verified | None = None
+    found: VerifiedPair | None = None
     certified_rate = rate
     raw_status = ""
     if method in ("auto", "lyapunov"):
@@ -578,18 +305,18 @@ def certify_detectability(
         if cand is None:
             attempts.append("structure+riccati: skipped (no headroom above the requested rate)")
         else:
-            chk, why, certified_rate = _verify_best(sys, cand.P, cand.L, rate, mode)
+            chk, why, certified_rate = verify_best(sys, cand.P, cand.L, rate, mode)
             if chk is None and cand.P is None:
                 why = cand.note
             attempts.append("structure+riccati: " + ("verified" if chk is not None and chk.ok else why))
             if chk is not None and chk.ok and cand.P is not None and cand.L is not None:
-                found = _Verified(cand.P, cand.L, chk, "structure+riccati")
+                found = VerifiedPair(cand.P, cand.L, chk, "structure+riccati")
     if found is None and method in ("auto", "lmi"):
-        P, L, raw_status, status = _lmi_candidate(rep, rate, lmi_settings)
-        chk, why, certified_rate = _verify_best(sys, P, L, rate, mode)
+        P, L, raw_status, status = lmi_candidate(rep, rate, lmi_settings)
+        chk, why, certified_rate = verify_best(sys, P, L, rate, mode)
         attempts.append(f"lmi: {status}, " + ("verified" if chk is not None and chk.ok else why))
         if chk is not None and chk.ok and P is not None and L is not None:
-            found = _Verified(P, L, chk, "lmi")
+            found = VerifiedPair(P, L, chk, "lmi")
     if found is None:
         hint = ("the structure puts an unobservable mode within the stability margin; "
                 if near else "")
@@ -598,5 +325,5 @@ def certify_detectability(
                       "); try method='lmi', exact=True, or check the model's scaling",
                       raw_status=raw_status, route=attempts[-1].split(":")[0])
     return result(Verdict.DETECTABLE, P=frozen(found.P), L=frozen(found.L),
-                  decay_rate=certified_rate, margins=_margins(sys, found, certified_rate),
+                  decay_rate=certified_rate, margins=certificate_margins(sys, found, certified_rate),
                   verification=found.check.mode, route=found.route, raw_status=raw_status)
