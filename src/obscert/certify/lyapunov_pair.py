@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import verify as _verify
+from ..errors import SolverError
 from ..structure.balance import nearest_power_of_two
 from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
@@ -40,18 +41,28 @@ class VerifiedPair:
 
 def lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any
                    ) -> tuple[NDArray | None, NDArray | None, str, str]:
-    """Solve the detectability LMI on balanced, time-scaled data; map back."""
-    from ..lmi.detectability import detectability_lmi
+    """Solve the detectability LMI on balanced, time-scaled data; map back.
+
+    Returns ``(P, L, raw_status, status)``; ``P`` and ``L`` are ``None`` when the LMI gave
+    no solution, and also when its backend raised :class:`~obscert.errors.SolverError`
+    (missing, misconfigured or failing): the failure is reported in ``status``, never
+    passed on, and the verdict rests on the evidence that does verify.
+    """
+    from ..lmi import detectability as lmi_detectability  # the attribute is looked up per call
 
     bal = rep.balancing
     As, Cs = np.asarray(bal.A), np.asarray(bal.C)
-    if rep.discrete:
-        t = 1.0
-        # lmi/ states discrete rates as a = 1 - rho
-        sol = detectability_lmi(As, Cs, decay_rate=1.0 - rate, discrete=True, settings=settings)
-    else:
-        t = nearest_power_of_two(float(np.linalg.norm(As, 2)))
-        sol = detectability_lmi(As / t, Cs, decay_rate=rate / t, discrete=False, settings=settings)
+    t = 1.0 if rep.discrete else nearest_power_of_two(float(np.linalg.norm(As, 2)))
+    try:
+        if rep.discrete:
+            # lmi/ states discrete rates as a = 1 - rho
+            sol = lmi_detectability.detectability_lmi(As, Cs, decay_rate=1.0 - rate,
+                                                      discrete=True, settings=settings)
+        else:
+            sol = lmi_detectability.detectability_lmi(As / t, Cs, decay_rate=rate / t,
+                                                      discrete=False, settings=settings)
+    except SolverError as exc:
+        return None, None, "", f"LMI backend failed (SolverError: {exc})"
     raw = sol.outcome.raw_status
     if sol.P is None or sol.L is None:
         return None, None, raw, f"LMI gave no solution ({sol.outcome.status.name}: {sol.outcome.message})"
