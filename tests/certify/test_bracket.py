@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -122,3 +123,36 @@ def test_bad_arguments():
         distance_to_non_detectability(np.eye(2))  # type: ignore[arg-type]
     with pytest.raises(ModelError, match="Tolerances"):
         distance_to_non_detectability(LinearSystem(np.eye(1), [[1.0]]), tolerances=1e-9)  # type: ignore[arg-type]
+
+
+_PROBLEMS = Path(__file__).resolve().parents[2] / "problems"
+_BUNDLED = sorted((_PROBLEMS / "paper").glob("*.toml")) + sorted((_PROBLEMS / "ned15").glob("*.toml"))
+
+
+@pytest.mark.parametrize("path", _BUNDLED, ids=lambda p: f"{p.parent.name}/{p.stem}")
+def test_bundled_problems_get_a_sharp_bracket(path):
+    """The paper's models and ned15: every detectable verdict carries lower/upper >= 0.1;
+    every refuted one a witness within the data's precision (its lower bound is 0: the
+    witness decides, the distance is at rounding level)."""
+    from obscert.problems import evaluate_problem, load_problem
+
+    out = evaluate_problem(load_problem(path))
+    cert = out.certificate
+    d = cert.distance
+    assert 0.0 <= d.lower <= d.upper
+    if cert.verdict == "detectable":
+        assert d.lower >= 0.1 * d.upper, (d.lower, d.upper)
+    else:
+        assert cert.verdict == "not_detectable" and d.upper <= cert.data_rtol
+
+
+@pytest.mark.parametrize("params", [{}, {"alpha_gyro": (-0.001, -0.04, -0.025),
+                                         "alpha_accel": (-0.002, -0.03, -0.05)}],
+                         ids=["printed", "negative-rates"])
+def test_sins16_models_get_a_sharp_bracket(params):
+    import obscert as oc
+
+    cert = oc.certify_detectability(sins16(**params))
+    d = cert.distance
+    assert cert.verdict == "detectable" and cert.verify()
+    assert d.lower >= 0.1 * d.upper, (d.lower, d.upper)

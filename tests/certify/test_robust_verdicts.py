@@ -240,3 +240,28 @@ def test_integer_model_n100_two_outputs_ends_with_a_bracket():
     assert cert.verdict == "detectable"
     assert not any(a.startswith("lmi") for a in cert.solver.attempts)  # no SDP ran
     assert elapsed < 60.0  # the former LMI fallback took 165 s
+    d = cert.distance
+    assert d.lower >= 0.1 * d.upper
+    # the first certificate pass stops near the witness and skips the fixed-gain fallback;
+    # the covering decides, the Kalman gain's Lyapunov pair supplies (P, L)
+    assert "fallback not tried" in d.lower_method
+    assert cert.robust.kind == "covering"
+    assert cert.P is not None and "P and L by robust" in cert.solver.method
+
+
+# ----------------------------------------------------------------------------- loose brackets
+@pytest.mark.parametrize("index", [4993, 5440, 3408, 5992, 6936, 3342, 6456])
+def test_single_output_systems_get_a_sharp_bracket(index):
+    """Planted single-output systems of the reliability run (seed 2949191466) whose one-gain
+    radius was below 1 % of the distance: the covering now sharpens the decided bracket."""
+    from obscert.bench.reliability_cases import make_case
+
+    case = make_case(2949191466, index, 1e-9)
+    cert = oc.certify_detectability(case.system)
+    _consistent(cert)
+    d = cert.distance
+    assert cert.verdict == "detectable"
+    assert d.lower >= 0.1 * d.upper  # was 0.0007 .. 0.008 with the certificate alone
+    assert d.lower >= case.truth_lower  # never below what the construction guarantees
+    assert d.covering_lower >= d.lower and cert.robust.kind == "covering"
+    assert cert.P is not None and cert.L is not None  # a Lyapunov pair still verifies

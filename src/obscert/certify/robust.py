@@ -72,21 +72,19 @@ Every solver outcome is a candidate only: the certificate is what
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, frozen_or_none
 from ..errors import ModelError
-from ..filters.hinf import hinf_norm
 from ..system import as_real_matrix
 from ..verify.bounded_real import BoundedRealCheck, best_delta_estimate, verify_bounded_real
 from ..verify.scaled_pair import ScaledPair
 from .balanced_pair import scaled_pair
-from .riccati import brl_riccati, consistent_riccati, hinf_riccati
+from .fixed_gain import fixed_gain_candidates, kalman_gain, radius_probe
+from .riccati import consistent_riccati, hinf_riccati
 
 __all__ = ["RobustCertificate", "robust_certificate", "hinf_riccati"]
 
@@ -97,6 +95,9 @@ BACKOFFS = (1.05, 1.15, 1.4, 2.0)
 
 _BRACKET = 2.0 ** (1.0 / 16.0)
 """Geometric bisection stops when the bracket of ``gamma*`` is this narrow."""
+FALLBACK_USEFUL = 16.0
+"""The fallback is skipped when the Kalman gain's radius is at most this multiple of
+``min_radius``: such a radius barely decides, and the global covering then does better."""
 _GAMMA_LIMIT = 1e15
 """Largest ``gamma ||[A_s; C_s]||`` tried: a radius below ``1e-15`` relative is at
 rounding level and cannot be proven."""
@@ -192,84 +193,30 @@ def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
     return hi / BACKOFFS[0]
 
 
-FALLBACK_KAPPAS = (1.05, 1.5)
-"""Multiples of ``||(sI - F)^{-1} B||_inf`` at which the fixed-gain bounded-real Riccati
-equation is solved (fallback, module docstring)."""
-
-
-
-def fixed_gain_candidates(A: Array, C: Array, discrete: bool
-                          ) -> list[tuple[str, Array, Array]]:
-    """Fallback candidates ``(label, Y, L)`` for the Kalman gain of the scaled pair (module
-    docstring); an empty list when no stabilising Kalman gain was found.
-
-    Parameters
-    ----------
-    A : ndarray, shape (n, n)
-    C : ndarray, shape (p, n)
-        The scaled pair.
-    discrete : bool
-    """
-    n, p = A.shape[0], C.shape[0]
-    out: list[tuple[str, Array, Array]] = []
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            if discrete:
-                X = sla.solve_discrete_are(A.T, C.T, np.eye(n), np.eye(p))
-                L = np.linalg.solve(np.eye(p) + C @ X @ C.T, C @ X @ A.T).T
-            else:
-                X = sla.solve_continuous_are(A.T, C.T, np.eye(n), np.eye(p))
-                L = X @ C.T
-    except (np.linalg.LinAlgError, ValueError):
-        return out
-    if not np.all(np.isfinite(L)):
-        return out
-    F = A - L @ C
-    ev = np.linalg.eigvals(F)
-    if not (np.all(np.abs(ev) < 1.0) if discrete else np.all(ev.real < 0.0)):
-        return out
-    B = np.hstack([np.eye(n), -L])
-    BB = B @ B.T
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            _fixed_gain(F, B, BB, L, discrete, out)
-    except (np.linalg.LinAlgError, ValueError, ModelError):
-        pass
-    return out
-
-
-def _fixed_gain(F: Array, B: Array, BB: Array, L: Array, discrete: bool,
-                out: list[tuple[str, Array, Array]]) -> None:
-    """Append the fixed-gain candidates of the module docstring to ``out``."""
-    n = F.shape[0]
-    if discrete:
-        Y = sla.solve_discrete_lyapunov(F, BB + np.eye(n))
-        out.append(("Stein", 0.5 * (Y + Y.T), L))
-        return
-    h = float(hinf_norm(F, B, np.eye(n)).value)
-    if math.isfinite(h) and h > 0:
-        for kappa in FALLBACK_KAPPAS:
-            P = brl_riccati(F, BB, 1.0 / (kappa * h) ** 2)
-            if P is not None:
-                out.append((f"bounded-real Riccati at gamma = {kappa:g} ||.||_inf", P, L))
-    P0 = sla.solve_continuous_lyapunov(F.T, -np.eye(n))
-    P0 = 0.5 * (P0 + P0.T)
-    w = float(np.linalg.norm(P0 @ B, 2))
-    if w > 0 and math.isfinite(w):
-        out.append(("scaled Lyapunov", P0 / (2.0 * w * w), L))
-
-
 def _fallback(a: Array, c: Array, pair: ScaledPair, dt: float | None, solves: int,
-              method: str, why: str) -> RobustCertificate:
-    """Certificate of the Kalman gain's own radius (module docstring), or the failure."""
+              method: str, why: str, useless_below: float = 0.0) -> RobustCertificate:
+    """Certificate of the Kalman gain's own radius (module docstring), or the failure.
+
+    ``useless_below`` (absolute, scaled pair): skip the candidates when a frequency probe
+    bounds the Kalman gain's radius above by it (:func:`~obscert.certify.fixed_gain.radius_probe`).
+    """
     As, Cs = np.asarray(pair.A), np.asarray(pair.C)
     discrete = dt is not None
     best: tuple[str, Array, Array, BoundedRealCheck] | None = None
     last: BoundedRealCheck | None = None
     runs = 0
-    for label, Y, L in fixed_gain_candidates(As, Cs, discrete):
+    kal = kalman_gain(As, Cs, discrete)
+    skipped = ""
+    cands: list[tuple[str, Array, Array]] = []
+    if kal is not None:
+        L, F = kal
+        probe = radius_probe(F, L) if useless_below > 0 and not discrete else math.inf
+        if probe <= useless_below:
+            skipped = (f"skipped: a frequency probe bounds the Kalman gain's radius by "
+                       f"{probe / float(pair.norm_lower):.1e} relative, too small to decide")
+        else:
+            cands = fixed_gain_candidates(As, Cs, discrete, kalman=kal)
+    for label, Y, L in cands:
         runs += 1
         chk = verify_bounded_real(a, c, Y, L, state_scale=pair.state_scale,
                                   output_scale=pair.output_scale, time_scale=pair.time_scale,
@@ -278,7 +225,7 @@ def _fallback(a: Array, c: Array, pair: ScaledPair, dt: float | None, solves: in
         if chk.ok and (best is None or chk.delta_scaled > best[3].delta_scaled):
             best = (label, Y, L, chk)
     if best is None:
-        detail = last.reason if last is not None else "no stabilising Kalman gain"
+        detail = skipped or (last.reason if last is not None else "no stabilising Kalman gain")
         return RobustCertificate(False, None, None, None, math.nan, last, pair, solves, runs,
                                  method, f"{why}; fallback (Kalman gain, fixed-gain "
                                  f"certificate) not proven either: {detail}")
@@ -292,7 +239,8 @@ def _fallback(a: Array, c: Array, pair: ScaledPair, dt: float | None, solves: in
 
 def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
                        pair: ScaledPair | None = None,
-                       distance_hint: float | None = None) -> RobustCertificate:
+                       distance_hint: float | None = None,
+                       min_radius: float = 0.0, fallback: bool = True) -> RobustCertificate:
     """Find and rigorously verify a robust detectability certificate.
 
     Parameters
@@ -307,6 +255,14 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
     distance_hint : float, optional
         An upper bound of the distance to non-detectability of the *scaled* pair (a
         witness); it starts the gamma search at its reciprocal.
+    min_radius : float
+        A relative radius at or below which a certificate is of no use (the data's
+        precision ``data_rtol``; 0: every radius counts).  The gamma search stops at
+        ``gamma = 1 / (min_radius ||[A_s; C_s]||)`` (a gain with ``r(L) > min_radius`` needs
+        ``gamma* < 1/r(L)``), and the fallback is skipped when a frequency probe bounds the
+        Kalman gain's radius by :data:`FALLBACK_USEFUL` ``min_radius``.
+    fallback : bool
+        Try the fixed-gain fallback when the gamma-iteration gives no verified candidate.
 
     Returns
     -------
@@ -341,18 +297,25 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
         return RobustCertificate(False, None, None, None, math.nan, None, pair, 0, 0, method,
                                  "the pair has an exactly unobservable mode on the boundary "
                                  "(sigma_min = 0): no certificate exists")
-    limit = _GAMMA_LIMIT / nu
+    useful = min(_GAMMA_LIMIT, 1.0 / min_radius) if min_radius > 0 else _GAMMA_LIMIT
+    limit = useful / nu
     # on the grid 2^(k/16): data that differ at rounding level start the same search
     gamma0 = 2.0 ** (math.floor(16.0 * math.log2(1.0 / hint)) / 16.0)
     if gamma0 > limit:
         return RobustCertificate(False, None, None, None, math.nan, None, pair, 0, 0, method,
                                  f"the distance bound {hint / nu:.3e} (relative) is at rounding "
-                                 "level: no certificate can be proven")
+                                 "level or below min_radius: no useful certificate can be proven")
     best_gamma = _locate(solve, gamma0, limit)
+    if best_gamma is None and not fallback:
+        return RobustCertificate(False, None, None, None, math.nan, None, pair, solve.solves, 0,
+                                 method, "no stabilising Riccati solution X > 0 with a "
+                                 f"consistent candidate for any gamma up to {limit * nu:.1e} / "
+                                 "||[A_s; C_s]|| (fallback not tried)")
     if best_gamma is None:
         return _fallback(a, c, pair, dt, solve.solves, method,
                          "no stabilising Riccati solution X > 0 with a consistent candidate for "
-                         f"any gamma up to {limit * nu:.1e} / ||[A_s; C_s]||")
+                         f"any gamma up to {limit * nu:.1e} / ||[A_s; C_s]||",
+                         FALLBACK_USEFUL * min_radius * nu)
     cands = []
     for kappa in BACKOFFS:
         sol = solve(kappa * best_gamma)
@@ -376,7 +339,12 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
             chosen = (gamma, X, L, chk)
     if chosen is None:
         why = last.reason if last is not None else "no candidate with a positive radius estimate"
-        return _fallback(a, c, pair, dt, solve.solves, method, f"no candidate verified: {why}")
+        if not fallback:
+            return RobustCertificate(False, None, None, None, math.nan, last, pair, solve.solves,
+                                     runs, method, f"no candidate verified: {why} (fallback not "
+                                     "tried)")
+        return _fallback(a, c, pair, dt, solve.solves, method, f"no candidate verified: {why}",
+                         FALLBACK_USEFUL * min_radius * nu)
     gamma, X, L, chk = chosen
     L_orig = (pair.state_scale[:, None] * L) / pair.output_scale[None, :]
     return RobustCertificate(True, frozen(X), frozen(L), frozen_or_none(L_orig), gamma, chk,

@@ -12,8 +12,11 @@ pair, the steps stop as soon as the verdict is decided:
 2. the robust certificate (:func:`~obscert.certify.robust.robust_certificate`: Riccati
    gamma-iteration, bounded-real inequality verified rigorously): when its proven radius
    exceeds ``data_rtol`` the pair is detectable, and every pair within that radius too;
-3. the global covering (:func:`~obscert.verify.covering.covering_lower_bound`) with a budget
-   of seconds, whose best centres also restart the witness search.
+3. the global covering (:func:`~obscert.verify.covering.covering_lower_bound`), whose best
+   centres also restart the witness search: with a budget of seconds when the certificate
+   did not decide, and, after a decided verdict whose bracket is loose (``lower <
+   REFINE_RATIO upper``: one gain's radius ``r(L)`` can be far below ``d``, typically with a
+   single output), with a small budget of evaluations that only sharpens the bracket.
 
 The rounding of the shift is subtracted from ``lower`` and added to ``upper``
 (:func:`~obscert.certify.balanced_pair.shift_error_bound`), so the bracket is one of the
@@ -23,9 +26,11 @@ exact shifted pair, relative to the norm of the computed one.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
+import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from .._arrays import frozen
@@ -38,16 +43,28 @@ from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_up
 from .balanced_pair import scaled_pair, shift_error_bound, shifted_matrix
 from .bracket import DistanceBracket, bracket_from_parts
 from .evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
+from .fixed_gain import kalman_gain
 from .robust import RobustCertificate, robust_certificate
 
-__all__ = ["RobustOutcome", "robust_outcome", "COVERING_SECONDS", "COVERING_TARGET"]
+__all__ = ["RobustOutcome", "robust_outcome", "COVERING_SECONDS", "COVERING_TARGET", "REFINE_RATIO",
+           "REFINE_EVALUATIONS", "CERT_FLOOR"]
 
 Array = NDArray[np.float64]
 
 COVERING_SECONDS = 10.0
 """Wall-time budget of the covering step (it stops earlier when its target is reached)."""
-COVERING_TARGET = 0.5
-"""Covering target: ``lower >= 0.5 upper`` (or the budget) ends it."""
+CERT_FLOOR = 0.025
+"""First pass of the certificate: only radii above ``0.025 upper`` (and ``data_rtol``) are
+sought; the Riccati search stops there (a weaker certificate would be refined by the
+covering, which then gives the bound).  Only when the covering does not decide is every
+radius above ``data_rtol`` sought."""
+COVERING_TARGET = 0.25
+"""Covering target: ``lower >= 0.25 upper`` (or the budget) ends it."""
+REFINE_RATIO = 0.1
+"""A decided bracket with ``lower < 0.1 upper`` is sharpened by the covering."""
+REFINE_EVALUATIONS = 2000
+"""Evaluation budget of that sharpening (about 2000 small SVDs: a fraction of a second for
+n <= 30, a few seconds at n = 100, where it is seldom needed)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -176,22 +193,22 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
         return RobustOutcome(bracket, None, pert, None, None, tuple(attempts), 0)
 
     hint = witness.upper_abs / pair.time_scale
-    cert = robust_certificate(shifted, sys.C, dt=sys.dt, pair=pair,
-                              distance_hint=hint if math.isfinite(hint) and hint > 0 else None)
-    evidence: RobustEvidence | None = None
-    cert_lower = 0.0
-    if cert.ok and cert.check is not None and cert.Y is not None and cert.L is not None:
-        evidence = _storable(sys, rate, cert, pair)
-        cert_lower = evidence.lower if evidence is not None else 0.0
-    attempts.append("robust-certificate: " + (f"radius {_shown(cert_lower, False)} proven"
-                                              if evidence else
-                                              "none proven (the details are in "
-                                              "distance.lower_method)"))
-    P, L = _lyapunov_candidate(cert, rate, discrete)
+    hint_arg = hint if math.isfinite(hint) and hint > 0 else None
+    # first pass: only a certificate within CERT_FLOOR of the witness is sought, without the
+    # fixed-gain fallback (a weaker one would be replaced by the covering's bound anyway)
+    floor = max(data_rtol, CERT_FLOOR * pert.size)
+    cert = robust_certificate(shifted, sys.C, dt=sys.dt, pair=pair, distance_hint=hint_arg,
+                              min_radius=floor, fallback=floor <= data_rtol)
+    solves = cert.riccati_solves
+    evidence, cert_lower = _cert_evidence(sys, rate, cert, pair)
+    attempts.append(_cert_attempt(cert_lower, evidence, floor > data_rtol))
     covering = None
-    if cert_lower <= data_rtol:
-        covering = covering_lower_bound(pair, witness.upper_abs, target_ratio=COVERING_TARGET,
-                                        max_evaluations=200_000, max_seconds=covering_seconds)
+    decided = cert_lower > data_rtol
+    if not decided or cert_lower < REFINE_RATIO * pert.size:
+        covering = covering_lower_bound(
+            pair, witness.upper_abs, target_ratio=COVERING_TARGET,
+            max_evaluations=REFINE_EVALUATIONS if decided else 200_000,
+            max_seconds=covering_seconds)
         attempts.append(f"covering: lower {_shown(covering.lower, False)}, stopped by "
                         f"{covering.stopped}")
         if covering.candidates and covering.best_value < witness.estimate:
@@ -204,13 +221,69 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
                 witness = better
                 pert = _perturbation(sys, rate, witness, pair)
         cov_lower = max(float(down(covering.lower - err_rel)), 0.0)
+        if cov_lower <= data_rtol and floor > data_rtol:
+            # undecided: every certificate above data_rtol counts now
+            deep = robust_certificate(shifted, sys.C, dt=sys.dt, pair=pair,
+                                      distance_hint=hint_arg, min_radius=data_rtol)
+            solves += deep.riccati_solves
+            deep_ev, deep_lower = _cert_evidence(sys, rate, deep, pair)
+            attempts.append(_cert_attempt(deep_lower, deep_ev, False))
+            if deep_lower > cert_lower:
+                cert, evidence, cert_lower = deep, deep_ev, deep_lower
         if cov_lower > cert_lower:
             evidence = RobustEvidence("covering", None, None, pair.state_scale,
                                       pair.output_scale, pair.time_scale, 0.0, cov_lower, pert)
+    P, L = _lyapunov_candidate(cert, rate, discrete)
+    if P is None:
+        P, L = _kalman_candidate(pair, rate)
     bracket = bracket_from_parts(witness, cert, covering)
     lower = evidence.lower if evidence is not None else 0.0
     if lower > pert.size:
         raise RuntimeError(f"internal error: proven lower bound {lower!r} exceeds proven upper "
                            f"bound {pert.size!r} of the distance to non-detectability")
     bracket = replace(bracket, lower=lower, upper=pert.size)
-    return RobustOutcome(bracket, evidence, pert, P, L, tuple(attempts), cert.riccati_solves)
+    return RobustOutcome(bracket, evidence, pert, P, L, tuple(attempts), solves)
+
+
+def _cert_evidence(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: ScaledPair
+                   ) -> tuple[RobustEvidence | None, float]:
+    """The storable bounded-real evidence of ``cert`` and the lower bound it proves."""
+    if cert.ok and cert.check is not None and cert.Y is not None and cert.L is not None:
+        ev = _storable(sys, rate, cert, pair)
+        return ev, (ev.lower if ev is not None else 0.0)
+    return None, 0.0
+
+
+def _cert_attempt(lower: float, evidence: RobustEvidence | None, floored: bool) -> str:
+    if evidence is not None:
+        return f"robust-certificate: radius {_shown(lower, False)} proven"
+    return ("robust-certificate: none proven" + (" near the witness" if floored else "")
+            + " (the details are in distance.lower_method)")
+
+
+def _kalman_candidate(pair: ScaledPair, rate: float) -> tuple[Array | None, Array | None]:
+    """A Lyapunov ``(P, L)`` for the original coordinates from the Kalman gain of the scaled
+    pair when no bounded-real certificate gave one: ``F = A_s - L_s C_s``, ``F'P_s + P_s F =
+    -I`` (discrete: ``F'P_s F - P_s = -I``), ``P = D^-1 P_s D^-1``, ``L = D L_s E^-1``
+    (times ``rho`` in discrete time).  A candidate only: it is verified before use."""
+    As, Cs = np.asarray(pair.A), np.asarray(pair.C)
+    kal = kalman_gain(As, Cs, pair.discrete)
+    if kal is None:
+        return None, None
+    Ls, F = kal
+    n = As.shape[0]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            Ps = (sla.solve_discrete_lyapunov(F.T, np.eye(n)) if pair.discrete else
+                  sla.solve_continuous_lyapunov(F.T, -np.eye(n)))
+    except (np.linalg.LinAlgError, ValueError):
+        return None, None
+    d = np.asarray(pair.state_scale)
+    P = (0.5 * (Ps + Ps.T) / d[None, :]) / d[:, None]
+    P = 0.5 * (P + P.T)
+    L = (d[:, None] * Ls) / np.asarray(pair.output_scale)[None, :]
+    L = L * (rate if pair.discrete else 1.0)
+    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(L))):
+        return None, None
+    return P, L

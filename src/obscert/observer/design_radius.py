@@ -48,7 +48,7 @@ from .._arrays import frozen
 from ..certify.balanced_pair import scaled_pair
 from ..certify.bracket import DistanceBracket
 from ..certify.evidence import RobustEvidence, check_robust_evidence
-from ..certify.robust import _fixed_gain
+from ..certify.fixed_gain import append_fixed_gain_candidates
 from ..errors import ModelError
 from ..system import LinearSystem, as_real_matrix
 from ..verify.bounded_real import BoundedRealCheck, verify_bounded_real
@@ -143,7 +143,7 @@ def _candidates(pair: ScaledPair, L_s: Array, P: Array | None, Y: ArrayLike | No
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            _fixed_gain(F, B, B @ B.T, L_s, pair.discrete, fixed)
+            append_fixed_gain_candidates(F, B, B @ B.T, L_s, pair.discrete, fixed)
     except (np.linalg.LinAlgError, ValueError, ModelError):
         pass
     out += [(label, Yc) for label, Yc, _ in fixed]
