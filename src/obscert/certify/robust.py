@@ -95,9 +95,6 @@ BACKOFFS = (1.05, 1.15, 1.4, 2.0)
 
 _BRACKET = 2.0 ** (1.0 / 16.0)
 """Geometric bisection stops when the bracket of ``gamma*`` is this narrow."""
-FALLBACK_USEFUL = 16.0
-"""The fallback is skipped when the Kalman gain's radius is at most this multiple of
-``min_radius``: such a radius barely decides, and the global covering then does better."""
 _GAMMA_LIMIT = 1e15
 """Largest ``gamma ||[A_s; C_s]||`` tried: a radius below ``1e-15`` relative is at
 rounding level and cannot be proven."""
@@ -181,9 +178,10 @@ def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
     lo, hi, steps = first, 2.0 * first, 0
     while solve(hi) is None:
         steps += 1
-        lo, hi = hi, hi * (2.0 if steps < 2 else 16.0)  # accelerate: few solves to the limit
-        if hi > limit:
+        if hi >= limit:
             return None
+        # accelerate: few solves to the limit, which is tried itself
+        lo, hi = hi, min(hi * (2.0 if steps < 2 else 16.0), limit)
     while hi / lo > _BRACKET:
         mid = math.sqrt(lo * hi)
         if solve(mid) is not None:
@@ -260,7 +258,7 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
         precision ``data_rtol``; 0: every radius counts).  The gamma search stops at
         ``gamma = 1 / (min_radius ||[A_s; C_s]||)`` (a gain with ``r(L) > min_radius`` needs
         ``gamma* < 1/r(L)``), and the fallback is skipped when a frequency probe bounds the
-        Kalman gain's radius by :data:`FALLBACK_USEFUL` ``min_radius``.
+        Kalman gain's radius by ``min_radius``.
     fallback : bool
         Try the fixed-gain fallback when the gamma-iteration gives no verified candidate.
 
@@ -315,7 +313,7 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
         return _fallback(a, c, pair, dt, solve.solves, method,
                          "no stabilising Riccati solution X > 0 with a consistent candidate for "
                          f"any gamma up to {limit * nu:.1e} / ||[A_s; C_s]||",
-                         FALLBACK_USEFUL * min_radius * nu)
+                         min_radius * nu)
     cands = []
     for kappa in BACKOFFS:
         sol = solve(kappa * best_gamma)
@@ -344,7 +342,7 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
                                      runs, method, f"no candidate verified: {why} (fallback not "
                                      "tried)")
         return _fallback(a, c, pair, dt, solve.solves, method, f"no candidate verified: {why}",
-                         FALLBACK_USEFUL * min_radius * nu)
+                         min_radius * nu)
     gamma, X, L, chk = chosen
     L_orig = (pair.state_scale[:, None] * L) / pair.output_scale[None, :]
     return RobustCertificate(True, frozen(X), frozen(L), frozen_or_none(L_orig), gamma, chk,

@@ -47,7 +47,8 @@ from .fixed_gain import kalman_gain
 from .robust import RobustCertificate, robust_certificate
 
 __all__ = ["RobustOutcome", "robust_outcome", "COVERING_SECONDS", "COVERING_TARGET", "REFINE_RATIO",
-           "REFINE_EVALUATIONS", "CERT_FLOOR"]
+           "REFINE_EVALUATIONS", "CERT_FLOOR",
+           "DECIDE_TARGET_MAX"]
 
 Array = NDArray[np.float64]
 
@@ -59,7 +60,11 @@ sought; the Riccati search stops there (a weaker certificate would be refined by
 covering, which then gives the bound).  Only when the covering does not decide is every
 radius above ``data_rtol`` sought."""
 COVERING_TARGET = 0.25
-"""Covering target: ``lower >= 0.25 upper`` (or the budget) ends it."""
+"""Covering target: ``lower >= 0.25 upper`` (or the budget) ends it; when the certificate
+did not decide, raised up to ``DECIDE_TARGET_MAX`` where ``upper`` is within a factor 5 of
+``data_rtol`` (deciding needs ``lower > data_rtol``, a fraction ``data_rtol / upper``)."""
+DECIDE_TARGET_MAX = 0.9
+
 REFINE_RATIO = 0.1
 """A decided bracket with ``lower < 0.1 upper`` is sharpened by the covering."""
 REFINE_EVALUATIONS = 2000
@@ -205,8 +210,10 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
     covering = None
     decided = cert_lower > data_rtol
     if not decided or cert_lower < REFINE_RATIO * pert.size:
+        target = (COVERING_TARGET if decided else
+                  min(DECIDE_TARGET_MAX, max(COVERING_TARGET, 1.25 * data_rtol / pert.size)))
         covering = covering_lower_bound(
-            pair, witness.upper_abs, target_ratio=COVERING_TARGET,
+            pair, witness.upper_abs, target_ratio=target,
             max_evaluations=REFINE_EVALUATIONS if decided else 200_000,
             max_seconds=covering_seconds)
         attempts.append(f"covering: lower {_shown(covering.lower, False)}, stopped by "
