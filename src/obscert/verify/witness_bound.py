@@ -199,6 +199,18 @@ class _Sigma:
             self.best, self.best_lam = s, lam
         return s
 
+    def values(self, lams: list[complex]) -> Array:
+        """:meth:`value` at every point, by one stacked SVD (the same LAPACK routine per
+        matrix, so the same numbers); the best point is the first minimum in order."""
+        M = np.broadcast_to(self.stacked, (len(lams),) + self.stacked.shape).copy()
+        M[:, self.idx, self.idx] -= np.asarray(lams, dtype=complex)[:, None]
+        s = np.asarray(np.linalg.svd(M, compute_uv=False)[:, -1], dtype=float)
+        self.count += len(lams)
+        for lam, v in zip(lams, s):
+            if v < self.best and in_region(lam, self.discrete):
+                self.best, self.best_lam = float(v), lam
+        return s
+
     def value_grad(self, t: Array) -> tuple[float, Array]:
         lam, d0, d1 = self.lam(t)
         self.count += 1
@@ -243,7 +255,7 @@ def _grid(f: _Sigma, radius: float, freqs: Array, keep: int) -> list[complex]:
         ts = np.unique(np.concatenate([np.linspace(0.0, radius, 41),
                                        np.geomspace(1e-8 * radius, radius, 24), freqs]))
         lams = [complex(0.0, t) for t in ts]
-    vals = np.array([f.value(z) for z in lams])
+    vals = f.values(lams)
     m = len(vals)
     idx = [i for i in range(m) if vals[i] <= vals[max(i - 1, 0)] and vals[i] <= vals[min(i + 1, m - 1)]]
     idx = sorted(idx, key=lambda i: vals[i])[:keep]
