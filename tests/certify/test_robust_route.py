@@ -1,0 +1,36 @@
+"""The robust route's passes: a weak certificate is sought only when the covering does not
+decide, and the bracket stays proven (lower <= upper) whichever evidence gives it."""
+
+from __future__ import annotations
+
+from obscert.bench.reliability_cases import make_case
+from obscert.certify.evidence import check_robust_evidence
+from obscert.certify.robust_route import CERT_FLOOR, robust_outcome
+
+
+def _single_output_case():
+    # reliability run seed 2949191466, case 4993: n = 24, p = 1; the one-gain radius is
+    # below 1e-3 of the distance
+    return make_case(2949191466, 4993, 1e-9).system
+
+
+def test_covering_decides_when_the_first_pass_finds_no_certificate():
+    sys = _single_output_case()
+    out = robust_outcome(sys, 0.0, 1e-9)
+    assert out.evidence is not None and out.evidence.kind == "covering"
+    assert any("none proven near the witness" in a for a in out.attempts)
+    assert sum(a.startswith("robust-certificate") for a in out.attempts) == 1  # no deep pass
+    assert 0.1 * out.bracket.upper <= out.bracket.lower <= out.bracket.upper
+    assert out.P is not None and out.L is not None  # the Kalman gain's Lyapunov pair
+
+
+def test_deep_certificate_pass_when_the_covering_is_cut_short():
+    sys = _single_output_case()
+    out = robust_outcome(sys, 0.0, 1e-9, covering_seconds=1e-9)  # covering stops at once
+    tries = [a for a in out.attempts if a.startswith("robust-certificate")]
+    assert len(tries) == 2 and "radius" in tries[1]  # the full search (with the fallback)
+    ev = out.evidence
+    assert ev is not None and ev.kind == "bounded-real"
+    assert 1e-9 < out.bracket.lower < CERT_FLOOR * out.bracket.upper <= out.bracket.upper
+    ok, _, lower = check_robust_evidence(ev, sys, 0.0)
+    assert ok and lower >= ev.lower
