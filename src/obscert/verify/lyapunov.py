@@ -26,7 +26,7 @@ Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers gi
   Assumes IEEE binary64 with rounding to nearest and a LAPACK/BLAS using standard
   (non-Strassen) arithmetic, as NumPy does by default.
 * ``"exact"``: ``R`` is formed in integer arithmetic (FLINT) and its definiteness, and
-  that of ``P``, decided exactly (:func:`~obscert.verify.rational.is_positive_definite_exact`:
+  that of ``P``, decided exactly (:func:`~obscert.verify.exact_definiteness.is_positive_definite_exact`:
   a preconditioned congruence proven diagonally dominant, else the exact characteristic
   polynomial): a proof about the numbers given, with no assumption on the floating-point
   environment.
@@ -56,9 +56,9 @@ from .definiteness import (
     norm2_upper,
 )
 from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
+from .exact_definiteness import integer_pd
 from .floating import down, up
 from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
-from .rational import _integer_pd
 from .residual import (
     closed_loop,
     continuous_residual,
@@ -217,8 +217,8 @@ def verify_lyapunov(
     reason = _reason(p_chk, r_chk, discrete)
     if mode == "exact":
         z, zp = exact_residual_and_p(a, c, p, l_, rate, discrete)
-        p_ok = _integer_pd(zp, p)
-        r_ok = _integer_pd(z, F)
+        p_ok = integer_pd(zp, p)
+        r_ok = integer_pd(z, F)
         ok = p_ok and r_ok
         if ok:
             reason = ""

@@ -14,21 +14,12 @@ Inputs may be numpy arrays (integer, float or object dtype holding rationals), F
 matrices, or nested sequences of ``int``, ``float``, any :class:`numbers.Rational` (such
 as ``fractions.Fraction``), ``fmpz``/``fmpq`` or :class:`~decimal.Decimal`.
 
-Exact definiteness (:func:`is_positive_definite_exact`) is a proof in three stages, the
-first that applies deciding: a *preconditioned congruence* ``Y = V' M V`` with ``V``
-an upper-triangular dyadic matrix with nonzero diagonal (rounded from the inverse
-Cholesky factor), which has the inertia of ``M`` (Sylvester's law of inertia) and is
-shown positive definite by the strict diagonal dominance of a power-of-two scaling of
-``Y`` (Gershgorin); a dyadic vector ``x`` with ``x' M x <= 0`` (not positive definite);
-otherwise the signs of the exact characteristic polynomial (a real-rooted polynomial has
-as many positive roots as sign changes, Descartes' rule being exact for it).
+Exact definiteness is in :mod:`obscert.verify.exact_definiteness`.
 
 References
 ----------
 E. H. Bareiss, "Sylvester's identity and multistep integer-preserving Gaussian
 elimination", Math. Comp. 22 (1968) 565-578 (the fraction-free elimination FLINT uses).
-S. M. Rump, "Verification of positive definiteness", BIT 46 (2006) 433-452 (the
-preconditioned test, here in exact arithmetic).
 """
 
 from __future__ import annotations
@@ -62,8 +53,6 @@ __all__ = [
     "mat_scale",
     "identity",
     "is_zero_matrix",
-    "is_positive_definite_exact",
-    "is_negative_definite_exact",
     "exact_ratios",
     "lcm_scale",
 ]
@@ -383,164 +372,3 @@ def is_zero_matrix(a: Any) -> bool:
     if isinstance(a, (fmpq_mat, fmpz_mat)):
         return all(x == 0 for x in a.entries())
     return all(x == 0 for r in a for x in r)
-
-
-# --------------------------------------------------------------------------- definiteness
-
-
-def _symmetric_integer(m: Any, name: str) -> fmpz_mat:
-    z, _ = to_fmpz_mat(m, name)
-    rows, cols = z.nrows(), z.ncols()
-    if rows != cols:
-        raise ModelError(f"matrix {name} must be square, found shape ({rows}, {cols})")
-    if z != z.transpose():
-        i, j = next((i, j) for i in range(rows) for j in range(i + 1, rows) if z[i, j] != z[j, i])
-        q = to_fmpq_mat(m, name) if not isinstance(m, fmpz_mat) else fmpq_mat(z)
-        raise ModelError(
-            f"matrix {name} must be exactly symmetric: entries ({i}, {j}) and ({j}, {i}) "
-            f"differ ({q[i, j]} vs {q[j, i]})"
-        )
-    return z
-
-
-#: Bits kept of each column of the preconditioner ``V`` (its entries are ``k * 2**-s``).
-_PRECONDITIONER_BITS = 40
-
-
-def _approximation(z: fmpz_mat, n: int) -> NDArray[np.float64]:
-    """A float matrix proportional to ``Z`` (entries shifted to a common safe range).
-
-    Only a preconditioner is computed from it, so its accuracy affects the success of
-    the test, never its correctness.
-    """
-    entries = z.entries()
-    top = max((x.bit_length() for x in entries), default=0)
-    shift = max(0, top - 900)
-    return np.array([float(x >> shift) if shift else float(x) for x in entries]).reshape(n, n)
-
-
-def _dyadic_columns(V: NDArray[np.float64], bits: int) -> list[int]:
-    """Integers ``round(V_ij * 2**s_j)`` with ``s_j`` giving column maxima of about ``2**bits``
-    (``bits <= 52``, so the integers fit in int64), row-major."""
-    cmax = np.max(np.abs(V), axis=0)
-    _, e = np.frexp(np.where(cmax > 0, cmax, 1.0))
-    K = np.round(np.ldexp(V, (bits - e)[None, :]))
-    return [int(x) for x in K.astype(np.int64).ravel()]
-
-
-def _congruence_proves_pd(z: fmpz_mat, approx: NDArray[np.float64]) -> bool:
-    """True when ``Y = V' Z V`` is proven positive definite (False: not decided here).
-
-    ``approx`` is a float matrix proportional to ``Z``.  With ``D = diag(2**t)`` from its
-    diagonal and ``D^-1 approx D^-1 ~ G G'`` (float Cholesky), ``V = D^-1 G^-T`` rounded
-    column-wise to dyadic numbers is upper triangular with a nonzero diagonal, hence
-    nonsingular, so ``Y`` has the inertia of ``Z``.  ``Y`` (exact, FLINT) is proven
-    positive definite by Gershgorin's theorem for ``E^-1 Y E^-1``, ``E = diag(2**u)``:
-    ``2**(b(Y_ii) - 1 - 2 u_i) > (n - 1) max_j 2**(b(Y_ij) - u_i - u_j)``, with ``b`` the
-    bit length (``2**(b-1) <= |y| < 2**b``), all in integers.
-    """
-    n = z.nrows()
-    d = np.diag(approx)
-    if not (np.all(np.isfinite(approx)) and np.all(d > 0)):
-        return False
-    _, t = np.frexp(d)
-    t = t // 2
-    S = np.ldexp(approx, -(t[:, None] + t[None, :]))
-    try:
-        G = np.linalg.cholesky(S)
-        W = np.linalg.solve(G.T, np.eye(n))
-    except np.linalg.LinAlgError:
-        return False
-    W = np.ldexp(np.triu(W), -t[:, None])                  # D^-1 G^-T
-    if not np.all(np.isfinite(W)) or np.any(np.diag(W) == 0):
-        return False
-    vi = _dyadic_columns(np.asarray(W, dtype=np.float64), _PRECONDITIONER_BITS)
-    if any(vi[i * n + i] == 0 for i in range(n)):
-        return False
-    V = fmpz_mat(n, n, vi)
-    Y = V.transpose() * z * V
-    diag = [Y[i, i] for i in range(n)]
-    if any(x <= 0 for x in diag):
-        return False
-    b = np.array([x.bit_length() for x in Y.entries()], dtype=np.int64).reshape(n, n)
-    u = (b.diagonal() - 1) // 2
-    lhs = b.diagonal() - 1 - 2 * u                          # 2**lhs <= Y_ii / 4**u_i
-    off = np.where(np.eye(n, dtype=bool), -(1 << 40), b - u[:, None] - u[None, :])
-    bound = off.max(axis=1) + max(1, int(n - 1).bit_length())  # >= log2 of the off-sum
-    return bool(np.all(lhs > bound))
-
-
-def _negative_direction(z: fmpz_mat, approx: NDArray[np.float64]) -> bool:
-    """True when a dyadic ``x`` with ``x' Z x <= 0`` is found (from the float eigenvector)."""
-    n = z.nrows()
-    d = np.abs(np.diag(approx))
-    if not np.all(np.isfinite(approx)):
-        return False
-    _, t = np.frexp(np.where(d > 0, d, 1.0))
-    t = t // 2
-    S = np.ldexp(approx, -(t[:, None] + t[None, :]))
-    try:
-        _, vecs = np.linalg.eigh(S)
-    except np.linalg.LinAlgError:
-        return False
-    x = np.ldexp(vecs[:, 0], -t)
-    if not np.all(np.isfinite(x)):
-        return False
-    xi = _dyadic_columns(x[:, None], 50)
-    if not any(xi):
-        return False
-    xv = fmpz_mat(n, 1, xi)
-    return (xv.transpose() * z * xv)[0, 0] <= 0
-
-
-def _descartes_pd(z: fmpz_mat) -> bool:
-    """``det(x I - Z)`` of a symmetric ``Z`` (real roots): all roots positive iff its
-    coefficients strictly alternate in sign (Descartes' rule is exact for real-rooted
-    polynomials)."""
-    c = [int(x) for x in z.charpoly().coeffs()]  # lowest first, monic
-    n = len(c) - 1
-    return all(x != 0 and (x > 0) == ((n - j) % 2 == 0) for j, x in enumerate(c))
-
-
-def _integer_pd(z: fmpz_mat, approx: NDArray[np.float64] | None = None) -> bool:
-    """Exact ``Z > 0`` for a symmetric integer matrix (module docstring: three stages).
-
-    ``approx``, optional: a float matrix proportional to ``Z`` (for the preconditioner).
-    """
-    n = z.nrows()
-    if n == 0:
-        return True
-    if any(z[i, i] <= 0 for i in range(n)):
-        return False
-    if approx is None or np.shape(approx) != (n, n):
-        approx = _approximation(z, n)
-    if _congruence_proves_pd(z, approx):
-        return True
-    if _negative_direction(z, approx):
-        return False
-    return _descartes_pd(z)
-
-
-def is_positive_definite_exact(m: Any, name: str = "M") -> bool:
-    """Decide ``m > 0`` exactly for a symmetric real matrix given as floats or rationals.
-
-    The entries are taken exactly (no rounding) and scaled by their common denominator to
-    an integer matrix ``Z``; the decision is then a proof on ``Z`` (module docstring): a
-    preconditioned congruence shown diagonally dominant proves ``Z > 0``, an exact
-    ``x' Z x <= 0`` disproves it, and otherwise the sign pattern of the exact
-    characteristic polynomial decides.  A nonpositive diagonal entry disproves at once.
-    The empty ``0 x 0`` matrix is positive definite (vacuously).
-
-    Raises
-    ------
-    ModelError
-        If ``m`` is not square, not exactly symmetric, or has a non-finite or non-real entry.
-    """
-    approx = m if isinstance(m, np.ndarray) and m.dtype.kind == "f" else None
-    return _integer_pd(_symmetric_integer(m, name), approx)
-
-
-def is_negative_definite_exact(m: Any, name: str = "M") -> bool:
-    """Decide ``m < 0`` exactly (i.e. ``-m > 0``); see :func:`is_positive_definite_exact`."""
-    approx = -m if isinstance(m, np.ndarray) and m.dtype.kind == "f" else None
-    return _integer_pd(-_symmetric_integer(m, name), approx)

@@ -147,8 +147,7 @@ def exact_residual_and_p(A: Array, C: Array, P: Array, L: Array, rate: float,
     positive power of two), converted once."""
     K = _closed_loop_exact(A, C, L)
     Pm = _exact(P, "P")
-    zr, dr = _exact(rate, "decay_rate")
-    r = int(zr[0, 0])
+    r, dr = float(rate).as_integer_ratio()       # exact: rate == r / dr
     if not discrete:
         PK = _mul(Pm, K)
         sym = (PK[0] + PK[0].transpose(), PK[1])
