@@ -14,9 +14,12 @@ import sys as _sys
 import numpy as np
 import pytest
 
+from obscert.bench.brackets import BRACKET_TARGETS
 from obscert.bench.cases import (
     CASES,
+    FLIGHT_CASES,
     SINS16_CASES,
+    TARGETS,
     BenchSystem,
     Unavailable,
     bare_care,
@@ -29,7 +32,7 @@ from obscert.errors import ModelError
 from obscert.testing.planted import planted_system
 
 SIZES = (4, 20)
-SYSTEMS = ("planted-n4", "planted-n20", "sins16", "sins16-printed")
+SYSTEMS = ("planted-n4", "planted-n20", "sins16", "sins16-printed", "ned15-flight600")
 RATIO_KEYS = ("ratio_care", "ratio_sdp", "ratio_baseline")
 
 
@@ -43,6 +46,8 @@ def tiny(tmp_path_factory):
 
 
 def _expected_cases(system: str) -> list[str]:
+    if system.startswith("ned15-flight"):
+        return [c.name for c in FLIGHT_CASES]
     names = [c.name for c in CASES]
     return names + [c.name for c in SINS16_CASES] if system == "sins16" else names
 
@@ -57,7 +62,7 @@ def test_json_has_every_row_and_ratio_column(tiny):
     for r in doc["rows"]:
         for key in RATIO_KEYS + ("median_seconds", "target", "met", "repeats", "times"):
             assert key in r
-    assert len(doc["targets"]) == 6
+    assert len(doc["targets"]) == len(TARGETS)
     assert doc["config"]["sizes"] == list(SIZES)
     assert doc["machine"]["versions"]["numpy"] == np.__version__
 
@@ -70,16 +75,20 @@ def test_rows_are_timed_and_ratios_consistent(tiny):
         assert r.available, (r.system, r.case, r.error)
         assert r.repeats == 1 and len(r.times) == 1 and r.number >= 1
         assert r.median_seconds is not None and r.median_seconds > 0
+        if r.case == "flight":
+            assert r.ratio_care is None  # no CARE baseline on a flight
+            continue
         care = res.row("scipy_care", r.system).median_seconds
         assert math.isclose(r.ratio_care, r.median_seconds / care, rel_tol=1e-12)
     assert res.row("scipy_care", "sins16").ratio_care == pytest.approx(1.0)
     assert res.row("plain_sdp", "sins16").ratio_sdp == pytest.approx(1.0)
     exact, flt = res.row("verify_exact", "sins16"), res.row("verify_float", "sins16")
     assert exact.ratio_baseline == pytest.approx(exact.median_seconds / flt.median_seconds)
-    timed = [ln for ln in lines if "paired against" not in ln]
+    timed = [ln for ln in lines if "paired against" not in ln and not ln.startswith("bracket")]
     assert len(timed) == len(res.rows) - sum(r.outcome == "skipped" for r in res.rows)
-    # one paired line per fast ratio target measured in this run (the two 16-state ones)
-    assert sum("paired against scipy_care" in ln for ln in lines) == 2
+    # one paired line per fast ratio target against CARE measured in this run: robust and
+    # robust=False on the two 16-state models
+    assert sum("paired against scipy_care" in ln for ln in lines) == 4
 
 
 def test_sdp_sized_cases_skipped_above_sdp_max_n(tiny):
@@ -94,7 +103,8 @@ def test_sdp_sized_cases_skipped_above_sdp_max_n(tiny):
 def test_every_certificate_detectable(tiny):
     res, _, _ = tiny
     certs = [r for r in res.rows if r.case.startswith("certify_") and r.available]
-    assert len(certs) == 7  # auto on 4 systems, lmi on planted-n4, sins16, sins16-printed
+    # auto and robust=False on 4 systems, lmi on planted-n4, sins16, sins16-printed
+    assert len(certs) == 11
     for r in certs:
         assert r.outcome.startswith("detectable, ")
     assert "exact" in res.row("verify_exact", "sins16").outcome
@@ -103,15 +113,22 @@ def test_every_certificate_detectable(tiny):
 def test_targets_computed_from_the_same_run(tiny):
     res, _, _ = tiny
     by_system = {(t.case, t.system): t for t in res.targets if t.quantity != "ratio_baseline"}
-    for key in ("sins16", "sins16-printed"):
-        t16 = by_system[("certify_auto", key)]
+    threshold = {(c, k, q): t for c, k, q, t, _d in TARGETS}
+    for case, key in (("certify_auto", "sins16"), ("certify_auto", "sins16-printed"),
+                      ("certify_fast", "sins16"), ("certify_fast", "sins16-printed")):
+        t16 = by_system[(case, key)]
         # measured back to back against the CARE solve, not as a ratio of two medians
         assert t16.how == "paired" and t16.measured is not None and t16.measured > 0
-        assert res.row("certify_auto", key).met == t16.met
-        rigorous = "rigorous-float" in res.row("certify_auto", key).outcome
-        assert t16.met == (t16.measured <= 3.0 and rigorous)
+        assert res.row(case, key).met == t16.met
+        rigorous = "rigorous-float" in res.row(case, key).outcome
+        assert t16.met == (t16.measured <= threshold[(case, key, "ratio_care")] and rigorous)
+    assert threshold[("certify_auto", "sins16", "ratio_care")] == 50.0
+    assert threshold[("certify_fast", "sins16", "ratio_care")] == 3.0
+    assert res.row("certify_auto", "sins16").target == "<= 50x CARE"
+    assert res.row("certify_fast", "sins16").target == "<= 3x CARE"
     t100 = by_system[("certify_auto", "planted-n100")]
     assert t100.measured is None and t100.met is None  # n = 100 not in this run
+    assert threshold[("certify_auto", "planted-n100", "ratio_sdp")] == 0.02
     tex = by_system[("verify_exact", "sins16")]
     assert tex.met == (tex.measured < 0.05) and tex.how == "median"
     assert res.row("verify_exact", "sins16").target == "< 50 ms"
@@ -121,7 +138,33 @@ def test_targets_computed_from_the_same_run(tiny):
     assert tpair.met == (tpair.measured <= 2.0)
     tblock = next(t for t in res.targets if t.case == "certify_exact")
     assert tblock.measured is None and tblock.met is None  # no block model in a quick run
+    assert threshold[("certify_exact", "exact-block-n100", "ratio_baseline")] == 10.0
     assert res.all_targets_met is False  # one target was not measured
+
+
+def test_flight_target_is_the_median_of_the_600_s_flight(tiny):
+    res, _, _ = tiny
+    row = res.row("flight", "ned15-flight600")
+    t = next(t for t in res.targets if t.case == "flight")
+    assert t.system == "ned15-flight600" and t.quantity == "median_seconds" and t.threshold == 2.0
+    assert t.how == "median" and t.measured == row.median_seconds
+    assert t.met == (row.median_seconds < 2.0) and row.met == t.met and row.target == "< 2 s"
+    # the acceleration and the turn make ned15 observable over the interval (15 of 15)
+    assert row.outcome.startswith("interval rank 15 of 15")
+    assert res.config["systems"]["ned15-flight600"].startswith("ned15 flight of 600 s")
+
+
+def test_bracket_ratios_recorded_and_shown(tiny):
+    res, out, _ = tiny
+    br = res.config["bracket_ratios"]
+    for key in ("continuous", "discrete", "all"):
+        b = br[key]
+        assert 0.0 <= b["worst"] <= b["median"] <= 1.0
+        assert b["met"] == (b["median"] >= BRACKET_TARGETS["median"]
+                            and b["worst"] >= BRACKET_TARGETS["worst"])
+    assert br["all"]["count"] == br["continuous"]["count"] + br["discrete"]["count"]
+    text = (out / "benchmarks.md").read_text(encoding="utf-8")
+    assert "## Distance bracket: lower / upper over planted families" in text
 
 
 def test_observer_rows_designed_or_not_available(tiny):
@@ -144,13 +187,15 @@ def test_markdown_has_tables_machine_and_every_row(tiny):
     for word in ("numpy " + np.__version__, "CPUs:", "BLAS"):
         assert word in text
     table = [ln for ln in text.splitlines() if ln.startswith("| ") and " | planted-n" in ln
-             or ln.startswith("| ") and (" | sins16 | " in ln or " | sins16-printed | " in ln)]
+             or ln.startswith("| ") and (" | sins16 | " in ln or " | sins16-printed | " in ln
+                                         or " | ned15-flight600 | " in ln)]
     assert len(table) == len(res.rows)
     assert all(ln.count(" | ") == 10 for ln in table)  # 11 columns, pipes escaped
 
 
 def test_main_writes_reports(tmp_path, capsys):
-    code = main(["--quick", "--sizes", "4", "--repeats", "1", "--no-sins16", "-o", str(tmp_path)])
+    code = main(["--quick", "--sizes", "4", "--repeats", "1", "--no-sins16", "--no-flight",
+                 "--no-brackets", "-o", str(tmp_path)])
     assert code in (0, 1)
     assert (tmp_path / "benchmarks.md").is_file() and (tmp_path / "benchmarks.json").is_file()
     assert "not measured" in capsys.readouterr().out  # sins16 targets not run

@@ -1,18 +1,7 @@
-"""What the benchmark measures, and on what: test systems, one timed call per case, machine.
+"""What the benchmark measures: one timed call per case, the baselines, the targets.
 
-Systems
--------
-* Planted systems (:func:`obscert.testing.planted.planted_system`): ``n`` states, ``p = n // 3``
-  outputs, ``n // 4`` unobservable eigenvalues drawn uniformly from ``[-2, -0.5]`` (so the
-  pair is detectable but not observable), a random orthogonal basis and, optionally, a
-  random diagonal ill-scaling.
-* The seed paper's 16-state SINS instrument-error model (:func:`obscert.models.sins16`)
-  with its printed Markov rates made negative (:data:`SINS16_PARAMS`): the first-order
-  Gauss-Markov models ``d x / dt = -alpha x + xi`` are then stable.
-* Exactly structured block models (:func:`obscert.testing.planted.exact_block_system`):
-  ``n`` states, ``p = n // 3`` outputs, ``n // 4`` unobservable eigenvalues
-  ``-(1 + j / 8)``, dyadic entries, states permuted (no rounding), for the exact route
-  (:data:`EXACT_BLOCK_CASES`) against the floating-point one.
+Systems are built in :mod:`obscert.bench.systems`, the machine is described by
+:mod:`obscert.bench.machine` (both re-exported here).
 
 Cases
 -----
@@ -22,31 +11,33 @@ timed.  The callable returns a short outcome string for the report.  A case whos
 is not ``"detectable"`` raises :class:`BenchmarkError`: timing a failed certification
 would be meaningless.  A case that depends on an optional part of obscert that is missing
 or fails raises :class:`Unavailable`, and the runner records the row as "not available".
-
-Machine
--------
-:func:`machine_info` records where the figures were measured, and :func:`blas_limited`
-pins the BLAS thread count while measuring (``threadpoolctl``, a dependency).
 """
 
 from __future__ import annotations
 
 import contextlib
-import importlib.metadata
-import os
-import platform
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg as sla
 
-from ..errors import ObscertError
-from ..models import sins16
 from ..system import LinearSystem
-from ..testing.planted import exact_block_system, planted_system
 from ..verify.lyapunov import Mode
+from .machine import blas_limited, machine_info
+from .systems import (
+    FLIGHT_P0,
+    SINS16_PARAMS,
+    BenchmarkError,
+    BenchSystem,
+    Unavailable,
+    exact_block_bench_system,
+    flight_bench_system,
+    planted_bench_system,
+    sins16_bench_system,
+    sins16_printed_bench_system,
+)
 
 if TYPE_CHECKING:
     from ..certify.certificate import DetectabilityCertificate
@@ -54,173 +45,39 @@ if TYPE_CHECKING:
 
 __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "Case", "SINS16_PARAMS",
            "OBSERVER_DECAY_RATE", "planted_bench_system", "sins16_bench_system",
-           "sins16_printed_bench_system", "exact_block_bench_system", "pbh_test",
-           "CASES", "SINS16_CASES", "EXACT_BLOCK_CASES", "TARGETS", "warm_up", "bare_care", "machine_info",
-           "blas_limited"]
-
-SINS16_PARAMS: dict[str, Any] = {"alpha_gyro": (-0.001, -0.04, -0.025),
-                                 "alpha_accel": (-0.001, -0.04, -0.025)}
-"""Keyword arguments of :func:`obscert.models.sins16` for the benchmark: the paper's rates
-(section 4, first case) with a negative sign, so the Markov states are stable."""
+           "sins16_printed_bench_system", "exact_block_bench_system", "flight_bench_system",
+           "pbh_test", "CASES", "SINS16_CASES", "EXACT_BLOCK_CASES", "FLIGHT_CASES", "TARGETS",
+           "warm_up", "bare_care", "machine_info", "blas_limited"]
 
 OBSERVER_DECAY_RATE = 0.05
 """Decay rate ``a`` (1/s) asked of the 16-state decay observer and of its plain SDP."""
 
 TARGETS = (
-    ("certify_auto", "sins16", "ratio_care", 3.0,
-     "16-state model certified (rigorous-float) in <= 3x a bare CARE solve"),
-    ("certify_auto", "sins16-printed", "ratio_care", 3.0,
-     "16-state model, the paper's printed data, certified (rigorous-float) in <= 3x a "
+    ("certify_auto", "sins16", "ratio_care", 50.0,
+     "16-state model, robust certificate (default certify_detectability, rigorous-float) "
+     "in <= 50x a bare CARE solve"),
+    ("certify_auto", "sins16-printed", "ratio_care", 50.0,
+     "16-state model, the paper's printed data, robust certificate (rigorous-float) in "
+     "<= 50x a bare CARE solve"),
+    ("certify_fast", "sins16", "ratio_care", 3.0,
+     "16-state model, robust=False (rigorous-float) in <= 3x a bare CARE solve"),
+    ("certify_fast", "sins16-printed", "ratio_care", 3.0,
+     "16-state model, the paper's printed data, robust=False (rigorous-float) in <= 3x a "
      "bare CARE solve"),
     ("certify_auto", "planted-n100", "ratio_sdp", 0.02,
-     "n = 100 certified in <= 2% of the plain SDP's time"),
+     "n = 100 robust certificate in <= 2% of the plain SDP's time"),
     ("verify_exact", "sins16", "median_seconds", 0.05,
      "exact verification of the 16-state certificate < 50 ms"),
     ("verify_exact", "sins16", "ratio_baseline", 2.0,
      "exact verification of the 16-state certificate in <= 2x the rigorous-float one"),
     ("certify_exact", "exact-block-n100", "ratio_baseline", 10.0,
      "exact structure + certificate of a 100-state model in <= 10x the float route"),
+    ("flight", "ned15-flight600", "median_seconds", 2.0,
+     "600 s flight of ned15 (interval observability and degree of observability) "
+     "analysed in < 2 s"),
 )
 """The benchmark's targets: ``(case, system key, row quantity, threshold, description)``;
 a target is met when the row's quantity (a ratio, or seconds) is at most the threshold."""
-
-
-class BenchmarkError(ObscertError, RuntimeError):
-    """A benchmarked computation did not give the answer the benchmark relies on."""
-
-
-class Unavailable(Exception):
-    """A case cannot run in this installation (missing module, failed design)."""
-
-
-@dataclass(frozen=True, eq=False)
-class BenchSystem:
-    """A benchmark system.
-
-    Attributes
-    ----------
-    key
-        Short name used in the report (``"planted-n32"``, ``"sins16"``).
-    system
-        The system.
-    description
-        One line for the report.
-    """
-
-    key: str
-    system: LinearSystem
-    description: str
-
-    @property
-    def n(self) -> int:
-        """State dimension."""
-        return self.system.n
-
-
-def planted_bench_system(n: int, *, seed: int, spread: float = 1.0) -> BenchSystem:
-    """Planted detectable system with ``n`` states, ``n // 3`` outputs and ``n // 4``
-    stable unobservable eigenvalues (generator seeded with ``seed + n``)."""
-    rng = np.random.default_rng(seed + n)
-    k = n // 4
-    eigs = -rng.uniform(0.5, 2.0, size=k)
-    p = max(1, n // 3)
-    planted = planted_system(n, eigs, p=p, spread=spread, rng=rng)
-    if not planted.detectable:
-        raise BenchmarkError(f"planted system n = {n} is not detectable by construction")
-    text = (f"planted, n = {n}, p = {p}, {k} unobservable eigenvalues in [-2, -0.5], "
-            f"spread {spread:g}, seed {seed + n}")
-    return BenchSystem(f"planted-n{n}", planted.system, text)
-
-
-def exact_block_bench_system(n: int, *, seed: int) -> BenchSystem:
-    """Exactly structured block model with ``n`` states, ``n // 3`` outputs and ``n // 4``
-    stable unobservable eigenvalues ``-(1 + j / 8)`` (generator seeded with ``seed + n``)."""
-    k = n // 4
-    ps = exact_block_system(n, [-(1.0 + j / 8.0) for j in range(k)],
-                            rng=np.random.default_rng(seed + n))
-    text = (f"exact block model, n = {n}, p = {ps.system.p}, {k} unobservable eigenvalues "
-            f"-(1 + j/8), dyadic entries, states permuted, seed {seed + n}")
-    return BenchSystem(f"exact-block-n{n}", ps.system, text)
-
-
-def sins16_bench_system() -> BenchSystem:
-    """The seed paper's 16-state model with stable Markov states (:data:`SINS16_PARAMS`)."""
-    sys = sins16(**SINS16_PARAMS)
-    return BenchSystem("sins16", sys, "seed paper 16-state SINS model, Markov rates "
-                       "-(0.001, 0.04, 0.025) for gyro and accelerometer, p = 6")
-
-
-def sins16_printed_bench_system() -> BenchSystem:
-    """The seed paper's 16-state model with its printed data (positive Markov rates)."""
-    return BenchSystem("sins16-printed", sins16(), "seed paper 16-state SINS model with the "
-                       "printed data (Markov rates +(0.001, 0.04, 0.025): unstable but "
-                       "observable), p = 6")
-
-
-# --------------------------------------------------------------------------- machine
-def _version(dist: str) -> str:
-    try:
-        return importlib.metadata.version(dist)
-    except importlib.metadata.PackageNotFoundError:
-        return "not installed"
-
-
-def _blas_info() -> list[dict[str, Any]]:
-    try:
-        import threadpoolctl
-    except ImportError:
-        cfg = np.show_config(mode="dicts").get("Build Dependencies", {})
-        blas = cfg.get("blas", {})
-        return [{"source": "numpy.show_config", "name": blas.get("name"),
-                 "version": blas.get("version"), "num_threads": "unknown"}]
-    return [{"source": "threadpoolctl", **{k: v for k, v in info.items() if k != "filepath"}}
-            for info in threadpoolctl.threadpool_info()]
-
-
-def _cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def machine_info() -> dict[str, Any]:
-    """Platform, CPU count, library versions, BLAS (and its threads), load average."""
-    try:
-        affinity: int | None = len(os.sched_getaffinity(0))
-    except AttributeError:
-        affinity = None
-    load = os.getloadavg() if hasattr(os, "getloadavg") else None
-    return {
-        "platform": platform.platform(), "machine": platform.machine(),
-        "processor": _cpu_model(), "python": platform.python_version(),
-        "cpu_count": os.cpu_count(), "cpus_usable": affinity,
-        "load_average": list(load) if load else None,
-        "versions": {d: _version(d) for d in ("obscert", "numpy", "scipy", "cvxpy", "clarabel",
-                                              "control", "threadpoolctl")},
-        "blas": _blas_info(),
-        "env": {k: os.environ[k] for k in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                                           "MKL_NUM_THREADS") if k in os.environ},
-    }
-
-
-@contextlib.contextmanager
-def blas_limited(threads: int | None) -> Iterator[str]:
-    """Limit BLAS to ``threads`` threads inside the block (threadpoolctl); yields a note."""
-    if threads is None:
-        yield "not limited (blas_threads=None)"
-        return
-    try:
-        from threadpoolctl import threadpool_limits
-    except ImportError:
-        yield "not limited (threadpoolctl not installed)"
-        return
-    with threadpool_limits(limits=threads, user_api="blas"):
-        yield f"limited to {threads} thread(s) with threadpoolctl"
 
 
 # --------------------------------------------------------------------------- baselines
@@ -324,6 +181,37 @@ def _certify(method: str) -> Callable[[BenchSystem], Timed]:
             return f"{cert.verdict!s}, {cert.verification}, route {cert.solver.method}"
         return run
     return prepare
+
+
+def _certify_fast(bs: BenchSystem) -> Timed:
+    from ..certify.detectability import certify_detectability
+
+    def run() -> str:
+        cert = certify_detectability(bs.system, robust=False)
+        _require_detectable(cert, f"{bs.key} certify_detectability(robust=False)")
+        return f"{cert.verdict!s}, {cert.verification}, route {cert.solver.method}"
+    return run
+
+
+def _flight(bs: BenchSystem) -> Timed:
+    from ..structure import degree_of_observability, interval_observability
+
+    if bs.system_at is None or bs.interval is None:
+        raise BenchmarkError(f"{bs.key}: the flight case needs a system with system_at and "
+                             f"interval, found a time-invariant system")
+    system_at, (t0, tf) = bs.system_at, bs.interval
+    P0 = np.diag(FLIGHT_P0)
+    if P0.shape[0] != bs.n:
+        raise BenchmarkError(f"{bs.key}: the flight prior has {P0.shape[0]} states, the "
+                             f"model {bs.n}")
+
+    def run() -> str:
+        iv = interval_observability(system_at, t0, tf)
+        dg = degree_of_observability(system_at, t0, tf, P0=P0, R=1.0)
+        worst = int(np.argmax(dg.ratio))
+        return (f"interval rank {iv.rank} of {iv.n}, {len(iv.grid)} grid points; largest "
+                f"posterior/prior ratio {float(dg.ratio[worst]):.2g} ({dg.states[worst]})")
+    return run
 
 
 def _certify_exact(bs: BenchSystem) -> Timed:
@@ -438,7 +326,10 @@ CASES: tuple[Case, ...] = (
     Case("pbh", "PBH test: eigenvalues + one SVD per eigenvalue", _pbh),
     Case("plain_sdp", "plain cvxpy + Clarabel detectability SDP, compile included",
          _plain_sdp, solver_heavy=True),
-    Case("certify_auto", "certify_detectability(method='auto')", _certify("auto")),
+    Case("certify_auto", "certify_detectability(method='auto'): the default, robust "
+         "certificate with its distance bracket", _certify("auto")),
+    Case("certify_fast", "certify_detectability(robust=False): feasibility only",
+         _certify_fast),
     Case("certify_lmi", "certify_detectability(method='lmi')", _certify("lmi"),
          solver_heavy=True),
 )
@@ -470,6 +361,12 @@ EXACT_BLOCK_CASES: tuple[Case, ...] = (
 )
 """Cases run on the exactly structured block models (exact route against the float one)."""
 
+FLIGHT_CASES: tuple[Case, ...] = (
+    Case("flight", "interval_observability + degree_of_observability (P0 diagonal, R = 1) "
+         "over the whole flight", _flight),
+)
+"""Cases run on the flight (:func:`~obscert.bench.systems.flight_bench_system`)."""
+
 
 def warm_up(seed: int) -> None:
     """One untimed pass over every case on small systems (imports, first-call set-up)."""
@@ -480,3 +377,6 @@ def warm_up(seed: int) -> None:
     small = exact_block_bench_system(8, seed=seed)
     for case in EXACT_BLOCK_CASES:
         case.prepare(small)()
+    short = flight_bench_system(60.0)
+    for case in FLIGHT_CASES:
+        case.prepare(short)()

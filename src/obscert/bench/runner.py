@@ -13,11 +13,16 @@ the same system.  Shared machines are noisy, so the report gives
   OpenBLAS threads spinning on a busy 2-core machine slowed a 32 x 32 triangular solve
   from 30 us to 10 ms, which swamps every small-n figure.
 
-Targets (pass/fail from the same run): the 16-state model certified (rigorous-float) in
-at most 3x the time of a bare CARE solve; ``n = 100`` certified in at most 2 % of the
-plain SDP's time; exact verification of the 16-state certificate under 50 ms and in at
-most 2x its rigorous-float verification (paired); exact structure + certificate of the
-100-state exactly structured block model in at most 10x the float route (paired).
+Targets (pass/fail from the same run, :data:`~obscert.bench.cases.TARGETS`): the 16-state
+model's robust certificate (the default ``certify_detectability``) in at most 50x the
+time of a bare CARE solve and ``robust=False`` in at most 3x (both paired); ``n = 100``
+robust certificate in at most 2 % of the plain SDP's time; exact verification of the
+16-state certificate under 50 ms and in at most 2x its rigorous-float verification
+(paired); exact structure + certificate of the 100-state exactly structured block model
+in at most 10x the float route (paired); a 600 s flight of ned15 analysed (interval
+observability and degree of observability) in under 2 s (median).  Beside the timings,
+the run records ``lower / upper`` of the distance bracket over planted families
+(:func:`~obscert.bench.brackets.bracket_ratios`; targets: median >= 0.5, worst >= 0.01).
 """
 
 from __future__ import annotations
@@ -34,9 +39,11 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ModelError
+from .brackets import bracket_ratios
 from .cases import (
     CASES,
     EXACT_BLOCK_CASES,
+    FLIGHT_CASES,
     SINS16_CASES,
     TARGETS,
     BenchmarkError,
@@ -45,6 +52,7 @@ from .cases import (
     Unavailable,
     blas_limited,
     exact_block_bench_system,
+    flight_bench_system,
     machine_info,
     planted_bench_system,
     sins16_bench_system,
@@ -55,7 +63,8 @@ from .markdown import render_markdown
 from .result import BenchResult, BenchRow, BenchTarget
 
 __all__ = ["BenchRow", "BenchTarget", "BenchResult", "BenchmarkError", "run_benchmarks",
-           "machine_info", "render_markdown", "main", "FULL_SIZES", "MIN_BATCH_SECONDS"]
+           "machine_info", "render_markdown", "main", "bracket_ratios", "FULL_SIZES",
+           "MIN_BATCH_SECONDS"]
 
 FULL_SIZES = (8, 16, 32, 64, 100)
 """Planted-system sizes of the full run."""
@@ -151,7 +160,12 @@ PAIRED_ROUNDS_PER_REPEAT = 5
 _BASE_OF = {"ratio_care": "scipy_care", "ratio_sdp": "plain_sdp"}
 
 
+ALL_CASES = CASES + SINS16_CASES + EXACT_BLOCK_CASES + FLIGHT_CASES
+
+
 def _cases_of(bs: BenchSystem) -> tuple[Case, ...]:
+    if bs.system_at is not None:
+        return FLIGHT_CASES
     if bs.key.startswith("exact-block-"):
         return EXACT_BLOCK_CASES
     return CASES + (SINS16_CASES if bs.key == "sins16" else ())
@@ -165,7 +179,7 @@ def _paired_targets(rows: list[BenchRow], systems: Sequence[BenchSystem], repeat
     A baseline that takes ``long_seconds`` or more (the plain SDP at n = 100) was timed
     by single calls; its ratio of medians stands as it is.
     """
-    by_name = {c.name: c for c in CASES + SINS16_CASES + EXACT_BLOCK_CASES}
+    by_name = {c.name: c for c in ALL_CASES}
     med = {(r.case, r.system): r.median_seconds for r in rows if r.available}
     out: dict[tuple[str, str], float] = {}
     for case, system, quantity, _threshold, _text in TARGETS:
@@ -200,7 +214,7 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
                 and (case, system) in paired:
             value, how = paired[(case, system)], "paired"
         met = None if value is None else bool(value <= threshold)
-        if met and idx is not None and case == "certify_auto" \
+        if met and idx is not None and case in ("certify_auto", "certify_fast") \
                 and "rigorous-float" not in rows[idx].outcome:
             met = False
         targets.append(BenchTarget(text, case, system, quantity, threshold, value, met,
@@ -212,7 +226,7 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
 
 def _target_text(quantity: str, threshold: float) -> str:
     if quantity == "median_seconds":
-        return f"< {threshold * 1e3:g} ms"
+        return f"< {threshold:g} s" if threshold >= 1 else f"< {threshold * 1e3:g} ms"
     if quantity == "ratio_baseline":
         return f"<= {threshold:g}x baseline"
     return f"<= {threshold:g}x {'CARE' if quantity == 'ratio_care' else 'plain SDP'}"
@@ -225,7 +239,8 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
                    sdp_max_n: int | None = None, include_sins16: bool = True,
                    blas_threads: int | None = 1, long_seconds: float = LONG_SECONDS,
                    seed: int = SEED, spread: float = 1.0,
-                   exact_sizes: Sequence[int] | None = None) -> BenchResult:
+                   exact_sizes: Sequence[int] | None = None, include_flight: bool = True,
+                   include_brackets: bool = True) -> BenchResult:
     """Run the benchmark and write ``benchmarks.md`` and ``benchmarks.json`` to ``out_dir``.
 
     Parameters
@@ -252,6 +267,11 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
     exact_sizes
         Sizes of the exactly structured block models, timed with the exact route against
         the float one (default :data:`EXACT_SIZES`, none for quick).
+    include_flight
+        Also time the 600 s ned15 flight (:func:`~obscert.bench.systems.flight_bench_system`).
+    include_brackets
+        Also measure ``lower / upper`` of the distance bracket over planted families
+        (:func:`~obscert.bench.brackets.bracket_ratios`).
 
     Returns
     -------
@@ -276,6 +296,8 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
         systems += [sins16_bench_system(), sins16_printed_bench_system()]
     exact_sizes = (() if quick else EXACT_SIZES) if exact_sizes is None else tuple(exact_sizes)
     systems += [exact_block_bench_system(int(n), seed=seed) for n in exact_sizes]
+    if include_flight:
+        systems.append(flight_bench_system())
     with blas_limited(blas_threads) as blas_note:
         machine = machine_info()
         machine["blas_threads_during_run"] = blas_note
@@ -293,6 +315,10 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
                 say(f"{bs.key:>14} {case.name:<16} " + (f"{row.median_seconds:.4g} s"
                     if row.available else f"not available: {row.error}"))
         paired = _paired_targets(rows, systems, repeats, long_seconds, say)
+        brackets = bracket_ratios(seed) if include_brackets else None
+        if brackets is not None:
+            say(f"bracket lower/upper over planted families: median "
+                f"{brackets['all']['median']:.2g}, worst {brackets['all']['worst']:.2g}")
         machine["load_average_end"] = machine_info()["load_average"]
     rows, targets = _targets(_with_ratios(rows), paired)
     config = {"quick": quick, "sizes": list(sizes), "repeats": repeats, "sdp_max_n": sdp_max_n,
@@ -300,6 +326,7 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
               "long_seconds": long_seconds, "min_batch_seconds": MIN_BATCH_SECONDS,
               "paired_rounds": PAIRED_ROUNDS_PER_REPEAT * repeats,
               "seed": seed, "spread": spread, "exact_sizes": list(exact_sizes),
+              "include_flight": include_flight, "bracket_ratios": brackets,
               "systems": {bs.key: bs.description for bs in systems},
               "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
     out = Path(out_dir)
@@ -328,10 +355,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--sizes", type=_sizes, default=None, help="planted sizes, e.g. 8,16")
     parser.add_argument("--repeats", type=int, default=None, help="repetitions per case")
     parser.add_argument("--no-sins16", action="store_true", help="skip the 16-state model")
+    parser.add_argument("--no-flight", action="store_true", help="skip the 600 s ned15 flight")
+    parser.add_argument("--no-brackets", action="store_true",
+                        help="skip the distance-bracket tightness over planted families")
     args = parser.parse_args(argv)
     res = run_benchmarks(quick=args.quick, out_dir=args.out_dir, progress=print,
                          sizes=args.sizes, repeats=args.repeats,
-                         include_sins16=not args.no_sins16)
+                         include_sins16=not args.no_sins16, include_flight=not args.no_flight,
+                         include_brackets=not args.no_brackets)
     print(f"wrote {res.markdown_path} and {res.json_path} in {res.seconds:.1f} s")
     for t in res.targets:
         state = "met" if t.met else "NOT met" if t.met is False else "not measured"
