@@ -33,11 +33,8 @@ import contextlib
 import dataclasses
 import datetime as _dt
 import importlib
-import json
-import math
 import os
 import secrets
-import statistics
 import time
 import traceback
 from collections.abc import Callable, Iterator
@@ -60,6 +57,8 @@ from .reliability_cases import (
     ReliabilityCase,
     make_case,
 )
+from .reliability_report import notable_records, write_reliability
+from .reliability_summary import summarise
 
 __all__ = ["run_reliability", "run_case", "summarise", "inject_fault", "write_reliability",
            "notable_records", "FAULT_TARGETS", "DEFAULT_COUNT"]
@@ -68,9 +67,6 @@ DEFAULT_COUNT = 10_000
 FAULT_TARGETS = (("obscert.lmi.detectability", "detectability_lmi"),)
 """``(module, function)`` of the LMI entry points certification calls (looked up at call
 time by :mod:`obscert.certify.detectability`, so replacing the module attribute reaches it)."""
-
-RATIO_TARGETS = {"median": 0.5, "worst": 0.01}
-INCONCLUSIVE_SHARE_TARGET = 0.02
 
 
 def _tolerances(data_rtol: float | None) -> Tolerances:
@@ -257,90 +253,6 @@ def _run_chunk(args: tuple[int, list[int], float | None, int | None]) -> list[di
     return [run_case(seed, i, data_rtol, max_n) for i in indices]
 
 
-# --------------------------------------------------------------------------- summary
-def _quantiles(xs: list[float]) -> dict[str, float | None]:
-    if not xs:
-        return {"count": 0, "median": None, "worst": None, "p05": None}
-    arr = np.sort(np.asarray(xs, dtype=float))
-    return {"count": len(xs), "median": float(statistics.median(xs)), "worst": float(arr[0]),
-            "p05": float(arr[int(0.05 * (len(arr) - 1))])}
-
-
-def summarise(records: list[dict[str, Any]], data_rtol: float) -> dict[str, Any]:
-    """Counts, shares and ratio statistics of a list of :func:`run_case` records."""
-    total = len(records)
-    inc = [r for r in records if r.get("verdict") == "inconclusive"]
-    det = [r for r in records if r.get("verdict") == "detectable"]
-    ratios = [r["lower"] / r["upper"] for r in det if r.get("upper", 0) > 0]
-    marg = [r for r in records if r["marginal"]]
-    marg_ok = [r for r in marg if r.get("verdict") == "not_detectable" and r.get("witness")
-               and r.get("verify_ok") and r.get("json_ok")]
-    faulted = [r for r in records if r["fault"] is not None]
-    lmi = [r["lmi"] for r in faulted if "lmi" in r]
-
-    def ids(rs: list[dict[str, Any]]) -> list[int]:
-        return [r["index"] for r in rs]
-
-    by_family: dict[str, dict[str, int]] = {}
-    for r in records:
-        key = r["family"] if r["family"] != "near" else f"near k={r['k']:+d}"
-        row = by_family.setdefault(key, {"count": 0, "detectable": 0, "not_detectable": 0,
-                                         "inconclusive": 0, "error": 0, "wrong": 0,
-                                         "undecided_truth": 0})
-        row["count"] += 1
-        row[r.get("verdict", "error") if "error" not in r else "error"] += 1
-        row["wrong"] += int(r["wrong"])
-        row["undecided_truth"] += int(r["expected"] == "undecided")
-    out = {
-        "total": total, "data_rtol": data_rtol,
-        "wrong": ids([r for r in records if r["wrong"]]),
-        "reverify_failed": ids([r for r in records if r["reverify_failed"]]),
-        "errors": ids([r for r in records if "error" in r]),
-        "bracket_inverted": ids([r for r in records if r["bracket_inverted"]]),
-        "bracket_contradicts_truth": ids([r for r in records if r["bracket_contradicts_truth"]]),
-        "inconclusive": len(inc), "inconclusive_share": len(inc) / total if total else 0.0,
-        "inconclusive_far": ids([r for r in inc if r["far"]]),
-        "undecided_truth": sum(r["expected"] == "undecided" for r in records),
-        "ratio_detectable": _quantiles(ratios),
-        "marginal": len(marg), "marginal_not_detectable_verified": len(marg_ok),
-        "marginal_failed": ids([r for r in marg if r not in marg_ok]),
-        "faulted": len(faulted),
-        "fault_hits_auto": sum(r.get("fault_hits", 0) for r in faulted),
-        "faulted_lmi": {
-            "count": len(lmi), "reached": sum(1 for x in lmi if x.get("fault_hits", 0) > 0
-                                           or "injected fault" in x.get("error", "")),
-            "verdicts": {v: sum(1 for x in lmi if x.get("verdict") == v)
-                         for v in ("detectable", "not_detectable", "inconclusive")},
-            "wrong": [r["index"] for r in faulted if r.get("lmi", {}).get("wrong")],
-            "reverify_failed": [r["index"] for r in faulted
-                                if r.get("lmi", {}).get("reverify_failed")],
-            "errors": {r["index"]: r["lmi"]["error"] for r in faulted
-                       if "error" in r.get("lmi", {})},
-        },
-        "by_family": by_family,
-        "seconds_per_case": _quantiles([r.get("seconds", 0.0) for r in records]),
-        "seconds_max": max((r.get("seconds", 0.0) for r in records), default=0.0),
-        "distance_source": sorted({r.get("distance_source", "-") for r in records}),
-    }
-    q = out["ratio_detectable"]
-    out["targets"] = {
-        "zero wrong verdicts": not out["wrong"],
-        "zero failed re-verifications": not out["reverify_failed"],
-        "lower <= upper always": not out["bracket_inverted"],
-        "no exception": not out["errors"],
-        f"inconclusive share <= {INCONCLUSIVE_SHARE_TARGET:.0%}":
-            out["inconclusive_share"] <= INCONCLUSIVE_SHARE_TARGET,
-        "no inconclusive more than 10x away from data_rtol": not out["inconclusive_far"],
-        f"median lower/upper >= {RATIO_TARGETS['median']}":
-            q["median"] is not None and q["median"] >= RATIO_TARGETS["median"],
-        f"worst lower/upper >= {RATIO_TARGETS['worst']}":
-            q["worst"] is not None and q["worst"] >= RATIO_TARGETS["worst"],
-        "every marginal mode not_detectable with a verified witness":
-            len(marg_ok) == len(marg),
-    }
-    return out
-
-
 # --------------------------------------------------------------------------- entry point
 def run_reliability(*, count: int = DEFAULT_COUNT, seed: int | None = None,
                     workers: int = 1, out_dir: str | Path | None = "reports",
@@ -425,53 +337,3 @@ def run_reliability(*, count: int = DEFAULT_COUNT, seed: int | None = None,
         result["paths"] = write_reliability(result, out_dir)
     say(f"done in {seconds:.0f} s")
     return result
-
-
-NOTABLE_WORST = 20
-"""Detectable verdicts with the smallest ``lower / upper`` kept in the JSON file."""
-
-
-def notable_records(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The records a reader needs: every finding (wrong, failed re-verification, exception,
-    inverted or contradicting bracket, inconclusive, failed marginal mode, an exception of the
-    ``method="lmi"`` re-run) and the :data:`NOTABLE_WORST` smallest ``lower / upper`` ratios;
-    every other case is rebuilt from the seed."""
-    keep = {r["index"] for r in records
-            if r["wrong"] or r["reverify_failed"] or "error" in r or r["bracket_inverted"]
-            or r["bracket_contradicts_truth"] or r.get("verdict") == "inconclusive"
-            or (r["marginal"] and r.get("verdict") != "not_detectable")
-            or "error" in r.get("lmi", {}) or r.get("lmi", {}).get("wrong")
-            or r.get("lmi", {}).get("reverify_failed")}
-    det = sorted((r for r in records if r.get("verdict") == "detectable" and r.get("upper")),
-                 key=lambda r: r["lower"] / r["upper"])
-    keep |= {r["index"] for r in det[:NOTABLE_WORST]}
-    return [r for r in records if r["index"] in keep]
-
-
-def write_reliability(result: dict[str, Any], out_dir: str | Path) -> list[str]:
-    """Write ``reliability.md`` and ``reliability.json`` (summary, configuration, machine and
-    :func:`notable_records`) to ``out_dir``; return the two paths."""
-    from .reliability_report import render_reliability
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    records = result["records"]
-    doc = {k: v for k, v in result.items() if k not in ("records", "paths")}
-    doc["records"] = notable_records(records)
-    doc["records_omitted"] = len(records) - len(doc["records"])
-    (out / "reliability.json").write_text(json.dumps(_json_safe(doc), indent=1) + "\n",
-                                          encoding="utf-8")
-    (out / "reliability.md").write_text(render_reliability(result), encoding="utf-8")
-    return [str(out / "reliability.md"), str(out / "reliability.json")]
-
-
-def _json_safe(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _json_safe(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_safe(v) for v in x]
-    if isinstance(x, float) and not math.isfinite(x):
-        return str(x)
-    if isinstance(x, (np.floating, np.integer, np.bool_)):
-        return x.item()
-    return x

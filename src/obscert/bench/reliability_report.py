@@ -1,4 +1,7 @@
-"""Markdown of a reliability run (:func:`obscert.bench.reliability.run_reliability`).
+"""Markdown and JSON of a reliability run (:func:`obscert.bench.reliability.run_reliability`).
+
+:func:`write_reliability` writes ``reliability.md`` (:func:`render_reliability`) and
+``reliability.json`` (the summary, configuration, machine and :func:`notable_records`).
 
 Shown numbers are counts, shares, ratios to two significant digits and timings rounded to
 whole seconds (or to two digits below a second): nothing at rounding level.
@@ -6,9 +9,14 @@ whole seconds (or to two digits below a second): nothing at rounding level.
 
 from __future__ import annotations
 
+import json
+import math
+from pathlib import Path
 from typing import Any
 
-__all__ = ["render_reliability"]
+import numpy as np
+
+__all__ = ["render_reliability", "write_reliability", "notable_records", "NOTABLE_WORST"]
 
 
 def _ids(xs: list[int], limit: int = 20) -> str:
@@ -134,3 +142,51 @@ def render_reliability(result: dict[str, Any]) -> str:
         "(counted above).", "",
     ]
     return "\n".join(lines) + "\n"
+
+
+NOTABLE_WORST = 20
+"""Detectable verdicts with the smallest ``lower / upper`` kept in the JSON file."""
+
+
+def notable_records(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The records a reader needs: every finding (wrong, failed re-verification, exception,
+    inverted or contradicting bracket, inconclusive, failed marginal mode, an exception of the
+    ``method="lmi"`` re-run) and the :data:`NOTABLE_WORST` smallest ``lower / upper`` ratios;
+    every other case is rebuilt from the seed."""
+    keep = {r["index"] for r in records
+            if r["wrong"] or r["reverify_failed"] or "error" in r or r["bracket_inverted"]
+            or r["bracket_contradicts_truth"] or r.get("verdict") == "inconclusive"
+            or (r["marginal"] and r.get("verdict") != "not_detectable")
+            or "error" in r.get("lmi", {}) or r.get("lmi", {}).get("wrong")
+            or r.get("lmi", {}).get("reverify_failed")}
+    det = sorted((r for r in records if r.get("verdict") == "detectable" and r.get("upper")),
+                 key=lambda r: r["lower"] / r["upper"])
+    keep |= {r["index"] for r in det[:NOTABLE_WORST]}
+    return [r for r in records if r["index"] in keep]
+
+
+def write_reliability(result: dict[str, Any], out_dir: str | Path) -> list[str]:
+    """Write ``reliability.md`` and ``reliability.json`` (summary, configuration, machine and
+    :func:`notable_records`) to ``out_dir``; return the two paths."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    records = result["records"]
+    doc = {k: v for k, v in result.items() if k not in ("records", "paths")}
+    doc["records"] = notable_records(records)
+    doc["records_omitted"] = len(records) - len(doc["records"])
+    (out / "reliability.json").write_text(json.dumps(_json_safe(doc), indent=1) + "\n",
+                                          encoding="utf-8")
+    (out / "reliability.md").write_text(render_reliability(result), encoding="utf-8")
+    return [str(out / "reliability.md"), str(out / "reliability.json")]
+
+
+def _json_safe(x: Any) -> Any:
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, float) and not math.isfinite(x):
+        return str(x)
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    return x
