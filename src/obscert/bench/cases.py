@@ -196,16 +196,17 @@ def _certify_fast(bs: BenchSystem) -> Timed:
 def _flight(bs: BenchSystem) -> Timed:
     from ..structure import degree_of_observability, interval_observability
 
-    if bs.system_at is None or bs.interval is None:
-        raise BenchmarkError(f"{bs.key}: the flight case needs a system with system_at and "
+    if bs.flight is None or bs.interval is None:
+        raise BenchmarkError(f"{bs.key}: the flight case needs a system with a flight and an "
                              f"interval, found a time-invariant system")
-    system_at, (t0, tf) = bs.system_at, bs.interval
+    fresh, (t0, tf) = bs.flight, bs.interval
     P0 = np.diag(FLIGHT_P0)
     if P0.shape[0] != bs.n:
         raise BenchmarkError(f"{bs.key}: the flight prior has {P0.shape[0]} states, the "
                              f"model {bs.n}")
 
     def run() -> str:
+        system_at = fresh()      # the profile and an empty model cache, as a first analysis
         iv = interval_observability(system_at, t0, tf)
         dg = degree_of_observability(system_at, t0, tf, P0=P0, R=1.0)
         worst = int(np.argmax(dg.ratio))

@@ -164,7 +164,7 @@ ALL_CASES = CASES + SINS16_CASES + EXACT_BLOCK_CASES + FLIGHT_CASES
 
 
 def _cases_of(bs: BenchSystem) -> tuple[Case, ...]:
-    if bs.system_at is not None:
+    if bs.flight is not None:
         return FLIGHT_CASES
     if bs.key.startswith("exact-block-"):
         return EXACT_BLOCK_CASES

@@ -73,14 +73,15 @@ class BenchSystem:
         The system (for a flight: the model at the start of the interval).
     description
         One line for the report.
-    system_at, interval
-        For a flight: ``t -> LinearSystem`` and ``(t0, tf)`` in seconds.
+    flight, interval
+        For a flight: a factory of a fresh ``system_at`` (``t -> LinearSystem``, whose
+        evaluation cache starts empty, as a user's first analysis) and ``(t0, tf)`` in s.
     """
 
     key: str
     system: LinearSystem
     description: str
-    system_at: Callable[[float], LinearSystem] | None = None
+    flight: Callable[[], Callable[[float], LinearSystem]] | None = None
     interval: tuple[float, float] | None = None
 
     @property
@@ -133,15 +134,18 @@ def flight_bench_system(seconds: float = FLIGHT_SECONDS) -> BenchSystem:
     """The ned15 flight of :data:`FLIGHT_MANOEUVRE` (``seconds`` long: the phases scaled)."""
     scale = seconds / FLIGHT_SECONDS
     phases = {k: (v if k == "acceleration" else v * scale) for k, v in FLIGHT_MANOEUVRE.items()}
-    profile = accelerate_then_turn(FLIGHT_LATITUDE, rest=phases["rest"],
-                                   accelerate=phases["accelerate"],
-                                   acceleration=phases["acceleration"], cruise=phases["cruise"],
-                                   turn=phases["turn"], after=phases["after"])
-    system_at = flight_system(profile, "ned15", latitude=FLIGHT_LATITUDE)
-    t0, tf = float(profile.times[0]), float(profile.times[-1])
+
+    def fresh() -> Callable[[float], LinearSystem]:
+        profile = accelerate_then_turn(FLIGHT_LATITUDE, rest=phases["rest"],
+                                       accelerate=phases["accelerate"],
+                                       acceleration=phases["acceleration"],
+                                       cruise=phases["cruise"], turn=phases["turn"],
+                                       after=phases["after"])
+        return flight_system(profile, "ned15", latitude=FLIGHT_LATITUDE)
+
+    t0, tf = 0.0, float(sum(v for k, v in phases.items() if k != "acceleration"))
     text = (f"ned15 flight of {tf - t0:g} s, position measured, latitude {FLIGHT_LATITUDE} rad: "
             f"rest {phases['rest']:g} s, {phases['accelerate']:g} s northward at "
             f"{phases['acceleration']:g} m/s^2, cruise {phases['cruise']:g} s, a 90 degree "
             f"level turn in {phases['turn']:g} s, cruise {phases['after']:g} s")
-    return BenchSystem(f"ned15-flight{tf - t0:g}", system_at(t0), text, system_at, (t0, tf))
-
+    return BenchSystem(f"ned15-flight{tf - t0:g}", fresh()(t0), text, fresh, (t0, tf))
