@@ -180,11 +180,19 @@ def test_h2_difference_beyond_its_limit_is_a_disagreement(monkeypatch):
     assert "DIFFERS" in str(chk)
 
 
-def test_large_system_skips_exact_with_a_note():
+def test_exact_item_up_to_the_automatic_exact_size(monkeypatch):
+    from obscert.certify.detectability import EXACT_AUTO_MAX_N
+
+    assert cc.EXACT_MAX_N == EXACT_AUTO_MAX_N == 100
     pl = planted_system(32, [-0.5] * 4, p=8, rng=np.random.default_rng(5))
     chk = cross_check(pl.system, h2=False)
+    assert chk.item("exact").verdict == "detectable" and chk.consistent
+    assert not any("exact structure skipped" in n for n in chk.notes)
+    # above the limit the exact item is left out, with a note
+    monkeypatch.setattr(cc, "EXACT_MAX_N", 16)
+    chk = cross_check(pl.system, h2=False)
     assert "exact" not in [i.name for i in chk.items]
-    assert any("exact structure skipped" in n for n in chk.notes)
+    assert any("exact structure skipped: n = 32 > 16" in n for n in chk.notes)
     assert chk.consistent
 
 

@@ -60,7 +60,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..certify.detectability import certify_detectability
+from ..certify.detectability import EXACT_AUTO_MAX_N, certify_detectability
 from ..errors import ModelError
 from ..filters.riccati import KalmanFilter
 from ..structure.observability import observability
@@ -77,8 +77,11 @@ from .result import (  # re-exported: the names importable from here before the 
 __all__ = ["CheckItem", "Disagreement", "CrossCheck", "cross_check", "EXACT_MAX_N",
            "H2_GAIN_RTOL", "H2_BOUND_RTOL", "BOUNDARY_FACTOR", "FLOAT_METHODS"]
 
-#: Largest state dimension for which the exact rational structure is computed.
-EXACT_MAX_N = 30
+#: Largest state dimension for which the exact rational structure is computed: that of
+#: automatic exact certification.  Measured: the exact item costs 0.13 s on the planted
+#: n = 100 benchmark system and 0.18 s on the exactly structured 100-state block model,
+#: against about 20 s for the whole cross-check already at n = 60 (its two SDPs).
+EXACT_MAX_N = EXACT_AUTO_MAX_N
 
 #: Largest relative difference ``||L_h2 - L_kf||_F / max(||L_h2||_F, ||L_kf||_F)`` accepted.
 #: The H2 cost is quadratic in ``L - L_opt``, so a cost accurate to ``eps`` fixes the gain
