@@ -102,6 +102,21 @@ def test_common_denominator_and_dyadic_scaling() -> None:
         dyadic_scaling([[F(1, 3)]], "P")
 
 
+@pytest.mark.parametrize("span", [0, 8, 40, 300, 1100, 2090])
+def test_common_denominator_over_the_whole_binary64_range(span: int) -> None:
+    # exponents spread over up to the full range, subnormals and zeros included: the
+    # integers times 2**-e are the entries exactly, with the least power of two
+    rng = np.random.default_rng(span)
+    x = rng.standard_normal((5, 3)) * np.ldexp(1.0, rng.integers(-span // 2, span // 2 + 1, (5, 3)))
+    x[0, 0], x[1, 1] = 0.0, -5e-324 if span > 2000 else x[1, 1]
+    x = np.where(np.isfinite(x), x, 1.0)
+    z, d = common_denominator(x)
+    assert all(F(z[i][j], d) == F(float(x[i, j])) for i in range(5) for j in range(3))
+    assert d == 1 or any(v % 2 for r in z for v in r)
+    zi, di = common_denominator(np.ldexp(np.round(x), 0))
+    assert di == 1 and all(zi[i][j] == int(np.round(x)[i, j]) for i in range(5) for j in range(3))
+
+
 def test_to_float_array_rounds_correctly_and_keeps_shape() -> None:
     arr = to_float_array([[F(1, 3), F(2)]])
     assert arr.tolist() == [[1 / 3, 2.0]]

@@ -150,10 +150,10 @@ def to_fractions(a: Any, name: str = "matrix") -> RationalMatrix:
 def _float_integer(a: NDArray[np.floating], name: str) -> tuple[list[list[int]], int, int, int]:
     """Integer rows ``Z`` and ``e`` with ``a == Z * 2**-e`` exactly, ``e`` least (may be < 0).
 
-    When the exponents span at most 960 binades, ``a * 2**(53 - min exponent)`` is formed
-    in floating point (exact: integer-valued, no overflow); otherwise each entry is split
-    as ``m * 2**x`` with odd integer ``m`` (``numpy.frexp`` is exact).  Either way the
-    common power of two is then removed, so ``e`` is least.
+    Each entry is split as ``m * 2**k`` with odd integer ``m`` (``numpy.frexp`` and the
+    scaling of its fraction by ``2**53`` are exact; the trailing zeros are shifted out in
+    integers), and ``Z = m * 2**(k - min k)``: one entry has ``k = min k`` with ``m`` odd,
+    so ``e = -min k`` is least.
     """
     arr = np.asarray(a, dtype=float)
     if not np.all(np.isfinite(arr)):
@@ -161,30 +161,21 @@ def _float_integer(a: NDArray[np.floating], name: str) -> tuple[list[list[int]],
         raise ModelError(f"matrix {name} must be finite, found {arr[i, j]!r} at index {(i, j)}")
     frac, ex = np.frexp(arr)
     nz = frac != 0
+    m, n = arr.shape
     if not np.any(nz):
-        return [[0] * arr.shape[1] for _ in range(arr.shape[0])], 0, *arr.shape
-    lo, hi = int(ex[nz].min()), int(ex[nz].max())
-    if hi - lo <= 960:
-        # fast path: a * 2**(53 - lo) is integer-valued and representable (no rounding)
-        flat = [int(x) for x in np.ldexp(arr, 53 - lo).ravel().tolist()]
-        acc = 0
-        for x in flat:
-            acc |= x
-        tz = ((acc & -acc).bit_length() - 1) if acc else 0
-        if tz:
-            flat = [x >> tz for x in flat]
-        m, n = arr.shape
-        return [flat[i * n:(i + 1) * n] for i in range(m)], 53 - lo - tz, int(m), int(n)
-    mant = (frac * 2.0**53).astype(np.int64)
-    ex = ex.astype(np.int64) - 53
-    low = np.where(nz, mant & -mant, 1)
-    tz = np.round(np.log2(low.astype(float))).astype(np.int64)
-    mant = np.where(nz, mant >> tz, 0)
-    ex = ex + tz
-    e = int(-ex[nz].min())
-    shift = np.where(nz, ex + e, 0).tolist()
-    rows = [[m << s if m else 0 for m, s in zip(mr, sr)] for mr, sr in zip(mant.tolist(), shift)]
-    return rows, e, int(arr.shape[0]), int(arr.shape[1])
+        return [[0] * n for _ in range(m)], 0, int(m), int(n)
+    mant = np.ldexp(frac, 53).astype(np.int64)          # exact: |mant| < 2**53
+    low = np.where(nz, mant & -mant, 1)                 # lowest set bit (a power of two)
+    tz = np.frexp(low.astype(np.float64))[1].astype(np.int64) - 1
+    mant = np.where(nz, mant >> tz, 0)                  # odd mantissas (exact shifts)
+    k = ex.astype(np.int64) - 53 + tz                   # entry = mant * 2**k
+    e0 = int(k[nz].min())
+    shift = np.where(nz, k - e0, 0)
+    if int(shift.max()) <= 9:                           # every entry fits in int64
+        flat = (mant << shift).ravel().tolist()
+    else:
+        flat = [x << y for x, y in zip(mant.ravel().tolist(), shift.ravel().tolist())]
+    return [flat[i * n:(i + 1) * n] for i in range(m)], -e0, int(m), int(n)
 
 
 def _integer_rows(a: Any, name: str) -> tuple[list[list[int]], int, int, int]:
