@@ -273,3 +273,29 @@ def test_missing_backend_raises_solver_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "clarabel", None)
     with pytest.raises(SolverError, match="Clarabel"):
         solve(small_sdp()[0])
+
+
+# --------------------------------------------------------------------- memory limit
+def test_kkt_memory_estimate_counts_the_dense_cone_blocks():
+    from obscert.lmi.solver import KKT_BYTES_PER_ENTRY, kkt_memory_estimate
+
+    assert kkt_memory_estimate([]) == 0
+    assert kkt_memory_estimate([2]) == KKT_BYTES_PER_ENTRY * 9  # 3 entries, 3**2
+    # the discrete-time Stein LMI at n = 98 (cones 196 and 98) that grew past 22 GB
+    assert kkt_memory_estimate([196, 98]) > 22 * 2**30
+
+
+def test_sdp_above_the_memory_limit_is_not_started(monkeypatch):
+    import obscert.lmi.solver as solver_module
+
+    rec = install(monkeypatch, Recorder())
+    monkeypatch.setattr(solver_module, "SDP_MEMORY_LIMIT", 100)  # bytes: below the 2x2 cone's
+    prob, X = small_sdp()
+    X.value = np.eye(2)
+    out = solve(prob)
+    assert rec.settings == []  # Clarabel never ran
+    assert out.status is SolveStatus.SOLVER_ERROR and out.raw_status == "memory_limit"
+    assert "PSD cones of sizes [2]" in out.message and "SDP_MEMORY_LIMIT" in out.message
+    assert len(out.attempts) == 1 and X.value is None
+    monkeypatch.setattr(solver_module, "SDP_MEMORY_LIMIT", 10**6)
+    assert solve(prob).status is SolveStatus.SOLVED

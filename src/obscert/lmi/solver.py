@@ -19,6 +19,7 @@ with explicit :class:`ClarabelSettings`; its own status string is kept and trans
 from __future__ import annotations
 
 import math
+import os
 import time
 import warnings
 from dataclasses import asdict, dataclass, fields, replace
@@ -264,6 +265,32 @@ class SolveOutcome:
         return out
 
 
+def _physical_memory() -> int | None:
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+KKT_BYTES_PER_ENTRY = 64
+"""Bytes per entry of the dense PSD blocks, ``(k(k+1)/2)**2`` for a ``k x k`` cone, that a
+Clarabel solve allocates: the KKT matrix, its LDL factor and workspace, about eight dense
+copies of 8-byte numbers (a discrete-time Stein LMI at n = 98, cones of 196 and 98, asked
+for single blocks of 1.6 and 3.8 GB and grew past 22 GB: 0.4e9 block entries)."""
+
+SDP_MEMORY_LIMIT = max(2**30, (_physical_memory() or 2**33) // 2)
+"""Largest estimated Clarabel memory (bytes) a solve may ask for: half the physical memory
+(at least 1 GiB; 4 GiB when it cannot be read).  A larger SDP is not started: the attempt
+ends with :attr:`SolveStatus.SOLVER_ERROR` and says how much it would need."""
+
+
+def kkt_memory_estimate(psd_sizes: list[int] | tuple[int, ...]) -> int:
+    """Estimated bytes Clarabel allocates for PSD cones of the given matrix sizes:
+    ``KKT_BYTES_PER_ENTRY * sum((k(k+1)/2)**2)`` (the dense block each cone makes in the
+    KKT system, see the solver notes on the ``n**4`` growth)."""
+    return KKT_BYTES_PER_ENTRY * sum((k * (k + 1) // 2) ** 2 for k in psd_sizes)
+
+
 def _clear_values(problem: cp.Problem) -> None:
     """Forget primal and dual values so no stale candidate survives a failed solve."""
     for var in problem.variables() + [d for c in problem.constraints for d in c.dual_variables]:
@@ -295,6 +322,16 @@ def _run_once(problem: cp.Problem, settings: ClarabelSettings) -> SolveAttempt:
                        compile_time=time.perf_counter() - start, solve_time=None,
                        iterations=None, error=f"{type(exc).__name__}: {exc}")
     compile_time = float(problem.compilation_time or 0.0)
+    psd = [int(k) for k in getattr(data.get("dims"), "psd", ()) or ()]
+    need = kkt_memory_estimate(psd)
+    if need > SDP_MEMORY_LIMIT:
+        _clear_values(problem)
+        return attempt(SolveStatus.SOLVER_ERROR, "memory_limit", cvxpy_status=None,
+                       compile_time=compile_time, solve_time=None, iterations=None,
+                       error=(f"not started: PSD cones of sizes {psd} would need about "
+                              f"{need / 2**30:.3g} GiB in Clarabel's dense KKT blocks, above "
+                              f"the limit of {SDP_MEMORY_LIMIT / 2**30:.3g} GiB "
+                              "(obscert.lmi.solver.SDP_MEMORY_LIMIT)"))
     try:
         raw = chain.solve_via_data(problem, data, False, False, options)
     except (KeyboardInterrupt, SystemExit):
