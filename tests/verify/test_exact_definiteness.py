@@ -158,10 +158,9 @@ def _l1_dominant(y: fmpz_mat) -> bool:
 
 
 def test_dominance_tests_are_sound_and_accept_clear_dominance() -> None:
-    # neither integer test accepts what exact l1 dominance rejects (the scaled one after
-    # its own power-of-two scaling, checked on uniformly scaled matrices here), and the
-    # Cauchy-Schwarz test accepts whenever the diagonal beats (n - 1) times the largest
-    # off-diagonal entry
+    # the unscaled test is exactly l1 dominance, the scaled one accepts nothing it rejects
+    # (checked on uniformly scaled matrices here), and the unscaled test accepts whenever
+    # the diagonal beats (n - 1) times the largest off-diagonal entry
     rng = np.random.default_rng(8)
     accepted = 0
     for _ in range(300):
@@ -173,9 +172,8 @@ def test_dominance_tests_are_sound_and_accept_clear_dominance() -> None:
             y[i][i] = int(rng.integers(1, 2**23)) << 60
         ym = fmpz_mat(y)
         ok = _dominant_uniform(ym, n)
-        if ok:
-            accepted += 1
-            assert _l1_dominant(ym)
+        assert ok == _l1_dominant(ym)
+        accepted += ok
         if _dominant_scaled(ym, n):
             assert ok
         big = max((abs(y[i][j]) for i in range(n) for j in range(n) if i != j), default=0)

@@ -8,13 +8,13 @@ A matrix ``M`` is scaled by its common denominator to a symmetric integer matrix
    two) an upper-triangular integer matrix ``V ~ c D^-1 G^-T`` with nonzero diagonal is
    rounded; it is nonsingular, so ``Y = V' Z V`` (exact, FLINT) has the inertia of ``Z``
    (Sylvester's law of inertia), and ``Y ~ c' I``.  ``Y`` is shown positive definite by
-   strict diagonal dominance (Gershgorin), with the row sums of absolute values bounded
-   by Cauchy-Schwarz, ``sum_(j != i) |Y_ij| <= sqrt(n - 1) (sum_(j != i) Y_ij**2)**(1/2)``:
+   strict diagonal dominance (Gershgorin), the row sums of absolute values formed exactly:
 
-       Y_ii > 0  and  n Y_ii**2 > (n - 1) (Y Y)_ii   for every i,
+       Y_ii > sum_(j != i) |Y_ij|   for every i,
 
-   one more exact product and ``2 n`` integer comparisons.  (It accepts whatever the bound
-   ``(n - 1) max_j |Y_ij|`` accepts.)  ``V = 2**T D^-1 K``, ``K`` the rounding of ``G^-T``
+   ``n**2`` integer additions and ``n`` comparisons.  (It accepts whatever the bounds
+   ``sqrt(n - 1) (sum_(j != i) Y_ij**2)**(1/2)`` or ``(n - 1) max_j |Y_ij|`` accept.)
+   ``V = 2**T D^-1 K``, ``K`` the rounding of ``G^-T``
    to :data:`_PRECONDITIONER_BITS` bits, keeps the rounding small relative to every row
    whatever the spread of ``D`` (multi-word entries via
    :func:`~obscert.verify.dyadic.shifted_fmpz_mat`); if that fails, ``V`` is rounded
@@ -93,13 +93,14 @@ def _dyadic_columns(V: NDArray[np.float64], bits: int) -> list[int]:
 
 
 def _dominant_uniform(Y: fmpz_mat, n: int) -> bool:
-    """Strict diagonal dominance of ``Y`` (``E = I``) by the Cauchy-Schwarz form
-    ``n Y_ii**2 > (n - 1) (Y Y)_ii`` (module docstring, stage 1); ``Y`` exactly symmetric."""
-    diag = [int(Y[i, i]) for i in range(n)]
-    if any(y <= 0 for y in diag):
-        return False
-    Q = Y * Y
-    return all(n * y * y > (n - 1) * int(Q[i, i]) for i, y in enumerate(diag))
+    """Strict diagonal dominance of ``Y`` (``E = I``): ``Y_ii > sum_(j != i) |Y_ij|``, i.e.
+    ``2 Y_ii > sum_j |Y_ij|``, for every row (module docstring, stage 1), in integers."""
+    e = Y.entries()                                  # row-major, one pass
+    for i in range(n):
+        row = e[i * n:(i + 1) * n]
+        if row[i] <= 0 or 2 * row[i] <= sum(map(abs, row)):
+            return False
+    return True
 
 
 def _dominant_scaled(Y: fmpz_mat, n: int) -> bool:

@@ -35,6 +35,7 @@ from flint import fmpq, fmpq_mat, fmpz, fmpz_mat
 from numpy.typing import NDArray
 
 from ..errors import ModelError
+from .dyadic import float_fmpz_mat
 
 __all__ = [
     "RationalMatrix",
@@ -201,6 +202,9 @@ def to_fmpz_mat(a: Any, name: str = "matrix") -> tuple[fmpz_mat, int]:
     if isinstance(a, fmpq_mat):
         zq, dq = a.numer_denom()
         return zq, int(dq)
+    if isinstance(a, np.ndarray) and a.dtype.kind == "f":
+        z64, e = float_fmpz_mat(a, name)         # one go, no per-entry rationals
+        return z64, 1 << e
     z, den, m, n = _integer_rows(a, name)
     return fmpz_mat(m, n, [x for r in z for x in r]), den
 
