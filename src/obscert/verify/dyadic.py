@@ -116,7 +116,8 @@ def float_fmpz_mat(a: NDArray[np.float64], name: str = "matrix") -> tuple[fmpz_m
     finite = np.isfinite(arr)
     if not finite.all():
         i, j = (int(v) for v in np.argwhere(~finite)[0])
-        raise ModelError(f"matrix {name} must be finite, found {arr[i, j]!r} at index {(i, j)}")
+        raise ModelError(f"matrix {name} must be finite, found {float(arr[i, j])!r} at index "
+                         f"{(i, j)}")
     frac, ex = np.frexp(arr)
     mant = np.ldexp(frac, 53).astype(np.int64)       # exact: |mant| < 2**53
     nz = mant != 0
