@@ -40,6 +40,8 @@ def _build(mant: NDArray[np.int64], shift: NDArray[np.int64]) -> fmpz_mat:
     """``fmpz_mat`` of ``mant * 2**shift`` for validated arrays (``|mant| < 2**53``,
     ``shift >= 0``), by the cheaper route of the module docstring."""
     rows, cols = mant.shape
+    if int(shift.max()) <= _LIMB - 53:               # every entry fits a word: no widths
+        return fmpz_mat(rows, cols, (mant << shift).ravel().tolist())
     mag = np.abs(mant)
     width = np.where(mag != 0, shift + _bit_lengths(mag), 0)
     top = int(width.max()) if width.size else 0
