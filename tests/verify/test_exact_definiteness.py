@@ -18,7 +18,9 @@ from obscert.verify.exact_definiteness import (
     _descartes_pd,
     _dominant_scaled,
     _dominant_uniform,
+    _leading_minors_pd,
     _symmetric_integer,
+    integer_pd,
     is_negative_definite_exact,
     is_positive_definite_exact,
 )
@@ -202,3 +204,22 @@ def test_congruence_stage_on_an_ill_scaled_certificate_size() -> None:
     z = _symmetric_integer(p, "P")
     assert _congruence_proves_pd(z, p)
     assert not _congruence_proves_pd(-z, -p)
+
+
+def test_leading_minors_agree_with_the_characteristic_polynomial() -> None:
+    # definite, semidefinite (singular), indefinite and zero-leading-minor matrices
+    rng = np.random.default_rng(14)
+    decided = {True: 0, False: 0}
+    for _ in range(200):
+        n = int(rng.integers(1, 7))
+        g = rng.integers(-50, 51, (n, int(rng.integers(1, n + 2))))
+        z = g @ g.T - int(rng.integers(0, 3)) * np.eye(n, dtype=np.int64)
+        zm = fmpz_mat(z.tolist())
+        got = _leading_minors_pd(zm, n)
+        if got is not None:
+            assert got == _descartes_pd(zm)
+            decided[got] += 1
+        assert integer_pd(zm) == _descartes_pd(zm)
+    assert decided[True] > 20 and decided[False] > 20
+    # a vanishing leading minor (a row exchange) is left undecided
+    assert _leading_minors_pd(fmpz_mat([[0, 1], [1, 0]]), 2) is None

@@ -1,7 +1,10 @@
 """Exact positive definiteness of symmetric matrices given as binary64 or rational numbers.
 
 A matrix ``M`` is scaled by its common denominator to a symmetric integer matrix ``Z``
-(same inertia) and decided in three stages, the first that applies deciding:
+(same inertia) and decided in three stages, the first that applies deciding.  A small
+matrix (``n`` times the bit length of its largest diagonal entry at most
+:data:`_MINORS_BITS`) is first decided by Sylvester's criterion on its exact leading
+principal minors (FLINT's fraction-free LU), when that needs no row exchange.
 
 1. *Preconditioned congruence* (proves ``Z > 0``).  From a floating-point Cholesky factor
    ``G`` of the diagonally scaled ``D^-1 M D^-1 ~ G G'`` (``D`` a diagonal of powers of
@@ -190,6 +193,26 @@ def _descartes_pd(z: fmpz_mat) -> bool:
     return all(x != 0 and (x > 0) == ((n - j) % 2 == 0) for j, x in enumerate(c))
 
 
+#: Largest ``n * b`` (``b`` the bit length of the largest diagonal entry) for which the
+#: leading minors are tried first: Bareiss's integers then have at most about ``n b`` bits
+#: (Hadamard's bound, ``|Z_ij| <= max_i Z_ii`` when ``Z > 0``), cheaper than the congruence.
+_MINORS_BITS = 2000
+
+
+def _leading_minors_pd(z: fmpz_mat, n: int) -> bool | None:
+    """Sylvester's criterion on the exact leading principal minors, or None (not decided).
+
+    FLINT's fraction-free LU (Bareiss 1968) ``Pi Z = L D^-1 U``: without a row exchange
+    (``Pi = I``) the pivot ``U_kk`` is the leading principal minor of order ``k``, and
+    ``Z > 0`` exactly when all are positive (Horn and Johnson, Thm 7.2.5).  With an
+    exchange (a vanishing leading minor) it is left to the other stages.
+    """
+    perm, _, _, U = z.fflu()
+    if not perm.is_one():
+        return None
+    return all(U[k, k] > 0 for k in range(n))
+
+
 def integer_pd(z: fmpz_mat, approx: NDArray[np.float64] | None = None) -> bool:
     """Exact ``Z > 0`` for an exactly symmetric integer matrix (module docstring).
 
@@ -204,8 +227,13 @@ def integer_pd(z: fmpz_mat, approx: NDArray[np.float64] | None = None) -> bool:
     n = z.nrows()
     if n == 0:
         return True
-    if any(z[i, i] <= 0 for i in range(n)):
+    diag = [z[i, i] for i in range(n)]
+    if any(d <= 0 for d in diag):
         return False
+    if n * max(d.bit_length() for d in diag) <= _MINORS_BITS:
+        decided = _leading_minors_pd(z, n)
+        if decided is not None:
+            return decided
     if approx is None or np.shape(approx) != (n, n):
         approx = _approximation(z, n)
     if _congruence_proves_pd(z, approx):
