@@ -28,8 +28,8 @@ Two verification modes decide ``P > 0`` and ``R > 0`` on the binary64 numbers gi
 * ``"exact"``: ``R`` is formed in integer arithmetic (FLINT) and its definiteness, and
   that of ``P``, decided exactly (:func:`~obscert.verify.exact_definiteness.is_positive_definite_exact`:
   the exact leading minors of a small matrix, a preconditioned congruence proven
-  diagonally dominant, else the exact characteristic polynomial): a proof about the numbers given, with no assumption on the floating-point
-  environment.
+  diagonally dominant, else the exact characteristic polynomial): a proof about the
+  numbers given, with no assumption on the floating-point environment.
 
 Evidence of *non*-detectability (witnesses, dual matrices, the distance to
 non-detectability) is checked by :func:`verify_witness`, :func:`verify_dual` and
