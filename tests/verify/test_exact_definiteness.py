@@ -18,7 +18,9 @@ from obscert.verify.exact_definiteness import (
     _descartes_pd,
     _dominant_scaled,
     _dominant_uniform,
+    _leading_minors_pd,
     _symmetric_integer,
+    integer_pd,
     is_negative_definite_exact,
     is_positive_definite_exact,
 )
@@ -158,10 +160,9 @@ def _l1_dominant(y: fmpz_mat) -> bool:
 
 
 def test_dominance_tests_are_sound_and_accept_clear_dominance() -> None:
-    # neither integer test accepts what exact l1 dominance rejects (the scaled one after
-    # its own power-of-two scaling, checked on uniformly scaled matrices here), and the
-    # Cauchy-Schwarz test accepts whenever the diagonal beats (n - 1) times the largest
-    # off-diagonal entry
+    # the unscaled test is exactly l1 dominance, the scaled one accepts nothing it rejects
+    # (checked on uniformly scaled matrices here), and the unscaled test accepts whenever
+    # the diagonal beats (n - 1) times the largest off-diagonal entry
     rng = np.random.default_rng(8)
     accepted = 0
     for _ in range(300):
@@ -173,9 +174,8 @@ def test_dominance_tests_are_sound_and_accept_clear_dominance() -> None:
             y[i][i] = int(rng.integers(1, 2**23)) << 60
         ym = fmpz_mat(y)
         ok = _dominant_uniform(ym, n)
-        if ok:
-            accepted += 1
-            assert _l1_dominant(ym)
+        assert ok == _l1_dominant(ym)
+        accepted += ok
         if _dominant_scaled(ym, n):
             assert ok
         big = max((abs(y[i][j]) for i in range(n) for j in range(n) if i != j), default=0)
@@ -204,3 +204,22 @@ def test_congruence_stage_on_an_ill_scaled_certificate_size() -> None:
     z = _symmetric_integer(p, "P")
     assert _congruence_proves_pd(z, p)
     assert not _congruence_proves_pd(-z, -p)
+
+
+def test_leading_minors_agree_with_the_characteristic_polynomial() -> None:
+    # definite, semidefinite (singular), indefinite and zero-leading-minor matrices
+    rng = np.random.default_rng(14)
+    decided = {True: 0, False: 0}
+    for _ in range(200):
+        n = int(rng.integers(1, 7))
+        g = rng.integers(-50, 51, (n, int(rng.integers(1, n + 2))))
+        z = g @ g.T - int(rng.integers(0, 3)) * np.eye(n, dtype=np.int64)
+        zm = fmpz_mat(z.tolist())
+        got = _leading_minors_pd(zm, n)
+        if got is not None:
+            assert got == _descartes_pd(zm)
+            decided[got] += 1
+        assert integer_pd(zm) == _descartes_pd(zm)
+    assert decided[True] > 20 and decided[False] > 20
+    # a vanishing leading minor (a row exchange) is left undecided
+    assert _leading_minors_pd(fmpz_mat([[0, 1], [1, 0]]), 2) is None
