@@ -276,13 +276,33 @@ def certify_positive_definite(M: ArrayLike, error: ArrayLike | None = None) -> D
 
 # --------------------------------------------------------------------------- norms
 def _exact_sum_squares(x: Array) -> tuple[int, int]:
-    """``(num, den)`` with ``sum(x_i**2) = num / den`` exactly (``den`` a power of two)."""
-    z, den = common_denominator(np.ravel(np.asarray(x, dtype=float))[None, :], "x")
-    return sum(v * v for v in z[0]), den * den
+    """``(num, den)`` with ``sum(x_i**2) = num / den`` exactly (``den`` a power of two).
+
+    Each nonzero entry is ``m 2**k`` with the integer ``m = frac 2**53`` of
+    ``numpy.frexp`` (exact), so ``sum x_i**2 = 2**(2 k0) sum m_i**2 2**(2 (k_i - k0))``
+    with ``k0 = min k_i``, summed in Python integers.
+    """
+    v = np.ravel(np.asarray(x, dtype=float))
+    if not np.all(np.isfinite(v)):
+        z, den = common_denominator(v[None, :], "x")     # names the bad entry
+        return sum(w * w for w in z[0]), den * den
+    frac, ex = np.frexp(v)
+    nz = frac != 0
+    if not np.any(nz):
+        return 0, 1
+    mant = np.ldexp(frac[nz], 53).astype(np.int64).tolist()
+    k = (ex[nz].astype(np.int64) - 53).tolist()
+    k0 = min(k)
+    num = sum((m * m) << (2 * (e - k0)) for m, e in zip(mant, k, strict=True))
+    if k0 >= 0:
+        return num << (2 * k0), 1
+    return num, 1 << (-2 * k0)
 
 
 def _sum_squares(x: ArrayLike) -> tuple[int, int]:
     a = np.asarray(x)
+    if a.dtype.kind != "c":
+        return _exact_sum_squares(a)
     pr, dr = _exact_sum_squares(np.real(a))
     pi, di = _exact_sum_squares(np.imag(a))
     return pr * di + pi * dr, dr * di
