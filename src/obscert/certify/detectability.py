@@ -135,9 +135,9 @@ def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
         lam_b = lam / rate if sys.discrete else lam + rate
         lam_s = complex(lam_b.real / pair.time_scale, lam_b.imag / pair.time_scale)
         v_s = np.asarray(witness.vector) / np.asarray(pair.state_scale)
-    pert, pair = point_perturbation(sys, rate, lam_s, v_s)
+    pert, pair = point_perturbation(sys, rate, lam_s, v_s, pair)
     if pert is None and lam_s is not None:
-        pert, pair = point_perturbation(sys, rate)
+        pert, pair = point_perturbation(sys, rate, pair=pair)
     upper = pert.size if pert is not None else math.inf
     d, e = np.asarray(pair.state_scale), np.asarray(pair.output_scale)
     nu_up = float(up(pair.time_scale * pair.norm_upper))
@@ -260,7 +260,8 @@ def certify_detectability(
     if exact or (near and not clearly_bad and sys.n <= EXACT_AUTO_MAX_N):
         from ..structure.exact import exact_observability
 
-        ex = exact_observability(sys.A, sys.C, sys.dt)
+        # the modular shortcut proves full rank only: skipped when the rank looks deficient
+        ex = exact_observability(sys.A, sys.C, sys.dt, modular_first=rep.rank == rep.n)
         attempts.append(f"exact-structure: rank {ex.rank}, {ex.verdict}")
         if ex.rank != rep.rank:
             notes.append(

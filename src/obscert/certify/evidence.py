@@ -189,11 +189,23 @@ def stored_pair(sys: LinearSystem, rate: float, state_scale: Array, output_scale
     return pair, shift_error_bound(sys.A, shifted, rate, pair)
 
 
-def check_perturbation(p: Perturbation, sys: LinearSystem, rate: float
-                       ) -> tuple[bool, str, float]:
+def check_perturbation(p: Perturbation, sys: LinearSystem, rate: float,
+                       pair: ScaledPair | None = None) -> tuple[bool, str, float]:
     """Re-prove a witness perturbation: ``(ok, reason, size)`` with ``size`` the recomputed
-    proven relative bound (``inf`` when not proven)."""
-    pair, err = stored_pair(sys, rate, p.state_scale, p.output_scale, p.time_scale)
+    proven relative bound (``inf`` when not proven).
+
+    ``pair``, when given, is the scaled shifted pair of ``sys`` at ``rate`` that the caller
+    has just built for exactly ``p``'s scales (:func:`~obscert.certify.balanced_pair.scaled_pair`
+    gives the same exact rescaling and norm bounds as :func:`stored_pair`); it is used only
+    if its scales are those of ``p``, otherwise the pair is rebuilt.
+    """
+    same = (pair is not None and pair.time_scale == p.time_scale
+            and np.array_equal(pair.state_scale, p.state_scale)
+            and np.array_equal(pair.output_scale, p.output_scale))
+    if same and pair is not None:
+        err = shift_error_bound(sys.A, shifted_matrix(sys.A, rate, sys.discrete), rate, pair)
+    else:
+        pair, err = stored_pair(sys, rate, p.state_scale, p.output_scale, p.time_scale)
     if p.vector.shape != (sys.n,):
         raise ModelError(f"robust evidence: witness vector must have shape ({sys.n},), found "
                          f"{p.vector.shape}")

@@ -24,6 +24,7 @@ from ..structure.observability import ObservabilityReport
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
 from ..tolerances import Tolerances
+from ..verify.scaled_pair import ScaledPair
 from .balanced_pair import scaled_pair, shifted_matrix
 from .certificate import Witness
 from .evidence import Perturbation, check_perturbation
@@ -94,18 +95,25 @@ def witness_from_perturbation(sys: LinearSystem, rate: float, p: Perturbation) -
 
 
 def point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = None,
-                        v_s: NDArray | None = None) -> tuple[Perturbation | None, Any]:
+                        v_s: NDArray | None = None, pair: ScaledPair | None = None
+                        ) -> tuple[Perturbation | None, Any]:
     """A verified perturbation at one point (cheap: one SVD), for ``robust=False``: at the
-    given mode of the scaled pair, else at ``lambda = 0`` (``1`` in discrete time)."""
-    shifted = shifted_matrix(sys.A, rate, sys.discrete)
-    pair = scaled_pair(shifted, sys.C, discrete=sys.discrete)
+    given mode of the scaled pair, else at ``lambda = 0`` (``1`` in discrete time).
+
+    ``pair``: the scaled pair of the shifted data
+    (:func:`~obscert.certify.balanced_pair.scaled_pair` of ``shifted_matrix(sys.A, rate)``
+    and ``sys.C``) when the caller has built it already.
+    """
+    if pair is None:
+        shifted = shifted_matrix(sys.A, rate, sys.discrete)
+        pair = scaled_pair(shifted, sys.C, discrete=sys.discrete)
     if lam_s is None or v_s is None:
         lam_s = 1.0 + 0j if sys.discrete else 0j
         M = np.vstack([np.asarray(pair.A) - lam_s * np.eye(sys.n), np.asarray(pair.C)])
         v_s = np.linalg.svd(M)[2][-1].conj()
     p = Perturbation(complex(lam_s), frozen(np.asarray(v_s, dtype=complex)), pair.state_scale,
                      pair.output_scale, pair.time_scale, math.inf)
-    ok, _, size = check_perturbation(p, sys, rate)
+    ok, _, size = check_perturbation(p, sys, rate, pair)
     if not ok:
         return None, pair
     return Perturbation(p.eigenvalue, p.vector, p.state_scale, p.output_scale, p.time_scale,

@@ -325,7 +325,8 @@ def _find_witness(
     return None
 
 
-def exact_observability(A: Any, C: Any, dt: float | None = None) -> ExactObservability:
+def exact_observability(A: Any, C: Any, dt: float | None = None, *,
+                        modular_first: bool = True) -> ExactObservability:
     """Exact observable dimension, unobservable subspace and detectability of ``(A, C)``.
 
     Parameters
@@ -338,6 +339,10 @@ def exact_observability(A: Any, C: Any, dt: float | None = None) -> ExactObserva
         ``None``: continuous time, detectable iff every unobservable eigenvalue has
         ``Re < 0`` (Routh-Hurwitz).  ``dt > 0``: discrete time, detectable iff every
         unobservable eigenvalue has ``|lam| < 1`` (bilinear Routh).  Seed eq. 8-11.
+    modular_first : bool
+        Try the word-size proof of rank ``n`` first (:func:`_full_rank_mod_p`).  It only
+        shortens the way to the same result; ``False`` saves it when a rank deficiency is
+        expected (e.g. the floating-point rank is below ``n``).
 
     Returns
     -------
@@ -369,7 +374,7 @@ def exact_observability(A: Any, C: Any, dt: float | None = None) -> ExactObserva
         raise ModelError(f"matrix C must have shape (p, {n}) to match A, found ({p}, {nc})")
     if nc != n:
         qc = fmpq_mat(0, n)
-    if _full_rank_mod_p(qa, qc, n):
+    if modular_first and _full_rank_mod_p(qa, qc, n):
         basis, pivots = fmpq_mat(n, n, [int(i == j) for i in range(n) for j in range(n)]), \
             tuple(range(n))
     else:

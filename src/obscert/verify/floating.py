@@ -19,6 +19,7 @@ Proofs of positive definiteness and norm bounds built on these enclosures are in
 from __future__ import annotations
 
 import functools
+import math
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,12 +47,20 @@ ETA = 2.0**-1000
 
 # --------------------------------------------------------------------------- directed steps
 def up(x: ArrayLike) -> Array:
-    """Next float towards +inf (elementwise): an upper bound of one rounded operation."""
+    """Next float towards +inf (elementwise): an upper bound of one rounded operation.
+
+    A scalar (``float``, ``numpy.float64``) takes :func:`math.nextafter`, the same IEEE
+    operation without the ufunc's overhead, returned as ``numpy.float64`` as the ufunc does.
+    """
+    if type(x) is float or type(x) is np.float64:
+        return np.float64(math.nextafter(x, math.inf))  # type: ignore[return-value]
     return np.nextafter(x, np.inf)
 
 
 def down(x: ArrayLike) -> Array:
     """Next float towards -inf (elementwise): a lower bound of one rounded operation."""
+    if type(x) is float or type(x) is np.float64:
+        return np.float64(math.nextafter(x, -math.inf))  # type: ignore[return-value]
     return np.nextafter(x, -np.inf)
 
 
@@ -76,6 +85,12 @@ def _recip_one_minus_gamma(k: int) -> float:
 
 def add_up(*terms: ArrayLike) -> Array:
     """Upper bound of the exact sum of nonnegative terms (elementwise)."""
+    if all(type(t) is float or type(t) is np.float64 for t in terms):
+        # scalars: the same additions and steps in Python floats (no array round trips)
+        acc = float(terms[0])  # type: ignore[arg-type]
+        for t in terms[1:]:
+            acc = math.nextafter(acc + float(t), math.inf)  # type: ignore[arg-type]
+        return np.asarray(acc, dtype=float)
     total = np.asarray(terms[0], dtype=float)
     for t in terms[1:]:
         total = up(total + np.asarray(t, dtype=float))

@@ -239,24 +239,29 @@ def verify_witness(
     if all(v == 0 for v in x + y):
         raise ModelError("vector must be nonzero (a witness is an eigenvector)")
     use_exact = (rational or _is_rational(eigenvalue)) if exact is None else bool(exact)
-    stacked = np.vstack([a, c])
-    nA, nC, nAC = norm2_lower(a), norm2_lower(c), norm2_lower(stacked)
     if use_exact:
         side = _unstable_side(al, be, discrete, parse_rational(float(margin)))
         rr, ri = _exact_witness(a, c, al, be, x, y)
         zero = all(v == 0 for v in rr + ri)
-        def sq(v: list[fmpq]) -> float:
-            return rational_to_float(sum((q * q for q in v), fmpq(0)))
-        nr = math.sqrt(sq(rr[:n]) + sq(ri[:n]))
-        ns = math.sqrt(sq(rr[n:]) + sq(ri[n:]))
-        nv = math.sqrt(sq(x) + sq(y))
-        res_eig, res_out = _ratio_up(nr, nA * nv), _ratio_up(ns, nC * nv)
-        backward = _ratio_up(math.hypot(nr, ns), nAC * nv)
+        if zero:
+            # every relative residual is 0 whatever the norms (``_ratio_up(0, .) = 0``)
+            res_eig = res_out = backward = 0.0
+        else:
+            nA, nC, nAC = norm2_lower(a), norm2_lower(c), norm2_lower(np.vstack([a, c]))
+
+            def sq(v: list[fmpq]) -> float:
+                return rational_to_float(sum((q * q for q in v), fmpq(0)))
+            nr = math.sqrt(sq(rr[:n]) + sq(ri[:n]))
+            ns = math.sqrt(sq(rr[n:]) + sq(ri[n:]))
+            nv = math.sqrt(sq(x) + sq(y))
+            res_eig, res_out = _ratio_up(nr, nA * nv), _ratio_up(ns, nC * nv)
+            backward = _ratio_up(math.hypot(nr, ns), nAC * nv)
         real_be = backward
         ok = zero and side
         problems = [] if zero else [f"A v = lambda v and C v = 0 do not hold exactly "
                                     f"(relative residuals {res_eig:.2e}, {res_out:.2e})"]
     else:
+        nA, nC, nAC = norm2_lower(a), norm2_lower(c), norm2_lower(np.vstack([a, c]))
         xf = np.array([rational_to_float(q) for q in x])
         yf = np.array([rational_to_float(q) for q in y])
         alf, bef = rational_to_float(al), rational_to_float(be)
