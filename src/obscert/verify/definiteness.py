@@ -347,9 +347,35 @@ def norm2_upper(X: ArrayLike) -> float:
     H = -Gs
     H[np.arange(n), np.arange(n)] = c - np.diag(Gs)
     Eh = add_up(Es, np.diag(rounding_error(np.diag(H))))
-    if _certify(H, Eh, tight=False).ok:
+    if _proven_at_smallest_shift(H, Eh) or _certify(H, Eh, tight=False).ok:
         return min(crude, float(up(math.sqrt(c))))
     return crude
+
+
+def _proven_at_smallest_shift(M: Array, E: Array) -> bool:
+    """Whether :func:`_certify` ``(M, E)`` succeeds at its smallest admissible shift.
+
+    The same diagonal scaling, error bound ``t`` and shift ``s_min`` as
+    :func:`_best_lower_bound`, which tries ``s_min`` after its larger shifts: a success
+    here is a success of :func:`_certify` (the yes/no answer only, without the
+    eigenvalue estimate that chooses the larger shifts).  ``False`` decides nothing.
+    """
+    n = M.shape[0]
+    d = np.diag(M)
+    if not (np.all(np.isfinite(E)) and np.all(d > np.diag(E)) and np.all(np.isfinite(M))):
+        return False
+    k = _scaling_exponents(d)
+    shift = -(k[:, None] + k[None, :])
+    S = np.ldexp(M, shift)
+    G = add_up(np.ldexp(E, shift), 2.0 * ETA)
+    t = _row_sum_norm_upper(np.maximum(G, G.T))
+    if not np.all(np.isfinite(S)):
+        return False
+    dmax = float(np.max(np.abs(np.diag(S))))
+    beta = 2.0 * (n + 3) * U * (n * dmax + 1.0)
+    s_min = float(up(t + 2.0 * beta))
+    loss = _cholesky_loss(S, s_min)
+    return loss is not None and float(down(s_min - loss)) > t
 
 
 def norm2_lower(X: ArrayLike) -> float:
