@@ -93,7 +93,10 @@ def add_up(*terms: ArrayLike) -> Array:
         return np.asarray(acc, dtype=float)
     total = np.asarray(terms[0], dtype=float)
     for t in terms[1:]:
-        total = up(total + np.asarray(t, dtype=float))
+        if not (type(t) is float or type(t) is np.float64
+                or (type(t) is np.ndarray and t.dtype == np.float64)):
+            t = np.asarray(t, dtype=float)
+        total = np.nextafter(total + t, np.inf)
     return np.asarray(total, dtype=float)
 
 
