@@ -260,8 +260,7 @@ def certify_detectability(
     if exact or (near and not clearly_bad and sys.n <= EXACT_AUTO_MAX_N):
         from ..structure.exact import exact_observability
 
-        # the modular shortcut proves full rank only: skipped when the rank looks deficient
-        ex = exact_observability(sys.A, sys.C, sys.dt, modular_first=rep.rank == rep.n)
+        ex = exact_observability(sys.A, sys.C, sys.dt)
         attempts.append(f"exact-structure: rank {ex.rank}, {ex.verdict}")
         if ex.rank != rep.rank:
             notes.append(

@@ -28,7 +28,10 @@ so each step multiplies only the new rows by ``A`` and re-reduces one ``fmpq_mat
 index).  Before that, rank ``n`` is tried modulo a word-size prime (a lower bound of the
 rank over the rationals, so rank ``n`` there proves observability at once): generic data,
 whose exact Krylov rows grow by the bits of ``A`` at every step, are decided in
-word-size arithmetic.  Its annihilator ``ker [C; CA; ...; CA^(n-1)]`` is the unobservable
+word-size arithmetic; at modular rank ``n - 1`` a nonzero exact solution of ``A v = lam0 v``,
+``C v = 0`` at the boundary eigenvalue (``lam0 = 0``, discrete ``1``: the marginal modes
+of INS error models) settles rank ``n - 1`` and the unobservable vector with one RREF.  Its
+annihilator ``ker [C; CA; ...; CA^(n-1)]`` is the unobservable
 subspace,
 returned as the reduced (RREF-based) rational kernel basis; ``K`` is read off the free
 coordinates, where ``N`` is the identity, and ``A N = N K`` is checked exactly.  The
@@ -49,13 +52,14 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from flint import fmpq, fmpq_mat, nmod_mat
+from flint import fmpq, fmpq_mat
 from numpy.typing import NDArray
 
 from .._arrays import frozen
 from ..errors import ModelError
 from ..verify.elimination import charpoly_exact, kernel_fmpq, rank_exact, rref_fmpq
 from ..verify.rational import content_free, to_float_array, to_fmpq_mat
+from .exact_subspace import boundary_kernel, full_rank_mod_p, observable_basis, rank_mod_p
 from .polystab import (
     PolynomialStability,
     bilinear_routh,
@@ -219,7 +223,7 @@ def _kalman_rank(A: fmpq_mat, C: fmpq_mat, n: int) -> int:
     The blocks are appended until the rank stops growing; it cannot grow afterwards (the
     row space of the blocks so far is then A-invariant), nor beyond ``n``.
     """
-    if _full_rank_mod_p(A, C, n):
+    if full_rank_mod_p(A, C, n):
         return n
     block, rows, rank = C, [], 0
     for _ in range(n):
@@ -231,59 +235,6 @@ def _kalman_rank(A: fmpq_mat, C: fmpq_mat, n: int) -> int:
             return new
         rank, block = new, block * A
     return rank
-
-
-#: Word-size prime of the modular rank test (any prime not dividing the denominators
-#: works; binary64 data have power-of-two denominators).
-_PRIME = 2**61 - 1
-
-
-def _full_rank_mod_p(qa: fmpq_mat, qc: fmpq_mat, n: int) -> bool:
-    """True when ``[C; CA; CA^2; ...]`` is proven to have rank ``n`` by its rank modulo a prime.
-
-    With ``A = Z_A / d_A`` and ``C = Z_C / d_C`` the Krylov rows of ``(Z_A, Z_C)`` are
-    those of ``(A, C)`` times nonzero constants, and an integer matrix has at least its
-    rank modulo any prime: rank ``n`` modulo ``p`` is a proof of rank ``n``.  The chain is
-    grown as in :func:`_observable_basis`, in word-size arithmetic, until its rank
-    modulo ``p`` is ``n`` or stops growing (then False: nothing is concluded).
-    """
-    if qc.nrows() == 0:
-        return False
-    za, _ = qa.numer_denom()
-    zc, _ = qc.numer_denom()
-    ap = nmod_mat(za, _PRIME)
-    basis, rank = nmod_mat(zc, _PRIME).rref()
-    rows = basis.tolist()[:rank]
-    new = nmod_mat(rows, _PRIME) if rank else None
-    while new is not None and rank < n:
-        grown, r2 = nmod_mat(rows + (new * ap).tolist(), _PRIME).rref()
-        if r2 == rank:
-            return False
-        full = grown.tolist()[:r2]
-        old = {next(j for j, x in enumerate(r) if x) for r in rows}
-        fresh = [r for r in full if next(j for j, x in enumerate(r) if x) not in old]
-        rows, rank, new = full, r2, nmod_mat(fresh, _PRIME)
-    return rank == n
-
-
-def _observable_basis(qa: fmpq_mat, qc: fmpq_mat, n: int) -> tuple[fmpq_mat, tuple[int, ...]]:
-    """Reduced echelon basis of ``span{C, CA, CA^2, ...}`` and its pivot columns.
-
-    Block Krylov iteration (module docstring): only the rows with new pivots are
-    multiplied by ``A`` at each step.
-    """
-    basis, pivots = rref_fmpq(qc)
-    new = basis
-    while new.nrows() and len(pivots) < n:
-        grown = basis.tolist() + (new * qa).tolist()
-        basis2, pivots2 = rref_fmpq(fmpq_mat(grown))
-        if len(pivots2) == len(pivots):
-            break
-        old = set(pivots)
-        rows = [i for i, c in enumerate(pivots2) if c not in old]
-        new = fmpq_mat([[basis2[i, j] for j in range(n)] for i in rows])
-        basis, pivots = basis2, pivots2
-    return basis, pivots
 
 
 def _check_dt(dt: Any) -> bool:
@@ -325,8 +276,7 @@ def _find_witness(
     return None
 
 
-def exact_observability(A: Any, C: Any, dt: float | None = None, *,
-                        modular_first: bool = True) -> ExactObservability:
+def exact_observability(A: Any, C: Any, dt: float | None = None) -> ExactObservability:
     """Exact observable dimension, unobservable subspace and detectability of ``(A, C)``.
 
     Parameters
@@ -339,10 +289,6 @@ def exact_observability(A: Any, C: Any, dt: float | None = None, *,
         ``None``: continuous time, detectable iff every unobservable eigenvalue has
         ``Re < 0`` (Routh-Hurwitz).  ``dt > 0``: discrete time, detectable iff every
         unobservable eigenvalue has ``|lam| < 1`` (bilinear Routh).  Seed eq. 8-11.
-    modular_first : bool
-        Try the word-size proof of rank ``n`` first (:func:`_full_rank_mod_p`).  It only
-        shortens the way to the same result; ``False`` saves it when a rank deficiency is
-        expected (e.g. the floating-point rank is below ``n``).
 
     Returns
     -------
@@ -356,7 +302,11 @@ def exact_observability(A: Any, C: Any, dt: float | None = None, *,
 
     Notes
     -----
-    Cost: one FLINT RREF of at most ``rank + p`` rows per Krylov step (the number of steps
+    Cost: the Krylov chain modulo a word-size prime (a lower bound of the rank; rank
+    ``n`` ends there); at a modular rank ``n - 1`` one RREF of ``[A - lam0 I; C]`` (``lam0``
+    the boundary eigenvalue, 0 or 1) may settle the rank and the unobservable vector
+    (:func:`~obscert.structure.exact_subspace.boundary_kernel`); otherwise one FLINT RREF
+    of at most ``rank + p`` rows per Krylov step (the number of steps
     is the observability index plus one, at most ``n``), one product ``A N`` for ``K``,
     and FLINT's characteristic polynomial of the ``k``-dimensional block ``K``.
     """
@@ -374,13 +324,19 @@ def exact_observability(A: Any, C: Any, dt: float | None = None, *,
         raise ModelError(f"matrix C must have shape (p, {n}) to match A, found ({p}, {nc})")
     if nc != n:
         qc = fmpq_mat(0, n)
-    if modular_first and _full_rank_mod_p(qa, qc, n):
-        basis, pivots = fmpq_mat(n, n, [int(i == j) for i in range(n) for j in range(n)]), \
-            tuple(range(n))
+    rank_p = rank_mod_p(qa, qc, n)
+    boundary = boundary_kernel(qa, qc, n, discrete) if rank_p == n - 1 else None
+    if boundary is not None:
+        # rank n - 1 proven by the modular bound and the unobservable boundary vector
+        (N, free), rank = boundary, n - 1
     else:
-        basis, pivots = _observable_basis(qa, qc, n)
-    rank = len(pivots)
-    N, free = kernel_fmpq(basis, pivots, n)
+        if rank_p == n:
+            basis, pivots = fmpq_mat(n, n, [int(i == j) for i in range(n) for j in range(n)]), \
+                tuple(range(n))
+        else:
+            basis, pivots = observable_basis(qa, qc, n)
+        rank = len(pivots)
+        N, free = kernel_fmpq(basis, pivots, n)
     k = n - rank
     if k:
         AN = qa * N
