@@ -22,7 +22,7 @@ from numpy.typing import ArrayLike
 
 from .._arrays import frozen
 from ..errors import ModelError
-from ..structure.balance import balance_pair, nearest_power_of_two
+from ..structure.balance import Balancing, balance_pair, nearest_power_of_two
 from ..system import as_real_matrix
 from ..verify.definiteness import norm2_lower, norm2_upper
 from ..verify.floating import ETA, U, up
@@ -92,8 +92,8 @@ def pair_from_scales(A: ArrayLike, C: ArrayLike, state_scale: ArrayLike,
                       frozen(np.asarray(output_scale, dtype=float)), float(time_scale),
                       bool(discrete), norm2_lower(stacked), norm2_upper(stacked))
 
-def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = True
-                ) -> ScaledPair:
+def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = True,
+                balancing: Balancing | None = None) -> ScaledPair:
     """Balance ``(A, C)`` and, in continuous time, scale time by the power of two nearest
     ``||[A_b; C_b]||_2``; see the module docstring.
 
@@ -104,12 +104,15 @@ def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = T
         Discrete time keeps ``tau = 1``.
     balance : bool
         ``False`` uses ``D = I``, ``E = I`` (comparison and tests).
+    balancing : Balancing, optional
+        ``balance_pair(A, C)`` of exactly these matrices when the caller has it (the
+        structure step's at the plain rate); used with ``balance=True`` only.
     """
     a = as_real_matrix("A", A)
     if a.shape[0] != a.shape[1]:
         raise ModelError(f"matrix A must be square, found shape {a.shape}")
     c = as_real_matrix("C", C, (None, a.shape[0]))
-    bal = balance_pair(a, c, enabled=balance)
+    bal = balancing if balance and balancing is not None else balance_pair(a, c, enabled=balance)
     nu_b = float(np.linalg.norm(np.vstack([bal.A, bal.C]), 2)) if a.size else 0.0
     tau = 1.0 if discrete else nearest_power_of_two(nu_b)
     a_s, c_s = rescale(a, c, bal.state_scale, bal.output_scale, tau)

@@ -69,6 +69,7 @@ from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from ..verify.definiteness import norm2_upper
 from ..verify.floating import down, up
 from ..verify.lyapunov import Mode
+from .balanced_pair import plain_rate as _is_plain_rate
 from .balanced_pair import scaled_pair, shifted_matrix
 from .bracket import DistanceBracket
 from .candidates import decay_headroom, lyapunov_candidate
@@ -100,19 +101,19 @@ def _requested_rate(decay_rate: float | None, discrete: bool) -> float:
 
 
 def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
-                    witness: Witness | None, rep: ObservabilityReport | None = None
-                    ) -> DistanceBracket:
+                    witness: Witness | None, rep: ObservabilityReport,
+                    detectable: bool) -> DistanceBracket:
     """The bracket of a ``robust=False`` certificate (cheap bounds only).
 
     ``lower``: the plain certificate's own proven radius ``r`` (``margins["robustness_radius"]``,
     original coordinates) in balanced units: ``||[D dA_b D^-1; E dC_b D^-1]|| <=
     max(d, e) / min(d) ||[dA_b; dC_b]||``, so ``r_b = r min(d) / max(d, e)``, divided by a
     proven upper bound of ``||[A_b; C_b]||``.  ``upper``: a witness perturbation at the
-    refuting mode, or at ``lambda = 0`` (``1``), verified; for a detectable verdict (``rep``
-    given) it is not computed (``inf``), which keeps the fast route fast: the balancing of
-    the structure step gives the scales of ``lower``.
+    refuting mode, or at ``lambda = 0`` (``1``), verified; for a detectable verdict it is
+    not computed (``inf``), which keeps the fast route fast: the balancing of the structure
+    step gives the scales of ``lower`` (and, at the plain rate, of the witness's pair).
     """
-    if rep is not None and rep.balancing is not None:
+    if detectable and rep.balancing is not None:
         bal = rep.balancing
         d, e = np.asarray(bal.state_scale), np.asarray(bal.output_scale)
         shifted = shifted_matrix(np.asarray(bal.A), rate, sys.discrete)
@@ -129,13 +130,16 @@ def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
             "robust=False: not computed (a detectable verdict needs no witness)")
     lam_s = v_s = None
     pair = None
+    # the structure step balanced (A, C) itself: the shifted pair's balancing at the plain rate
+    known = rep.balancing if _is_plain_rate(rate, sys.discrete) else None
     if witness is not None and not witness.exact:
-        pair = scaled_pair(shifted_matrix(sys.A, rate, sys.discrete), sys.C, discrete=sys.discrete)
+        pair = scaled_pair(shifted_matrix(sys.A, rate, sys.discrete), sys.C,
+                           discrete=sys.discrete, balancing=known)
         lam = complex(witness.eigenvalue)
         lam_b = lam / rate if sys.discrete else lam + rate
         lam_s = complex(lam_b.real / pair.time_scale, lam_b.imag / pair.time_scale)
         v_s = np.asarray(witness.vector) / np.asarray(pair.state_scale)
-    pert, pair = point_perturbation(sys, rate, lam_s, v_s, pair)
+    pert, pair = point_perturbation(sys, rate, lam_s, v_s, pair, known)
     if pert is None and lam_s is not None:
         pert, pair = point_perturbation(sys, rate, pair=pair)
     upper = pert.size if pert is not None else math.inf
@@ -228,7 +232,7 @@ def certify_detectability(
         route = kw.pop("route", attempts[-1].split(":")[0] if attempts else "structure")
         if not robust and "distance" not in kw:
             kw["distance"] = _plain_distance(sys, rate, kw.get("margins", {}), kw.get("witness"),
-                                             rep if verdict is Verdict.DETECTABLE else None)
+                                             rep, verdict is Verdict.DETECTABLE)
             if not any(n.startswith("robust=False") for n in notes):
                 notes.append("robust=False: the verdict is about the binary64 numbers as given, "
                              "not about the data within its precision")
