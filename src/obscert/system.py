@@ -109,8 +109,7 @@ def as_real_matrix(
     if not finite.all():
         idx = tuple(int(i) for i in np.argwhere(~finite)[0])
         raise ModelError(f"matrix {name} must be finite, found {float(out[idx])!r} at index {idx}")
-    big = np.abs(out) > (np.inf if max_magnitude is None else max_magnitude)
-    if big.any():
+    if max_magnitude is not None and (big := np.abs(out) > max_magnitude).any():
         idx = tuple(int(i) for i in np.argwhere(big)[0])
         raise ModelError(
             f"matrix {name} has an entry of magnitude {abs(float(out[idx])):.3g} at index {idx}; "

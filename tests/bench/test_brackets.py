@@ -1,27 +1,10 @@
-"""The planted families of the distance-bracket measurement (obscert.bench.brackets)."""
+"""The distance-bracket measurement over planted families (obscert.bench.brackets)."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
-from obscert import certify_detectability
-from obscert.bench.brackets import BRACKET_TARGETS, _ratio_stats, bracket_family, bracket_ratios
-
-
-def test_bracket_family_is_seeded_and_within_its_ranges():
-    a, b = bracket_family(None, 5, 3), bracket_family(None, 5, 3)
-    assert [s.n for s in a] == [s.n for s in b]
-    assert all(np.array_equal(x.A, y.A) and np.array_equal(x.C, y.C) for x, y in zip(a, b))
-    for s in a + bracket_family(0.1, 6, 3):
-        assert 4 <= s.n <= 40 and 1 <= s.p <= max(2, s.n // 4)
-    assert all(s.dt == 0.1 for s in bracket_family(0.1, 6, 3))
-
-
-def test_bracket_family_is_detectable_by_construction():
-    for dt in (None, 0.1):
-        for s in bracket_family(dt, 7, 3):
-            assert certify_detectability(s, robust=False).verdict == "detectable"
+from obscert.bench.brackets import BRACKET_TARGETS, _ratio_stats, bracket_ratios
 
 
 def test_ratio_stats_and_targets():

@@ -10,13 +10,13 @@ import pytest
 
 pytest.importorskip("pyarrow")
 
-from obscert.bench.cases import BenchmarkError  # noqa: E402
 from obscert.bench.sweep import (  # noqa: E402
     TARGETS,
     benchmark_grid,
     run_sweep_benchmarks,
     write_sweep_benchmarks,
 )
+from obscert.errors import ModelError  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -61,8 +61,10 @@ def test_writer_puts_targets_bounds_and_load_in_the_report(tiny, tmp_path: Path)
 
 
 def test_bad_sizes_are_refused() -> None:
-    with pytest.raises(BenchmarkError, match="points >= rounds"):
+    with pytest.raises(ModelError, match="points >= rounds"):
         run_sweep_benchmarks(points=2, rounds=3, dask=False)
+    with pytest.raises(ModelError, match="rounds >= 1"):
+        run_sweep_benchmarks(points=2, rounds=0, dask=False)
 
 
 def test_grid_repeats_its_2000_points_in_order() -> None:

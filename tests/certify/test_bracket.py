@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from obscert.certify.balanced_pair import scaled_pair
-from obscert.certify.bracket import DistanceBracket, distance_to_non_detectability
+from obscert.certify.bracket import DistanceBracket, distance_to_non_detectability, witness_after_covering
 from obscert.certify.robust import hinf_riccati
 from obscert.errors import ModelError
 from obscert.models import ned15, sins16
@@ -156,3 +156,23 @@ def test_sins16_models_get_a_sharp_bracket(params):
     d = cert.distance
     assert cert.verdict == "detectable" and cert.verify()
     assert d.lower >= 0.1 * d.upper, (d.lower, d.upper)
+
+
+def test_witness_after_covering_keeps_the_smaller_proven_witness():
+    import dataclasses
+
+    from obscert.verify.covering import covering_lower_bound
+    from obscert.verify.witness_bound import witness_upper_bound
+
+    pl = planted_system(8, [-0.2], p=1, spread=1e2, rng=np.random.default_rng(41))
+    pair = scaled_pair(pl.system.A, pl.system.C, discrete=False)
+    witness = witness_upper_bound(pair)
+    covering = covering_lower_bound(pair, witness.upper_abs, target_ratio=0.5,
+                                    max_evaluations=2000)
+    assert covering.lower <= witness.upper
+    kept = witness_after_covering(pair, witness, covering)
+    assert kept.upper <= witness.upper and covering.lower <= kept.upper
+    # no candidate centres, or none below the first search's estimate: the same object
+    assert witness_after_covering(pair, witness, dataclasses.replace(covering, candidates=())) is witness
+    assert witness_after_covering(
+        pair, witness, dataclasses.replace(covering, best_value=witness.estimate)) is witness

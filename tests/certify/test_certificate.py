@@ -13,42 +13,7 @@ import obscert as oc
 from obscert.certify.certificate import CERTIFICATE_FORMAT, CERTIFICATE_VERSION, DetectabilityCertificate
 from obscert.certify.records import Verdict
 from obscert.certify.stored import verify_certificate
-from obscert.models import single_channel_augmented, sins16
-from obscert.testing.planted import planted_system
-
-
-def _same_bits(a, b) -> bool:
-    if a is None or b is None:
-        return a is None and b is None
-    a, b = np.asarray(a), np.asarray(b)
-    return a.shape == b.shape and a.dtype == b.dtype and a.tobytes() == b.tobytes()
-
-
-@pytest.fixture(scope="module")
-def certs() -> dict[str, DetectabilityCertificate]:
-    out = {
-        "detectable": oc.certify_detectability(single_channel_augmented(-0.1, -0.1)),
-        "not_detectable": oc.certify_detectability(single_channel_augmented(0.01, 0.01)),
-        "exact_witness": oc.certify_detectability(
-            sins16(alpha_gyro=(0.0, 0.0, 0.0), alpha_accel=(0.0, 0.0, 0.0))),
-        # a marginal mode is not detectable within the data's precision; about the
-        # binary64 numbers alone (robust=False) it stays undecided
-        "inconclusive": oc.certify_detectability(
-            planted_system(8, [0.0, -0.5], rng=np.random.default_rng(7)).system, robust=False),
-        "discrete_detectable": oc.certify_detectability(
-            planted_system(6, [0.5, -0.3], dt=0.1, rng=np.random.default_rng(2)).system),
-        "discrete_not_detectable": oc.certify_detectability(
-            planted_system(6, [1.5], dt=0.1, rng=np.random.default_rng(2)).system),
-    }
-    expected = {"detectable": "detectable", "not_detectable": "not_detectable",
-                "exact_witness": "not_detectable", "inconclusive": "inconclusive",
-                "discrete_detectable": "detectable", "discrete_not_detectable": "not_detectable"}
-    for key, cert in out.items():
-        assert cert.verdict == expected[key], (key, cert.reason)
-    assert out["exact_witness"].witness.rational is not None
-    assert out["not_detectable"].witness.rational is None
-    return out
-
+from obscert.models import sins16
 
 KINDS = ["detectable", "not_detectable", "exact_witness", "inconclusive",
          "discrete_detectable", "discrete_not_detectable"]
@@ -84,13 +49,13 @@ def test_to_dict_header_and_strict_json(certs, kind):
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_json_round_trip_is_lossless(certs, kind):
+def test_json_round_trip_is_lossless(certs, kind, same_bits):
     cert = certs[kind]
     back = DetectabilityCertificate.from_json(cert.to_json())
     assert back.to_dict() == cert.to_dict()
     assert back.verdict is cert.verdict and back.reason == cert.reason
     assert back.system.fingerprint() == cert.system.fingerprint()
-    assert _same_bits(back.P, cert.P) and _same_bits(back.L, cert.L)
+    assert same_bits(back.P, cert.P) and same_bits(back.L, cert.L)
     assert back.decay_rate == cert.decay_rate
     assert back.requested_rate == cert.requested_rate
     assert back.margins == cert.margins
@@ -103,8 +68,8 @@ def test_json_round_trip_is_lossless(certs, kind):
     else:
         w, v = cert.witness, back.witness
         assert v.eigenvalue == w.eigenvalue
-        assert _same_bits(v.vector, np.asarray(w.vector, complex))
-        assert _same_bits(v.dual, w.dual)
+        assert same_bits(v.vector, np.asarray(w.vector, complex))
+        assert same_bits(v.dual, w.dual)
         assert (v.residual_eig, v.residual_output, v.backward_error, v.exact) == (
             w.residual_eig, w.residual_output, w.backward_error, w.exact)
         assert v.rational == w.rational

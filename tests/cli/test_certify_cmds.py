@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from obscert.certify.certificate import DetectabilityCertificate
-from obscert.cli import run
 from obscert.problems import load_problem
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -21,15 +20,9 @@ VALID = DATA / "valid"
 PAPER = ROOT / "problems" / "paper"
 
 
-def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
 # --------------------------------------------------------------------------- certify
-def test_certify_detectable_exit_0_and_summary(capsys) -> None:
-    code, out, _ = _run(capsys, "certify", str(VALID / "hand-written.toml"))
+def test_certify_detectable_exit_0_and_summary(cli) -> None:
+    code, out, _ = cli("certify", str(VALID / "hand-written.toml"))
     assert code == 0
     assert "verdict:      detectable" in out
     assert "rank:         2 of 3 (not observable" in out
@@ -39,8 +32,8 @@ def test_certify_detectable_exit_0_and_summary(capsys) -> None:
     assert "verified:     rigorous-float" in out
 
 
-def test_certify_not_detectable_exit_1_names_the_unobservable_part(capsys) -> None:
-    code, out, _ = _run(capsys, "certify", str(PAPER / "c2-equal-alphas-paper-sign.toml"))
+def test_certify_not_detectable_exit_1_names_the_unobservable_part(cli) -> None:
+    code, out, _ = cli("certify", str(PAPER / "c2-equal-alphas-paper-sign.toml"))
     assert code == 1
     assert "verdict:      not_detectable" in out
     assert "unobservable states: alpha, d_omega, d_w" in out
@@ -48,19 +41,19 @@ def test_certify_not_detectable_exit_1_names_the_unobservable_part(capsys) -> No
     assert "witness:      eigenvalue 0.001" in out
 
 
-def test_certify_inconclusive_exit_3_gives_reason(capsys) -> None:
-    code, out, _ = _run(capsys, "certify", str(VALID / "inconclusive.toml"))
+def test_certify_inconclusive_exit_3_gives_reason(cli) -> None:
+    code, out, _ = cli("certify", str(VALID / "inconclusive.toml"))
     assert code == 3
     assert "verdict:      inconclusive" in out
     assert "reason:       " in out and "stability margin" in out
     assert "unobservable eigenvalues: 0+1j, 0-1j" in out
 
 
-def test_certify_exact_flag_and_quiet(capsys) -> None:
-    code, out, _ = _run(capsys, "--quiet", "certify", str(VALID / "hand-written.toml"), "--exact")
+def test_certify_exact_flag_and_quiet(cli) -> None:
+    code, out, _ = cli("--quiet", "certify", str(VALID / "hand-written.toml"), "--exact")
     assert code == 0
     assert out == "hand-written-explicit: detectable\n"
-    code, out, _ = _run(capsys, "certify", "--json", "--exact", str(VALID / "hand-written.toml"))
+    code, out, _ = cli("certify", "--json", "--exact", str(VALID / "hand-written.toml"))
     # the Lyapunov part is checked exactly; the robust radius the verdict rests on is proven
     # in rigorous floating point, and the certificate says so
     cert = json.loads(out)["certificate"]
@@ -68,9 +61,9 @@ def test_certify_exact_flag_and_quiet(capsys) -> None:
     assert DetectabilityCertificate.from_dict(cert).verify(mode="exact")
 
 
-def test_certify_json_is_a_checkable_certificate(capsys) -> None:
+def test_certify_json_is_a_checkable_certificate(cli) -> None:
     path = VALID / "hand-written.toml"
-    code, out, _ = _run(capsys, "certify", "--json", str(path))
+    code, out, _ = cli("certify", "--json", str(path))
     assert code == 0
     payload = json.loads(out)  # strict JSON: no Infinity/NaN literals
     assert payload["problem"] == "hand-written-explicit" and payload["file"] == str(path)
@@ -96,18 +89,18 @@ def test_certify_json_is_a_checkable_certificate(capsys) -> None:
 FLIGHTS = ROOT / "problems" / "flights"
 
 
-def test_certify_flight_exit_codes_text_and_quiet(capsys) -> None:
-    code, out, _ = _run(capsys, "certify", str(FLIGHTS / "two-position.toml"))
+def test_certify_flight_exit_codes_text_and_quiet(cli) -> None:
+    code, out, _ = cli("certify", str(FLIGHTS / "two-position.toml"))
     assert code == 0
     assert "verdict:      observable" in out and "rank:         15 of 15 over the interval" in out
     assert "rank growth:  3 by t = 0, 12 by t = 60, 15 by t = 70" in out
     assert "ba_x" in out and "ratio" in out  # the posterior / prior table
-    code, out, _ = _run(capsys, "certify", str(FLIGHTS / "stationary.toml"), "--quiet")
+    code, out, _ = cli("certify", str(FLIGHTS / "stationary.toml"), "--quiet")
     assert code == 1 and out == "flight-stationary: not_observable\n"
 
 
-def test_certify_flight_json(capsys) -> None:
-    code, out, _ = _run(capsys, "certify", str(FLIGHTS / "stationary.toml"), "--json")
+def test_certify_flight_json(cli) -> None:
+    code, out, _ = cli("certify", str(FLIGHTS / "stationary.toml"), "--json")
     doc = json.loads(out)
     assert code == 1 and doc["exit_code"] == 1 and doc["command"] == "certify"
     assert doc["verdict"] == "not_observable" and doc["kind"] == "flight"
@@ -116,11 +109,11 @@ def test_certify_flight_json(capsys) -> None:
     assert doc["passed"] is True and all(e["ok"] for e in doc["expectations"])
 
 
-def test_flight_refuses_exact_and_synthesize(capsys) -> None:
+def test_flight_refuses_exact_and_synthesize(cli) -> None:
     path = str(FLIGHTS / "stationary.toml")
-    code, out, err = _run(capsys, "certify", "--exact", path)
+    code, out, err = cli("certify", "--exact", path)
     assert code == 2 and out == "" and "--exact applies to time-invariant problems" in err
-    code, out, err = _run(capsys, "synthesize", path)
+    code, out, err = cli("synthesize", path)
     assert code == 4 and out == ""
     assert err == (f"obscert: error: {path}, key 'flight': synthesize designs a gain for a "
                    "time-invariant [model] or [system]; a [flight] problem has none\n")
@@ -130,21 +123,21 @@ def test_flight_refuses_exact_and_synthesize(capsys) -> None:
 EXAMPLES = ROOT / "problems" / "examples"
 
 
-def test_synthesize_designs_verifies_and_exports(capsys, tmp_path: Path) -> None:
+def test_synthesize_designs_verifies_and_exports(cli, tmp_path: Path) -> None:
     pytest.importorskip("obscert.observer")
     from obscert.export.gain import load_exported_json
 
     example = EXAMPLES / "explicit-continuous.toml"
-    code, out, _ = _run(capsys, "synthesize", str(example))
+    code, out, _ = cli("synthesize", str(example))
     assert code == 0
     assert "verdict:    designed" in out and "verified:   True (gain and certificate)" in out
     assert "bound:      0.4" in out
     target = tmp_path / "gain.h"
-    code, out, _ = _run(capsys, "synthesize", str(example), "--export", "c", "-o", str(target))
+    code, out, _ = cli("synthesize", str(example), "--export", "c", "-o", str(target))
     assert code == 0 and f"wrote the c export to {target}" in out
     header = target.read_text(encoding="utf-8")
     assert "#ifndef OBSCERT_OBSERVER_H" in header and "example-explicit-continuous" in header
-    code, out, _ = _run(capsys, "synthesize", str(example), "--export", "json")
+    code, out, _ = cli("synthesize", str(example), "--export", "json")
     assert code == 0
     exported = load_exported_json(out)  # stdout carries only the export
     L = np.asarray(exported["L"], dtype=float)
@@ -153,18 +146,18 @@ def test_synthesize_designs_verifies_and_exports(capsys, tmp_path: Path) -> None
     assert np.max(np.linalg.eigvals(F).real) < -0.4  # the exported gain meets the design rate
 
 
-def test_synthesize_infeasible_exit_1(capsys) -> None:
+def test_synthesize_infeasible_exit_1(cli) -> None:
     pytest.importorskip("obscert.observer")
-    code, out, err = _run(capsys, "synthesize", str(EXAMPLES / "explicit-not-detectable.toml"),
+    code, out, err = cli("synthesize", str(EXAMPLES / "explicit-not-detectable.toml"),
                           "--export", "json")
     assert code == 1 and out == ""  # standard output is reserved for the export
     assert "verdict:    infeasible" in err and "unobservable mode 0.2" in err
     assert "nothing exported" in err
-    code, out, _ = _run(capsys, "synthesize", str(EXAMPLES / "explicit-not-detectable.toml"))
+    code, out, _ = cli("synthesize", str(EXAMPLES / "explicit-not-detectable.toml"))
     assert code == 1 and "verified:   True (infeasibility witness)" in out
 
 
-def test_synthesize_vertices_and_region_reach_the_design(capsys, tmp_path: Path) -> None:
+def test_synthesize_vertices_and_region_reach_the_design(cli, tmp_path: Path) -> None:
     pytest.importorskip("obscert.observer")
     path = tmp_path / "multi.toml"
     path.write_text('[problem]\nname = "m"\n[model]\nbuilder = "single_channel_augmented"\n'
@@ -172,7 +165,7 @@ def test_synthesize_vertices_and_region_reach_the_design(capsys, tmp_path: Path)
                     'objective = "region"\n[synthesize.region]\nhalf_plane = 0.001\ndisk = [-1.0, 2.0]\n'
                     "[[synthesize.vertices]]\ng = 9.78\n[[synthesize.vertices]]\ng = 9.83\n",
                     encoding="utf-8")
-    code, out, _ = _run(capsys, "synthesize", str(path))
+    code, out, _ = cli("synthesize", str(path))
     assert code == 0 and "vertices:   3 (one gain, one common P)" in out
     rows = [line for line in out.splitlines() if line.startswith("closed-loop eigenvalues (vertex")]
     assert len(rows) == 3
@@ -181,7 +174,7 @@ def test_synthesize_vertices_and_region_reach_the_design(capsys, tmp_path: Path)
         assert all(z.real < -0.001 and abs(z + 1.0) < 2.0 for z in values)
 
 
-def test_synthesize_inconclusive_and_refused_export_exit_3(capsys, monkeypatch) -> None:
+def test_synthesize_inconclusive_and_refused_export_exit_3(cli, monkeypatch) -> None:
     observer = pytest.importorskip("obscert.observer")
     import obscert.export as export
 
@@ -193,17 +186,17 @@ def test_synthesize_inconclusive_and_refused_export_exit_3(capsys, monkeypatch) 
         raise export.ExportError("rounding L to float32 breaks the certificate")
 
     monkeypatch.setattr(export, "export_gain", refuse)
-    code, _, err = _run(capsys, "synthesize", example, "--export", "c")
+    code, _, err = cli("synthesize", example, "--export", "c")
     assert code == 3 and "export refused: rounding L to float32" in err
     unproven = types.SimpleNamespace(verdict="inconclusive", reason="solver stalled", bound=None,
                                      closed_loop_eigenvalues=None, systems=design.systems,
                                      verify=lambda: False)
     monkeypatch.setattr(observer, "synthesize_observer", lambda *a, **k: unproven)
-    code, out, _ = _run(capsys, "synthesize", example)
+    code, out, _ = cli("synthesize", example)
     assert code == 3 and "reason:     solver stalled" in out
 
 
-def test_objective_override_sets_aside_the_other_objectives_keys(capsys, tmp_path: Path) -> None:
+def test_objective_override_sets_aside_the_other_objectives_keys(cli, tmp_path: Path) -> None:
     text = """
 [problem]
 name = "h2-file"
@@ -218,15 +211,15 @@ R = [[0.1]]
 """
     path = tmp_path / "h2.toml"
     path.write_text(text, encoding="utf-8")
-    code, out, _ = _run(capsys, "synthesize", str(path))
+    code, out, _ = cli("synthesize", str(path))
     assert code == 0 and "objective:  h2" in out
     # --objective decay: the h2 keys are named as set aside, and the decay design runs
-    code, out, _ = _run(capsys, "synthesize", str(path), "--objective", "decay")
+    code, out, _ = cli("synthesize", str(path), "--objective", "decay")
     assert code == 0, out
     assert "objective:  decay" in out and "verdict:    designed" in out
     assert "keys not used by decay: Q, R" in out
     # the same objective as the file: nothing is set aside
-    code, out, _ = _run(capsys, "synthesize", str(path), "--objective", "h2")
+    code, out, _ = cli("synthesize", str(path), "--objective", "h2")
     assert code == 0 and "not used by" not in out
 
 
@@ -271,14 +264,14 @@ def test_synthesize_json_top_level(tmp_path: Path) -> None:
     assert exit_code == doc["exit_code"] == 1 and doc["verdict"] == "infeasible" and doc["verified"] is True
 
 
-def test_synthesize_json_with_export_to_stdout_is_a_usage_error(capsys) -> None:
-    code, out, err = _run(capsys, "synthesize", str(EXAMPLES / "explicit-continuous.toml"), "--json",
+def test_synthesize_json_with_export_to_stdout_is_a_usage_error(cli) -> None:
+    code, out, err = cli("synthesize", str(EXAMPLES / "explicit-continuous.toml"), "--json",
                           "--export", "json")
     assert code == 2 and out == "" and "give -o FILE" in err
 
 
-def test_certify_json_has_the_distance_at_top_level(capsys) -> None:
-    code, out, _ = _run(capsys, "certify", str(PAPER / "c4-spatial-manoeuvre.toml"), "--json")
+def test_certify_json_has_the_distance_at_top_level(cli) -> None:
+    code, out, _ = cli("certify", str(PAPER / "c4-spatial-manoeuvre.toml"), "--json")
     doc = json.loads(out)
     assert code == 0 and set(doc["distance"]) == {"lower", "upper", "data_rtol"}
     assert doc["distance"]["data_rtol"] == 1e-9
@@ -287,11 +280,11 @@ def test_certify_json_has_the_distance_at_top_level(capsys) -> None:
     assert (cert["lower"], cert["upper"]) == (doc["distance"]["lower"], doc["distance"]["upper"])
 
 
-def test_synthesize_shows_the_radius_and_data_rtol_reaches_the_export(capsys, tmp_path: Path) -> None:
+def test_synthesize_shows_the_radius_and_data_rtol_reaches_the_export(cli, tmp_path: Path) -> None:
     path = VALID / "hand-written.toml"
-    code, out, _ = _run(capsys, "synthesize", str(path))
+    code, out, _ = cli("synthesize", str(path))
     assert code == 0
     assert "robustness radius of this gain, and the distance to non-detectability: [" in out
-    code, out, err = _run(capsys, "synthesize", str(path), "--export", "json", "-o",
+    code, out, err = cli("synthesize", str(path), "--export", "json", "-o",
                           str(tmp_path / "g.json"), "--data-rtol", "0.9")
     assert code == 3 and "export refused" in err and "data_rtol = 0.9" in err

@@ -8,11 +8,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 import obscert
 import obscert.certify.detectability
-from obscert.cli import run
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parents[1] / "data" / "problems"
@@ -20,21 +17,15 @@ VALID = DATA / "valid"
 PAPER = ROOT / "problems" / "paper"
 
 
-def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_check_empty_directory_exit_4(capsys, tmp_path: Path) -> None:
-    code, _, err = _run(capsys, "check", str(tmp_path))
+def test_check_empty_directory_exit_4(cli, tmp_path: Path) -> None:
+    code, _, err = cli("check", str(tmp_path))
     assert code == 4 and "no problem files" in err
 
 
 # --------------------------------------------------------------------------- check
-def test_check_bundled_problems_exit_0(capsys, monkeypatch) -> None:
+def test_check_bundled_problems_exit_0(cli, monkeypatch) -> None:
     monkeypatch.chdir(ROOT)
-    code, out, _ = _run(capsys, "check")  # default: problems/
+    code, out, _ = cli("check")  # default: problems/
     lines = out.splitlines()
     assert code == 0, out
     from obscert.problems import is_sweep_file
@@ -56,36 +47,36 @@ def _copy_with(tmp_path: Path, source: Path, old: str, new: str) -> Path:
     return target
 
 
-def test_check_fails_when_an_expectation_is_changed(capsys, tmp_path: Path) -> None:
+def test_check_fails_when_an_expectation_is_changed(cli, tmp_path: Path) -> None:
     src = PAPER / "c2-equal-alphas-paper-sign.toml"
     changed = _copy_with(tmp_path, src, "rank = 4", "rank = 5")
-    code, out, _ = _run(capsys, "check", str(changed))
+    code, out, _ = cli("check", str(changed))
     assert code == 1
     assert "FAIL    c2-equal-alphas-paper-sign [not_detectable]" in out
     assert "rank: expected 5, found 4 (n = 5)" in out
     assert out.splitlines()[-1].startswith("check: 1 problem file(s): 0 passed, 1 failed")
     changed = _copy_with(tmp_path, src, 'verdict = "not_detectable"', 'verdict = "detectable"')
-    code, out, _ = _run(capsys, "check", str(changed))
+    code, out, _ = cli("check", str(changed))
     assert code == 1 and "verdict: expected 'detectable', found 'not_detectable'" in out
 
 
-def test_check_collects_every_failure_with_precedence(capsys, tmp_path: Path) -> None:
+def test_check_collects_every_failure_with_precedence(cli, tmp_path: Path) -> None:
     failing = _copy_with(tmp_path, PAPER / "c1-single-channel.toml", "rank = 3", "rank = 2")
     invalid = tmp_path / "z-invalid.toml"
     shutil.copy(DATA / "invalid" / "unknown-key.toml", invalid)
     good = VALID / "not-detectable.toml"
-    code, out, _ = _run(capsys, "check", str(tmp_path), str(good))
+    code, out, _ = cli("check", str(tmp_path), str(good))
     assert code == 1  # an expectation failed beats an invalid file
     assert "FAIL    c1-single-channel" in out
     assert f"INVALID {invalid}:9, key 'certify.solver'" in out
     assert "PASS    valid-not-detectable" in out
     assert "3 problem file(s): 1 passed, 1 failed, 1 invalid, 0 internal error(s)" in out
     failing.unlink()
-    code, out, _ = _run(capsys, "check", str(tmp_path), str(good))
+    code, out, _ = cli("check", str(tmp_path), str(good))
     assert code == 4  # an invalid file, no failed expectation
 
 
-def test_check_internal_error_exit_5_and_other_files_still_run(capsys, monkeypatch) -> None:
+def test_check_internal_error_exit_5_and_other_files_still_run(cli, monkeypatch) -> None:
     real = obscert.certify.certify_detectability
 
     def flaky(sys_, *args, **kwargs):
@@ -94,16 +85,16 @@ def test_check_internal_error_exit_5_and_other_files_still_run(capsys, monkeypat
         return real(sys_, *args, **kwargs)
 
     monkeypatch.setattr(obscert.certify, "certify_detectability", flaky)
-    code, out, _ = _run(capsys, "check", str(VALID / "not-detectable.toml"), str(VALID / "no-expect.toml"))
+    code, out, _ = cli("check", str(VALID / "not-detectable.toml"), str(VALID / "no-expect.toml"))
     assert code == 5
     assert "internal error ZeroDivisionError: planted" in out
     assert "PASS    valid-no-expect [detectable] (no expectations)" in out
 
 
-def test_check_valid_folder_and_quiet(capsys) -> None:
-    code, out, _ = _run(capsys, "check", str(VALID))
+def test_check_valid_folder_and_quiet(cli) -> None:
+    code, out, _ = cli("check", str(VALID))
     assert code == 0 and out.count("PASS") == 4
-    code, out, _ = _run(capsys, "check", str(VALID), "--quiet")
+    code, out, _ = cli("check", str(VALID), "--quiet")
     assert code == 0 and out.count("\n") == 1 and out.startswith("check: 4 problem file(s): 4 passed")
 
 
@@ -111,18 +102,18 @@ def test_check_valid_folder_and_quiet(capsys) -> None:
 FLIGHTS = ROOT / "problems" / "flights"
 
 
-def test_check_flights_pass_and_a_changed_ratio_fails(capsys, tmp_path: Path) -> None:
-    code, out, _ = _run(capsys, "check", str(FLIGHTS))
+def test_check_flights_pass_and_a_changed_ratio_fails(cli, tmp_path: Path) -> None:
+    code, out, _ = cli("check", str(FLIGHTS))
     count = len(list(FLIGHTS.glob("*.toml")))
     assert code == 0 and out.count("PASS") == count
     assert "PASS    flight-two-position-90deg [observable] (interval_rank," in out
     changed = _copy_with(tmp_path, FLIGHTS / "two-position.toml", "ba_x = 0.3", "ba_x = 0.01")
-    code, out, _ = _run(capsys, "check", str(changed))
+    code, out, _ = cli("check", str(changed))
     assert code == 1
     assert "FAIL    flight-two-position-90deg [observable]" in out
     assert "ratio_max.ba_x: expected at most 0.01, found 0." in out
     changed = _copy_with(tmp_path, FLIGHTS / "stationary.toml", "interval_rank = 12", "interval_rank = 13")
-    code, out, _ = _run(capsys, "check", str(changed))
+    code, out, _ = cli("check", str(changed))
     assert code == 1 and "interval_rank: expected 13, found 12 (n = 15, over [0, 120])" in out
 
 
@@ -165,11 +156,11 @@ def test_check_json_with_no_files_is_still_json(tmp_path: Path) -> None:
     assert "no problem files" in doc["error"]["message"]
 
 
-def test_check_data_rtol_override_reaches_every_file(capsys, tmp_path: Path) -> None:
+def test_check_data_rtol_override_reaches_every_file(cli, tmp_path: Path) -> None:
     shutil.copy(PAPER / "c4-spatial-manoeuvre.toml", tmp_path / "c4.toml")
-    code, out, _ = _run(capsys, "check", str(tmp_path), "--json")
+    code, out, _ = cli("check", str(tmp_path), "--json")
     assert code == 0 and json.loads(out)["files"][0]["distance"]["data_rtol"] == 1e-9
-    code, out, _ = _run(capsys, "check", str(tmp_path), "--data-rtol", "1e-3", "--json")
+    code, out, _ = cli("check", str(tmp_path), "--data-rtol", "1e-3", "--json")
     rec = json.loads(out)["files"][0]
     assert code == 1 and rec["verdict"] == "not_detectable"
     assert rec["distance"]["data_rtol"] == 1e-3

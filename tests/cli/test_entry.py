@@ -12,19 +12,13 @@ import pytest
 
 import obscert
 import obscert.certify.detectability
-from obscert.cli import EXIT_CODES, run
+from obscert.cli import EXIT_CODES
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parents[1] / "data" / "problems"
 VALID = DATA / "valid"
 INVALID = sorted((DATA / "invalid").glob("*.toml"))
 PAPER = ROOT / "problems" / "paper"
-
-
-def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_exit_code_table_matches_design() -> None:
@@ -34,17 +28,17 @@ def test_exit_code_table_matches_design() -> None:
 
 # --------------------------------------------------------------------------- invalid input
 @pytest.mark.parametrize("path", INVALID, ids=lambda p: p.stem)
-def test_invalid_files_exit_4_with_golden_message(capsys, path: Path) -> None:
+def test_invalid_files_exit_4_with_golden_message(cli, path: Path) -> None:
     golden = path.with_suffix(".expected").read_text(encoding="utf-8").strip()
-    code, out, err = _run(capsys, "certify", str(path))
+    code, out, err = cli("certify", str(path))
     assert code == 4 and out == ""
     assert err == f"obscert: error: {golden.replace('{file}', str(path))}\n"
 
 
-def test_missing_file_exit_4(capsys, tmp_path: Path) -> None:
-    code, _, err = _run(capsys, "certify", str(tmp_path / "nope.toml"))
+def test_missing_file_exit_4(cli, tmp_path: Path) -> None:
+    code, _, err = cli("certify", str(tmp_path / "nope.toml"))
     assert code == 4 and "nope.toml" in err and "cannot read problem file" in err
-    code, _, err = _run(capsys, "check", str(tmp_path / "nope"))
+    code, _, err = cli("check", str(tmp_path / "nope"))
     assert code == 4 and "no such file or directory" in err
 
 
@@ -53,14 +47,14 @@ def _boom(*args, **kwargs):
     raise RuntimeError("boom")
 
 
-def test_internal_error_exit_5_traceback_only_with_verbose(capsys, monkeypatch) -> None:
+def test_internal_error_exit_5_traceback_only_with_verbose(cli, monkeypatch) -> None:
     monkeypatch.setattr(obscert.certify, "certify_detectability", _boom)
     path = str(VALID / "hand-written.toml")
-    code, out, err = _run(capsys, "certify", path)
+    code, out, err = cli("certify", path)
     assert code == 5
     assert "obscert: internal error: RuntimeError: boom" in err
     assert "Traceback" not in err and "-v" in err
-    code, out, err = _run(capsys, "certify", "-v", path)
+    code, out, err = cli("certify", "-v", path)
     assert code == 5 and "Traceback (most recent call last)" in err and "RuntimeError: boom" in err
 
 

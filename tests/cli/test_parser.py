@@ -8,16 +8,9 @@ import pytest
 
 import obscert
 import obscert.certify.detectability
-from obscert.cli import run
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "problems" / "paper"
-
-
-def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 # --------------------------------------------------------------------------- usage errors
@@ -29,22 +22,22 @@ def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]
     ids=["no-command", "unknown-command", "missing-file-arg", "unknown-option", "bad-objective",
          "bad-export", "report-without-output"],
 )
-def test_usage_errors_return_2(capsys, argv: list[str]) -> None:
-    code, out, err = _run(capsys, *argv)
+def test_usage_errors_return_2(cli, argv: list[str]) -> None:
+    code, out, err = cli(*argv)
     assert code == 2
     assert "usage: obscert" in err and out == ""
 
 
-def test_version_and_help_return_0(capsys) -> None:
-    code, out, _ = _run(capsys, "--version")
+def test_version_and_help_return_0(cli) -> None:
+    code, out, _ = cli("--version")
     assert code == 0 and out.strip() == f"obscert {obscert.__version__}"
-    code, out, _ = _run(capsys, "--help")
+    code, out, _ = cli("--help")
     assert code == 0 and "exit codes" in out and "certify" in out
 
 
 @pytest.mark.parametrize("value", ["2", "-1", "abc", "nan"])
-def test_data_rtol_option_is_validated(capsys, value: str) -> None:
+def test_data_rtol_option_is_validated(cli, value: str) -> None:
     for command in ("certify", "check", "synthesize"):
         args = [command, str(PAPER / "c1-single-channel.toml"), "--data-rtol", value]
-        code, _, err = _run(capsys, *args)
+        code, _, err = cli(*args)
         assert code == 2 and "--data-rtol" in err

@@ -9,19 +9,11 @@ from pathlib import Path
 
 import pytest
 
-from obscert.cli import run
-
 DATA = Path(__file__).resolve().parents[1] / "data" / "problems"
 VALID = DATA / "valid"
 
 
-def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_report_and_bench_call_their_modules(capsys, monkeypatch, tmp_path: Path) -> None:
+def test_report_and_bench_call_their_modules(cli, monkeypatch, tmp_path: Path) -> None:
     seen: dict = {}
 
     def write_reports(problems, out_dir, progress=None):
@@ -36,19 +28,19 @@ def test_report_and_bench_call_their_modules(capsys, monkeypatch, tmp_path: Path
 
     monkeypatch.setitem(sys.modules, "obscert.report", types.SimpleNamespace(write_reports=write_reports))
     monkeypatch.setitem(sys.modules, "obscert.bench", types.SimpleNamespace(run_benchmarks=run_benchmarks))
-    code, out, _ = _run(capsys, "report", str(VALID), "-o", str(tmp_path))
+    code, out, _ = cli("report", str(VALID), "-o", str(tmp_path))
     assert code == 0 and seen["report"][1] == tmp_path and len(seen["report"][0]) == 4
     assert f"wrote {tmp_path / 'index.md'}" in out
-    code, out, _ = _run(capsys, "bench", "--quick", "-o", str(tmp_path))
+    code, out, _ = cli("bench", "--quick", "-o", str(tmp_path))
     assert code == 0 and seen["bench"][:2] == (True, tmp_path) and callable(seen["bench"][2])
     assert f"wrote {tmp_path / 'benchmarks.md'}" in out and "performance targets: all met" in out
-    code, out, _ = _run(capsys, "--quiet", "bench")
+    code, out, _ = cli("--quiet", "bench")
     assert code == 0 and seen["bench"] == (False, "reports", None) and out == ""
 
 
-def test_report_writes_markdown_json_and_figures(capsys, tmp_path: Path) -> None:
+def test_report_writes_markdown_json_and_figures(cli, tmp_path: Path) -> None:
     pytest.importorskip("obscert.report")
-    code, out, _ = _run(capsys, "report", str(VALID), "-o", str(tmp_path))
+    code, out, _ = cli("report", str(VALID), "-o", str(tmp_path))
     assert code == 0
     assert f"wrote {tmp_path / 'valid.md'}" in out and "wrote 4 figure(s)" in out
     rows = json.loads((tmp_path / "valid.json").read_text(encoding="utf-8"))
@@ -56,7 +48,7 @@ def test_report_writes_markdown_json_and_figures(capsys, tmp_path: Path) -> None
     assert "hand-written-explicit" in text and "valid-inconclusive" in text
     assert len(list((tmp_path / "figures").glob("*.png"))) == 4
     assert rows  # the JSON twin of the Markdown exists and is valid JSON
-    code, _, err = _run(capsys, "report", str(DATA / "invalid" / "unknown-key.toml"), "-o", str(tmp_path))
+    code, _, err = cli("report", str(DATA / "invalid" / "unknown-key.toml"), "-o", str(tmp_path))
     assert code == 4 and "key 'certify.solver'" in err
 
 
@@ -69,7 +61,7 @@ def test_cli_keywords_match_the_real_report_and_bench_functions() -> None:
     inspect.signature(report.write_reports).bind([], Path("x"), progress=print)
 
 
-def test_bench_sweep_calls_the_sweep_benchmark(capsys, monkeypatch, tmp_path: Path) -> None:
+def test_bench_sweep_calls_the_sweep_benchmark(cli, monkeypatch, tmp_path: Path) -> None:
     seen: dict = {}
 
     def run_sweep_benchmarks(points, rounds, *, dask=True, progress=None):
@@ -82,14 +74,18 @@ def test_bench_sweep_calls_the_sweep_benchmark(capsys, monkeypatch, tmp_path: Pa
 
     monkeypatch.setitem(sys.modules, "obscert.bench.sweep", types.SimpleNamespace(
         run_sweep_benchmarks=run_sweep_benchmarks, write_sweep_benchmarks=write_sweep_benchmarks))
-    code, out, _ = _run(capsys, "bench", "sweep", "--quick", "--no-dask", "-o", str(tmp_path))
+    code, out, _ = cli("bench", "sweep", "--quick", "--no-dask", "-o", str(tmp_path))
     assert code == 0 and seen["run"][:3] == (200, 2, False) and callable(seen["run"][3])
     assert seen["out"] == tmp_path and f"wrote {tmp_path / 'sweep-benchmarks.md'}" in out
     assert "sweep targets: NOT all met" in out
-    code, out, _ = _run(capsys, "--quiet", "bench", "sweep", "--points", "40", "--rounds", "4")
+    code, out, _ = cli("--quiet", "bench", "sweep", "--points", "40", "--rounds", "4")
     assert code == 0 and seen["run"] == (40, 4, True, None) and seen["out"] == Path("reports")
-    code, _, err = _run(capsys, "bench", "sweep", "--points", "3", "--rounds", "4")
-    assert code == 4 and "at least one point per round" in err
+
+
+def test_bench_sweep_refuses_fewer_points_than_rounds(cli) -> None:
+    pytest.importorskip("obscert.bench.sweep")
+    code, _, err = cli("bench", "sweep", "--points", "3", "--rounds", "4", "--no-dask")
+    assert code == 4 and "at least one point per round" in err and "points=3" in err
 
 
 def test_bench_sweep_keywords_match_the_real_functions() -> None:

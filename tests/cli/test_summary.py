@@ -4,21 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import pytest
-
 import obscert
 import obscert.certify.detectability
-from obscert.cli import run
 from obscert.problems import load_problem
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "problems" / "paper"
-
-
-def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = run(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 FRAGILE = """
@@ -31,25 +22,25 @@ C = [[1.0, 0.0]]
 """
 
 
-def test_certify_text_names_a_fragile_rank_on_one_line(capsys, tmp_path: Path) -> None:
+def test_certify_text_names_a_fragile_rank_on_one_line(cli, tmp_path: Path) -> None:
     path = tmp_path / "fragile.toml"
     path.write_text(FRAGILE, encoding="utf-8")
-    code, out, _ = _run(capsys, "certify", str(path))
+    code, out, _ = cli("certify", str(path))
     assert code == 0
     lines = [ln for ln in out.splitlines() if ln.startswith("fragile rank:")]
     assert len(lines) == 1 and "neighbouring decision gives rank 1" in lines[0]
     calm = tmp_path / "calm.toml"
     calm.write_text(FRAGILE.replace("1.5e-9", "1e-3"), encoding="utf-8")
-    code, out, _ = _run(capsys, "certify", str(calm))
+    code, out, _ = cli("certify", str(calm))
     assert code == 0 and "neighbouring decision" not in out
 
 
 # --------------------------------------------------------------------------- distance bracket
-def test_certify_text_shows_the_bracket_and_data_rtol_overrides(capsys) -> None:
+def test_certify_text_shows_the_bracket_and_data_rtol_overrides(cli) -> None:
     from obscert.tolerances import fmt_bracket
 
     path = PAPER / "c4-spatial-manoeuvre.toml"
-    code, out, _ = _run(capsys, "certify", str(path))
+    code, out, _ = cli("certify", str(path))
     assert code == 0 and "verdict:      detectable" in out
     cert = obscert.certify_detectability(load_problem(path).system)
     d = cert.distance
@@ -58,6 +49,6 @@ def test_certify_text_shows_the_bracket_and_data_rtol_overrides(capsys) -> None:
     assert line in out.splitlines()
     # the printed data carry 1-3 digits: at data_rtol 1e-3 the model is within the data's
     # precision of a non-detectable one
-    code, out, _ = _run(capsys, "certify", str(path), "--data-rtol", "1e-3")
+    code, out, _ = cli("certify", str(path), "--data-rtol", "1e-3")
     assert code == 1 and "verdict:      not_detectable" in out
     assert "relative (data precision 0.001)" in out

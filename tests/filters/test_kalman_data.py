@@ -5,59 +5,50 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from obscert.errors import ModelError, ObscertError
+from obscert.errors import ModelError
 from obscert.filters.riccati import (
-    RiccatiError,
     kalman_filter,
 )
 from obscert.system import LinearSystem
 
-
 # ----------------------------------------------------------------------------- no solution
-def _raises_riccati(kind, *args, **kwargs) -> RiccatiError:
-    with pytest.raises(RiccatiError) as info:
-        kalman_filter(*args, **kwargs)
-    assert info.value.kind == kind
-    assert isinstance(info.value, ObscertError)
-    return info.value
-
 
 @pytest.mark.parametrize("method", ["scipy", "control"])
-def test_not_detectable_continuous(method):
+def test_not_detectable_continuous(method, raises_riccati):
     sys = LinearSystem([[1.0, 0.0], [0.0, -1.0]], [[0.0, 1.0]])
-    err = _raises_riccati("not_detectable", sys, np.eye(2), [[1.0]], method=method)
+    err = raises_riccati("not_detectable", sys, np.eye(2), [[1.0]], method=method)
     assert "(A, C) is not detectable" in str(err) and "1 (unstable)" in str(err)
     assert err.values == (1 + 0j,)
 
 
-def test_not_detectable_on_the_boundary():
+def test_not_detectable_on_the_boundary(raises_riccati):
     sys = LinearSystem([[0.0, 0.0], [0.0, -1.0]], [[0.0, 1.0]])
-    err = _raises_riccati("not_detectable", sys, np.eye(2), [[1.0]])
+    err = raises_riccati("not_detectable", sys, np.eye(2), [[1.0]])
     assert "on the imaginary axis within the stability margin" in str(err)
     sys = LinearSystem([[1.0, 0.0], [0.0, 0.5]], [[0.0, 1.0]], dt=0.1)
-    err = _raises_riccati("not_detectable", sys, np.eye(2), [[1.0]])
+    err = raises_riccati("not_detectable", sys, np.eye(2), [[1.0]])
     assert "on the unit circle" in str(err) and err.values == (1 + 0j,)
 
 
 @pytest.mark.parametrize("method", ["scipy", "control"])
-def test_noise_free_constant_bias_has_no_stabilising_solution(method):
+def test_noise_free_constant_bias_has_no_stabilising_solution(method, raises_riccati):
     """Random constant bias b (db/dt = 0) with no process noise on it: the solvers return
     X with a closed-loop eigenvalue at 0 without raising; the error must say so."""
     sys = LinearSystem([[0.0, 1.0], [0.0, 0.0]], [[1.0, 0.0]])
-    err = _raises_riccati("unreachable_boundary_mode", sys, [[1.0]], [[1.0]],
+    err = raises_riccati("unreachable_boundary_mode", sys, [[1.0]], [[1.0]],
                           G=[[1.0], [0.0]], method=method)
     assert "on the imaginary axis" in str(err)
     assert "no process noise" in str(err) and "solver outcome" in str(err)
     assert err.values == (0j,)
     sys_d = LinearSystem([[1.0, 0.1], [0.0, 1.0]], [[1.0, 0.0]], dt=0.1)
-    err = _raises_riccati("unreachable_boundary_mode", sys_d, [[1.0]], [[1.0]],
+    err = raises_riccati("unreachable_boundary_mode", sys_d, [[1.0]], [[1.0]],
                           G=[[1.0], [0.0]], method=method)
     assert "unit circle" in str(err) and err.values == (1 + 0j,)
 
 
-def test_undamped_oscillator_without_noise():
+def test_undamped_oscillator_without_noise(raises_riccati):
     sys = LinearSystem([[0.0, 1.0], [-1.0, 0.0]], [[1.0, 0.0]])
-    err = _raises_riccati("unreachable_boundary_mode", sys, np.zeros((2, 2)), [[1.0]])
+    err = raises_riccati("unreachable_boundary_mode", sys, np.zeros((2, 2)), [[1.0]])
     assert sorted(err.values, key=lambda z: z.imag) == [-1j, 1j]
 
 

@@ -10,11 +10,10 @@ import pytest
 import scipy.linalg as sla
 
 from obscert._arrays import matrix_from_json
-from obscert.errors import ModelError, ObscertError
+from obscert.errors import ModelError
 from obscert.filters.riccati import (
     RICCATI_RTOL,
     KalmanFilter,
-    RiccatiError,
     compare_kalman_methods,
     kalman_filter,
 )
@@ -251,38 +250,30 @@ def test_result_is_frozen_and_serialisable():
     assert float.fromhex(data["dt"]) == sys.dt and data["reason"] == ""
 
 
-def _raises_riccati(kind, *args, **kwargs) -> RiccatiError:
-    with pytest.raises(RiccatiError) as info:
-        kalman_filter(*args, **kwargs)
-    assert info.value.kind == kind
-    assert isinstance(info.value, ObscertError)
-    return info.value
-
-
 # ----------------------------------------------------------------------------- never trust
 def _scalar():
     return LinearSystem([[1.0]], [[1.0]]), [[1.0]], [[1.0]]
 
 
-def test_non_stabilising_solution_is_rejected(monkeypatch):
+def test_non_stabilising_solution_is_rejected(monkeypatch, raises_riccati):
     """2 X - X^2 + 1 = 0 has roots 1 +- sqrt(2); a solver returning 1 - sqrt(2) (the
     anti-stabilising root, residual zero) must be caught."""
     sys, Q, R = _scalar()
     monkeypatch.setattr(sla, "solve_continuous_are",
                         lambda *a, **k: np.array([[1.0 - np.sqrt(2.0)]]))
-    err = _raises_riccati("not_verified", sys, Q, R)
+    err = raises_riccati("not_verified", sys, Q, R)
     assert "not stable with margin" in str(err) and "not positive semidefinite" in str(err)
     kf = kalman_filter(sys, Q, R, throw=False)
     assert not kf.ok and not kf.stable and kf.stability_margin < 0
     assert kf.residual < 1e-15 and "not stable" in kf.reason
 
 
-def test_inaccurate_solution_is_rejected(monkeypatch):
+def test_inaccurate_solution_is_rejected(monkeypatch, raises_riccati):
     """Checked as the solver delivered it (no Newton steps), an inaccurate X fails."""
     sys, Q, R = _scalar()
     monkeypatch.setattr(sla, "solve_continuous_are",
                         lambda *a, **k: np.array([[1.0 + np.sqrt(2.0) + 1e-5]]))
-    err = _raises_riccati("not_verified", sys, Q, R, max_newton_steps=0)
+    err = raises_riccati("not_verified", sys, Q, R, max_newton_steps=0)
     assert "relative Riccati residual" in str(err)
     kf = kalman_filter(sys, Q, R, throw=False, max_newton_steps=0)
     assert kf.stable and kf.residual > RICCATI_RTOL and not kf.ok
@@ -347,7 +338,7 @@ def test_asymmetric_solution_is_rejected(monkeypatch):
 
 
 @pytest.mark.parametrize("value", [np.linalg.LinAlgError("boom"), None])
-def test_solver_failure_with_existence_conditions_met(monkeypatch, value):
+def test_solver_failure_with_existence_conditions_met(monkeypatch, value, raises_riccati):
     sys, Q, R = _scalar()
 
     def fake(*args, **kwargs):
@@ -356,7 +347,7 @@ def test_solver_failure_with_existence_conditions_met(monkeypatch, value):
         raise value
 
     monkeypatch.setattr(sla, "solve_continuous_are", fake)
-    err = _raises_riccati("solver_failed", sys, Q, R)
+    err = raises_riccati("solver_failed", sys, Q, R)
     assert "existence conditions appear to hold" in str(err)
 
 

@@ -79,3 +79,13 @@ def test_a_non_boolean_robust_names_the_certify_key(tmp_path: Path) -> None:
         load_sweep(path)
     assert info.value.key == "sweep.run.certify" and "robust must be a boolean" in str(info.value)
     assert info.value.line == 9
+
+
+def test_parser_limits_in_a_sweep_file_name_line_and_key(tmp_path):
+    from obscert.errors import ProblemFileError
+    from obscert.sweep.files import parse_sweep
+
+    deep = '[sweep]\nname = "s"\nbuilder = "sins16"\n[sweep.grid]\ng = ' + "[" * 2000 + "]" * 2000 + "\n"
+    with pytest.raises(ProblemFileError, match="nested too deeply .*sweep files need") as info:
+        parse_sweep(deep, "deep.toml")
+    assert info.value.line == 5 and info.value.key == "sweep.grid.g"

@@ -7,8 +7,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+import obscert as oc
 from obscert.errors import ModelError
-from obscert.testing.planted import PlantedSystem, planted_system, random_orthogonal
+from obscert.testing.planted import PlantedSystem, detectable_family, planted_system, random_orthogonal
 
 EPS = np.finfo(float).eps
 
@@ -189,3 +190,18 @@ def test_bad_spread_rejected(spread):
 def test_negative_p_rejected():
     with pytest.raises(ModelError, match="p"):
         planted_system(4, [-1.0], p=-1)
+
+
+def test_detectable_family_is_seeded_and_within_its_ranges():
+    a, b = detectable_family(None, 5, 3), detectable_family(None, 5, 3)
+    assert [s.n for s in a] == [s.n for s in b]
+    assert all(np.array_equal(x.A, y.A) and np.array_equal(x.C, y.C) for x, y in zip(a, b))
+    for s in a + detectable_family(0.1, 6, 3):
+        assert 4 <= s.n <= 40 and 1 <= s.p <= max(2, s.n // 4)
+    assert all(s.dt == 0.1 for s in detectable_family(0.1, 6, 3))
+
+
+def test_detectable_family_is_detectable_by_construction():
+    for dt in (None, 0.1):
+        for s in detectable_family(dt, 7, 3):
+            assert oc.certify_detectability(s, robust=False).verdict == "detectable"

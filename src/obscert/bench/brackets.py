@@ -13,31 +13,13 @@ from __future__ import annotations
 import statistics
 from typing import Any
 
-import numpy as np
+from ..testing.planted import detectable_family
 
-from ..system import LinearSystem
-from ..testing.planted import planted_system
-
-__all__ = ["BRACKET_FAMILY_COUNT", "BRACKET_TARGETS", "bracket_family", "bracket_ratios"]
+__all__ = ["BRACKET_FAMILY_COUNT", "BRACKET_TARGETS", "bracket_ratios"]
 
 BRACKET_FAMILY_COUNT = 12
 """Planted systems per time domain in :func:`bracket_ratios`."""
 BRACKET_TARGETS = {"median": 0.5, "worst": 0.01}
-
-
-def bracket_family(dt: float | None, seed: int, count: int) -> list[LinearSystem]:
-    """Detectable planted systems: n in [4, 40], 1-3 stable unobservable modes at least 0.05
-    inside the stable region, 1..n/4 outputs, diagonal ill-scaling up to 1e6."""
-    rng = np.random.default_rng(seed)
-    out = []
-    for _ in range(count):
-        n = int(rng.integers(4, 41))
-        m = int(rng.integers(1, 4))
-        eigs = -rng.uniform(0.05, 1.0, m) if dt is None else rng.uniform(-0.95, 0.95, m)
-        p = int(rng.integers(1, max(2, n // 4) + 1))
-        out.append(planted_system(n, eigs, p=p, spread=10.0 ** rng.uniform(0, 6), dt=dt,
-                                  rng=rng).system)
-    return out
 
 
 def bracket_ratios(seed: int, count: int = BRACKET_FAMILY_COUNT) -> dict[str, Any]:
@@ -60,7 +42,7 @@ def bracket_ratios(seed: int, count: int = BRACKET_FAMILY_COUNT) -> dict[str, An
     every: list[float] = []
     for name, dt, off in (("continuous", None, 1), ("discrete", 0.1, 2)):
         ratios = []
-        for sys in bracket_family(dt, seed + off, count):
+        for sys in detectable_family(dt, seed + off, count):
             cert = certify_detectability(sys)
             dist = getattr(cert, "distance", None)
             if dist is None or not hasattr(dist, "lower"):

@@ -50,6 +50,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any
 
+from ..errors import ModelError
 from .sweep_report import TARGETS, SweepBenchResult, render_sweep_markdown
 
 __all__ = ["benchmark_grid", "run_sweep_benchmarks", "write_sweep_benchmarks",
@@ -156,15 +157,21 @@ def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = Tr
     Returns
     -------
     SweepBenchResult
+
+    Raises
+    ------
+    ModelError
+        If ``rounds < 1`` or ``points < rounds``.
     """
     from threadpoolctl import threadpool_limits
 
     from ..sweep.run import sweep
-    from .cases import BenchmarkError, machine_info
+    from .cases import machine_info
 
-    if rounds < 1 or points < rounds:
-        raise BenchmarkError(f"the sweep benchmark needs rounds >= 1 and points >= rounds, "
-                             f"found points={points}, rounds={rounds}")
+    if not (isinstance(points, int) and isinstance(rounds, int)) or rounds < 1 or points < rounds:
+        raise ModelError(f"the sweep benchmark needs integers rounds >= 1 and points >= rounds "
+                         f"(at least one point per round), found points={points!r}, "
+                         f"rounds={rounds!r}")
     t_start = time.perf_counter()
     grid = benchmark_grid(points)
     size = -(-points // rounds)

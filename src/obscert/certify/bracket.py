@@ -44,11 +44,13 @@ from ..errors import ModelError
 from ..system import LinearSystem
 from ..tolerances import Tolerances
 from ..verify.covering import CoveringBound, covering_lower_bound
+from ..verify.scaled_pair import ScaledPair
 from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
 from .balanced_pair import scaled_pair
 from .robust import RobustCertificate, robust_certificate
 
-__all__ = ["DistanceBracket", "distance_to_non_detectability", "bracket_from_parts"]
+__all__ = ["DistanceBracket", "distance_to_non_detectability", "bracket_from_parts",
+           "witness_after_covering"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -240,12 +242,23 @@ def distance_to_non_detectability(sys: LinearSystem, tolerances: Tolerances | No
             covering = covering_lower_bound(pair, witness.upper_abs, target_ratio=target_ratio,
                                             max_evaluations=max_evaluations,
                                             max_seconds=max_seconds)
-            if covering.candidates and covering.best_value < witness.estimate:
-                better = witness_from_starts(
-                    pair, list(covering.candidates),
-                    method=("witness perturbation -r v^H/||v||^2 after a local search (L-BFGS-B) "
-                            "from the best centres of the global covering, residual bounded "
-                            "rigorously"))
-                if better.upper < witness.upper:
-                    witness = better
+            witness = witness_after_covering(pair, witness, covering)
     return bracket_from_parts(witness, certificate, covering)
+
+
+def witness_after_covering(pair: ScaledPair, witness: WitnessBound,
+                           covering: CoveringBound) -> WitnessBound:
+    """The smaller of ``witness`` and a witness searched from the covering's best centres.
+
+    The covering evaluates ``sigma_min(M(lambda))`` on a grid of the whole region; when one
+    of its centres is below the first search's estimate, local searches from those centres
+    (:func:`~obscert.verify.witness_bound.witness_from_starts`, proven like any witness)
+    may find a smaller perturbation.  Returns ``witness`` itself when nothing is smaller.
+    """
+    if not (covering.candidates and covering.best_value < witness.estimate):
+        return witness
+    better = witness_from_starts(
+        pair, list(covering.candidates),
+        method=("witness perturbation -r v^H/||v||^2 after a local search (L-BFGS-B) "
+                "from the best centres of the global covering, residual bounded rigorously"))
+    return better if better.upper < witness.upper else witness

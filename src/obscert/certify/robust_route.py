@@ -39,9 +39,9 @@ from ..tolerances import ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
 from ..verify.covering import covering_lower_bound
 from ..verify.floating import down, up
 from ..verify.scaled_pair import ScaledPair
-from ..verify.witness_bound import WitnessBound, witness_from_starts, witness_upper_bound
+from ..verify.witness_bound import WitnessBound, witness_upper_bound
 from .balanced_pair import scaled_pair, shift_error_bound, shifted_matrix
-from .bracket import DistanceBracket, bracket_from_parts
+from .bracket import DistanceBracket, bracket_from_parts, witness_after_covering
 from .evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
 from .fixed_gain import kalman_gain
 from .robust import RobustCertificate, robust_certificate
@@ -218,15 +218,10 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
             max_seconds=covering_seconds)
         attempts.append(f"covering: lower {_shown(covering.lower, False)}, stopped by "
                         f"{covering.stopped}")
-        if covering.candidates and covering.best_value < witness.estimate:
-            better = witness_from_starts(
-                pair, list(covering.candidates),
-                method=("witness perturbation -r v^H/||v||^2 after a local search (L-BFGS-B) "
-                        "from the best centres of the global covering, residual bounded "
-                        "rigorously"))
-            if better.upper < witness.upper:
-                witness = better
-                pert = _perturbation(sys, rate, witness, pair)
+        better = witness_after_covering(pair, witness, covering)
+        if better is not witness:
+            witness = better
+            pert = _perturbation(sys, rate, witness, pair)
         cov_lower = max(float(down(covering.lower - err_rel)), 0.0)
         if cov_lower <= data_rtol and floor > data_rtol:
             # undecided: every certificate above data_rtol counts now

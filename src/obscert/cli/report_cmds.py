@@ -63,10 +63,6 @@ def _cmd_sweep_bench(args: argparse.Namespace, console: _Console) -> int:
 
     points = args.points if args.points is not None else (200 if args.quick else 2000)
     rounds = args.rounds if args.rounds is not None else (2 if args.quick else 4)
-    if points < 1 or rounds < 1 or points < rounds:
-        console.error(f"bench sweep: --points ({points}) and --rounds ({rounds}) must be positive, "
-                      "with at least one point per round")
-        return EXIT_INVALID
     progress = None if console.quiet else (lambda msg: print(msg, file=sys.stderr))
     result = run_sweep_benchmarks(points, rounds, dask=not args.no_dask, progress=progress)
     for path in write_sweep_benchmarks(result, Path(args.output or "reports")):

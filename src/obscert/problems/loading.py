@@ -87,7 +87,6 @@ package :mod:`obscert.problems` exports their public names.
 from __future__ import annotations
 
 import re
-import tomllib
 from collections.abc import Mapping
 from pathlib import Path
 from types import MappingProxyType
@@ -108,10 +107,10 @@ from .schema import (
     _has_type,
     _int_text,
     _oversized_integer,
-    _parser_limit_site,
     find_line,
     is_param_value,
     kind,
+    read_toml,
     short,
 )
 
@@ -127,23 +126,7 @@ def parse_problem(text: str, path: str | Path | None = None) -> Problem:
     64-bit range, which :mod:`tomllib` accepts although TOML 1.0 requires their rejection.
     """
     where = None if path is None else str(path)
-    line: int | None
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"at line (\d+)", str(exc))
-        # "(at end of document)": the last line that has text
-        line = int(m.group(1)) if m else (len(text.splitlines()) or 1)
-        raise ProblemFileError(f"TOML syntax error: {exc}", file=where, line=line) from None
-    except RecursionError:
-        line, key = _parser_limit_site(text, nesting=True)
-        raise ProblemFileError("arrays or inline tables nested too deeply for the TOML parser "
-                               "(problem files need at most 3 levels)",
-                               file=where, key=key, line=line) from None
-    except ValueError as exc:  # an integer literal beyond Python's text-to-int limit
-        line, key = _parser_limit_site(text, nesting=False)
-        raise ProblemFileError(f"TOML value cannot be read ({exc})", file=where, key=key,
-                               line=line) from None
+    doc = read_toml(text, where)
     loader = _Loader(doc, text, where, None if path is None else Path(path))
     big = _oversized_integer(doc)
     if big is not None:

@@ -18,8 +18,11 @@ import math
 import re
 import reprlib
 import sys
+import tomllib
 from collections.abc import Callable
 from typing import Any
+
+from ..errors import ProblemFileError
 
 __all__ = ["VERDICTS", "OBJECTIVES", "CERTIFY_METHODS", "FLIGHT_VERDICTS", "MANOEUVRES",
            "find_line", "kind", "short", "is_param_value"]
@@ -250,3 +253,31 @@ def _parser_limit_site(text: str, *, nesting: bool) -> tuple[int | None, str | N
             elif ch in "]}":
                 depth = max(depth - 1, 0)
     return site
+
+
+def read_toml(text: str, file: str | None, *, file_kind: str = "problem") -> dict[str, Any]:
+    """Parse ``text`` with :mod:`tomllib`, turning every parser failure into a
+    :class:`~obscert.errors.ProblemFileError` that names the file and, where it can be
+    found, the line and key.
+
+    Syntax errors carry the line :mod:`tomllib` reports (the last line with text for "at
+    end of document"); nesting too deep for the parser's recursion and integer literals
+    longer than Python converts (``ValueError``) are located by :func:`_parser_limit_site`.
+    ``file_kind`` names the file type in the nesting message (``"problem"``, ``"sweep"``).
+    """
+    line: int | None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        m = re.search(r"at line (\d+)", str(exc))
+        line = int(m.group(1)) if m else (len(text.splitlines()) or 1)
+        raise ProblemFileError(f"TOML syntax error: {exc}", file=file, line=line) from None
+    except RecursionError:
+        line, key = _parser_limit_site(text, nesting=True)
+        raise ProblemFileError("arrays or inline tables nested too deeply for the TOML parser "
+                               f"({file_kind} files need at most 3 levels)",
+                               file=file, key=key, line=line) from None
+    except ValueError as exc:  # an integer literal beyond Python's text-to-int limit
+        line, key = _parser_limit_site(text, nesting=False)
+        raise ProblemFileError(f"TOML value cannot be read ({exc})", file=file, key=key,
+                               line=line) from None

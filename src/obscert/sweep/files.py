@@ -28,14 +28,13 @@ dotted key and (best effort, as for problem files) the line.
 from __future__ import annotations
 
 import re
-import tomllib
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 from ..errors import ModelError, ProblemFileError
 from ..problems import is_sweep_file  # re-exported
-from ..problems.schema import find_line, is_param_value, kind, short
+from ..problems.schema import find_line, is_param_value, kind, read_toml, short
 from .spec import SweepSpec, make_spec
 
 __all__ = ["load_sweep", "parse_sweep", "is_sweep_file"]
@@ -70,14 +69,7 @@ def parse_sweep(text: str, path: str | Path | None = None) -> SweepSpec:
     def fail(key: str, message: str) -> ProblemFileError:
         return ProblemFileError(message, file=where, key=key, line=find_line(text, key))
 
-    try:
-        doc = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        m = re.search(r"at line (\d+)", str(exc))
-        line = int(m.group(1)) if m else (len(text.splitlines()) or 1)
-        raise ProblemFileError(f"TOML syntax error: {exc}", file=where, line=line) from None
-    except (RecursionError, ValueError) as exc:
-        raise ProblemFileError(f"TOML value cannot be read ({type(exc).__name__})", file=where) from None
+    doc = read_toml(text, where, file_kind="sweep")
     extra = sorted(set(doc) - {"sweep"})
     if "sweep" not in doc or not isinstance(doc["sweep"], dict):
         raise fail("sweep", "a sweep file needs a [sweep] table")

@@ -25,7 +25,8 @@ from .._arrays import frozen
 from ..errors import ModelError
 from ..system import LinearSystem
 
-__all__ = ["PlantedSystem", "planted_system", "random_orthogonal", "exact_block_system"]
+__all__ = ["PlantedSystem", "planted_system", "random_orthogonal", "exact_block_system",
+           "detectable_family"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,3 +195,22 @@ def exact_block_system(
     detectable = bool(np.all(np.abs(eigs) < 1)) if dt is not None else bool(np.all(eigs < 0))
     return PlantedSystem(LinearSystem(A, C, dt=dt), r, frozen(eigs.astype(complex)),
                          frozen(basis), detectable)
+
+
+def detectable_family(dt: float | None, seed: int, count: int) -> list[LinearSystem]:
+    """``count`` detectable planted systems from ``seed``: n in [4, 40], 1-3 stable
+    unobservable modes at least 0.05 inside the stable region (Re <= -0.05, or
+    |lambda| <= 0.95 in discrete time), 1..n/4 outputs, diagonal ill-scaling up to 1e6.
+
+    The family behind the distance-bracket benchmark (:mod:`obscert.bench.brackets`) and
+    the robust tests."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(count):
+        n = int(rng.integers(4, 41))
+        m = int(rng.integers(1, 4))
+        eigs = -rng.uniform(0.05, 1.0, m) if dt is None else rng.uniform(-0.95, 0.95, m)
+        p = int(rng.integers(1, max(2, n // 4) + 1))
+        out.append(planted_system(n, eigs, p=p, spread=10.0 ** rng.uniform(0, 6), dt=dt,
+                                  rng=rng).system)
+    return out
