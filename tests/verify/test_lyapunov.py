@@ -24,9 +24,9 @@ from obscert.verify import (
     verify_witness,
     verify_witness_exact,
 )
-from obscert.verify.definiteness import norm2_lower, norm2_upper
 from obscert.verify.exact_definiteness import is_positive_definite_exact
 from obscert.verify.floating import U
+from obscert.verify.norms import norm2_lower, norm2_upper
 from obscert.verify.rational import mat_mul, mat_sub, to_fractions, transpose
 from obscert.verify.residual import (
     continuous_residual,

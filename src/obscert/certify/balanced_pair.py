@@ -24,8 +24,8 @@ from .._arrays import frozen
 from ..errors import ModelError
 from ..structure.balance import Balancing, balance_pair, nearest_power_of_two
 from ..system import as_real_matrix
-from ..verify.definiteness import norm2_lower, norm2_upper
 from ..verify.floating import ETA, U, up
+from ..verify.norms import norm2_lower, norm2_upper
 from ..verify.scaled_pair import ScaledPair, rescale
 
 __all__ = ["scaled_pair", "pair_from_scales", "plain_rate", "shifted_matrix", "shift_error_bound"]

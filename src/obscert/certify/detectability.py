@@ -66,9 +66,9 @@ from ..structure.observability import ObservabilityReport, observability
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from ..verify.definiteness import norm2_upper
 from ..verify.floating import down, up
 from ..verify.lyapunov import Mode
+from ..verify.norms import norm2_upper
 from .balanced_pair import plain_rate as _is_plain_rate
 from .balanced_pair import scaled_pair, shifted_matrix
 from .bracket import DistanceBracket

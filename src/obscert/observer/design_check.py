@@ -42,7 +42,7 @@ from ..lmi.regions import Region, decay_region
 from ..system import LinearSystem
 from ..tolerances import Tolerances
 from ..verify import verify_lyapunov
-from ..verify.definiteness import norm2_upper
+from ..verify.norms import norm2_upper
 from .region_check import (  # re-exported: the names importable from here before the split
     EIGENVALUE_CONSISTENCY_RTOL,
     Array,

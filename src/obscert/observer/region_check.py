@@ -33,7 +33,6 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ModelError
 from ..lmi.regions import Region, RegionPart
 from ..verify import certify_positive_definite
-from ..verify.definiteness import norm2_upper
 from ..verify.exact_definiteness import is_positive_definite_exact
 from ..verify.floating import (
     abs_matmul_upper,
@@ -45,6 +44,7 @@ from ..verify.floating import (
     up,
 )
 from ..verify.inputs import certificate_data
+from ..verify.norms import norm2_upper
 from ..verify.residual import _align, _closed_loop_exact_object, _dyadic, closed_loop
 
 __all__ = [

@@ -60,8 +60,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..system import as_real_matrix
-from .definiteness import DefinitenessCheck, certify_positive_definite, norm2_upper
+from .definiteness import DefinitenessCheck, certify_positive_definite
 from .floating import abs_matmul_upper, add_up, down, matmul_error, rounding_error, symmetrised, up
+from .norms import norm2_upper
 from .residual import closed_loop
 from .scaled_pair import rescale
 

@@ -76,8 +76,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ModelError
-from .definiteness import norm2_upper
 from .floating import U, add_up, up
+from .norms import norm2_upper
 from .scaled_pair import ScaledPair
 
 __all__ = ["SVD_ERROR_FACTOR", "CoveringBound", "covering_lower_bound", "svd_error_bound"]

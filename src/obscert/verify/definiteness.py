@@ -5,7 +5,7 @@ positive definiteness", BIT 46 (2006) 433-452: a floating-point Cholesky factori
 a shifted matrix whose shift provably exceeds the factorisation's backward error, in
 power-of-two diagonally scaled coordinates (Demmel 1989).  The rounding-error enclosures
 and directed steps it relies on are in :mod:`obscert.verify.floating`; the upper bound of
-``||X||_2`` (:func:`norm2_upper`) is proven by the same definiteness test.
+``||X||_2`` (:func:`obscert.verify.norms.norm2_upper`) is proven by the same test.
 """
 
 from __future__ import annotations
@@ -27,20 +27,12 @@ from .floating import (
     add_up,
     down,
     gamma,
-    matmul_error,
-    rounding_error,
-    symmetrised,
     up,
 )
-from .rational import common_denominator
 
 __all__ = [
     "DefinitenessCheck",
     "certify_positive_definite",
-    "norm2_upper",
-    "norm2_lower",
-    "vector_norm_upper",
-    "vector_norm_lower",
 ]
 
 Array = NDArray[np.float64]
@@ -272,123 +264,3 @@ def certify_positive_definite(M: ArrayLike, error: ArrayLike | None = None) -> D
         if np.any(e < 0):
             raise ModelError("matrix error must be entrywise nonnegative (an error bound)")
     return _certify(m, e)
-
-
-# --------------------------------------------------------------------------- norms
-def _exact_sum_squares(x: Array) -> tuple[int, int]:
-    """``(num, den)`` with ``sum(x_i**2) = num / den`` exactly (``den`` a power of two).
-
-    Each nonzero entry is ``m 2**k`` with the integer ``m = frac 2**53`` of
-    ``numpy.frexp`` (exact), so ``sum x_i**2 = 2**(2 k0) sum m_i**2 2**(2 (k_i - k0))``
-    with ``k0 = min k_i``, summed in Python integers.
-    """
-    v = np.ravel(np.asarray(x, dtype=float))
-    if not np.all(np.isfinite(v)):
-        z, den = common_denominator(v[None, :], "x")     # names the bad entry
-        return sum(w * w for w in z[0]), den * den
-    frac, ex = np.frexp(v)
-    nz = frac != 0
-    if not np.any(nz):
-        return 0, 1
-    mant = np.ldexp(frac[nz], 53).astype(np.int64).tolist()
-    k = (ex[nz].astype(np.int64) - 53).tolist()
-    k0 = min(k)
-    num = sum((m * m) << (2 * (e - k0)) for m, e in zip(mant, k, strict=True))
-    if k0 >= 0:
-        return num << (2 * k0), 1
-    return num, 1 << (-2 * k0)
-
-
-def _sum_squares(x: ArrayLike) -> tuple[int, int]:
-    a = np.asarray(x)
-    if a.dtype.kind != "c":
-        return _exact_sum_squares(a)
-    pr, dr = _exact_sum_squares(np.real(a))
-    pi, di = _exact_sum_squares(np.imag(a))
-    return pr * di + pi * dr, dr * di
-
-
-def vector_norm_upper(x: ArrayLike) -> float:
-    """Upper bound of the 2-norm of a real (or complex) array, via an exact sum of squares."""
-    num, den = _sum_squares(x)
-    return float(up(math.sqrt(_frac_up(num, den))))
-
-
-def vector_norm_lower(x: ArrayLike) -> float:
-    """Lower bound of the 2-norm of a real (or complex) array, via an exact sum of squares."""
-    num, den = _sum_squares(x)
-    if num == 0:
-        return 0.0
-    return max(0.0, float(down(math.sqrt(max(0.0, float(down(num / den)))))))
-
-
-def norm2_upper(X: ArrayLike) -> float:
-    """Rigorous upper bound of the spectral norm ``||X||_2``.
-
-    First ``sqrt(||X||_1 ||X||_inf)`` (always valid); then ``sqrt(c)`` for ``c`` slightly
-    above the computed ``sigma_max**2``, accepted only if ``c I - X'X > 0`` is proven by
-    :func:`certify_positive_definite` with the evaluation error of ``X'X``.
-    """
-    a = np.asarray(X, dtype=float)
-    if a.size == 0 or not np.any(a):
-        return 0.0
-    absa = np.abs(a)
-    col = float(np.max(abs_matmul_upper(np.ones((1, a.shape[0])), absa)))
-    row = float(np.max(abs_matmul_upper(absa, np.ones((a.shape[1], 1)))))
-    crude = float(up(math.sqrt(float(up(col * row)))))
-    if not math.isfinite(crude):
-        return crude
-    sigma = float(np.linalg.norm(a, 2))
-    c = float(up((sigma * (1.0 + 2.0**-30)) ** 2 + ETA))
-    G = a.T @ a
-    E = matmul_error(absa.T, absa)
-    Gs, Es = symmetrised(G, E)
-    n = Gs.shape[0]
-    H = -Gs
-    H[np.arange(n), np.arange(n)] = c - np.diag(Gs)
-    Eh = add_up(Es, np.diag(rounding_error(np.diag(H))))
-    if _proven_at_smallest_shift(H, Eh) or _certify(H, Eh, tight=False).ok:
-        return min(crude, float(up(math.sqrt(c))))
-    return crude
-
-
-def _proven_at_smallest_shift(M: Array, E: Array) -> bool:
-    """Whether :func:`_certify` ``(M, E)`` succeeds at its smallest admissible shift.
-
-    The same diagonal scaling, error bound ``t`` and shift ``s_min`` as
-    :func:`_best_lower_bound`, which tries ``s_min`` after its larger shifts: a success
-    here is a success of :func:`_certify` (the yes/no answer only, without the
-    eigenvalue estimate that chooses the larger shifts).  ``False`` decides nothing.
-    """
-    n = M.shape[0]
-    d = np.diag(M)
-    if not (np.all(np.isfinite(E)) and np.all(d > np.diag(E)) and np.all(np.isfinite(M))):
-        return False
-    k = _scaling_exponents(d)
-    shift = -(k[:, None] + k[None, :])
-    S = np.ldexp(M, shift)
-    G = add_up(np.ldexp(E, shift), 2.0 * ETA)
-    t = _row_sum_norm_upper(np.maximum(G, G.T))
-    if not np.all(np.isfinite(S)):
-        return False
-    dmax = float(np.max(np.abs(np.diag(S))))
-    beta = 2.0 * (n + 3) * U * (n * dmax + 1.0)
-    s_min = float(up(t + 2.0 * beta))
-    loss = _cholesky_loss(S, s_min)
-    return loss is not None and float(down(s_min - loss)) > t
-
-
-def norm2_lower(X: ArrayLike) -> float:
-    """Rigorous lower bound of ``||X||_2``: ``||X w|| / ||w||`` for the computed top right
-    singular vector ``w``, with the rounding error of ``X w`` subtracted."""
-    a = np.asarray(X, dtype=float)
-    if a.size == 0 or not np.any(a):
-        return 0.0
-    w = np.linalg.svd(a)[2][0]
-    y = a @ w
-    err = matmul_error(np.abs(a), np.abs(w)[:, None])[:, 0]
-    num = float(down(vector_norm_lower(y) - vector_norm_upper(err)))
-    if num <= 0.0:
-        return 0.0
-    return float(down(num / vector_norm_upper(w)))
-

@@ -53,12 +53,12 @@ from .definiteness import (
     _certify,
     _row_sum_norm_upper,
     certify_positive_definite,
-    norm2_upper,
 )
 from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .exact_definiteness import integer_pd
 from .floating import down, up
 from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
+from .norms import norm2_upper
 from .residual import (
     closed_loop,
     continuous_residual,
@@ -266,7 +266,7 @@ def robustness_radius(
       it is enough that ``||P|| (2 ||K|| eps + eps^2) <= lam``:
       ``eps = q / (||K|| + sqrt(||K||^2 + q))`` with ``q = lam / ||P||``.
 
-    Norms are rigorous upper bounds (:func:`~obscert.verify.definiteness.norm2_upper`) and the
+    Norms are rigorous upper bounds (:func:`~obscert.verify.norms.norm2_upper`) and the
     result is rounded down.  The radius is a lower bound on the distance to
     non-detectability (:func:`distance_estimate`) for the ``"A,C"`` model.
 

@@ -24,9 +24,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from .definiteness import norm2_lower, vector_norm_lower, vector_norm_upper
 from .floating import add_up, down, matmul_error, rounding_error, up
 from .inputs import state_space, time_domain
+from .norms import norm2_lower, vector_norm_lower, vector_norm_upper
 from .rational import parse_rational, rational_to_float, to_fmpq_mat, to_fractions
 
 __all__ = ["WitnessCheck", "verify_witness", "verify_witness_exact"]

@@ -53,8 +53,8 @@ from scipy.optimize import minimize
 
 from .._arrays import frozen
 from ..errors import ModelError
-from .definiteness import vector_norm_lower, vector_norm_upper
 from .floating import add_up, matmul_error, rounding_error, up
+from .norms import vector_norm_lower, vector_norm_upper
 from .scaled_pair import ScaledPair
 
 __all__ = ["WitnessBound", "witness_upper_bound", "witness_from_starts", "witness_residual_upper",
