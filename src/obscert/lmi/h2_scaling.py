@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
-from ..structure.balance import Balancing, balance_pair, nearest_power_of_two
+from ..structure.balance import Balancing, balance_pair, nearest_power_of_two, spectral_norm
 
 __all__ = ["ObserverScaling", "observer_scaling"]
 
@@ -87,7 +87,8 @@ class ObserverScaling:
         b = self.balancing
         A = (b.A * s[None, :]) / s[:, None]
         C = b.C * s[None, :]
-        bal = Balancing(frozen(b.state_scale * s), b.output_scale, frozen(A), frozen(C))
+        bal = Balancing(frozen(b.state_scale * s), b.output_scale, frozen(A), frozen(C),
+                        spectral_norm(A), spectral_norm(C))
         return ObserverScaling(bal, self.time_scale, frozen(self.time_scale * A),
                                frozen(np.array(C)))
 

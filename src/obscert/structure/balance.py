@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from .._arrays import frozen
 
-__all__ = ["Balancing", "balance_pair", "IRREDUCIBLE_FLOOR", "nearest_power_of_two"]
+__all__ = ["Balancing", "balance_pair", "IRREDUCIBLE_FLOOR", "nearest_power_of_two", "spectral_norm"]
 
 #: Size, relative to the smallest nonzero entry, of the coupling added between every pair
 #: of coordinates before balancing (see :func:`balance_pair`).
@@ -46,12 +46,16 @@ class Balancing:
         Diagonal of ``E`` (powers of two).
     A, C : ndarray
         The balanced data ``D^{-1} A D`` and ``E^{-1} C D`` (exact: no rounding).
+    norm_A, norm_C : float
+        Their computed spectral norms ``||A||_2``, ``||C||_2`` (LAPACK SVD; not bounds).
     """
 
     state_scale: NDArray[np.float64]
     output_scale: NDArray[np.float64]
     A: NDArray[np.float64]
     C: NDArray[np.float64]
+    norm_A: float
+    norm_C: float
 
     def states_to_original(self, v: NDArray) -> NDArray:
         """Map balanced state vectors (columns) back: ``x = D z``."""
@@ -89,7 +93,8 @@ def balance_pair(A: NDArray, C: NDArray, *, enabled: bool = True) -> Balancing:
     """
     n, p = A.shape[0], C.shape[0]
     if not enabled or n == 0:
-        return Balancing(frozen(np.ones(n)), frozen(np.ones(p)), frozen(A), frozen(C))
+        return Balancing(frozen(np.ones(n)), frozen(np.ones(p)), frozen(A), frozen(C),
+                         spectral_norm(A), spectral_norm(C))
     # 1. outputs: rows of C to unit size (outputs may be in any unit)
     row = np.max(np.abs(C), axis=1) if C.size else np.zeros(p)
     e0 = np.ones(p)
@@ -120,11 +125,17 @@ def balance_pair(A: NDArray, C: NDArray, *, enabled: bool = True) -> Balancing:
     C_s = (C1 * d[None, :]) / e1[:, None]
     # 3. one common output factor so that ||C_s|| is comparable with ||A_s|| (a rank
     #    threshold relative to max(||A||, ||C||) must not be set by the output units)
-    nA, nC = float(np.linalg.norm(A_s, 2)), float(np.linalg.norm(C_s, 2))
+    nA, nC = spectral_norm(A_s), spectral_norm(C_s)
     gamma = float(_pow2(np.array([nC / nA]))[0]) if nA > 0 and nC > 0 else 1.0
     C_s = C_s / gamma
     e = e0 * e1 * gamma
-    return Balancing(frozen(d), frozen(e), frozen(A_s), frozen(C_s))
+    # dividing by a power of two scales the computed norm exactly
+    return Balancing(frozen(d), frozen(e), frozen(A_s), frozen(C_s), nA, nC / gamma)
+
+
+def spectral_norm(X: NDArray) -> float:
+    """Computed ``||X||_2`` (LAPACK SVD), ``0.0`` for an empty matrix."""
+    return float(np.linalg.norm(X, 2)) if X.size else 0.0
 
 
 def _pow2(x: NDArray) -> NDArray:

@@ -26,7 +26,6 @@ from .._arrays import frozen
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .balance import balance_pair
-from .decomposition import kalman_decomposition
 from .named import coordinate_presence, reduced_directions
 from .observability_report import ObservabilityReport, RankEvidence, _Deferred  # re-exported
 from .pbh import Mode, stability_of
@@ -107,8 +106,8 @@ def observability(
     n = sys.n
     bal = balance_pair(A, C, enabled=balance)
     As, Cs = bal.A, bal.C
-    nA_s = float(np.linalg.norm(As, 2))
-    scale = max(nA_s, float(np.linalg.norm(Cs, 2)))
+    nA_s = bal.norm_A
+    scale = max(nA_s, bal.norm_C)
     threshold = tol.rank_rtol * scale if scale > 0 else 0.0
     sc = controllability_staircase(As.T, Cs.T, threshold)
     r = sc.rank
@@ -141,7 +140,6 @@ def observability(
     V_orig = bal.states_to_original(Z2)
     if V_orig.shape[1]:
         V_orig, _ = np.linalg.qr(V_orig)
-    decomp = kalman_decomposition(A, C, V_orig)
 
     # spectra from the balanced blocks (similarity-invariant, better conditioned)
     K_obs = Z1.T @ As @ Z1
@@ -174,7 +172,7 @@ def observability(
     return ObservabilityReport(
         n=n, rank=r, observable=(r == n), tol=tol, rank_evidence=evidence,
         unobservable_basis=frozen(V_orig), unobservable_states=unobs_states,
-        state_presence=presence, combinations=combos, decomposition=decomp,
+        state_presence=presence, combinations=combos,
         unobservable_eigenvalues=frozen(eig_unobs.astype(complex)),
         stability_margin=margin, verdict=verdict, reason=reason,
         balancing=bal, discrete=sys.discrete, _deferred=deferred,

@@ -3,8 +3,8 @@
 :class:`ObservabilityReport` holds the rank, the unobservable subspace and states, the
 decomposition and the structural verdict; :class:`RankEvidence` the singular values of the
 staircase behind the rank and how close the decision was.  The PBH modes (Hautus test, one
-SVD per eigenvalue) and the four-part decomposition (seed eq. 9) are evaluated on first
-access from what :class:`_Deferred` keeps.
+SVD per eigenvalue), the Kalman decomposition (seed eq. 10) and the four-part decomposition
+(seed eq. 9) are evaluated on first access from what :class:`_Deferred` keeps.
 """
 
 from __future__ import annotations
@@ -20,7 +20,12 @@ from .._arrays import frozen, json_safe
 from ..system import LinearSystem
 from ..tolerances import Tolerances
 from .balance import Balancing
-from .decomposition import FourPartDecomposition, KalmanDecomposition, four_part_decomposition
+from .decomposition import (
+    FourPartDecomposition,
+    KalmanDecomposition,
+    four_part_decomposition,
+    kalman_decomposition,
+)
 from .named import Combination
 from .pbh import Mode, coincides, pbh_sigma_min, stability_of
 from .staircase import StaircaseStep, controllability_staircase
@@ -121,6 +126,7 @@ class ObservabilityReport:
     combinations : tuple of Combination
         Reduced unobservable directions in named states.
     decomposition : KalmanDecomposition
+        The observability form of seed eq. 10 (computed on first access).
     four_part : FourPartDecomposition or None
         Present when the system has inputs (seed eq. 9).
     unobservable_eigenvalues : ndarray (complex)
@@ -147,7 +153,6 @@ class ObservabilityReport:
     unobservable_states: tuple[str, ...]
     state_presence: NDArray[np.float64]
     combinations: tuple[Combination, ...]
-    decomposition: KalmanDecomposition
     unobservable_eigenvalues: NDArray[np.complex128]
     stability_margin: float
     verdict: str
@@ -163,6 +168,15 @@ class ObservabilityReport:
         Computed on first access (one SVD per eigenvalue) and then kept.
         """
         return self._deferred.modes()
+
+    @cached_property
+    def decomposition(self) -> KalmanDecomposition:
+        """The observability form ``T' A T``, ``C T`` of seed eq. 10 (orthogonal ``T``).
+
+        Computed on first access (an orthonormal completion and the transformed blocks).
+        """
+        return kalman_decomposition(self._deferred.sys.A, self._deferred.sys.C,
+                                    self._deferred.V_orig)
 
     @cached_property
     def four_part(self) -> FourPartDecomposition | None:
@@ -198,10 +212,11 @@ def _fmt(z: complex) -> str:
 class _Deferred:
     """What the PBH modes and the four-part decomposition need, kept for lazy evaluation.
 
-    Both are evidence beside the structural answer, not inputs to it, and cost more than
-    the staircase itself (one SVD per eigenvalue; a second staircase): certification does
-    not need them, reports do.  The eigenvalues and eigenvectors are real or complex arrays
-    (numpy returns a real array when every eigenvalue is real).
+    They, and the Kalman decomposition, are evidence beside the structural answer, not
+    inputs to it, and cost more than the staircase itself (one SVD per eigenvalue; a
+    second staircase): certification does not need them, reports do.  The eigenvalues and
+    eigenvectors are real or complex arrays (numpy returns a real array when every
+    eigenvalue is real).
     """
 
     sys: LinearSystem
