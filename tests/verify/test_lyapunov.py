@@ -333,6 +333,28 @@ def test_exact_mode_decides_below_the_float_rounding_level():
         assert not chk.ok and "R > 0 is false" in chk.reason
 
 
+def test_exact_mode_gives_the_float_bounds_on_first_access_only(monkeypatch):
+    import obscert.verify.lyapunov as lyap
+
+    rng = np.random.default_rng(21)
+    A, C, P, L = observer_certificate(rng, 6, 2)
+    ref = verify_lyapunov(A, C, P, L, decay_rate=0.01)
+    calls = []
+    real = lyap._float_analysis
+    monkeypatch.setattr(lyap, "_float_analysis", lambda *a: calls.append(1) or real(*a))
+    chk = verify_lyapunov(A, C, P, L, decay_rate=0.01, mode="exact")
+    assert chk.ok and chk.mode == "exact" and chk.reason == ""
+    assert calls == []                                  # the exact verdict needs no float bound
+    names = ("p_lower_bound", "residual_lower_bound", "evaluation_bound", "margin",
+             "scaled_margin", "p_norm_upper")
+    assert [getattr(chk, k) for k in names] == [getattr(ref, k) for k in names]
+    assert calls == [1]                                 # computed once, then kept
+    # a failed exact check computes the float analysis at once, for its reason
+    bad = verify_lyapunov(A, C, P, L, decay_rate=1e3, mode="exact")
+    assert not bad.ok and calls == [1, 1] and "R > 0 is false" in bad.reason
+    assert np.isnan(bad.margin) and "although" not in bad.reason
+
+
 def test_tampered_certificates_fail():
     rng = np.random.default_rng(14)
     A, C, P, L = observer_certificate(rng, 6, 2)

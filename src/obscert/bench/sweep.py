@@ -20,7 +20,8 @@ and, with ``robust=False`` only (the cheapest points, where overhead shows most)
   ``loop / halves2`` is the speed-up two processes got at that moment (the ceiling of
   ``pool1 / pool2`` on a shared machine);
 * ``dask2``: a Dask ``LocalCluster`` of 2 single-thread worker processes (started once
-  before the rounds; its start-up time is reported separately).
+  before the rounds, every worker importing and certifying one point; that start-up
+  time is reported separately).
 
 Targets (issue 12): ``serial / loop <= 1.2``, ``pool1 / pool2 >= 1.6``, ``dask2 / pool2
 <= 1.3`` (wall-time ratios, medians of the per-round ratios: paired, so robust to load
@@ -71,6 +72,15 @@ def benchmark_grid(points: int = 2000) -> list[dict[str, Any]]:
     base = [{"angles": a, "specific_force": f, "alpha_gyro": g, "alpha_accel": c}
             for a, f, g, c in itertools.product(angles, forces, gyro, accel)]
     return [base[i % len(base)] for i in range(points)]
+
+
+def warm_worker() -> str:
+    """Import what a sweep point needs and certify one point (run on each Dask worker once,
+    as part of the cluster's start-up, so that no timed round pays a worker's imports)."""
+    from ..certify import certify_detectability
+    from ..models import sins16
+
+    return str(certify_detectability(sins16(**FIXED), robust=False).verdict)
 
 
 def _cpu_now() -> float:
@@ -187,6 +197,7 @@ def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = Tr
             t = time.perf_counter()
             client, cluster = local_dask_client(
                 2, dashboard_address=None, env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
+            client.run(warm_worker)  # imports on every worker: part of the start-up
             dask_start = time.perf_counter() - t
         except ImportError:
             client = None

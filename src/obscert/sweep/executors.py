@@ -51,16 +51,22 @@ def local_dask_client(n_workers: int, *, dashboard_address: str | None = ":0",
                       env: dict[str, str] | None = None) -> tuple[Any, Any]:
     """Start a Dask ``LocalCluster`` of ``n_workers`` single-thread worker processes.
 
-    Returns ``(client, cluster)``; the caller closes both.  Raises ``ImportError`` when
-    ``dask.distributed`` is not installed (the ``obscert[sweep]`` extra).
+    The workers run without Dask's statistical profiler (its dashboard panel stays empty;
+    task streams, progress and memory are shown as usual).  Returns ``(client, cluster)``;
+    the caller closes both.  Raises ``ImportError`` when ``dask.distributed`` is not
+    installed (the ``obscert[sweep]`` extra).
     """
+    import dask
     from distributed import Client, LocalCluster
 
     kwargs: dict[str, Any] = dict(n_workers=n_workers, threads_per_worker=1, processes=True,
                                   dashboard_address=dashboard_address)
     if env is not None:
         kwargs["env"] = env
-    cluster = LocalCluster(**kwargs)
+    # Dask's statistical profiler samples the running task every 10 ms from the worker's
+    # event loop: CPU and GIL taken from the certifications, for a dashboard panel only
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(**kwargs)
     return Client(cluster), cluster
 
 

@@ -40,7 +40,8 @@ non-detectability) is checked by :func:`verify_witness`, :func:`verify_dual` and
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -88,6 +89,20 @@ Mode = Literal["rigorous-float", "exact"]
 
 
 @dataclass(frozen=True, eq=False)
+class _FloatAnalysis:
+    """What the rigorous-float analysis proved (the numeric fields of :class:`LyapunovCheck`)."""
+
+    ok: bool
+    reason: str
+    p_lower_bound: float
+    residual_lower_bound: float
+    evaluation_bound: float
+    margin: float
+    scaled_margin: float
+    p_norm_upper: float
+
+
+@dataclass(frozen=True, eq=False)
 class LyapunovCheck:
     """Outcome of :func:`verify_lyapunov`.
 
@@ -100,35 +115,67 @@ class LyapunovCheck:
     discrete : bool
     decay_rate : float
         The ``a`` (continuous) or ``rho`` (discrete) that was verified.
+    reason : str
+        Empty when ``ok``; otherwise what failed, with the numbers.
     p_lower_bound, residual_lower_bound : float
         Proven lower bounds on ``lambda_min(P)`` and ``lambda_min(R)`` from the
-        rigorous-float analysis (also run in exact mode); ``nan`` where it did not prove
-        positivity.
+        rigorous-float analysis; ``nan`` where it did not prove positivity.
     evaluation_bound : float
-        Upper bound of ``||fl(R) - R||_2`` from the float analysis (both modes).
+        Upper bound of ``||fl(R) - R||_2`` from the float analysis.
     margin : float
         ``min(p_lower_bound, residual_lower_bound) / ||P||_2`` (a proven lower bound,
         invariant under scaling of ``P``), ``nan`` when not proven in floating point.
     scaled_margin : float
         The same smallest bound in diagonally scaled coordinates (unit-order diagonal):
         how far the certificate is above the rounding level ``~ n**2 * 1.1e-16``.
-    reason : str
-        Empty when ``ok``; otherwise what failed, with the numbers.
     p_norm_upper : float
         Proven upper bound of ``||P||_2`` (``nan`` when not proven in floating point).
+
+    Notes
+    -----
+    The numeric bounds come from the rigorous-float analysis in both modes.  In exact mode
+    the verdict does not depend on them, and they are computed on first access (then
+    kept); in rigorous-float mode they are the analysis that decided.
     """
 
     ok: bool
     mode: str
     discrete: bool
     decay_rate: float
-    p_lower_bound: float
-    residual_lower_bound: float
-    evaluation_bound: float
-    margin: float
-    scaled_margin: float
     reason: str
-    p_norm_upper: float = math.nan
+    _analysis: _FloatAnalysis | None = field(default=None, repr=False)
+    _inputs: tuple[Array, Array, Array, Array] | None = field(default=None, repr=False)
+
+    @cached_property
+    def _float(self) -> _FloatAnalysis:
+        if self._analysis is not None:
+            return self._analysis
+        assert self._inputs is not None, "a LyapunovCheck keeps its analysis or its inputs"
+        return _float_analysis(*self._inputs, self.discrete, self.decay_rate)
+
+    @property
+    def p_lower_bound(self) -> float:
+        return self._float.p_lower_bound
+
+    @property
+    def residual_lower_bound(self) -> float:
+        return self._float.residual_lower_bound
+
+    @property
+    def evaluation_bound(self) -> float:
+        return self._float.evaluation_bound
+
+    @property
+    def margin(self) -> float:
+        return self._float.margin
+
+    @property
+    def scaled_margin(self) -> float:
+        return self._float.scaled_margin
+
+    @property
+    def p_norm_upper(self) -> float:
+        return self._float.p_norm_upper
 
     def __bool__(self) -> bool:
         """Truth value is ``ok`` (so ``if check:`` cannot mistake a failed check for a pass)."""
@@ -138,15 +185,7 @@ class LyapunovCheck:
 # --------------------------------------------------------------------------- float checks
 def _float_checks(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rate: float
                   ) -> tuple[DefinitenessCheck, DefinitenessCheck, float]:
-    p_chk, r_chk, ebound, _ = _float_checks_with_residual(a, c, p, l_, discrete, rate)
-    return p_chk, r_chk, ebound
-
-
-def _float_checks_with_residual(a: Array, c: Array, p: Array, l_: Array, discrete: bool,
-                                rate: float
-                                ) -> tuple[DefinitenessCheck, DefinitenessCheck, float, Array]:
-    """The float checks and the computed residual ``fl(R)`` (a preconditioner for the
-    exact test)."""
+    """The checks of ``P > 0`` and ``R > 0`` and the bound of ``||fl(R) - R||_2``."""
     p_chk = _certify(p, None)
     F, E = (discrete_residual if discrete else continuous_residual)(a, c, p, l_, rate)
     r_chk = _certify(F, E)
@@ -155,8 +194,8 @@ def _float_checks_with_residual(a: Array, c: Array, p: Array, l_: Array, discret
         Fb, Eb = residual_enclosure_arb(a, c, p, l_, rate, discrete)
         b_chk = _certify(Fb, Eb)
         if b_chk.ok:
-            return p_chk, b_chk, _row_sum_norm_upper(Eb), Fb
-    return p_chk, r_chk, _row_sum_norm_upper(E), F
+            return p_chk, b_chk, _row_sum_norm_upper(Eb)
+    return p_chk, r_chk, _row_sum_norm_upper(E)
 
 
 def _reason(p_chk: DefinitenessCheck, r_chk: DefinitenessCheck, discrete: bool) -> str:
@@ -195,8 +234,9 @@ def verify_lyapunov(
     dt : float, optional
         ``None`` for continuous time, a positive sample time for discrete time.
     mode : {"rigorous-float", "exact"}
-        See the module docstring.  In exact mode the float analysis still runs and
-        supplies the numeric bounds; the verdict is the exact one.
+        See the module docstring.  In exact mode the verdict is the exact one; the float
+        analysis supplies the numeric bounds of the result, on first access (at once when
+        the exact test fails, for the reason).
 
     Returns
     -------
@@ -212,35 +252,50 @@ def verify_lyapunov(
         raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
     a, c, p, l_ = certificate_data(A, C, P, L)
     discrete, rate = time_domain(dt, decay_rate)
-    p_chk, r_chk, ebound, F = _float_checks_with_residual(a, c, p, l_, discrete, rate)
-    float_ok = p_chk.ok and r_chk.ok
-    reason = _reason(p_chk, r_chk, discrete)
-    if mode == "exact":
-        z, zp = exact_residual_and_p(a, c, p, l_, rate, discrete)
-        p_ok = integer_pd(zp, p)
-        r_ok = integer_pd(z, F)
-        ok = p_ok and r_ok
-        if ok:
-            reason = ""
-        else:
-            failed = " and ".join(x for x, good in (("P > 0", p_ok), ("R > 0", r_ok)) if not good)
-            reason = f"exact check: {failed} is false for the numbers given"
-            if float_ok:
-                reason += " (although the rigorous-float test passed: report this)"
-    else:
-        ok = float_ok
+    if mode == "rigorous-float":
+        analysis = _float_analysis(a, c, p, l_, discrete, rate)
+        return LyapunovCheck(analysis.ok, mode, discrete, rate, analysis.reason, analysis)
+    z, zp = exact_residual_and_p(a, c, p, l_, rate, discrete)
+    p_ok = integer_pd(zp, p)
+    r_ok = integer_pd(z, _residual_estimate(a, c, p, l_, rate, discrete))
+    if p_ok and r_ok:
+        return LyapunovCheck(True, mode, discrete, rate, "", None, (a, c, p, l_))
+    analysis = _float_analysis(a, c, p, l_, discrete, rate)
+    failed = " and ".join(x for x, good in (("P > 0", p_ok), ("R > 0", r_ok)) if not good)
+    reason = f"exact check: {failed} is false for the numbers given"
+    if analysis.ok:
+        reason += " (although the rigorous-float test passed: report this)"
+    return LyapunovCheck(False, mode, discrete, rate, reason, analysis)
+
+
+def _float_analysis(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rate: float
+                    ) -> _FloatAnalysis:
+    """The rigorous-float checks of the module docstring and what they proved."""
+    p_chk, r_chk, ebound = _float_checks(a, c, p, l_, discrete, rate)
+    ok = p_chk.ok and r_chk.ok
     p_lb = p_chk.lower_bound if p_chk.ok else math.nan
     r_lb = r_chk.lower_bound if r_chk.ok else math.nan
     margin = scaled = norm_p = math.nan
-    if float_ok:
+    if ok:
         norm_p = norm2_upper(p)
         margin = float(down(min(p_lb, r_lb) / norm_p))
         scaled = min(p_chk.scaled_lower_bound, r_chk.scaled_lower_bound)
-    return LyapunovCheck(ok, mode, discrete, rate, p_lb, r_lb, ebound, margin, scaled, reason,
-                         norm_p)
+    return _FloatAnalysis(ok, _reason(p_chk, r_chk, discrete), p_lb, r_lb, ebound, margin,
+                          scaled, norm_p)
 
 
-# --------------------------------------------------------------------------- robustness
+def _residual_estimate(a: Array, c: Array, p: Array, l_: Array, rate: float, discrete: bool
+                       ) -> Array:
+    """Plain floating-point ``R`` (no error bound): only a preconditioner of the exact test."""
+    K = a - l_ @ c
+    if discrete:
+        R = (rate * rate) * p - K.T @ p @ K
+    else:
+        PK = p @ K
+        R = -(PK + PK.T + (2.0 * rate) * p)
+    return 0.5 * (R + R.T)
+
+
 def robustness_radius(
     A: ArrayLike,
     C: ArrayLike,
