@@ -80,3 +80,38 @@ def test_two_dimensional_deficiency_takes_the_krylov_route() -> None:
     assert res.rank == rank == 5
     assert res.unobservable_basis == tuple(tuple(r) for r in N.tolist())
     assert res.witness is not None and res.witness[0] == 0
+
+
+def _krylov_rank(A: np.ndarray, C: np.ndarray) -> int:
+    """Rank of ``[C; CA; ...; CA^(n-1)]`` over the rationals, formed block by block."""
+    n = A.shape[0]
+    qa, block = to_fmpq_mat(A), to_fmpq_mat(C)
+    rows = []
+    for _ in range(n):
+        rows += block.tolist()
+        block = block * qa
+    return fmpq_mat(rows).rank()
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_modular_rank_equals_the_rational_krylov_rank(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(3, 25))
+    p = int(rng.integers(1, 4))
+    k = int(rng.integers(0, n))                    # exactly unobservable modes
+    A, C = _pair(n, list(rng.integers(-3, 3, k) / 4.0), rng, p)
+    expected = _krylov_rank(A, C)
+    assert expected <= n - k
+    assert rank_mod_p(to_fmpq_mat(A), to_fmpq_mat(C), n) == expected
+
+
+def test_modular_rank_of_a_chain_that_grows_one_row_at_a_time() -> None:
+    # integrator chain x1' = x2, ..., observed at x1: rank n only after n - 1 powers
+    n = 33
+    A = np.eye(n, k=1)
+    C = np.zeros((1, n))
+    C[0, 0] = 1.0
+    assert rank_mod_p(to_fmpq_mat(A), to_fmpq_mat(C), n) == n
+    C2 = np.zeros((1, n))
+    C2[0, 5] = 1.0                                 # sees x6 ... x33 only
+    assert rank_mod_p(to_fmpq_mat(A), to_fmpq_mat(C2), n) == n - 5

@@ -6,7 +6,6 @@ import pytest
 
 from obscert.sweep.executors import is_dask_client, local_dask_client
 
-
 KEY = "distributed.worker.profile.enabled"
 
 

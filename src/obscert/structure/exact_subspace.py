@@ -9,6 +9,8 @@ the block Krylov echelon basis of the observable row space over the rationals (F
 
 from __future__ import annotations
 
+import functools
+
 from flint import fmpq_mat, nmod_mat
 
 from ..verify.elimination import kernel_fmpq, rref_fmpq
@@ -26,27 +28,42 @@ def rank_mod_p(qa: fmpq_mat, qc: fmpq_mat, n: int) -> int:
 
     With ``A = Z_A / d_A`` and ``C = Z_C / d_C`` the Krylov rows of ``(Z_A, Z_C)`` are
     those of ``(A, C)`` times nonzero constants, and an integer matrix has at least its
-    rank modulo any prime: rank ``n`` modulo ``p`` is a proof of rank ``n``.  The chain is
-    grown as in :func:`observable_basis`, in word-size arithmetic, until its rank
-    modulo ``p`` is ``n`` or stops growing.
+    rank modulo any prime: rank ``n`` modulo ``p`` is a proof of rank ``n``.  Over the
+    field of integers modulo ``p`` the row space of ``K_k = [C; CA; ...; CA^(k-1)]`` is
+    doubled in one product, ``K_2k = [K_k; K_k A^k]``, with ``K_k`` kept as its reduced
+    echelon basis and ``A^k`` by squaring; once ``K_2k`` has the rank of ``K_k`` the row
+    space is ``A``-invariant and no later power adds to it (the argument of the Kalman rank
+    test), so about ``log2 n`` products and eliminations decide.
     """
     if qc.nrows() == 0:
         return 0
     za, _ = qa.numer_denom()
     zc, _ = qc.numer_denom()
-    ap = nmod_mat(za, _PRIME)
+    power = nmod_mat(za, _PRIME)                    # A^k for the k blocks in the basis
     basis, rank = nmod_mat(zc, _PRIME).rref()
-    rows = basis.tolist()[:rank]
-    new = nmod_mat(rows, _PRIME) if rank else None
-    while new is not None and rank < n:
-        grown, r2 = nmod_mat(rows + (new * ap).tolist(), _PRIME).rref()
+    blocks = 1
+    while 0 < rank < n and blocks < n:
+        # rows, stacking and selection by products with 0/1 matrices: no entry leaves FLINT
+        rows = _selector(rank, basis.nrows(), 0) * basis
+        stacked = _selector(2 * rank, rank, 0) * rows + _selector(2 * rank, rank, rank) * (rows * power)
+        grown, r2 = stacked.rref()
         if r2 == rank:
-            return int(rank)
-        full = grown.tolist()[:r2]
-        old = {next(j for j, x in enumerate(r) if x) for r in rows}
-        fresh = [r for r in full if next(j for j, x in enumerate(r) if x) not in old]
-        rows, rank, new = full, r2, nmod_mat(fresh, _PRIME)
+            break
+        basis, rank, blocks = grown, r2, 2 * blocks
+        if rank < n and blocks < n:
+            power = power * power
     return int(rank)
+
+
+@functools.lru_cache(maxsize=64)
+def _selector(rows: int, cols: int, offset: int) -> nmod_mat:
+    """The 0/1 matrix ``S`` (``rows x cols``) with ``S[offset + i, i] = 1`` (rows beyond
+    ``offset + cols`` and columns beyond ``rows - offset`` stay zero): ``S X`` places the
+    first rows of ``X`` at row ``offset``."""
+    entries = [0] * (rows * cols)
+    for i in range(min(cols, rows - offset)):
+        entries[(offset + i) * cols + i] = 1
+    return nmod_mat(rows, cols, entries, _PRIME)
 
 
 def full_rank_mod_p(qa: fmpq_mat, qc: fmpq_mat, n: int) -> bool:
