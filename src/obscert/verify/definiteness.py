@@ -101,13 +101,13 @@ def _cholesky_loss(S: Array, s: float) -> float | None:
     idx = np.arange(n)
     H[idx, idx] = S[idx, idx] - s
     d = H[idx, idx]
-    if not (np.all(np.isfinite(H)) and np.all(d > 0)):
+    if not (np.isfinite(H).all() and (d > 0).all()):
         return None
     try:
         G = np.linalg.cholesky(H)
     except np.linalg.LinAlgError:
         return None
-    if not np.all(np.isfinite(G)):
+    if not np.isfinite(G).all():
         return None
     factor = _cholesky_factor(n)
     trace_up = float(up(math.fsum(d.tolist())))
@@ -125,7 +125,7 @@ def _best_lower_bound(S: Array, need: float) -> tuple[float, float] | None:
     the smallest shift that could prove ``> need``; a failed attempt costs one Cholesky.
     """
     n = S.shape[0]
-    if not np.all(np.isfinite(S)):
+    if not np.isfinite(S).all():
         return None
     est = float(np.linalg.eigvalsh(S)[0])
     dmax = float(np.max(np.abs(np.diag(S))))
@@ -166,7 +166,7 @@ def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck
     n = M.shape[0]
     d = np.diag(M).copy()
     Ed = np.zeros(n) if E is None else np.diag(E)
-    if E is not None and not np.all(np.isfinite(E)):
+    if E is not None and not np.isfinite(E).all():
         return DefinitenessCheck(False, math.nan, math.nan, math.nan, math.inf, _METHOD,
                                  "the evaluation error bound is not finite (overflow)")
     bad = np.flatnonzero(~(d > Ed))
@@ -183,7 +183,7 @@ def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck
     t = _row_sum_norm_upper(np.maximum(G, G.T))
     found = _best_lower_bound(S, t)
     if found is None:
-        est = float(np.linalg.eigvalsh(S)[0]) if np.all(np.isfinite(S)) else math.nan
+        est = float(np.linalg.eigvalsh(S)[0]) if np.isfinite(S).all() else math.nan
         beta = 2.0 * (n + 3) * U * (n * 2.0 + 1.0)
         return DefinitenessCheck(
             False, math.nan, math.nan, beta, t, _METHOD,
@@ -196,7 +196,7 @@ def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck
     lower = float(down(np.ldexp(scaled, 2 * int(k.min()))))
     # A direct (unscaled) attempt can give a better absolute bound on well-scaled data.
     tM = 0.0 if E is None else _row_sum_norm_upper(np.maximum(E, E.T))
-    direct = _best_lower_bound(M, tM) if tight and np.all(np.isfinite(M)) else None
+    direct = _best_lower_bound(M, tM) if tight and np.isfinite(M).all() else None
     if direct is not None:
         lower = max(lower, float(down(direct[0] - tM)))
     return DefinitenessCheck(True, lower, scaled, loss, t, _METHOD, "")
@@ -261,6 +261,6 @@ def certify_positive_definite(M: ArrayLike, error: ArrayLike | None = None) -> D
     e = None
     if error is not None:
         e = as_real_matrix("error", error, m.shape)
-        if np.any(e < 0):
+        if (e < 0).any():
             raise ModelError("matrix error must be entrywise nonnegative (an error bound)")
     return _certify(m, e)

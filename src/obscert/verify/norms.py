@@ -63,12 +63,12 @@ def _exact_sum_squares(x: Array) -> tuple[int, int]:
     with ``k0 = min k_i``, summed in Python integers.
     """
     v = np.ravel(np.asarray(x, dtype=float))
-    if not np.all(np.isfinite(v)):
+    if not np.isfinite(v).all():
         z, den = common_denominator(v[None, :], "x")     # names the bad entry
         return sum(w * w for w in z[0]), den * den
     frac, ex = np.frexp(v)
     nz = frac != 0
-    if not np.any(nz):
+    if not nz.any():
         return 0, 1
     mant = np.ldexp(frac[nz], 53).astype(np.int64).tolist()
     k = (ex[nz].astype(np.int64) - 53).tolist()
@@ -117,7 +117,7 @@ def _gram_upper(a: Array) -> float | None:
     m, n = a.shape
     with np.errstate(over="ignore", invalid="ignore"):
         G = a.T @ a
-    if not np.all(np.isfinite(G)):
+    if not np.isfinite(G).all():
         return None
     # exactly symmetric (SYRK gives that already; otherwise copy the upper triangle down)
     Gs = G if np.array_equal(G, G.T) else np.triu(G) + np.triu(G, 1).T
@@ -150,7 +150,7 @@ def norm2_upper(X: ArrayLike) -> float:
     entrywise one.  Never below the true norm; ``0.0`` for a zero matrix.
     """
     a = np.asarray(X, dtype=float)
-    if a.size == 0 or not np.any(a):
+    if a.size == 0 or not a.any():
         return 0.0
     if a.shape[0] < a.shape[1]:
         a = a.T                                      # ||X|| = ||X'||: the smaller Gram matrix
@@ -189,14 +189,14 @@ def _proven_at_smallest_shift(M: Array, E: Array) -> bool:
     """
     n = M.shape[0]
     d = np.diag(M)
-    if not (np.all(np.isfinite(E)) and np.all(d > np.diag(E)) and np.all(np.isfinite(M))):
+    if not (np.isfinite(E).all() and (d > np.diag(E)).all() and np.isfinite(M).all()):
         return False
     k = _scaling_exponents(d)
     shift = -(k[:, None] + k[None, :])
     S = np.ldexp(M, shift)
     G = add_up(np.ldexp(E, shift), 2.0 * ETA)
     t = _row_sum_norm_upper(np.maximum(G, G.T))
-    if not np.all(np.isfinite(S)):
+    if not np.isfinite(S).all():
         return False
     dmax = float(np.max(np.abs(np.diag(S))))
     beta = 2.0 * (n + 3) * U * (n * dmax + 1.0)
@@ -209,7 +209,7 @@ def norm2_lower(X: ArrayLike) -> float:
     """Rigorous lower bound of ``||X||_2``: ``||X w|| / ||w||`` for the computed top right
     singular vector ``w``, with the rounding error of ``X w`` subtracted."""
     a = np.asarray(X, dtype=float)
-    if a.size == 0 or not np.any(a):
+    if a.size == 0 or not a.any():
         return 0.0
     w = np.linalg.svd(a)[2][0]
     y = a @ w
