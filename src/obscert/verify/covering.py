@@ -37,17 +37,9 @@ which exceeds the bidiagonalisation bound by a wide margin (Weyl again: ``|sigma
 - sigma_i(X)| <= ||E||_2``).  The bound is thus as rigorous as the backward-error analysis
 of the library's SVD; every other step rounds towards the safe side (``nextafter``).
 
-**Region.**  ``Omega`` is ``{Re lambda >= 0}`` (continuous time) or ``{|lambda| >= 1}``
-(discrete time).  For ``|lambda| > R = ||A||_2 + upper`` (``upper`` a proven upper bound
-of ``d``, ``||A||_2`` bounded above rigorously) ``sigma(lambda) >= sigma_min(A - lambda I)
->= |lambda| - ||A||_2 > upper >= d``, so the minimum is attained in ``|lambda| <= R``.  ``A``
-and ``C`` are real, so ``M(conj(lambda)) = conj(M(lambda))`` has the same singular values
-and ``Im lambda >= 0`` suffices: the half disc ``{Re >= 0, Im >= 0, |lambda| <= R}``
-(continuous) or the half annulus ``{1 <= |lambda| <= R, Im >= 0}`` (discrete).  The
-bounding box (side a power of two, so every centre and half-width is an exact dyadic
-number) is split into squares; a cell is discarded only if it provably misses the region
-(distances to the origin of its corners and nearest point, compared with a relative
-safety margin that keeps doubtful cells).
+**Region.**  The half disc (continuous time) or half annulus (discrete time) of
+radius ``R = ||A||_2 + upper`` in ``Im lambda >= 0``, tiled by dyadic squares
+(:mod:`obscert.verify.covering_region`).
 
 **Search.**  Best first: a heap keyed by the cell's lower bound; the cells with the
 smallest bounds are split into four in batches, the new centres evaluated together by
@@ -55,9 +47,23 @@ NumPy's stacked SVD (``numpy.linalg.svd`` on shape ``(k, n + p, n)``).  The prov
 bound is the smallest key in the heap (the cells cover the region).  It stops when that
 reaches ``target_ratio`` times the best upper estimate, or when a budget of evaluations
 or seconds is spent, or when cells reach the resolution of binary64; the result says
-which.  Every evaluated centre that lies in ``Omega`` is an upper-bound candidate: the
-best ones are returned so that a verified witness can be built there
+which.  Every centre evaluated by the SVD that lies in ``Omega`` is an upper-bound
+candidate: the best ones are returned so that a verified witness can be built there
 (:func:`obscert.verify.witness_bound.witness_from_starts`).
+
+**Threshold test.**  Most evaluated cells are leaves: a cell of half-width ``h`` is
+settled at the threshold ``t`` once ``sigma(c) >= t + sqrt(2) h``, a yes/no question that
+does not need the value.  For ``n >= 32`` states (below, the stacked SVD is as cheap) each
+new cell is first given the rigorous test ``sigma(c) >= (1 + 2^-20) t + sqrt(2) h`` of
+:mod:`obscert.verify.normal_threshold` (a shifted Cholesky factorisation of the normal
+matrix ``M(c)^H M(c)``, about a sixth of an SVD at ``n = 100``, and rigorous under IEEE
+arithmetic alone); a cell that passes keeps that bound.  The SVD is used where the value
+is needed: on the initial grid, where the test cannot resolve the level (``t`` near
+``sqrt(n u) ||M||``, where squaring loses the information), where the parent's value is
+already below ``t`` (the child cannot pass), and on a failed cell fine enough (``sqrt(2) h``
+at most the upper estimate) that its value is a competitive candidate; a coarser failed
+cell keeps its parent's bound and is split.  The method string says how many cells of the
+final cover each argument proved.
 
 Related global methods: the level-set test on the boundary through a Hamiltonian
 eigenproblem (R. Byers, SIAM J. Sci. Stat. Comput. 9 (1988) 875-881) and, for the distance
@@ -76,7 +82,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ModelError
+from .covering_region import in_region, initial_cells, keep_cells
 from .floating import U, add_up, up
+from .normal_threshold import normal_form, threshold_resolvable, threshold_test
 from .norms import norm2_upper
 from .scaled_pair import ScaledPair
 
@@ -89,13 +97,19 @@ SVD_ERROR_FACTOR = 8.0
 docstring)."""
 
 _SQRT2_UP = float(up(math.sqrt(2.0)))
-_MARGIN = 1e-12
-"""Relative safety margin of the region test: a cell is kept when in doubt."""
 _RESOLUTION = 2.0**-40
 """Cells are not split below this fraction of the bounding box (binary64 resolution)."""
-_INITIAL = 8
-"""Initial cells per side of the bounding box (16 across in discrete time)."""
 _KEEP_CANDIDATES = 4
+_LEVEL = 1.0 + 2.0**-20
+"""A cell is tested at ``1 + 2**-20`` times the threshold (so its key provably reaches it)."""
+_CHOLESKY, _SVD = 1, 0
+_CHOLESKY_MIN_STATES = 32
+"""The threshold test is used from this many states on (automatic choice)."""
+_SVD_SPAN = 1.0
+"""A cell that fails the threshold test is evaluated by the SVD only when ``sqrt(2) h <= 1.0``
+times the upper estimate: only then can its value be a competitive upper-bound candidate
+(it is below the threshold plus ``sqrt(2) h``); a coarser one keeps its parent's key and
+is split."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,6 +140,10 @@ class CoveringBound:
     best_value : float
         Smallest computed ``sigma_min`` at such a centre, relative (``inf`` if none).
     method : str
+    threshold_tests : int
+        Centres given the Cholesky threshold test.
+    threshold_proven : int
+        Centres whose cell that test settled (no SVD needed there).
     """
 
     lower: float
@@ -138,6 +156,8 @@ class CoveringBound:
     candidates: tuple[complex, ...]
     best_value: float
     method: str
+    threshold_tests: int
+    threshold_proven: int
 
 
 def svd_error_bound(n: int, p: int, frob_up: float, diag_max: float,
@@ -161,32 +181,10 @@ def svd_error_bound(n: int, p: int, frob_up: float, diag_max: float,
     return up(up(svd + form) * (1.0 + 1e-12))
 
 
-def _keep(x: Array, y: Array, h: Array, discrete: bool, radius: float) -> NDArray[np.bool_]:
-    """Cells ``[x-h, x+h] x [y-h, y+h]`` that may meet the region (conservative)."""
-    x0, x1, y0, y1 = x - h, x + h, y - h, y + h  # exact: dyadic numbers
-    out = y1 >= 0.0
-    ylo = np.maximum(y0, 0.0)
-    if discrete:
-        dmax = np.hypot(np.maximum(np.abs(x0), np.abs(x1)), y1)
-        dmin = np.hypot(np.clip(0.0, x0, x1), ylo)
-        out &= dmax >= 1.0 - _MARGIN
-    else:
-        out &= x1 >= 0.0
-        dmin = np.hypot(np.maximum(x0, 0.0), ylo)
-    out &= dmin <= radius * (1.0 + _MARGIN)
-    return out
-
-
-def _in_region_float(c: NDArray[np.complex128], discrete: bool) -> NDArray[np.bool_]:
-    """Centres safely inside ``Omega`` (the witness re-checks exactly)."""
-    if discrete:
-        return np.abs(c) >= 1.0 + 1e-14
-    return c.real >= 0.0
-
 
 def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: float = 0.9,
-                         max_evaluations: int = 100_000, max_seconds: float = 10.0
-                         ) -> CoveringBound:
+                         max_evaluations: int = 100_000, max_seconds: float = 10.0,
+                         cholesky: bool | None = None) -> CoveringBound:
     """Proven global lower bound of the distance to non-detectability by covering.
 
     Parameters
@@ -203,6 +201,10 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         Budget of singular-value evaluations (positive).
     max_seconds : float
         Budget of wall time (positive).
+    cholesky : bool or None
+        Settle cells by the Cholesky threshold test (:mod:`obscert.verify.normal_threshold`)
+        before any SVD; ``False`` evaluates every centre by the SVD alone; ``None`` (default)
+        uses the test from 32 states on.
 
     Returns
     -------
@@ -255,40 +257,62 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         err = svd_error_bound(n, p, frob_up, diag_max, c)
         return np.nextafter(np.nextafter(sig - err, -np.inf) - up(h * _SQRT2_UP), -np.inf)
 
-    # initial grid of the bounding box
-    h0 = side / (2 * _INITIAL)
-    xs = (np.arange(-_INITIAL if discrete else 0, _INITIAL) * 2 + 1) * h0
-    ys = (np.arange(_INITIAL) * 2 + 1) * h0
-    X, Y = np.meshgrid(xs, ys, indexing="ij")
-    x, y = X.ravel(), Y.ravel()
-    h = np.full(x.size, h0)
-    keep = _keep(x, y, h, discrete, radius)
-    x, y, h = x[keep], y[keep], h[keep]
+    x, y, h = initial_cells(side, discrete, radius)
     parent = np.full(x.size, -np.inf)
-    evaluations = 0
+    use_test = n >= _CHOLESKY_MIN_STATES if cholesky is None else bool(cholesky)
+    form = normal_form(A, C) if use_test else None
+    evaluations = tests = proven = svds = 0
     best_value = math.inf
     cands: list[tuple[float, complex]] = []
-    heap: list[tuple[float, int, float, float, float]] = []
+    # (key, seq, x, y, h, computed sigma_min at the centre or nan, what proved the key)
+    heap: list[tuple[float, int, float, float, float, float, int]] = []
     seq = 0
 
-    def push(x: Array, y: Array, h: Array, parent: Array) -> None:
-        nonlocal evaluations, best_value, seq, cands
+    def push(x: Array, y: Array, h: Array, parent: Array, psig: Array, ptag: Array,
+             est: float) -> None:
+        nonlocal evaluations, tests, proven, svds, best_value, seq, cands
         c = x + 1j * y
-        sig = evaluate(c)
         evaluations += c.size
-        keys = np.maximum(bounds(sig, c, h), parent)
-        inside = _in_region_float(c, discrete)
-        if np.any(inside):
-            si, ci = sig[inside], c[inside]
-            order = np.argsort(si)[:_KEEP_CANDIDATES]
-            cands = sorted(cands + [(float(si[k]), complex(ci[k])) for k in order],
-                           key=lambda t: t[0])[:_KEEP_CANDIDATES]
-            best_value = min(best_value, cands[0][0])
+        keys, tags, sig = parent.copy(), ptag.copy(), np.full(c.size, math.nan)
+        todo = np.ones(c.size, dtype=bool)
+        threshold = target_ratio * est
+        if form is not None and threshold > 0:
+            levels = up(up(threshold * _LEVEL) + up(h * _SQRT2_UP))
+            # a child can pass only if its parent's value reaches the threshold (Weyl);
+            # below the test's resolution the SVD decides
+            trial = ~(psig < threshold) & threshold_resolvable(form, c, levels)
+            ok = np.zeros(c.size, dtype=bool)
+            if np.any(trial):
+                ok[trial] = threshold_test(form, c[trial], levels[trial])
+                tests += int(np.count_nonzero(trial))
+            own = np.nextafter(levels - up(h * _SQRT2_UP), -np.inf)
+            better = ok & (own > keys)
+            keys[better], tags[better] = own[better], _CHOLESKY
+            proven += int(np.count_nonzero(ok))
+            todo = ~trial | (~ok & (up(h * _SQRT2_UP) <= _SVD_SPAN * est))
+        if np.any(todo):
+            ct = c[todo]
+            st = evaluate(ct)
+            svds += ct.size
+            sig[todo] = st
+            own = bounds(st, ct, h[todo])
+            kt, tt = keys[todo], tags[todo]
+            better = own > kt
+            kt[better], tt[better] = own[better], _SVD
+            keys[todo], tags[todo] = kt, tt
+            inside = in_region(ct, discrete)
+            if np.any(inside):
+                si, ci = st[inside], ct[inside]
+                order = np.argsort(si)[:_KEEP_CANDIDATES]
+                cands = sorted(cands + [(float(si[k]), complex(ci[k])) for k in order],
+                               key=lambda t: t[0])[:_KEEP_CANDIDATES]
+                best_value = min(best_value, cands[0][0])
         for k in range(c.size):
-            heapq.heappush(heap, (float(keys[k]), seq, float(x[k]), float(y[k]), float(h[k])))
+            heapq.heappush(heap, (float(keys[k]), seq, float(x[k]), float(y[k]), float(h[k]),
+                                  float(sig[k]), int(tags[k])))
             seq += 1
 
-    push(x, y, h, parent)
+    push(x, y, h, parent, np.full(x.size, math.nan), np.full(x.size, _SVD), 0.0)
     stopped = ""
     while True:
         est = min(upper_s, best_value)
@@ -302,7 +326,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         if time.perf_counter() - start >= max_seconds:
             stopped = "seconds"
             break
-        popped: list[tuple[float, int, float, float, float]] = []
+        popped: list[tuple[float, int, float, float, float, float, int]] = []
         while heap and heap[0][0] < threshold and len(popped) * 4 < batch:
             popped.append(heapq.heappop(heap))
         if any(cell[4] <= _RESOLUTION * side for cell in popped):
@@ -318,20 +342,26 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         y = np.concatenate([cy - ch, cy - ch, cy + ch, cy + ch])
         h = np.tile(ch, 4)
         parent = np.tile(key0, 4)
-        keep = _keep(x, y, h, discrete, radius)
+        psig = np.tile(np.array([cell[5] for cell in popped]), 4)
+        ptag = np.tile(np.array([cell[6] for cell in popped]), 4)
+        keep = keep_cells(x, y, h, discrete, radius)
         if np.any(keep):
-            push(x[keep], y[keep], h[keep], parent[keep])
+            push(x[keep], y[keep], h[keep], parent[keep], psig[keep], ptag[keep], est)
     lower_s = max(0.0, heap[0][0]) if heap else 0.0
     lower = float(np.nextafter(lower_s / norm_up, -np.inf)) if norm_up > 0 and lower_s > 0 else 0.0
     lower_abs = float(np.nextafter(lower_s * tau, -np.inf)) if lower_s > 0 else 0.0
     est = min(upper_s, best_value)
+    by_test = sum(1 for cell in heap if cell[6] == _CHOLESKY)
     method = (f"Lipschitz covering of the {'half annulus' if discrete else 'half disc'} "
-              f"|lambda| <= {radius:.3g} (scaled pair) by {len(heap)} squares after {evaluations} "
-              f"stacked-SVD evaluations, sigma_min(M(lambda)) >= sigma_min(M(c)) - |lambda - c| "
-              f"with the SVD backward-error bound {SVD_ERROR_FACTOR:g}(n+p)n u ||M(c)||_F; "
-              f"stopped by {stopped}")
+              f"|lambda| <= {radius:.3g} (scaled pair) by {len(heap)} squares, "
+              f"sigma_min(M(lambda)) >= sigma_min(M(c)) - |lambda - c|, after {svds} "
+              f"stacked-SVD evaluations and {tests} Cholesky threshold tests: "
+              f"{by_test} squares proven by the threshold test lambda_min(M(c)^H M(c) - s^2 I) "
+              f"> 0 (shifted Cholesky of the real embedding with its rounding bound), "
+              f"{len(heap) - by_test} by the SVD with the backward-error bound "
+              f"{SVD_ERROR_FACTOR:g}(n+p)n u ||M(c)||_F; stopped by {stopped}")
     return CoveringBound(lower, lower_abs, target_ratio * est / norm_up if norm_up else 0.0,
                          stopped, evaluations, len(heap), time.perf_counter() - start,
                          tuple(c for _, c in cands),
                          best_value / norm_up if norm_up and math.isfinite(best_value)
-                         else math.inf, method)
+                         else math.inf, method, tests, proven)
