@@ -168,3 +168,55 @@ def test_bad_parameters_and_frozen_result():
     cov = covering_lower_bound(pair, w.upper_abs)
     with pytest.raises(AttributeError):
         cov.lower = 1.0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("n,eigs,p,spread,dt", [CASES[0], CASES[2], CASES[4], CASES[5],
+                                                CASES[7], CASES[9]])
+def test_threshold_test_route_agrees_with_the_svd_route(n, eigs, p, spread, dt):
+    """Both routes prove bounds never above the sampled distance; at the target they agree
+    to within the target ratio, and the method says which argument proved the cells."""
+    sys = _planted(n, eigs, p, spread, dt, seed=n + p)
+    pair = scaled_pair(sys.A, sys.C, discrete=sys.discrete)
+    w = witness_upper_bound(pair)
+    svd = covering_lower_bound(pair, w.upper_abs, max_seconds=20.0, cholesky=False)
+    chol = covering_lower_bound(pair, w.upper_abs, max_seconds=20.0, cholesky=True)
+    sampled = _sampled_min(pair)
+    assert svd.threshold_tests == 0 and "0 Cholesky threshold tests" in svd.method
+    for cov in (svd, chol):
+        assert 0.0 <= cov.lower <= w.upper
+        assert cov.lower * float(pair.norm_upper) <= sampled
+    if w.upper > 1e-12:
+        assert chol.stopped == "target" and chol.lower >= 0.85 * w.upper
+        assert 0.9 * svd.lower <= chol.lower <= svd.lower / 0.9
+        assert chol.threshold_proven > 0
+        assert "proven by the threshold test" in chol.method
+        assert chol.candidates  # the witness still gets starting points
+    else:  # marginal: the distance is at rounding level, below the test's resolution
+        assert chol.lower < 1e-12 and chol.threshold_proven < chol.evaluations
+
+
+@pytest.mark.parametrize("A,C,dt", [
+    (np.diag([-2.0, -0.5]), [[1.0, 0.0]], None),
+    (np.diag([-0.1, -3.0]), [[0.25, 0.0]], None),
+    (np.diag([-0.6, 0.5]), [[1.0, 0.0]], 0.1),
+    (np.diag([0.9, -0.2]), [[0.05, 0.0]], 0.1),
+])
+def test_threshold_route_never_exceeds_a_hand_computed_distance(A, C, dt):
+    sys = LinearSystem(A, C, dt=dt)
+    pair = scaled_pair(sys.A, sys.C, discrete=sys.discrete)
+    exact = _exact_diagonal(pair)
+    w = witness_upper_bound(pair)
+    cov = covering_lower_bound(pair, w.upper_abs, target_ratio=0.9, cholesky=True)
+    assert cov.stopped == "target"
+    assert cov.threshold_tests == 0 or cov.threshold_proven > 0  # 0: the initial grid decided
+    assert 0.9 * exact * (1 - 1e-9) <= cov.lower <= exact
+
+
+def test_threshold_test_is_automatic_from_32_states():
+    small = _planted(12, [-0.3], 2, 1e3, None, seed=3)
+    large = _planted(40, [-0.3], 2, 1e3, None, seed=3)
+    for sys, used in ((small, False), (large, True)):
+        pair = scaled_pair(sys.A, sys.C, discrete=False)
+        cov = covering_lower_bound(pair, witness_upper_bound(pair).upper_abs,
+                                   target_ratio=0.5)
+        assert (cov.threshold_tests > 0) is used
