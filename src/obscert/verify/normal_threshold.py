@@ -118,7 +118,11 @@ def normal_form(A: Array, C: Array) -> NormalForm:
 
 
 def _embed_into(form: NormalForm, x: float, y: float, q: float, out: Array) -> None:
-    """Write the computed ``B(c)`` into ``out`` (shape ``(2n, 2n)``); ``q = fl(x^2 + y^2)``."""
+    """Write the computed ``B(c)`` into ``out`` (shape ``(2n, 2n)``); ``q = fl(x^2 + y^2)``.
+
+    Only the blocks the lower-triangular factorisation reads are written: the upper
+    right block ``-Y`` is left as it was (zero from :func:`threshold_test`'s buffer).
+    """
     n = form.G.shape[0]
     X = out[:n, :n]
     np.multiply(form.S, -x, out=X)          # fl(-x S) = -fl(x S)
@@ -127,7 +131,6 @@ def _embed_into(form: NormalForm, x: float, y: float, q: float, out: Array) -> N
     X[idx, idx] += q
     out[n:, n:] = X
     np.multiply(form.K, y, out=out[n:, :n])
-    np.negative(out[n:, :n], out=out[:n, n:])
 
 
 def threshold_margins(form: NormalForm, c: NDArray[np.complex128]) -> tuple[Array, Array]:
@@ -203,7 +206,7 @@ def threshold_test(form: NormalForm, c: NDArray[np.complex128], levels: Array
     tried = ((eps + loss) <= _RESOLVABLE * s_sq) & np.isfinite(shift)
     m = 2 * form.G.shape[0]
     idx = np.arange(m)
-    H = np.empty((m, m), order="F")
+    H = np.zeros((m, m), order="F")  # its upper right block stays zero (never read)
     for k in np.flatnonzero(tried):
         x, y = float(c[k].real), float(c[k].imag)
         _embed_into(form, x, y, x * x + y * y, H)
