@@ -190,7 +190,8 @@ def test_threshold_test_route_agrees_with_the_svd_route(n, eigs, p, spread, dt):
         assert 0.9 * svd.lower <= chol.lower <= svd.lower / 0.9
         assert chol.threshold_proven > 0
         assert "proven by the threshold test" in chol.method
-        assert chol.candidates  # the witness still gets starting points
+        # the witness still gets starting points about as good as the SVD route's
+        assert chol.candidates and chol.best_value <= 1.1 * svd.best_value
     else:  # marginal: the distance is at rounding level, below the test's resolution
         assert chol.lower < 1e-12 and chol.threshold_proven < chol.evaluations
 

@@ -105,6 +105,9 @@ _LEVEL = 1.0 + 2.0**-20
 _CHOLESKY, _SVD = 1, 0
 _CHOLESKY_MIN_STATES = 32
 """The threshold test is used from this many states on (automatic choice)."""
+_FINEST = 8
+"""At the end the centres of the 8 finest cells split without an SVD are evaluated by it
+(upper-bound candidates near the minimiser)."""
 _SVD_SPAN = 1.0
 """A cell that fails the threshold test is evaluated by the SVD only when ``sqrt(2) h <= 1.0``
 times the upper estimate: only then can its value be a competitive upper-bound candidate
@@ -267,14 +270,27 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
     # (key, seq, x, y, h, computed sigma_min at the centre or nan, what proved the key)
     heap: list[tuple[float, int, float, float, float, float, int]] = []
     seq = 0
+    finest: list[tuple[float, complex]] = []  # the finest cells in ``skipped``
+
+    def note(sig: Array, c: NDArray[np.complex128]) -> None:
+        """Upper-bound candidates among SVD-evaluated centres."""
+        nonlocal best_value, cands
+        inside = in_region(c, discrete)
+        if np.any(inside):
+            si, ci = sig[inside], c[inside]
+            order = np.argsort(si)[:_KEEP_CANDIDATES]
+            cands = sorted(cands + [(float(si[k]), complex(ci[k])) for k in order],
+                           key=lambda t: t[0])[:_KEEP_CANDIDATES]
+            best_value = min(best_value, cands[0][0])
 
     def push(x: Array, y: Array, h: Array, parent: Array, psig: Array, ptag: Array,
              est: float) -> None:
-        nonlocal evaluations, tests, proven, svds, best_value, seq, cands
+        nonlocal evaluations, tests, proven, svds, seq, finest
         c = x + 1j * y
         evaluations += c.size
         keys, tags, sig = parent.copy(), ptag.copy(), np.full(c.size, math.nan)
         todo = np.ones(c.size, dtype=bool)
+        skipped = np.zeros(c.size, dtype=bool)  # failed the test, split without an SVD
         threshold = target_ratio * est
         if form is not None and threshold > 0:
             levels = up(up(threshold * _LEVEL) + up(h * _SQRT2_UP))
@@ -290,6 +306,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
             keys[better], tags[better] = own[better], _CHOLESKY
             proven += int(np.count_nonzero(ok))
             todo = ~trial | (~ok & (up(h * _SQRT2_UP) <= _SVD_SPAN * est))
+            skipped = ~ok & ~todo
         if np.any(todo):
             ct = c[todo]
             st = evaluate(ct)
@@ -300,13 +317,11 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
             better = own > kt
             kt[better], tt[better] = own[better], _SVD
             keys[todo], tags[todo] = kt, tt
-            inside = in_region(ct, discrete)
-            if np.any(inside):
-                si, ci = st[inside], ct[inside]
-                order = np.argsort(si)[:_KEEP_CANDIDATES]
-                cands = sorted(cands + [(float(si[k]), complex(ci[k])) for k in order],
-                               key=lambda t: t[0])[:_KEEP_CANDIDATES]
-                best_value = min(best_value, cands[0][0])
+            note(st, ct)
+        if np.any(skipped):
+            finest = sorted(finest + [(float(hk), complex(ck)) for hk, ck
+                                      in zip(h[skipped], c[skipped])],
+                            key=lambda t: t[0])[:_FINEST]
         for k in range(c.size):
             heapq.heappush(heap, (float(keys[k]), seq, float(x[k]), float(y[k]), float(h[k]),
                                   float(sig[k]), int(tags[k])))
@@ -347,6 +362,10 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         keep = keep_cells(x, y, h, discrete, radius)
         if np.any(keep):
             push(x[keep], y[keep], h[keep], parent[keep], psig[keep], ptag[keep], est)
+    if finest:  # the finest failed cells lie where sigma is smallest: candidates
+        cf = np.array([ck for _, ck in finest])
+        note(evaluate(cf), cf)
+        svds += cf.size
     lower_s = max(0.0, heap[0][0]) if heap else 0.0
     lower = float(np.nextafter(lower_s / norm_up, -np.inf)) if norm_up > 0 and lower_s > 0 else 0.0
     lower_abs = float(np.nextafter(lower_s * tau, -np.inf)) if lower_s > 0 else 0.0
