@@ -27,7 +27,8 @@ from typing import Any
 
 from .rows import ChunkTask, compute_chunk, error_rows
 
-__all__ = ["run_chunks", "MAX_ATTEMPTS", "default_workers", "is_dask_client", "local_dask_client"]
+__all__ = ["run_chunks", "MAX_ATTEMPTS", "default_workers", "dask_threads", "is_dask_client",
+           "local_dask_client"]
 
 MAX_ATTEMPTS = 3
 """Pool breaks a chunk may be caught in before its points become error rows."""
@@ -68,6 +69,14 @@ def local_dask_client(n_workers: int, *, dashboard_address: str | None = ":0",
     with dask.config.set({"distributed.worker.profile.enabled": False}):
         cluster = LocalCluster(**kwargs)
     return Client(cluster), cluster
+
+
+def dask_threads(client: Any) -> int:
+    """Worker threads of a Dask cluster (2 when the scheduler does not say)."""
+    try:
+        return max(1, sum(client.nthreads().values()))
+    except Exception:  # noqa: BLE001 - the count only sizes chunks and the window; unknown -> 2
+        return 2
 
 
 def run_chunks(tasks: Sequence[ChunkTask], executor: Any, workers: int | None = None,
@@ -163,11 +172,7 @@ def _dask(tasks: Sequence[ChunkTask], client: Any,
     if log is not None:
         link = getattr(client, "dashboard_link", None)
         log(f"Dask dashboard: {link}" if link else "Dask: no dashboard (bokeh not installed)")
-    try:
-        threads = max(1, sum(client.nthreads().values()))
-    except Exception:  # noqa: BLE001 - thread count only sizes the window; unknown -> 2
-        threads = 2
-    window = 4 * threads
+    window = 4 * dask_threads(client)
     queue = list(range(len(tasks)))[::-1]
     index: dict[str, int] = {}
 

@@ -10,15 +10,19 @@ from pathlib import Path
 from typing import Any
 
 from ..system import LinearSystem
-from .executors import default_workers, is_dask_client, run_chunks
+from .executors import dask_threads, default_workers, is_dask_client, run_chunks
 from .rows import ChunkTask, rows_to_table
 from .spec import SweepSpec, make_spec
 from .store import ChunkStore
 
-__all__ = ["sweep", "run_spec", "SweepResult", "default_chunk_size"]
+__all__ = ["sweep", "run_spec", "SweepResult", "default_chunk_size", "DASK_CHUNKS_PER_WORKER"]
 
 MAX_CHUNK = 100
 """Largest default chunk: about 2 s of 16-state certifications, the work lost to a kill."""
+DASK_CHUNKS_PER_WORKER = 4
+"""Default chunks per worker thread on Dask (measured on a 2-worker ``LocalCluster``: 8 to
+16 points per task cost about a fifth more wall time than the process pool, 60 about the
+same; a quarter chunk idles per worker at the end)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -72,17 +76,20 @@ class SweepResult:
         return self.table.to_pandas()
 
 
-def default_chunk_size(n_points: int, workers: int) -> int:
+def default_chunk_size(n_points: int, workers: int, *, per_worker: int | None = None) -> int:
     """Points per chunk: at most :data:`MAX_CHUNK`; eight chunks for one worker, sixteen per
-    worker for several.
+    worker for several (``per_worker`` overrides that).
 
     With ``w > 1`` workers the run ends when the last chunk does, so a worker idles for
     about half a chunk at the end: sixteen chunks per worker keep that below about 1/32 of
     the run, while each chunk (one Parquet file, one round trip) stays far above its own
-    cost of a few milliseconds.
+    cost of a few milliseconds.  A Dask task costs more (a scheduler round trip, and on a
+    local cluster CPU taken from the workers by the scheduler in the calling process):
+    sweeps on Dask use :data:`DASK_CHUNKS_PER_WORKER` chunks per worker thread.
     """
     w = max(1, workers)
-    return max(1, min(MAX_CHUNK, math.ceil(n_points / ((8 if w == 1 else 16) * w))))
+    k = per_worker if per_worker is not None else (8 if w == 1 else 16)
+    return max(1, min(MAX_CHUNK, math.ceil(n_points / (max(1, k) * w))))
 
 
 def sweep(builder: str | Callable[..., LinearSystem],
@@ -176,8 +183,12 @@ def run_spec(spec: SweepSpec, *, executor: Any = "process", workers: int | None 
     store = None if out is None else ChunkStore(out, spec, resume=resume)
     done = store.done_points() if store is not None else set()
     todo = [i for i in range(n) if i not in done]
-    parallel = 1 if executor == "serial" else (workers or default_workers())
-    size = spec.chunk_size or default_chunk_size(n, parallel)
+    if is_dask_client(executor):
+        size = spec.chunk_size or default_chunk_size(n, dask_threads(executor),
+                                                     per_worker=DASK_CHUNKS_PER_WORKER)
+    else:
+        parallel = 1 if executor == "serial" else (workers or default_workers())
+        size = spec.chunk_size or default_chunk_size(n, parallel)
     tasks: list[ChunkTask] = [
         (spec.builder, dict(spec.fixed), dict(spec.certify),
          [(i, dict(spec.points[i])) for i in todo[s:s + size]])

@@ -189,8 +189,9 @@ def _float_checks(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rate:
     p_chk = _certify(p, None)
     F, E = (discrete_residual if discrete else continuous_residual)(a, c, p, l_, rate)
     r_chk = _certify(F, E)
-    if not r_chk.ok and np.all(np.isfinite(F)):
-        # the tighter (slower) ball-arithmetic enclosure may prove what the a-priori one cannot
+    if p_chk.ok and not r_chk.ok and np.isfinite(F).all():
+        # the tighter (slower) ball-arithmetic enclosure may prove what the a-priori one
+        # cannot (not tried when P > 0 already failed: the check fails either way)
         Fb, Eb = residual_enclosure_arb(a, c, p, l_, rate, discrete)
         b_chk = _certify(Fb, Eb)
         if b_chk.ok:
