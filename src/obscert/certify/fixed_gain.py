@@ -31,6 +31,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from ..errors import ModelError
+from ..filters.care_schur import filter_care_schur
 from ..filters.hinf import hinf_norm
 from .riccati import brl_riccati
 
@@ -58,7 +59,10 @@ def kalman_gain(A: Array, C: Array, discrete: bool) -> tuple[Array, Array] | Non
                 X = sla.solve_discrete_are(A.T, C.T, np.eye(n), np.eye(p))
                 L = np.linalg.solve(np.eye(p) + C @ X @ C.T, C @ X @ A.T).T
             else:
-                X = sla.solve_continuous_are(A.T, C.T, np.eye(n), np.eye(p))
+                # Laub's Schur method first (about half a QZ's cost at n = 100)
+                X = filter_care_schur(A, C)
+                if X is None:
+                    X = sla.solve_continuous_are(A.T, C.T, np.eye(n), np.eye(p))
                 L = X @ C.T
     except (np.linalg.LinAlgError, ValueError):
         return None
