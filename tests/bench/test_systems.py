@@ -30,3 +30,20 @@ def test_time_invariant_systems_have_no_interval():
     for bs in (planted_bench_system(8, seed=1), exact_block_bench_system(8, seed=1)):
         assert bs.flight is None and bs.interval is None
     assert planted_bench_system(8, seed=1).system.p == 2
+
+
+def test_integer_bench_system_is_the_hard_integer_model():
+    import numpy as np
+
+    from obscert.bench.cases import INTEGER_CASES
+    from obscert.bench.systems import integer_bench_system
+    from obscert.structure.observability import observability
+
+    bs = integer_bench_system(60, 2, 3, seed=5)
+    assert bs.key == "integer-n60-p2" and bs.flight is None
+    A, C = np.asarray(bs.system.A), np.asarray(bs.system.C)
+    assert np.array_equal(A, np.round(A)) and np.array_equal(C, np.round(C))
+    rep = observability(bs.system)
+    assert rep.rank == 57 and np.all(rep.unobservable_eigenvalues.real < 0)
+    assert np.any(np.linalg.eigvals(A).real > 0)     # unstable observable modes
+    assert [c.name for c in INTEGER_CASES] == ["scipy_care", "certify_auto"]

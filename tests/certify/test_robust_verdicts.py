@@ -14,7 +14,7 @@ import obscert as oc
 from obscert.certify.balanced_pair import pair_from_scales, shifted_matrix
 from obscert.certify.certificate import DetectabilityCertificate
 from obscert.certify.stored import verify_certificate
-from obscert.testing.planted import planted_system
+from obscert.testing.planted import integer_block_system, planted_system
 
 DATA_RTOL = oc.DEFAULT_TOLERANCES.data_rtol
 
@@ -217,22 +217,8 @@ def test_requested_rates_pose_the_shifted_problem():
 
 
 # ----------------------------------------------------------------------------- a hard integer model
-def _integer_model(n: int, p: int, k: int, seed: int) -> oc.LinearSystem:
-    """Random integer blocks, k exactly unobservable stable modes, states permuted."""
-    rng = np.random.default_rng(seed)
-    r = n - k
-    A11 = rng.integers(-3, 4, (r, r)).astype(float) - 8.0 * np.eye(r)
-    A21 = rng.integers(-2, 3, (k, r)).astype(float)
-    A22 = np.triu(rng.integers(-1, 2, (k, k)).astype(float), 1) - np.diag(
-        rng.integers(1, 4, k).astype(float))
-    A = np.block([[A11, np.zeros((r, k))], [A21, A22]])
-    C = np.hstack([rng.integers(-2, 3, (p, r)).astype(float), np.zeros((p, k))])
-    perm = rng.permutation(n)
-    return oc.LinearSystem(A[np.ix_(perm, perm)], C[:, perm])
-
-
 def test_integer_model_n100_two_outputs_ends_with_a_bracket():
-    sys = _integer_model(100, 2, 3, 1)
+    sys = integer_block_system(100, 2, 3, 1)
     t0 = time.perf_counter()
     cert = oc.certify_detectability(sys)
     elapsed = time.perf_counter() - t0

@@ -34,6 +34,7 @@ from .systems import (
     Unavailable,
     exact_block_bench_system,
     flight_bench_system,
+    integer_bench_system,
     planted_bench_system,
     sins16_bench_system,
     sins16_printed_bench_system,
@@ -46,7 +47,8 @@ if TYPE_CHECKING:
 __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "Case", "SINS16_PARAMS",
            "OBSERVER_DECAY_RATE", "planted_bench_system", "sins16_bench_system",
            "sins16_printed_bench_system", "exact_block_bench_system", "flight_bench_system",
-           "pbh_test", "CASES", "SINS16_CASES", "EXACT_BLOCK_CASES", "FLIGHT_CASES", "TARGETS",
+           "integer_bench_system", "pbh_test", "CASES", "SINS16_CASES", "EXACT_BLOCK_CASES",
+           "INTEGER_CASES", "FLIGHT_CASES", "TARGETS",
            "warm_up", "bare_care", "machine_info", "blas_limited"]
 
 OBSERVER_DECAY_RATE = 0.05
@@ -66,6 +68,9 @@ TARGETS = (
      "bare CARE solve"),
     ("certify_auto", "planted-n100", "ratio_sdp", 0.02,
      "n = 100 robust certificate in <= 2% of the plain SDP's time"),
+    ("certify_auto", "integer-n100-p2", "ratio_care", 5.0,
+     "100-state 2-output integer model (numerically close to unobservable) ends with a "
+     "bracket in <= 5 bare CARE solves (\"a few\")"),
     ("verify_exact", "sins16", "median_seconds", 0.05,
      "exact verification of the 16-state certificate < 50 ms"),
     ("verify_exact", "sins16", "ratio_baseline", 2.0,
@@ -361,6 +366,11 @@ EXACT_BLOCK_CASES: tuple[Case, ...] = (
          "verification", _certify_exact, baseline="certify_auto"),
 )
 """Cases run on the exactly structured block models (exact route against the float one)."""
+
+INTEGER_CASES: tuple[Case, ...] = tuple(c for c in CASES if c.name in ("scipy_care",
+                                                                      "certify_auto"))
+"""Cases run on the integer block model (the robust route against a bare CARE; the fast
+route and the SDPs fall back to an LMI of 100 states there)."""
 
 FLIGHT_CASES: tuple[Case, ...] = (
     Case("flight", "interval_observability + degree_of_observability (P0 diagonal, R = 1) "

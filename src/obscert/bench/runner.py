@@ -44,6 +44,7 @@ from .cases import (
     CASES,
     EXACT_BLOCK_CASES,
     FLIGHT_CASES,
+    INTEGER_CASES,
     SINS16_CASES,
     TARGETS,
     BenchmarkError,
@@ -53,6 +54,7 @@ from .cases import (
     blas_limited,
     exact_block_bench_system,
     flight_bench_system,
+    integer_bench_system,
     machine_info,
     planted_bench_system,
     sins16_bench_system,
@@ -160,7 +162,7 @@ PAIRED_ROUNDS_PER_REPEAT = 5
 _BASE_OF = {"ratio_care": "scipy_care", "ratio_sdp": "plain_sdp"}
 
 
-ALL_CASES = CASES + SINS16_CASES + EXACT_BLOCK_CASES + FLIGHT_CASES
+ALL_CASES = CASES + SINS16_CASES + EXACT_BLOCK_CASES + INTEGER_CASES + FLIGHT_CASES
 
 
 def _cases_of(bs: BenchSystem) -> tuple[Case, ...]:
@@ -168,6 +170,8 @@ def _cases_of(bs: BenchSystem) -> tuple[Case, ...]:
         return FLIGHT_CASES
     if bs.key.startswith("exact-block-"):
         return EXACT_BLOCK_CASES
+    if bs.key.startswith("integer-"):
+        return INTEGER_CASES
     return CASES + (SINS16_CASES if bs.key == "sins16" else ())
 
 
@@ -240,7 +244,8 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
                    blas_threads: int | None = 1, long_seconds: float = LONG_SECONDS,
                    seed: int = SEED, spread: float = 1.0,
                    exact_sizes: Sequence[int] | None = None, include_flight: bool = True,
-                   include_brackets: bool = True) -> BenchResult:
+                   include_brackets: bool = True,
+                   include_integer: bool | None = None) -> BenchResult:
     """Run the benchmark and write ``benchmarks.md`` and ``benchmarks.json`` to ``out_dir``.
 
     Parameters
@@ -272,6 +277,9 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
     include_brackets
         Also measure ``lower / upper`` of the distance bracket over planted families
         (:func:`~obscert.bench.brackets.bracket_ratios`).
+    include_integer
+        Also time the 100-state integer block model's robust certificate against a bare
+        CARE (:func:`~obscert.bench.systems.integer_bench_system`; default: not for quick).
 
     Returns
     -------
@@ -296,6 +304,8 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
         systems += [sins16_bench_system(), sins16_printed_bench_system()]
     exact_sizes = (() if quick else EXACT_SIZES) if exact_sizes is None else tuple(exact_sizes)
     systems += [exact_block_bench_system(int(n), seed=seed) for n in exact_sizes]
+    if (not quick) if include_integer is None else include_integer:
+        systems.append(integer_bench_system())
     if include_flight:
         systems.append(flight_bench_system())
     with blas_limited(blas_threads) as blas_note:
@@ -327,6 +337,7 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
               "paired_rounds": PAIRED_ROUNDS_PER_REPEAT * repeats,
               "seed": seed, "spread": spread, "exact_sizes": list(exact_sizes),
               "include_flight": include_flight, "bracket_ratios": brackets,
+              "include_integer": any(bs.key.startswith("integer-") for bs in systems),
               "systems": {bs.key: bs.description for bs in systems},
               "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}
     out = Path(out_dir)

@@ -31,11 +31,12 @@ from ..errors import ObscertError
 from ..models import sins16
 from ..models.flight import accelerate_then_turn, flight_system
 from ..system import LinearSystem
-from ..testing.planted import exact_block_system, planted_system
+from ..testing.planted import exact_block_system, integer_block_system, planted_system
 
 __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "SINS16_PARAMS", "FLIGHT_SECONDS",
            "FLIGHT_MANOEUVRE", "FLIGHT_LATITUDE", "FLIGHT_P0", "planted_bench_system",
            "sins16_bench_system", "sins16_printed_bench_system", "exact_block_bench_system",
+           "integer_bench_system",
            "flight_bench_system"]
 
 SINS16_PARAMS: dict[str, Any] = {"alpha_gyro": (-0.001, -0.04, -0.025),
@@ -114,6 +115,14 @@ def exact_block_bench_system(n: int, *, seed: int) -> BenchSystem:
     text = (f"exact block model, n = {n}, p = {ps.system.p}, {k} unobservable eigenvalues "
             f"-(1 + j/8), dyadic entries, states permuted, seed {seed + n}")
     return BenchSystem(f"exact-block-n{n}", ps.system, text)
+
+
+def integer_bench_system(n: int = 100, p: int = 2, k: int = 3, *, seed: int = 1) -> BenchSystem:
+    """The integer block model of :func:`obscert.testing.planted.integer_block_system`: many
+    unstable observable modes seen through few outputs, the hard case of the global bound."""
+    text = (f"integer blocks, n = {n}, p = {p}, {k} exactly unobservable stable modes, "
+            f"states permuted, seed {seed}")
+    return BenchSystem(f"integer-n{n}-p{p}", integer_block_system(n, p, k, seed), text)
 
 
 def sins16_bench_system() -> BenchSystem:

@@ -26,7 +26,7 @@ from ..errors import ModelError
 from ..system import LinearSystem
 
 __all__ = ["PlantedSystem", "planted_system", "random_orthogonal", "exact_block_system",
-           "detectable_family"]
+           "detectable_family", "integer_block_system"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -214,3 +214,25 @@ def detectable_family(dt: float | None, seed: int, count: int) -> list[LinearSys
         out.append(planted_system(n, eigs, p=p, spread=10.0 ** rng.uniform(0, 6), dt=dt,
                                   rng=rng).system)
     return out
+
+
+def integer_block_system(n: int, p: int, k: int, seed: int) -> LinearSystem:
+    """Random integer blocks with ``k`` exactly unobservable stable modes, states permuted.
+
+    ``A = [[A11, 0], [A21, A22]]`` with ``A11`` of entries in ``[-3, 3]`` minus ``8 I``
+    (its spectrum fills a disc of radius about ``2 sqrt(n)`` around ``-8``: from a few tens
+    of states on, many observable modes in the right half plane), ``A22`` upper triangular with
+    diagonal in ``{-1, -2, -3}``, and ``C = [C1, 0]`` with ``p`` rows of entries in
+    ``[-2, 2]``: detectable, and with few outputs numerically close to unobservable
+    modes on the unstable side.  The hard case of the robust route's global bound.
+    """
+    rng = np.random.default_rng(seed)
+    r = n - k
+    A11 = rng.integers(-3, 4, (r, r)).astype(float) - 8.0 * np.eye(r)
+    A21 = rng.integers(-2, 3, (k, r)).astype(float)
+    A22 = np.triu(rng.integers(-1, 2, (k, k)).astype(float), 1) - np.diag(
+        rng.integers(1, 4, k).astype(float))
+    A = np.block([[A11, np.zeros((r, k))], [A21, A22]])
+    C = np.hstack([rng.integers(-2, 3, (p, r)).astype(float), np.zeros((p, k))])
+    perm = rng.permutation(n)
+    return LinearSystem(A[np.ix_(perm, perm)], C[:, perm])
