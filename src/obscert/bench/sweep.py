@@ -19,9 +19,11 @@ and, with ``robust=False`` only (the cheapest points, where overhead shows most)
 * ``halves2``: the plain loop split in two halves on two forked processes, so that
   ``loop / halves2`` is the speed-up two processes got at that moment (the ceiling of
   ``pool1 / pool2`` on a shared machine);
-* ``dask2``: a Dask ``LocalCluster`` of 2 single-thread worker processes (started once
-  before the rounds, every worker importing and certifying one point; that start-up
-  time is reported separately).
+* ``dask2``: a Dask ``LocalCluster`` of 2 single-thread worker processes, started for
+  this run alone (every worker importing and certifying one point before the clock
+  starts; the start-up time is reported separately) and closed after it: an idle
+  cluster's scheduler, which runs in the calling process, would otherwise take CPU from
+  every other run.
 
 Targets (issue 12): ``serial / loop <= 1.2``, ``pool1 / pool2 >= 1.6``, ``dask2 / pool2
 <= 1.3`` (wall-time ratios, medians of the per-round ratios: paired, so robust to load
@@ -83,6 +85,30 @@ def warm_worker() -> str:
     return str(certify_detectability(sins16(**FIXED), robust=False).verdict)
 
 
+def _timed_on_dask(fn: Callable[..., list[str]], starts: list[float]
+                   ) -> tuple[list[str], float, list[float]]:
+    """Time ``fn(executor=client)`` on a fresh 2-worker ``LocalCluster``.
+
+    The cluster is started (every worker warmed by :func:`warm_worker`) before the clock
+    starts and closed after it stops, so that no idle cluster -- its scheduler runs in this
+    process -- shares the CPU with the other runs; the start-up time is appended to
+    ``starts``.
+    """
+    from ..sweep.executors import local_dask_client
+
+    t = time.perf_counter()
+    client, cluster = local_dask_client(
+        2, dashboard_address=None, env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
+    try:
+        client.run(warm_worker)
+        started = time.perf_counter() - t
+        verdicts, w_s, _ = _timed(partial(fn, executor=client), cpu=False)
+    finally:
+        client.close()
+        cluster.close()
+    return verdicts, w_s, [*starts, started]
+
+
 def _cpu_now() -> float:
     """CPU seconds of this process and of its children that have finished."""
     me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -127,7 +153,7 @@ def _halves(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any]) -> list
 
 
 def _runs(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any], *, fast: bool, out: Path,
-          client: Any) -> dict[str, Callable[[], list[str]]]:
+          dask: bool) -> dict[str, Callable[..., list[str]]]:
     """The runs of one round and mode, in the order they are timed (module docstring)."""
     from ..models import sins16
 
@@ -139,8 +165,8 @@ def _runs(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any], *, fast: 
         runs["pool1"] = partial(_sweep, block, opts, executor="process", workers=1)
         runs["pool2"] = partial(_sweep, block, opts, executor="process", workers=2)
         runs["halves2"] = partial(_halves, block, opts)
-        if client is not None:
-            runs["dask2"] = partial(_sweep, block, opts, executor=client)
+        if dask:
+            runs["dask2"] = partial(_sweep, block, opts)  # the executor: the run's own cluster
     return runs
 
 
@@ -187,55 +213,48 @@ def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = Tr
     size = -(-points // rounds)
     blocks = [grid[i:i + size] for i in range(0, points, size)]
     machine, loads = machine_info(), [_load()]
-    client: Any = None
-    cluster: Any = None
-    dask_start = None
+    dask_ok = False
     if dask:
         try:
-            from ..sweep.executors import local_dask_client
+            import distributed  # noqa: F401  (the extra is installed)
 
-            t = time.perf_counter()
-            client, cluster = local_dask_client(
-                2, dashboard_address=None, env={"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"})
-            client.run(warm_worker)  # imports on every worker: part of the start-up
-            dask_start = time.perf_counter() - t
+            dask_ok = True
         except ImportError:
-            client = None
+            dask_ok = False
+    starts: list[float] = []
     names = [f"{run}_{mode}" for mode in MODES for run in ("cert", "loop", "serial")]
     names += ["pool1_fast", "pool2_fast", "halves2_fast"]
-    names += ["dask2_fast"] if client is not None else []
+    names += ["dask2_fast"] if dask_ok else []
     wall: dict[str, list[float]] = {k: [] for k in names}
     cpu: dict[str, list[float | None]] = {k: [] for k in names}
     agree = True
-    try:
-        with threadpool_limits(1), tempfile.TemporaryDirectory() as tmp:
-            warm = blocks[0][:4]
-            for opts in MODES.values():
-                sweep("sins16", warm, fixed=FIXED, certify=opts, executor="serial")
-            if client is not None:
-                sweep("sins16", warm, fixed=FIXED, certify=MODES["fast"], executor=client)
-            for r, block in enumerate(blocks):
-                for mode, opts in MODES.items():
-                    runs = _runs(block, opts, fast=mode == "fast", out=Path(tmp) / f"{mode}{r}",
-                                 client=client)
-                    order = list(runs.items())
-                    if r % 2:
-                        order.reverse()  # odd rounds backwards: drift within a round cancels
-                    ref: list[str] | None = None
-                    for run, fn in order:
-                        verdicts, w_s, c_s = _timed(fn, cpu=run != "dask2")
-                        wall[f"{run}_{mode}"].append(w_s)
-                        cpu[f"{run}_{mode}"].append(c_s)
-                        ref = verdicts if ref is None else ref
-                        agree &= verdicts == ref
-                loads.append(_load())
-                if progress is not None:
-                    progress(f"round {r + 1}/{len(blocks)} ({len(block)} points): " + ", ".join(
-                        f"{k} {v[-1]:.2f} s" for k, v in wall.items()) + f"; load {loads[-1][0]:.2f}")
-    finally:
-        if client is not None:
-            client.close()
-            cluster.close()
+    with threadpool_limits(1), tempfile.TemporaryDirectory() as tmp:
+        warm = blocks[0][:4]
+        for opts in MODES.values():
+            sweep("sins16", warm, fixed=FIXED, certify=opts, executor="serial")
+        for r, block in enumerate(blocks):
+            for mode, opts in MODES.items():
+                runs = _runs(block, opts, fast=mode == "fast", out=Path(tmp) / f"{mode}{r}",
+                             dask=dask_ok)
+                order = list(runs.items())
+                if r % 2:
+                    order.reverse()  # odd rounds backwards: drift within a round cancels
+                ref: list[str] | None = None
+                for run, fn in order:
+                    if run == "dask2":
+                        verdicts, w_s, starts = _timed_on_dask(fn, starts)
+                        c_s = None
+                    else:
+                        verdicts, w_s, c_s = _timed(fn)
+                    wall[f"{run}_{mode}"].append(w_s)
+                    cpu[f"{run}_{mode}"].append(c_s)
+                    ref = verdicts if ref is None else ref
+                    agree &= verdicts == ref
+            loads.append(_load())
+            if progress is not None:
+                progress(f"round {r + 1}/{len(blocks)} ({len(block)} points): " + ", ".join(
+                    f"{k} {v[-1]:.2f} s" for k, v in wall.items()) + f"; load {loads[-1][0]:.2f}")
+    dask_start = statistics.median(starts) if starts else None
     values, extra = _summarise(wall, cpu, points)
     met = {k: None if values[k] is None else
            (values[k] <= t if op == "<=" else values[k] >= t)  # type: ignore[operator]

@@ -134,7 +134,8 @@ def render_sweep_markdown(res: SweepBenchResult) -> str:
         f"- pool with 1 worker / serial: {_g(e.get('pool1_over_serial'))}; pool with 2 workers: "
         f"{_g(e.get('pool2_rate_per_core'))} points/s per CPU second, "
         f"{_g(e.get('pool2_wall_rate_per_worker'))} points/s per worker (wall)",
-        f"- Dask LocalCluster(2) start-up, not in the ratios: {_g(res.dask_startup_seconds, ' s')}",
+        f"- Dask LocalCluster(2) start-up (median over the rounds, each run on its own cluster), "
+        f"not in the ratios: {_g(res.dask_startup_seconds, ' s')}",
         f"- whole benchmark: {_g(res.seconds, ' s')}", "",
         "Wall seconds per round:", "",
         "| round | " + " | ".join(res.wall) + " |", "| --- |" + " --- |" * len(res.wall)]
