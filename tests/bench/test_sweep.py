@@ -71,3 +71,17 @@ def test_grid_repeats_its_2000_points_in_order() -> None:
     grid = benchmark_grid(2001)
     assert grid[2000] == grid[0] and grid[1] != grid[0]
     assert sum(g["alpha_gyro"] == [0.0, 0.0, 0.0] for g in grid[:2000]) == 500
+
+
+def test_best_round_rate_is_the_fastest_round_by_cpu_time() -> None:
+    from obscert.bench.sweep import _summarise
+
+    names = [f"{r}_{m}" for m in ("fast", "robust") for r in ("cert", "loop", "serial")]
+    names += ["pool1_fast", "pool2_fast", "halves2_fast"]
+    wall = {k: [1.0, 1.0, 1.0] for k in names}
+    cpu = {k: [1.0, 1.0, 1.0] for k in names}
+    cpu["serial_fast"] = [2.0, 0.5, 1.0]             # rounds of 4, 4 and 2 points (10 points)
+    cpu["cert_fast"] = [1.0, 1.0, 0.25]
+    _, extra = _summarise(wall, cpu, 10)
+    assert extra["best_round_rate_fast"] == pytest.approx(4 / 0.5)
+    assert extra["best_round_cert_rate_fast"] == pytest.approx(2 / 0.25)

@@ -276,6 +276,15 @@ def _summarise(wall: Mapping[str, Sequence[float]], cpu: Mapping[str, Sequence[f
     def per_core(name: str) -> float:
         return points / sum(c for c in cpu[name] if c is not None)
 
+    def best_round(name: str) -> float | None:
+        # the least disturbed round (informational: the targets use the whole run)
+        rates = [len_r / c for len_r, c in zip(round_sizes, cpu[name]) if c]
+        return max(rates) if rates else None
+
+    rounds = len(next(iter(wall.values()), []))
+    size = -(-points // max(1, rounds))              # the blocks of run_sweep_benchmarks
+    round_sizes = [min(size, points - i) for i in range(0, points, size)]
+
     values = {"overhead": paired("serial_fast", "loop_fast"),
               "speedup": paired("pool1_fast", "pool2_fast"),
               "dask": paired("dask2_fast", "pool2_fast"),
@@ -291,7 +300,9 @@ def _summarise(wall: Mapping[str, Sequence[float]], cpu: Mapping[str, Sequence[f
              "pool1_over_serial": paired("pool1_fast", "serial_fast"),
              "machine_speedup": paired("loop_fast", "halves2_fast"),
              "pool2_rate_per_core": per_core("pool2_fast"),
-             "pool2_wall_rate_per_worker": points / sum(wall["pool2_fast"]) / 2}
+             "pool2_wall_rate_per_worker": points / sum(wall["pool2_fast"]) / 2,
+             "best_round_rate_fast": best_round("serial_fast"),
+             "best_round_cert_rate_fast": best_round("cert_fast")}
     speedup, ceiling = values["speedup"], extra["machine_speedup"]
     extra["speedup_over_machine"] = None if speedup is None or not ceiling else speedup / ceiling
     return values, extra

@@ -127,6 +127,10 @@ def render_sweep_markdown(res: SweepBenchResult) -> str:
         f"false`, {_g(e.get('overhead_cpu_robust'))} robust",
         f"- wall rates of the serial sweep: {_g(e.get('serial_wall_rate_fast'))} points/s "
         f"(`robust = false`), {_g(e.get('serial_wall_rate_robust'))} points/s (robust)",
+        f"- the least disturbed round (informational; the targets use the whole run): "
+        f"{_g(e.get('best_round_rate_fast'))} points/s/core for the serial sweep with "
+        f"`robust = false`, {_g(e.get('best_round_cert_rate_fast'))} for the certification "
+        f"alone",
         f"- two bare processes (the plain loop in two halves) against one: "
         f"{_g(e.get('machine_speedup'))}x, the speed-up this machine gave two processes "
         "during the run (the ceiling of pool1 / pool2); pool1 / pool2 over it: "
