@@ -68,8 +68,9 @@ DECIDE_TARGET_MAX = 0.9
 REFINE_RATIO = 0.1
 """A decided bracket with ``lower < 0.1 upper`` is sharpened by the covering."""
 REFINE_EVALUATIONS = 2000
-"""Evaluation budget of that sharpening (about 2000 small SVDs: a fraction of a second for
-n <= 30, a few seconds at n = 100, where it is seldom needed)."""
+"""Evaluation budget of that sharpening (about 2000 centres, each a small SVD below 32
+states and mostly a Cholesky threshold test above: a fraction of a second for n <= 30,
+about a second at n = 100, where it is seldom needed)."""
 
 
 @dataclass(frozen=True, eq=False)
