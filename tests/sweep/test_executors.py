@@ -23,3 +23,17 @@ def test_local_dask_cluster_runs_its_workers_without_the_statistical_profiler() 
     finally:
         client.close()
         cluster.close()
+
+
+def test_dask_availability_is_found_without_importing_it(monkeypatch) -> None:
+    import importlib.util
+    import sys
+
+    from obscert.sweep import executors
+
+    expected = importlib.util.find_spec("distributed") is not None
+    monkeypatch.delitem(sys.modules, "distributed", raising=False)
+    assert executors.dask_available() is expected
+    assert "distributed" not in sys.modules
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name: None)
+    assert executors.dask_available() is False

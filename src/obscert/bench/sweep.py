@@ -201,6 +201,7 @@ def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = Tr
     """
     from threadpoolctl import threadpool_limits
 
+    from ..sweep.executors import dask_available
     from ..sweep.run import sweep
     from .cases import machine_info
 
@@ -213,14 +214,7 @@ def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = Tr
     size = -(-points // rounds)
     blocks = [grid[i:i + size] for i in range(0, points, size)]
     machine, loads = machine_info(), [_load()]
-    dask_ok = False
-    if dask:
-        try:
-            import distributed  # noqa: F401  (the extra is installed)
-
-            dask_ok = True
-        except ImportError:
-            dask_ok = False
+    dask_ok = dask and dask_available()
     starts: list[float] = []
     names = [f"{run}_{mode}" for mode in MODES for run in ("cert", "loop", "serial")]
     names += ["pool1_fast", "pool2_fast", "halves2_fast"]

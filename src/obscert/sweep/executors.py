@@ -20,6 +20,7 @@ results travel back to the calling process, so Dask workers need no shared file 
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import signal
 from collections.abc import Callable, Iterator, Sequence
@@ -27,8 +28,8 @@ from typing import Any
 
 from .rows import ChunkTask, compute_chunk, error_rows
 
-__all__ = ["run_chunks", "MAX_ATTEMPTS", "default_workers", "dask_threads", "is_dask_client",
-           "local_dask_client"]
+__all__ = ["run_chunks", "MAX_ATTEMPTS", "default_workers", "dask_available", "dask_threads",
+           "is_dask_client", "local_dask_client"]
 
 MAX_ATTEMPTS = 3
 """Pool breaks a chunk may be caught in before its points become error rows."""
@@ -69,6 +70,12 @@ def local_dask_client(n_workers: int, *, dashboard_address: str | None = ":0",
     with dask.config.set({"distributed.worker.profile.enabled": False}):
         cluster = LocalCluster(**kwargs)
     return Client(cluster), cluster
+
+
+def dask_available() -> bool:
+    """True when ``dask.distributed`` is installed (the ``obscert[sweep]`` extra), found
+    without importing it."""
+    return importlib.util.find_spec("distributed") is not None
 
 
 def dask_threads(client: Any) -> int:
