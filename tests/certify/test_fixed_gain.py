@@ -50,3 +50,26 @@ def test_no_stabilising_kalman_gain_for_an_unobservable_unstable_mode():
     C = np.array([[0.0, 1.0]])
     assert kalman_gain(A, C, False) is None
     assert fixed_gain_candidates(A, C, False) == []
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_kalman_gain_is_the_filter_riccati_gain(seed, monkeypatch):
+    import scipy.linalg as sla
+
+    import obscert.certify.fixed_gain as fixed_gain
+
+    rng = np.random.default_rng(40 + seed)
+    n = int(rng.integers(4, 20))
+    sys = planted_system(n, [-0.5 - rng.random()], p=2, rng=rng).system
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    A, C = np.asarray(pair.A), np.asarray(pair.C)
+    X = sla.solve_continuous_are(A.T, C.T, np.eye(n), np.eye(2))
+    assert fixed_gain.filter_care_schur(A, C) is not None
+    kal = kalman_gain(A, C, False)             # Laub's Schur method
+    assert kal is not None
+    assert np.allclose(kal[0], X @ C.T, rtol=1e-8, atol=1e-10 * np.abs(X @ C.T).max())
+    # when the Schur method declines, SciPy's QZ gives the same gain
+    monkeypatch.setattr(fixed_gain, "filter_care_schur", lambda A, C: None)
+    qz = kalman_gain(A, C, False)
+    assert qz is not None and np.allclose(qz[0], kal[0], rtol=1e-8,
+                                          atol=1e-10 * np.abs(kal[0]).max())

@@ -39,6 +39,9 @@ def test_factors_are_powers_of_two_and_the_similarity_is_exact(seed, n, p, decad
     assert np.array_equal(bal.A, (A / d[:, None]) * d[None, :])
     assert np.array_equal(bal.C, (C / e[:, None]) * d[None, :])
     assert bal.spread == d.max() / d.min() >= 1.0
+    # the kept norms are those of the balanced data
+    assert bal.norm_A == pytest.approx(np.linalg.norm(bal.A, 2), rel=1e-14)
+    assert bal.norm_C == pytest.approx(np.linalg.norm(bal.C, 2), rel=1e-14)
 
 
 def test_zero_pattern_and_spectrum_unchanged():
@@ -96,6 +99,7 @@ def test_disabled_is_the_identity():
     bal = balance_pair(A, C, enabled=False)
     assert np.array_equal(bal.state_scale, np.ones(6)) and np.array_equal(bal.output_scale, np.ones(2))
     assert np.array_equal(bal.A, A) and np.array_equal(bal.C, C) and bal.spread == 1.0
+    assert bal.norm_A == np.linalg.norm(A, 2) and bal.norm_C == np.linalg.norm(C, 2)
 
 
 def test_zero_output_rows_and_zero_matrix():

@@ -355,6 +355,20 @@ def test_exact_mode_gives_the_float_bounds_on_first_access_only(monkeypatch):
     assert np.isnan(bad.margin) and "although" not in bad.reason
 
 
+def test_a_failed_p_check_skips_the_ball_enclosure_of_the_residual(monkeypatch):
+    import obscert.verify.lyapunov as lyap
+
+    rng = np.random.default_rng(22)
+    A, C, P, L = observer_certificate(rng, 6, 2)
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("the ball enclosure ran although P > 0 had failed")
+
+    monkeypatch.setattr(lyap, "residual_enclosure_arb", refuse)
+    chk = verify_lyapunov(A, C, -P, L)
+    assert not chk.ok and "P > 0 not proven" in chk.reason
+
+
 def test_tampered_certificates_fail():
     rng = np.random.default_rng(14)
     A, C, P, L = observer_certificate(rng, 6, 2)

@@ -52,7 +52,7 @@ def lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any
 
     bal = rep.balancing
     As, Cs = np.asarray(bal.A), np.asarray(bal.C)
-    t = 1.0 if rep.discrete else nearest_power_of_two(float(np.linalg.norm(As, 2)))
+    t = 1.0 if rep.discrete else nearest_power_of_two(bal.norm_A)
     try:
         if rep.discrete:
             # lmi/ states discrete rates as a = 1 - rho

@@ -91,7 +91,7 @@ def max_decay_rate(sys: LinearSystem, *, rtol: float = 1e-3, lmi_check: bool = T
             # lmi/ states discrete rates as a = 1 - rho
             ends = [1.0 - x for x in (res.lower, res.upper) if x is not None]
         else:
-            t = nearest_power_of_two(float(np.linalg.norm(As, 2)))
+            t = nearest_power_of_two(bal.norm_A)
             res = max_decay_rate_lmi(As / t, Cs, discrete=False)
             ends = [x * t for x in (res.lower, res.upper) if x is not None]
         if len(ends) == 2:

@@ -197,7 +197,7 @@ def _assemble(sys: LinearSystem, noise: _Noise, X_raw: NDArray, L_solver: NDArra
         failures.append(f"relative Riccati residual {residual:.3g} exceeds {RICCATI_RTOL:g}")
     eigs = np.linalg.eigvals(A - L @ C)
     margin = (1.0 - float(np.max(np.abs(eigs)))) if sys.discrete else -float(np.max(eigs.real))
-    required = tol.stability_margin(float(np.linalg.norm(balance_pair(A, C).A, 2)), sys.discrete)
+    required = tol.stability_margin(balance_pair(A, C).norm_A, sys.discrete)
     what = "1 - max|eig|" if sys.discrete else "-max Re(eig)"
     if not margin > required and margin > 0.0 and residual <= RICCATI_RTOL:
         edge = "unit circle" if sys.discrete else "imaginary axis"

@@ -98,7 +98,7 @@ def observer_scaling(A: Array, C: Array, discrete: bool) -> ObserverScaling:
     bal = balance_pair(A, C)
     T = 1.0
     if not discrete:
-        T = 1.0 / nearest_power_of_two(float(np.linalg.norm(bal.A, 2)))
+        T = 1.0 / nearest_power_of_two(bal.norm_A)
     return ObserverScaling(bal, T, frozen(T * bal.A), frozen(np.array(bal.C)))
 
 

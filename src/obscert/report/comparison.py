@@ -15,9 +15,17 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..tolerances import fmt_rate, fmt_small
+from ..tolerances import fmt_small
 from .claims import Case, ReportRow
-from .facts import directions, mode_cause, rank_AC, resolved_params, stable_text, x5_check
+from .facts import (
+    certified_rate_text,
+    directions,
+    mode_cause,
+    rank_AC,
+    resolved_params,
+    stable_text,
+    x5_check,
+)
 from .text import display_path, fmt_eig, fmt_eigs, params_text
 
 if TYPE_CHECKING:
@@ -147,10 +155,8 @@ def certified_by(rep: ObservabilityReport, cert: DetectabilityCertificate) -> st
     """
     verdict = str(cert.verdict)
     if verdict == "detectable":
-        if cert.decay_rate is None:
-            raise RuntimeError("internal error: a detectable certificate without its decay rate")
-        bound = ("factor " if rep.discrete else "decay rate ") + fmt_rate(
-            cert.decay_rate, float(np.linalg.norm(np.asarray(cert.system.A), 2)), rep.discrete)
+        bound = certified_rate_text(cert, rep.discrete,
+                                    float(np.linalg.norm(np.asarray(cert.system.A), 2)))
         return f"{cert.verification}: P > 0 and gain L verified ({cert.solver.method}); {bound}"
     if verdict == "not_detectable" and cert.witness is not None:
         w = cert.witness

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ..tolerances import fmt_rate
 from .text import compress_names, fmt, fmt_eig, fmt_eigs
 
 if TYPE_CHECKING:
@@ -20,7 +21,7 @@ if TYPE_CHECKING:
     from ..structure import ObservabilityReport
 
 __all__ = ["resolved_params", "rates", "rank_AC", "directions", "worst_mode", "mode_cause",
-           "stable_text", "x5_check"]
+           "stable_text", "x5_check", "certified_rate_text"]
 
 
 def resolved_params(problem: Problem) -> dict[str, Any]:
@@ -218,3 +219,17 @@ def x5_check(problem: Problem, rep: ObservabilityReport) -> tuple[float, complex
     V = np.asarray(rep.unobservable_basis)
     dist = float(np.linalg.norm(d - V @ (V.T @ d)) / np.linalg.norm(d))
     return dist, complex(rep.unobservable_eigenvalues[0])
+
+
+def certified_rate_text(cert: DetectabilityCertificate, discrete: bool, scale: float) -> str:
+    """``"decay rate a >= 0.308"`` or ``"factor rho <= 0.95"`` of a detectable certificate
+    (:func:`obscert.tolerances.fmt_rate`; ``scale`` is ``||A||_2``).
+
+    Raises
+    ------
+    RuntimeError
+        When the certificate has no decay rate (an internal error for a detectable one).
+    """
+    if cert.decay_rate is None:
+        raise RuntimeError("internal error: a detectable certificate without its decay rate")
+    return ("factor " if discrete else "decay rate ") + fmt_rate(cert.decay_rate, scale, discrete)

@@ -12,9 +12,9 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..tolerances import ROUNDING_LEVEL, fmt_bracket, fmt_rate, fmt_small, margin_texts
+from ..tolerances import ROUNDING_LEVEL, fmt_bracket, fmt_small, margin_texts
 from .claims import COLUMNS, CONVENTIONS, PAPER_CLAIMS, PRINTED_PRECISION, Case, convention_groups
-from .facts import rank_AC, x5_check
+from .facts import certified_rate_text, rank_AC, x5_check
 from .findings import case_names, findings_md, units_md
 from .flights import FlightCase, flights_md
 from .text import compress_names, fmt, fmt_eig, fmt_eigs, fmt_value, md_anchor, md_table, params_text
@@ -207,11 +207,9 @@ def certificate_detail(rep: ObservabilityReport, cert: DetectabilityCertificate)
     """
     v = str(cert.verdict)
     if v == "detectable":
-        if cert.decay_rate is None:
-            raise RuntimeError("internal error: a detectable certificate without its decay rate")
         m = cert.margins
         scale = float(np.linalg.norm(np.asarray(cert.system.A), 2))
-        what = ("factor " if rep.discrete else "decay rate ") + fmt_rate(cert.decay_rate, scale, rep.discrete)
+        what = certified_rate_text(cert, rep.discrete, scale)
         norm_p = float(np.linalg.norm(np.asarray(cert.P), 2)) if cert.P is not None else 1.0
         parts = [what] + [f"{k.replace('_', ' ')} {t}" for k, t in margin_texts(m, scale, norm_p).items()
                           if k != "margin"]

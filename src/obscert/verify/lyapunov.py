@@ -65,6 +65,7 @@ from .residual import (
     continuous_residual,
     discrete_residual,
     exact_residual_and_p,
+    residual_estimate,
 )
 from .witness import WitnessCheck, verify_witness, verify_witness_exact
 
@@ -258,7 +259,7 @@ def verify_lyapunov(
         return LyapunovCheck(analysis.ok, mode, discrete, rate, analysis.reason, analysis)
     z, zp = exact_residual_and_p(a, c, p, l_, rate, discrete)
     p_ok = integer_pd(zp, p)
-    r_ok = integer_pd(z, _residual_estimate(a, c, p, l_, rate, discrete))
+    r_ok = integer_pd(z, residual_estimate(a, c, p, l_, rate, discrete))
     if p_ok and r_ok:
         return LyapunovCheck(True, mode, discrete, rate, "", None, (a, c, p, l_))
     analysis = _float_analysis(a, c, p, l_, discrete, rate)
@@ -283,18 +284,6 @@ def _float_analysis(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rat
         scaled = min(p_chk.scaled_lower_bound, r_chk.scaled_lower_bound)
     return _FloatAnalysis(ok, _reason(p_chk, r_chk, discrete), p_lb, r_lb, ebound, margin,
                           scaled, norm_p)
-
-
-def _residual_estimate(a: Array, c: Array, p: Array, l_: Array, rate: float, discrete: bool
-                       ) -> Array:
-    """Plain floating-point ``R`` (no error bound): only a preconditioner of the exact test."""
-    K = a - l_ @ c
-    if discrete:
-        R = (rate * rate) * p - K.T @ p @ K
-    else:
-        PK = p @ K
-        R = -(PK + PK.T + (2.0 * rate) * p)
-    return 0.5 * (R + R.T)
 
 
 def robustness_radius(

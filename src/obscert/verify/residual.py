@@ -37,6 +37,7 @@ __all__ = [
     "closed_loop",
     "continuous_residual",
     "discrete_residual",
+    "residual_estimate",
     "continuous_residual_exact",
     "discrete_residual_exact",
     "residual_exact_fmpz",
@@ -103,6 +104,19 @@ def discrete_residual(A: Array, C: Array, P: Array, L: Array, rho: float) -> tup
     D = T - V
     ED = add_up(ET, EV, rounding_error(D))
     return symmetrised(D, ED)
+
+
+def residual_estimate(A: Array, C: Array, P: Array, L: Array, rate: float, discrete: bool
+                      ) -> Array:
+    """Plain floating-point ``R`` (symmetrised, no error bound): a preconditioner for the
+    exact test, never a proof."""
+    K = A - L @ C
+    if discrete:
+        R = (rate * rate) * P - K.T @ P @ K
+    else:
+        PK = P @ K
+        R = -(PK + PK.T + (2.0 * rate) * P)
+    return 0.5 * (R + R.T)
 
 
 # --------------------------------------------------------------------------- exact
