@@ -89,3 +89,13 @@ def test_parser_limits_in_a_sweep_file_name_line_and_key(tmp_path):
     with pytest.raises(ProblemFileError, match="nested too deeply .*sweep files need") as info:
         parse_sweep(deep, "deep.toml")
     assert info.value.line == 5 and info.value.key == "sweep.grid.g"
+
+
+def test_an_unreadable_sweep_file_is_named(tmp_path) -> None:
+    with pytest.raises(ProblemFileError, match="cannot read sweep file") as info:
+        load_sweep(tmp_path / "missing.toml")
+    assert "missing.toml" in str(info.value)
+    bad = tmp_path / "latin1.toml"
+    bad.write_bytes(b"[sweep]\nname = \"caf\xe9\"\n")
+    with pytest.raises(ProblemFileError, match="cannot read sweep file"):
+        load_sweep(bad)

@@ -13,6 +13,7 @@ from pathlib import Path
 from ..errors import ProblemFileError
 from .loading import parse_problem
 from .problem import Problem
+from .schema import read_text
 
 __all__ = ["load_problem", "discover", "is_sweep_file"]
 
@@ -27,12 +28,7 @@ def load_problem(path: str | Path) -> Problem:
         names the file, the dotted key and (where found) the line.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise ProblemFileError(f"cannot read problem file ({detail})", file=str(p)) from None
-    return parse_problem(text, path=p)
+    return parse_problem(read_text(p, "problem"), path=p)
 
 
 def discover(paths: Iterable[str | Path]) -> list[Path]:

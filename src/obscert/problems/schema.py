@@ -20,12 +20,13 @@ import reprlib
 import sys
 import tomllib
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from ..errors import ProblemFileError
 
 __all__ = ["VERDICTS", "OBJECTIVES", "CERTIFY_METHODS", "FLIGHT_VERDICTS", "MANOEUVRES",
-           "find_line", "kind", "short", "is_param_value"]
+           "find_line", "kind", "short", "is_param_value", "read_toml", "read_text"]
 
 VERDICTS = ("detectable", "not_detectable", "inconclusive")
 OBJECTIVES = ("decay", "region", "h2", "hinf")
@@ -253,6 +254,17 @@ def _parser_limit_site(text: str, *, nesting: bool) -> tuple[int | None, str | N
             elif ch in "]}":
                 depth = max(depth - 1, 0)
     return site
+
+
+def read_text(path: Path, file_kind: str) -> str:
+    """The UTF-8 text of a ``file_kind`` file (``"problem"``, ``"sweep"``), or a
+    :class:`~obscert.errors.ProblemFileError` naming the file and why it cannot be read."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ProblemFileError(f"cannot read {file_kind} file ({detail})",
+                               file=str(path)) from None
 
 
 def read_toml(text: str, file: str | None, *, file_kind: str = "problem") -> dict[str, Any]:

@@ -34,7 +34,7 @@ from typing import Any
 
 from ..errors import ModelError, ProblemFileError
 from ..problems import is_sweep_file  # re-exported
-from ..problems.schema import find_line, is_param_value, kind, read_toml, short
+from ..problems.schema import find_line, is_param_value, kind, read_text, read_toml, short
 from .spec import SweepSpec, make_spec
 
 __all__ = ["load_sweep", "parse_sweep", "is_sweep_file"]
@@ -54,12 +54,7 @@ def load_sweep(path: str | Path) -> SweepSpec:
         Naming the file, the dotted key and (where found) the line.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        detail = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-        raise ProblemFileError(f"cannot read sweep file ({detail})", file=str(p)) from None
-    return parse_sweep(text, path=p)
+    return parse_sweep(read_text(p, "sweep"), path=p)
 
 
 def parse_sweep(text: str, path: str | Path | None = None) -> SweepSpec:
