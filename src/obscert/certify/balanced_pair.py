@@ -25,7 +25,7 @@ from ..errors import ModelError
 from ..structure.balance import Balancing, balance_pair, nearest_power_of_two
 from ..system import as_real_matrix
 from ..verify.floating import ETA, U, up
-from ..verify.norms import norm2_lower, norm2_upper
+from ..verify.norms import norm2_lower, norm2_upper, spectral_norm
 from ..verify.scaled_pair import ScaledPair, rescale
 
 __all__ = ["scaled_pair", "pair_from_scales", "plain_rate", "shifted_matrix", "shift_error_bound"]
@@ -113,7 +113,7 @@ def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = T
         raise ModelError(f"matrix A must be square, found shape {a.shape}")
     c = as_real_matrix("C", C, (None, a.shape[0]))
     bal = balancing if balance and balancing is not None else balance_pair(a, c, enabled=balance)
-    nu_b = float(np.linalg.norm(np.vstack([bal.A, bal.C]), 2)) if a.size else 0.0
+    nu_b = spectral_norm(np.vstack([bal.A, bal.C])) if a.size else 0.0
     tau = 1.0 if discrete else nearest_power_of_two(nu_b)
     a_s, c_s = rescale(a, c, bal.state_scale, bal.output_scale, tau)
     stacked = np.vstack([a_s, c_s])

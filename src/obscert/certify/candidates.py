@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from ..filters.care_schur import filter_care_schur
 from ..structure.decomposition import orthonormal_completion
 from ..structure.observability import ObservabilityReport
+from ..verify.norms import spectral_norm
 
 __all__ = ["Candidate", "lyapunov_candidate", "decay_headroom"]
 
@@ -153,9 +154,9 @@ def _coupling_weight(F11: NDArray, A21: NDArray, A22: NDArray, P2: NDArray, Q1: 
     q = float(np.min(np.linalg.eigvalsh(Q1)))
     if discrete:
         A21s, A22s = A21 / rate, A22 / rate
-        c = float(np.linalg.norm(A21s.T @ P2 @ A21s, 2) + np.linalg.norm(A21s.T @ P2 @ A22s, 2) ** 2)
+        c = float(spectral_norm(A21s.T @ P2 @ A21s) + spectral_norm(A21s.T @ P2 @ A22s) ** 2)
     else:
-        c = float(np.linalg.norm(P2 @ A21, 2) ** 2)
+        c = float(spectral_norm(P2 @ A21) ** 2)
     return 1.0 if c == 0.0 else 0.5 * q / c
 
 

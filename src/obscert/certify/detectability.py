@@ -68,7 +68,7 @@ from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from ..verify.floating import down, up
 from ..verify.lyapunov import Mode
-from ..verify.norms import norm2_upper
+from ..verify.norms import norm2_upper, spectral_norm
 from .balanced_pair import plain_rate as _is_plain_rate
 from .balanced_pair import scaled_pair, shifted_matrix
 from .bracket import DistanceBracket
@@ -125,8 +125,8 @@ def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
             lower = float(down(down(down(r * float(np.min(d))) / big) / nu_up))
             how = ("robust=False: the plain certificate's proven robustness radius (original "
                    "coordinates) mapped to the balanced ones")
-        return DistanceBracket(lower, math.inf, float(np.linalg.norm(
-            np.vstack([np.asarray(bal.A), np.asarray(bal.C)]), 2)), frozen(d), 0j, how,
+        return DistanceBracket(lower, math.inf, spectral_norm(
+            np.vstack([np.asarray(bal.A), np.asarray(bal.C)])), frozen(d), 0j, how,
             "robust=False: not computed (a detectable verdict needs no witness)")
     lam_s = v_s = None
     pair = None

@@ -18,12 +18,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .. import verify as _verify
 from ..errors import SolverError
 from ..structure.balance import nearest_power_of_two
 from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
-from ..verify.lyapunov import Mode
+from ..verify.inputs import certificate_data, time_domain
+from ..verify.lyapunov import Mode, robustness_radius_data, verify_lyapunov_data
+from ..verify.norms import spectral_norm
 
 __all__ = ["VerifiedPair", "lmi_candidate", "rate_estimate", "verify_best", "spd_condition",
            "certificate_margins"]
@@ -104,10 +105,12 @@ def verify_best(sys: LinearSystem, P: NDArray | None, L: NDArray | None, rate: f
     """
     if P is None or L is None:
         return None, "no candidate", rate
-    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(L))):
+    if not (np.isfinite(P).all() and np.isfinite(L).all()):
         return None, "candidate has non-finite entries", rate
+    a, c, p, l_ = _certificate_arrays(sys, P, L)
+
     def check(at: float) -> Any:
-        return _verify.verify_lyapunov(sys.A, sys.C, P, L, decay_rate=at, dt=sys.dt, mode=mode)
+        return verify_lyapunov_data(a, c, p, l_, *time_domain(sys.dt, at), mode)
 
     better = rate_estimate(sys, P, L, rate)
     if better is not None:
@@ -132,11 +135,27 @@ def certificate_margins(sys: LinearSystem, found: VerifiedPair, rate: float) -> 
         "evaluation_bound": float(chk.evaluation_bound),
         "margin": float(chk.margin),
         "cond_P": spd_condition(found.P),
-        "gain_norm": float(np.linalg.norm(found.L, 2)),
+        "gain_norm": spectral_norm(found.L),
     }
     try:
-        out["robustness_radius"] = float(_verify.robustness_radius(
-            sys.A, sys.C, found.P, found.L, decay_rate=rate, dt=sys.dt, check=chk))
+        a, c, p, l_ = _certificate_arrays(sys, found.P, found.L)
+        out["robustness_radius"] = float(robustness_radius_data(
+            a, c, p, l_, *time_domain(sys.dt, rate), check=chk))
     except (ValueError, np.linalg.LinAlgError):
         pass
     return out
+
+
+def _certificate_arrays(sys: LinearSystem, P: Any, L: Any) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """``(A, C, P, L)`` as :func:`~obscert.verify.inputs.certificate_data` returns them.
+
+    The system's ``A`` and ``C`` were validated when it was built; a finite binary64 ``P``
+    (exactly symmetric) and ``L`` of the right shapes, as the candidates are, are taken as
+    they are, anything else goes through the full validation.
+    """
+    n, p = sys.n, sys.C.shape[0]
+    if (type(P) is np.ndarray and type(L) is np.ndarray and P.dtype == np.float64
+            and L.dtype == np.float64 and P.shape == (n, n) and L.shape == (n, p)
+            and np.isfinite(P).all() and np.isfinite(L).all() and np.array_equal(P, P.T)):
+        return sys.A, sys.C, P, L
+    return certificate_data(sys.A, sys.C, P, L)

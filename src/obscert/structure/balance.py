@@ -26,6 +26,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from .._arrays import frozen
+from ..verify.norms import spectral_norm as _sigma_max
 
 __all__ = ["Balancing", "balance_pair", "IRREDUCIBLE_FLOOR", "nearest_power_of_two", "spectral_norm"]
 
@@ -135,7 +136,7 @@ def balance_pair(A: NDArray, C: NDArray, *, enabled: bool = True) -> Balancing:
 
 def spectral_norm(X: NDArray) -> float:
     """Computed ``||X||_2`` (LAPACK SVD), ``0.0`` for an empty matrix."""
-    return float(np.linalg.norm(X, 2)) if X.size else 0.0
+    return _sigma_max(X)
 
 
 def _pow2(x: NDArray) -> NDArray:

@@ -86,7 +86,7 @@ def _cholesky_factor(n: int) -> float:
     return _frac_up(num, den - num)
 
 
-def _cholesky_loss(S: Array, s: float) -> float | None:
+def _cholesky_loss(S: Array, s: float, *, finite: bool = False) -> float | None:
     """Proven lower bound on ``lambda_min(S)`` from a Cholesky of ``fl(S - s I)``, or None.
 
     With ``H = fl(S - s I)`` and computed factor ``G``: ``G' G = H + dH``,
@@ -95,13 +95,15 @@ def _cholesky_loss(S: Array, s: float) -> float | None:
     that multiply by a computed reciprocal of the pivot), so ``lambda_min(H) >= -g / (1 - g)
     trace(H) - n (n + 3) ETA (1 + max H_ii)``; the diagonal shift itself errs by at most
     ``u max H_ii + ETA``.  Hence ``lambda_min(S) >= s - loss``.
+
+    ``finite=True``: the caller has checked that ``S`` is finite, so only the shifted
+    diagonal of ``H`` can be non-finite (the off-diagonal entries are those of ``S``).
     """
     n = S.shape[0]
-    H = np.array(S, dtype=float)
-    idx = np.arange(n)
-    H[idx, idx] = S[idx, idx] - s
-    d = H[idx, idx]
-    if not (np.isfinite(H).all() and (d > 0).all()):
+    H = np.array(S, dtype=float, order="C")
+    d = H.reshape(-1)[:: n + 1]          # a view of the diagonal of the C-ordered copy
+    d -= s
+    if not ((np.isfinite(d).all() if finite else np.isfinite(H).all()) and (d > 0).all()):
         return None
     try:
         G = np.linalg.cholesky(H)
@@ -110,11 +112,14 @@ def _cholesky_loss(S: Array, s: float) -> float | None:
     if not np.isfinite(G).all():
         return None
     factor = _cholesky_factor(n)
-    trace_up = float(up(math.fsum(d.tolist())))
+    # the scalar steps of add_up and up, in Python floats
+    nxt = math.nextafter
+    trace_up = nxt(math.fsum(d.tolist()), math.inf)
     dmax = float(d.max())
-    loss = add_up(up(factor * trace_up), up(n * (n + 3) * ETA * up(1.0 + dmax)),
-                  up(U * dmax), ETA)
-    return float(loss)
+    acc = nxt(factor * trace_up, math.inf)
+    acc = nxt(acc + nxt(n * (n + 3) * ETA * nxt(1.0 + dmax, math.inf), math.inf), math.inf)
+    acc = nxt(acc + nxt(U * dmax, math.inf), math.inf)
+    return nxt(acc + ETA, math.inf)
 
 
 def _best_lower_bound(S: Array, need: float) -> tuple[float, float] | None:
@@ -128,13 +133,13 @@ def _best_lower_bound(S: Array, need: float) -> tuple[float, float] | None:
     if not np.isfinite(S).all():
         return None
     est = float(np.linalg.eigvalsh(S)[0])
-    dmax = float(np.max(np.abs(np.diag(S))))
+    dmax = float(np.abs(S.diagonal()).max())
     beta = 2.0 * (n + 3) * U * (n * dmax + 1.0)
     s_min = float(up(need + 2.0 * beta))
     shifts = [est - 16.0 * beta, est - max(16.0 * beta, est * 2.0**-20),
               est - max(16.0 * beta, est / 1024.0), 0.5 * est, s_min]
     for s in sorted({x for x in shifts if x >= s_min}, reverse=True):
-        loss = _cholesky_loss(S, s)
+        loss = _cholesky_loss(S, s, finite=True)
         if loss is None:
             continue
         lower = float(down(s - loss))
@@ -155,6 +160,15 @@ def _row_sum_norm_upper(G: Array) -> float:
         return 0.0
     rows = abs_matmul_upper(G, np.ones((G.shape[1], 1)))
     return float(np.max(rows))
+
+
+@functools.lru_cache(maxsize=256)
+def _underflow_level(n: int) -> float:
+    """The error level ``t`` of :func:`_certify` without an error matrix: the row-sum bound
+    of the ``n x n`` matrix whose entries are all ``up(2 ETA)`` (the scaled zero error plus
+    the underflow allowance), computed as for a given error matrix, once per ``n``."""
+    G = add_up(np.zeros((n, n)), 2.0 * ETA)
+    return _row_sum_norm_upper(np.maximum(G, G.T))
 
 
 def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck:
@@ -179,8 +193,11 @@ def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck
     shift = -(k[:, None] + k[None, :])
     S = np.ldexp(M, shift)
     # 2 ETA covers underflow in scaling M and E; without E it is the only perturbation.
-    G = add_up(np.ldexp(np.zeros_like(M) if E is None else E, shift), 2.0 * ETA)
-    t = _row_sum_norm_upper(np.maximum(G, G.T))
+    if E is None:
+        t = _underflow_level(n)
+    else:
+        G = add_up(np.ldexp(E, shift), 2.0 * ETA)
+        t = _row_sum_norm_upper(np.maximum(G, G.T))
     found = _best_lower_bound(S, t)
     if found is None:
         est = float(np.linalg.eigvalsh(S)[0]) if np.isfinite(S).all() else math.nan

@@ -78,7 +78,9 @@ __all__ = [
     "DistanceEstimate",
     "certify_positive_definite",
     "verify_lyapunov",
+    "verify_lyapunov_data",
     "robustness_radius",
+    "robustness_radius_data",
     "verify_witness",
     "verify_witness_exact",
     "verify_dual",
@@ -254,6 +256,18 @@ def verify_lyapunov(
         raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
     a, c, p, l_ = certificate_data(A, C, P, L)
     discrete, rate = time_domain(dt, decay_rate)
+    return verify_lyapunov_data(a, c, p, l_, discrete, rate, mode)
+
+
+def verify_lyapunov_data(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rate: float,
+                         mode: Mode = "rigorous-float") -> LyapunovCheck:
+    """:func:`verify_lyapunov` on data validated already (as
+    :func:`~obscert.verify.inputs.certificate_data` and
+    :func:`~obscert.verify.inputs.time_domain` return it: finite float arrays of matching
+    shapes, ``p`` exactly symmetric, a valid ``rate``), for callers that hold such data
+    (the fast route verifies the validated system's ``A``, ``C`` with its own candidate)."""
+    if mode not in ("rigorous-float", "exact"):
+        raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
     if mode == "rigorous-float":
         analysis = _float_analysis(a, c, p, l_, discrete, rate)
         return LyapunovCheck(analysis.ok, mode, discrete, rate, analysis.reason, analysis)
@@ -331,6 +345,15 @@ def robustness_radius(
         raise ModelError(f"perturb must be 'A' or 'A,C', found {perturb!r}")
     a, c, p, l_ = certificate_data(A, C, P, L)
     discrete, rate = time_domain(dt, decay_rate)
+    return robustness_radius_data(a, c, p, l_, discrete, rate, perturb, check)
+
+
+def robustness_radius_data(a: Array, c: Array, p: Array, l_: Array, discrete: bool,
+                           rate: float, perturb: Literal["A", "A,C"] = "A,C",
+                           check: LyapunovCheck | None = None) -> float:
+    """:func:`robustness_radius` on validated data (see :func:`verify_lyapunov_data`)."""
+    if perturb not in ("A", "A,C"):
+        raise ModelError(f"perturb must be 'A' or 'A,C', found {perturb!r}")
     reusable = (check is not None and check.discrete == discrete and check.decay_rate == rate
                 and check.residual_lower_bound > 0.0 and math.isfinite(check.p_norm_upper))
     if reusable and check is not None:

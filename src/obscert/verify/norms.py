@@ -47,7 +47,7 @@ from .floating import (
 )
 from .rational import common_denominator
 
-__all__ = ["norm2_upper", "norm2_lower", "vector_norm_upper", "vector_norm_lower"]
+__all__ = ["norm2_upper", "norm2_lower", "vector_norm_upper", "vector_norm_lower", "spectral_norm"]
 
 Array = NDArray[np.float64]
 
@@ -107,8 +107,8 @@ def _crude_upper(absa: Array) -> float:
     m, n = absa.shape
     # a computed sum of k nonnegative terms is at least (1 - gamma_k) times the exact one
     # (Higham 2002, eq. 4.4; additions do not underflow)
-    col = float(up(float(np.max(np.sum(absa, axis=0))) * _recip_one_minus_gamma(m)))
-    row = float(up(float(np.max(np.sum(absa, axis=1))) * _recip_one_minus_gamma(n)))
+    col = float(up(float(absa.sum(axis=0).max()) * _recip_one_minus_gamma(m)))
+    row = float(up(float(absa.sum(axis=1).max()) * _recip_one_minus_gamma(n)))
     return float(up(math.sqrt(float(up(col * row)))))
 
 
@@ -126,16 +126,16 @@ def _gram_upper(a: Array) -> float | None:
         return None
     c = float(up(top * (1.0 + _SLACK) + ETA))
     H = -Gs
-    idx = np.arange(n)
-    H[idx, idx] = c - Gs[idx, idx]
+    hd = c - Gs.diagonal()
+    np.fill_diagonal(H, hd)
     flat = a.reshape(1, -1)
     fro2 = float(abs_matmul_upper(flat, flat.T)[0, 0]) if a.size else 0.0
     e = float(add_up(up(gamma(m) * fro2), 2.0 * m * n * ETA,
-                     up(U * float(np.max(np.abs(H[idx, idx]))))))
+                     up(U * float(np.abs(hd).max()))))
     s = 0.5 * (c - top)
     if not s > e:
         return None
-    loss = _cholesky_loss(H, s)
+    loss = _cholesky_loss(H, s, finite=True)
     if loss is None or not float(down(s - loss)) > e:
         return None
     return float(up(math.sqrt(c)))
@@ -201,8 +201,23 @@ def _proven_at_smallest_shift(M: Array, E: Array) -> bool:
     dmax = float(np.max(np.abs(np.diag(S))))
     beta = 2.0 * (n + 3) * U * (n * dmax + 1.0)
     s_min = float(up(t + 2.0 * beta))
-    loss = _cholesky_loss(S, s_min)
+    loss = _cholesky_loss(S, s_min, finite=True)
     return loss is not None and float(down(s_min - loss)) > t
+
+
+def spectral_norm(X: ArrayLike) -> float:
+    """Computed ``||X||_2`` (not a bound): the largest singular value from LAPACK's SVD.
+
+    The value of ``numpy.linalg.norm(X, 2)`` (the same ``compute_uv=False`` SVD; its
+    singular values are in descending order, so the first is the maximum) without that
+    function's generic axis handling; ``0.0`` for an empty matrix.
+    """
+    a = np.asarray(X)
+    if a.size == 0:
+        return 0.0
+    if a.dtype.kind not in "fc":
+        a = a.astype(float)
+    return float(np.linalg.svd(a, compute_uv=False)[0])
 
 
 def norm2_lower(X: ArrayLike) -> float:

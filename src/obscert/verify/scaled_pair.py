@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..system import as_real_matrix
+from .norms import spectral_norm
 
 __all__ = ["ScaledPair", "rescale"]
 
@@ -68,7 +69,7 @@ class ScaledPair:
     @property
     def norm(self) -> float:
         """Floating-point value of ``nu = ||[A_b; C_b]||_2`` (balanced, unscaled time)."""
-        return self.time_scale * float(np.linalg.norm(np.vstack([self.A, self.C]), 2))
+        return self.time_scale * spectral_norm(np.vstack([self.A, self.C]))
 
 
 def _is_power_of_two(x: Array) -> bool:
