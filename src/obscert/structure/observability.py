@@ -26,7 +26,7 @@ from .._arrays import frozen
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .balance import balance_pair
-from .named import coordinate_presence, reduced_directions
+from .named import coordinate_presence
 from .observability_report import ObservabilityReport, RankEvidence, _Deferred  # re-exported
 from .pbh import Mode, stability_of
 from .staircase import StaircaseStep, controllability_staircase
@@ -144,16 +144,14 @@ def observability(
     # spectra from the balanced blocks (similarity-invariant, better conditioned)
     K_obs = Z1.T @ As @ Z1
     K_unobs = Z2.T @ As @ Z2
-    eig_obs = np.linalg.eigvals(K_obs) if r else np.zeros(0, complex)
     eig_unobs, w_unobs = (np.linalg.eig(K_unobs) if r < n
                           else (np.zeros(0, complex), np.zeros((0, 0))))
     ref = scale if scale > 0 else 1.0
-    deferred = _Deferred(sys, bal, Z2, eig_obs, eig_unobs, w_unobs, V_orig, margin, ref,
+    deferred = _Deferred(sys, bal, Z2, K_obs, eig_unobs, w_unobs, V_orig, margin, ref,
                          nA_s, tol)
 
     presence = coordinate_presence(Z2)
     unobs_states = tuple(nm for nm, pr in zip(sys.state_names, presence) if pr > COORDINATE_ATOL)
-    combos = reduced_directions(bal.states_to_original(Z2), sys.state_names)
 
     verdict, reason = _structural_verdict(eig_unobs, margin, sys.discrete)
     if verdict != "inconclusive" and evidence.weak and r < n:
@@ -172,7 +170,7 @@ def observability(
     return ObservabilityReport(
         n=n, rank=r, observable=(r == n), tol=tol, rank_evidence=evidence,
         unobservable_basis=frozen(V_orig), unobservable_states=unobs_states,
-        state_presence=presence, combinations=combos,
+        state_presence=presence,
         unobservable_eigenvalues=frozen(eig_unobs.astype(complex)),
         stability_margin=margin, verdict=verdict, reason=reason,
         balancing=bal, discrete=sys.discrete, _deferred=deferred,

@@ -26,7 +26,7 @@ from .decomposition import (
     four_part_decomposition,
     kalman_decomposition,
 )
-from .named import Combination
+from .named import Combination, reduced_directions
 from .pbh import Mode, coincides, pbh_sigma_min, stability_of
 from .staircase import StaircaseStep, controllability_staircase
 
@@ -124,7 +124,7 @@ class ObservabilityReport:
     state_presence : ndarray (n,)
         Row norms behind ``unobservable_states`` (0: untouched, 1: fully unobservable).
     combinations : tuple of Combination
-        Reduced unobservable directions in named states.
+        Reduced unobservable directions in named states (computed on first access).
     decomposition : KalmanDecomposition
         The observability form of seed eq. 10 (computed on first access).
     four_part : FourPartDecomposition or None
@@ -152,7 +152,6 @@ class ObservabilityReport:
     unobservable_basis: NDArray[np.float64]
     unobservable_states: tuple[str, ...]
     state_presence: NDArray[np.float64]
-    combinations: tuple[Combination, ...]
     unobservable_eigenvalues: NDArray[np.complex128]
     stability_margin: float
     verdict: str
@@ -160,6 +159,13 @@ class ObservabilityReport:
     balancing: Balancing
     discrete: bool
     _deferred: _Deferred = field(repr=False, compare=False)
+
+    @cached_property
+    def combinations(self) -> tuple[Combination, ...]:
+        """Reduced unobservable directions in named states (:func:`.named.reduced_directions`
+        of the balanced basis mapped to original coordinates); computed on first access."""
+        d = self._deferred
+        return reduced_directions(d.bal.states_to_original(d.Z2), d.sys.state_names)
 
     @cached_property
     def modes(self) -> tuple[Mode, ...]:
@@ -216,13 +222,14 @@ class _Deferred:
     inputs to it, and cost more than the staircase itself (one SVD per eigenvalue; a
     second staircase): certification does not need them, reports do.  The eigenvalues and
     eigenvectors are real or complex arrays (numpy returns a real array when every
-    eigenvalue is real).
+    eigenvalue is real).  The observable block's eigenvalues are computed with the modes,
+    from ``K_obs = Z1' A_s Z1`` (balanced data).
     """
 
     sys: LinearSystem
     bal: Balancing
     Z2: NDArray[np.float64]
-    eig_obs: NDArray[np.inexact[Any]]
+    K_obs: NDArray[np.float64]
     eig_unobs: NDArray[np.inexact[Any]]
     w_unobs: NDArray[np.inexact[Any]]
     V_orig: NDArray[np.float64]
@@ -235,7 +242,8 @@ class _Deferred:
         As, Cs, bal, dt_discrete = self.bal.A, self.bal.C, self.bal, self.sys.discrete
         limit = self.tol.rank_rtol  # the staircase's threshold, relative to self.ref
         out: list[Mode] = []
-        for lam in self.eig_obs:
+        eig_obs = np.linalg.eigvals(self.K_obs) if self.K_obs.size else np.zeros(0, complex)
+        for lam in eig_obs:
             s, v = pbh_sigma_min(As, Cs, complex(lam))
             x = bal.states_to_original(v)
             pbh_zero = s / self.ref <= limit and not coincides(lam, self.eig_unobs, self.ref)
