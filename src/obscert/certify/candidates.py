@@ -34,7 +34,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from ..filters.care_schur import filter_care_schur
+from ..filters.care_schur import filter_care_schur_factor
 from ..structure.decomposition import orthonormal_completion
 from ..structure.observability import ObservabilityReport
 from ..verify.norms import spectral_norm
@@ -123,11 +123,14 @@ def _observable_part(A11: NDArray, C1: NDArray, rate: float, discrete: bool
         Q1 = P1 - F.T @ P1 @ F
         return rate * K, P1, 0.5 * (Q1 + Q1.T)
     Ar = A11 + rate * eye_r
-    X = filter_care_schur(Ar, C1)
-    if X is None:
+    found = filter_care_schur_factor(Ar, C1)
+    if found is None:
         X = sla.solve_continuous_are(Ar.T, C1.T, eye_r, np.eye(p))
         X = 0.5 * (X + X.T)
-    P1 = _spd_inverse(X)
+        P1 = _spd_inverse(X)
+    else:
+        X, G = found
+        P1 = _spd_inverse(X, G)
     return X @ C1.T, P1, P1 @ P1 + C1.T @ C1
 
 
@@ -160,9 +163,12 @@ def _coupling_weight(F11: NDArray, A21: NDArray, A22: NDArray, P2: NDArray, Q1: 
     return 1.0 if c == 0.0 else 0.5 * q / c
 
 
-def _spd_inverse(X: NDArray) -> NDArray:
-    """Inverse of a symmetric positive definite matrix via Cholesky (raises if not SPD)."""
-    Lc = np.linalg.cholesky(X)
+def _spd_inverse(X: NDArray, factor: NDArray | None = None) -> NDArray:
+    """Inverse of a symmetric positive definite matrix via Cholesky (raises if not SPD).
+
+    ``factor``: ``numpy.linalg.cholesky(X)`` when the caller has computed it already.
+    """
+    Lc = np.linalg.cholesky(X) if factor is None else factor
     Li = sla.solve_triangular(Lc, np.eye(X.shape[0]), lower=True)
     Pi = Li.T @ Li
     return 0.5 * (Pi + Pi.T)

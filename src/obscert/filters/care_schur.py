@@ -13,7 +13,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-__all__ = ["filter_care_schur", "SCHUR_CARE_MAX_COND", "SCHUR_CARE_MIN_SEPARATION"]
+__all__ = ["filter_care_schur", "filter_care_schur_factor", "SCHUR_CARE_MAX_COND", "SCHUR_CARE_MIN_SEPARATION"]
 
 #: Largest condition number of the basis block ``U1`` accepted from the Schur method.
 SCHUR_CARE_MAX_COND = 1e10
@@ -35,11 +35,22 @@ def filter_care_schur(A: NDArray, C: NDArray) -> NDArray | None:
     ``r`` / ``r``, ``U1`` is ill-conditioned, or ``X`` is not symmetric positive definite.
     Nothing rests on the result: the certificate built from it is verified.
     """
+    found = filter_care_schur_factor(A, C)
+    return None if found is None else found[0]
+
+
+def filter_care_schur_factor(A: NDArray, C: NDArray) -> tuple[NDArray, NDArray] | None:
+    """:func:`filter_care_schur` with the lower Cholesky factor of ``X`` that proved it
+    positive definite: ``(X, G)`` with ``X = G G'`` (computed), or None."""
     r = A.shape[0]
     if r == 0:
-        return np.zeros((0, 0))
-    H = np.block([[A.T, -(C.T @ C)], [-np.eye(r), -A]])
-    if not np.all(np.isfinite(H)):
+        return np.zeros((0, 0)), np.zeros((0, 0))
+    H = np.empty((2 * r, 2 * r))
+    H[:r, :r] = A.T
+    H[:r, r:] = -(C.T @ C)
+    H[r:, :r] = -np.eye(r)
+    H[r:, r:] = -A
+    if not np.isfinite(H).all():
         return None
     try:
         T, Z, sdim = sla.schur(H, output="real", sort="lhp")
@@ -49,18 +60,23 @@ def filter_care_schur(A: NDArray, C: NDArray) -> NDArray | None:
         return None
     # the split must be clear of the imaginary axis: eigenvalues on it (an undetectable or
     # unstabilisable mode) are moved off it by rounding, by O(sqrt(eps)) when double
-    if not float(np.max(np.linalg.eigvals(T[:r, :r]).real)) < -SCHUR_CARE_MIN_SEPARATION * float(
-            np.linalg.norm(H, 1)):
+    # ||H||_1 (the largest column sum) and cond_2(U1) from its singular values, as
+    # numpy.linalg.norm(H, 1) and numpy.linalg.cond(U1) compute them
+    if not float(np.linalg.eigvals(T[:r, :r]).real.max()) < -SCHUR_CARE_MIN_SEPARATION * float(
+            np.abs(H).sum(axis=0).max()):
         return None
     U1, U2 = Z[:r, :r], Z[r:, :r]
-    if not np.linalg.cond(U1) < SCHUR_CARE_MAX_COND:
+    sv = np.linalg.svd(U1, compute_uv=False)
+    with np.errstate(all="ignore"):
+        cond = sv[0] / sv[-1]
+    if not cond < SCHUR_CARE_MAX_COND:          # False for nan (numpy's cond: inf)
         return None
     X = np.linalg.solve(U1.T, U2.T).T
     X = 0.5 * (X + X.T)
-    if not np.all(np.isfinite(X)):
+    if not np.isfinite(X).all():
         return None
     try:
-        np.linalg.cholesky(X)
+        G = np.linalg.cholesky(X)
     except np.linalg.LinAlgError:
         return None
-    return X
+    return X, G
