@@ -93,7 +93,7 @@ def pair_from_scales(A: ArrayLike, C: ArrayLike, state_scale: ArrayLike,
                       bool(discrete), norm2_lower(stacked), norm2_upper(stacked))
 
 def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = True,
-                balancing: Balancing | None = None) -> ScaledPair:
+                balancing: Balancing | None = None, upper: bool = True) -> ScaledPair:
     """Balance ``(A, C)`` and, in continuous time, scale time by the power of two nearest
     ``||[A_b; C_b]||_2``; see the module docstring.
 
@@ -107,6 +107,9 @@ def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = T
     balancing : Balancing, optional
         ``balance_pair(A, C)`` of exactly these matrices when the caller has it (the
         structure step's at the plain rate); used with ``balance=True`` only.
+    upper : bool
+        ``False`` skips the proven upper bound of ``||[A_s; C_s]||_2`` for a caller that
+        does not use it: ``norm_upper`` is then ``inf`` (still an upper bound).
     """
     a = as_real_matrix("A", A)
     if a.shape[0] != a.shape[1]:
@@ -119,4 +122,4 @@ def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = T
     stacked = np.vstack([a_s, c_s])
     return ScaledPair(frozen(a_s), frozen(c_s), frozen(bal.state_scale),
                       frozen(bal.output_scale), tau, bool(discrete), norm2_lower(stacked),
-                      norm2_upper(stacked))
+                      norm2_upper(stacked) if upper else math.inf)

@@ -132,21 +132,22 @@ def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
     pair = None
     # the structure step balanced (A, C) itself: the shifted pair's balancing at the plain rate
     known = rep.balancing if _is_plain_rate(rate, sys.discrete) else None
+    r = margins.get("robustness_radius", 0.0)
+    need_upper = r > 0                  # the pair's norm upper bound serves ``lower`` only
     if witness is not None and not witness.exact:
         pair = scaled_pair(shifted_matrix(sys.A, rate, sys.discrete), sys.C,
-                           discrete=sys.discrete, balancing=known)
+                           discrete=sys.discrete, balancing=known, upper=need_upper)
         lam = complex(witness.eigenvalue)
         lam_b = lam / rate if sys.discrete else lam + rate
         lam_s = complex(lam_b.real / pair.time_scale, lam_b.imag / pair.time_scale)
         v_s = np.asarray(witness.vector) / np.asarray(pair.state_scale)
-    pert, pair = point_perturbation(sys, rate, lam_s, v_s, pair, known)
+    pert, pair = point_perturbation(sys, rate, lam_s, v_s, pair, known, upper=need_upper)
     if pert is None and lam_s is not None:
         pert, pair = point_perturbation(sys, rate, pair=pair)
     upper = pert.size if pert is not None else math.inf
     d, e = np.asarray(pair.state_scale), np.asarray(pair.output_scale)
-    nu_up = float(up(pair.time_scale * pair.norm_upper))
     lower, how = 0.0, "robust=False: no lower bound (not detectable or not certified)"
-    r = margins.get("robustness_radius", 0.0)
+    nu_up = float(up(pair.time_scale * pair.norm_upper)) if need_upper else math.inf
     if r > 0 and nu_up > 0:
         big = max(float(np.max(d)), float(np.max(e)) if e.size else 0.0)
         lower = float(down(down(down(r * float(np.min(d))) / big) / nu_up))

@@ -96,7 +96,8 @@ def witness_from_perturbation(sys: LinearSystem, rate: float, p: Perturbation) -
 
 def point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = None,
                         v_s: NDArray | None = None, pair: ScaledPair | None = None,
-                        balancing: Any = None) -> tuple[Perturbation | None, Any]:
+                        balancing: Any = None, upper: bool = True
+                        ) -> tuple[Perturbation | None, Any]:
     """A verified perturbation at one point (cheap: one SVD), for ``robust=False``: at the
     given mode of the scaled pair, else at ``lambda = 0`` (``1`` in discrete time).
 
@@ -104,10 +105,12 @@ def point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = N
     (:func:`~obscert.certify.balanced_pair.scaled_pair` of ``shifted_matrix(sys.A, rate)``
     and ``sys.C``) when the caller has built it already; else ``balancing``, the
     :func:`~obscert.structure.balance.balance_pair` of those matrices, if known.
+    ``upper=False``: the pair built here skips its proven norm upper bound (``inf``).
     """
     if pair is None:
         shifted = shifted_matrix(sys.A, rate, sys.discrete)
-        pair = scaled_pair(shifted, sys.C, discrete=sys.discrete, balancing=balancing)
+        pair = scaled_pair(shifted, sys.C, discrete=sys.discrete, balancing=balancing,
+                           upper=upper)
     if lam_s is None or v_s is None:
         lam_s = 1.0 + 0j if sys.discrete else 0j
         M = np.vstack([np.asarray(pair.A) - lam_s * np.eye(sys.n), np.asarray(pair.C)])

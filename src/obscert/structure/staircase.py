@@ -139,7 +139,8 @@ def controllability_staircase(F: NDArray, G: NDArray, threshold: float) -> Stair
         U, s, _ = np.linalg.svd(block, full_matrices=True)
         r = int(np.count_nonzero(s > threshold))
         steps.append(StaircaseStep(frozen(s), r, float(threshold), _gap(s, r)))
-        neglected_sq += float(np.sum(s[r:] ** 2))
+        if r < s.size:                          # nothing is neglected when all is kept
+            neglected_sq += float((s[r:] ** 2).sum())
         if r == 0:
             break
         # rotate the unreached coordinates [done, n) by U
