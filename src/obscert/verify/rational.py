@@ -24,6 +24,7 @@ elimination", Math. Comp. 22 (1968) 565-578 (the fraction-free elimination FLINT
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Sequence
 from decimal import Decimal
@@ -203,10 +204,31 @@ def to_fmpz_mat(a: Any, name: str = "matrix") -> tuple[fmpz_mat, int]:
         zq, dq = a.numer_denom()
         return zq, int(dq)
     if isinstance(a, np.ndarray) and a.dtype.kind == "f":
+        if a.ndim == 2 and a.dtype == np.float64 and a.size <= _CACHED_MAX_ENTRIES:
+            try:
+                z64, e = _float_fmpz_cached(a.shape, a.tobytes())
+            except ModelError:                   # raised again below, naming the matrix
+                pass
+            else:
+                return fmpz_mat(z64), 1 << e     # a copy: the cached matrix stays intact
         z64, e = float_fmpz_mat(a, name)         # one go, no per-entry rationals
         return z64, 1 << e
     z, den, m, n = _integer_rows(a, name)
     return fmpz_mat(m, n, [x for r in z for x in r]), den
+
+
+#: Largest binary64 matrix whose exact integer form :func:`to_fmpz_mat` keeps (by value).
+_CACHED_MAX_ENTRIES = 4096
+
+
+@functools.lru_cache(maxsize=16)
+def _float_fmpz_cached(shape: tuple[int, ...], data: bytes) -> tuple[fmpz_mat, int]:
+    """:func:`~obscert.verify.dyadic.float_fmpz_mat` of the binary64 matrix with these
+    bytes, kept for the next call on equal data (the exact structure and the exact witness
+    check convert the same ``A`` and ``C``).  Only finite data reach the cache: a
+    non-finite entry raises before anything is stored, and :func:`to_fmpz_mat` then
+    raises again through the uncached path, naming the caller's matrix."""
+    return float_fmpz_mat(np.frombuffer(data, dtype=np.float64).reshape(shape), "matrix")
 
 
 def to_fmpq_mat(a: Any, name: str = "matrix") -> fmpq_mat:
