@@ -285,3 +285,74 @@ def test_inconclusive_certificate_on_a_fragile_rank_names_it_in_the_reason():
     cert = oc.certify_detectability(pl.system, method="lyapunov", robust=False)
     assert cert.verdict == Verdict.INCONCLUSIVE
     assert "fragile rank" in cert.reason and any(n.startswith("fragile rank") for n in cert.notes)
+
+
+# --------------------------------------------------------------------------- fast route
+def _reference_fast(sys: oc.LinearSystem) -> dict:
+    """The fast route's verdict, rate, margins and bracket rebuilt step by step through the
+    public, fully validating entry points (every matrix checked again, nothing reused
+    between steps): a slow reference for what ``certify_detectability(robust=False)``
+    shares and skips."""
+    import math
+
+    from obscert.certify.balanced_pair import scaled_pair
+    from obscert.certify.candidates import lyapunov_candidate
+    from obscert.certify.lyapunov_pair import rate_estimate
+    from obscert.certify.witnesses import point_perturbation
+    from obscert.structure.exact import exact_observability
+    from obscert.structure.observability import observability
+    from obscert.verify import robustness_radius, verify_lyapunov, verify_witness_exact
+    from obscert.verify.floating import down
+    from obscert.verify.norms import norm2_upper
+
+    rep = observability(sys)
+    if rep.unobservable_eigenvalues.size and max(rep.unobservable_eigenvalues.real) > -1e-9:
+        ex = exact_observability(sys.A, sys.C)
+        assert ex.verdict == "not_detectable" and ex.witness is not None
+        assert verify_witness_exact(sys.A, sys.C, *ex.witness).ok
+        pair = scaled_pair(sys.A, sys.C, discrete=False)          # balanced afresh
+        pert, _ = point_perturbation(sys, 0.0, pair=pair)
+        assert pert is not None
+        return dict(verdict="not_detectable", upper=pert.size, lower=0.0, norm=pair.norm)
+    cand = lyapunov_candidate(rep, 0.0)
+    rate = rate_estimate(sys, cand.P, cand.L, 0.0)
+    chk = verify_lyapunov(sys.A, sys.C, cand.P, cand.L, decay_rate=rate, dt=sys.dt)
+    assert chk.ok
+    radius = robustness_radius(sys.A, sys.C, cand.P, cand.L, decay_rate=rate, dt=sys.dt)
+    w = np.linalg.eigvalsh(cand.P)
+    margins = {"p_lower_bound": chk.p_lower_bound,
+               "residual_lower_bound": chk.residual_lower_bound,
+               "evaluation_bound": chk.evaluation_bound, "margin": chk.margin,
+               "cond_P": float(w[-1] / w[0]), "gain_norm": float(np.linalg.norm(cand.L, 2)),
+               "robustness_radius": radius}
+    bal = rep.balancing
+    stacked = np.vstack([np.asarray(bal.A), np.asarray(bal.C)])
+    d, e = np.asarray(bal.state_scale), np.asarray(bal.output_scale)
+    big = max(float(np.max(d)), float(np.max(e)))
+    lower = float(down(down(down(radius * float(np.min(d))) / big) / norm2_upper(stacked)))
+    return dict(verdict="detectable", P=cand.P, L=cand.L, rate=rate, margins=margins,
+                lower=lower, upper=math.inf, norm=float(np.linalg.norm(stacked, 2)))
+
+
+def test_fast_route_matches_its_slow_reference_on_the_benchmark_grid(same_bits) -> None:
+    """The 400 sweep-benchmark points (three quarters detectable): verdicts, certificates,
+    certified rates, margins and brackets of the fast route are those of the step-by-step
+    reference, bit for bit."""
+    from obscert.bench.sweep import FIXED, benchmark_grid
+
+    verdicts = {"detectable": 0, "not_detectable": 0}
+    for point in benchmark_grid(400):
+        sys = sins16(**point, **FIXED)
+        cert = oc.certify_detectability(sys, robust=False)
+        ref = _reference_fast(sys)
+        assert cert.verdict.value == ref["verdict"]
+        verdicts[ref["verdict"]] += 1
+        assert cert.distance.lower == ref["lower"] and cert.distance.upper == ref["upper"]
+        assert cert.distance.norm == ref["norm"]
+        if ref["verdict"] == "detectable":
+            assert same_bits(cert.P, ref["P"]) and same_bits(cert.L, ref["L"])
+            assert cert.decay_rate == ref["rate"]
+            assert cert.margins == ref["margins"]
+        else:
+            assert cert.witness is not None and cert.witness.exact
+    assert verdicts == {"detectable": 300, "not_detectable": 100}

@@ -33,3 +33,20 @@ def test_schur_care_declines_when_there_is_no_stabilising_solution():
     C = np.array([[0.0, 0.0, 1.0]])
     assert filter_care_schur(A, C) is None
     assert filter_care_schur(np.zeros((0, 0)), np.zeros((1, 0))).shape == (0, 0)
+
+
+def test_the_factor_variant_returns_the_same_solution_and_its_cholesky_factor() -> None:
+    from obscert.filters.care_schur import filter_care_schur_factor
+
+    rng = np.random.default_rng(23)
+    for _ in range(10):
+        A = rng.standard_normal((6, 6))
+        C = rng.standard_normal((2, 6))
+        X = filter_care_schur(A, C)
+        found = filter_care_schur_factor(A, C)
+        assert (X is None) == (found is None)
+        if found is not None:
+            assert np.array_equal(found[0], X)
+            assert np.array_equal(found[1], np.linalg.cholesky(X))
+    X0, G0 = filter_care_schur_factor(np.zeros((0, 0)), np.zeros((1, 0)))
+    assert X0.shape == G0.shape == (0, 0)

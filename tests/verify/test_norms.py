@@ -109,3 +109,17 @@ def test_spectral_norm_of_zero_empty_and_overflowing_matrices() -> None:
     assert norm2_upper(np.zeros((3, 4))) == 0.0
     assert norm2_upper(np.zeros((0, 4))) == 0.0
     assert norm2_upper(np.full((3, 3), 1e300)) == np.inf
+
+
+def test_spectral_norm_is_numpys_two_norm_bit_for_bit() -> None:
+    from obscert.verify.norms import spectral_norm
+
+    rng = np.random.default_rng(17)
+    for shape in [(1, 1), (3, 5), (16, 16), (22, 16), (16, 6)]:
+        X = rng.standard_normal(shape) * np.exp2(rng.integers(-20, 20, shape))
+        assert spectral_norm(X) == float(np.linalg.norm(X, 2))
+        assert spectral_norm(X.T) == float(np.linalg.norm(X.T, 2))
+    Z = rng.standard_normal((4, 4)) + 1j * rng.standard_normal((4, 4))
+    assert spectral_norm(Z) == float(np.linalg.norm(Z, 2))
+    assert spectral_norm(np.array([[3, 4]])) == 5.0                  # integers are converted
+    assert spectral_norm(np.zeros((0, 4))) == 0.0

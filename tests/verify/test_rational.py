@@ -245,3 +245,31 @@ def test_charpoly_n30_ill_scaled() -> None:
     a = rng.standard_normal((30, 30)) * np.logspace(-7, 1, 30)
     cp = charpoly_exact(a)
     assert float(cp[1]) == pytest.approx(-np.trace(a), rel=1e-12)
+
+
+def test_the_kept_integer_form_of_a_float_matrix_is_exact_and_cannot_be_altered() -> None:
+    from flint import fmpq
+
+    from obscert.verify.dyadic import float_fmpz_mat
+    from obscert.verify.rational import to_fmpq_mat, to_fmpz_mat
+
+    rng = np.random.default_rng(31)
+    a = rng.standard_normal((5, 4)) * np.exp2(rng.integers(-30, 30, (5, 4)))
+    z1, d1 = to_fmpz_mat(a)
+    z0, e0 = float_fmpz_mat(a, "a")
+    assert z1 == z0 and d1 == 1 << e0
+    z1[0, 0] = 12345                      # the caller's copy, not the kept one
+    z2, d2 = to_fmpz_mat(a.copy())
+    assert z2 == z0 and d2 == d1
+    q = to_fmpq_mat(np.asfortranarray(a))
+    assert all(q[i, j] == fmpq(*float(a[i, j]).as_integer_ratio())
+               for i in range(5) for j in range(4))
+
+
+def test_a_non_finite_matrix_is_still_named_when_converted_twice() -> None:
+    from obscert.verify.rational import to_fmpz_mat
+
+    bad = np.array([[1.0, np.inf]])
+    for _ in range(2):
+        with pytest.raises(ModelError, match="B"):
+            to_fmpz_mat(bad, "B")
