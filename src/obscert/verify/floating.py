@@ -85,18 +85,24 @@ def _recip_one_minus_gamma(k: int) -> float:
 
 def add_up(*terms: ArrayLike) -> Array:
     """Upper bound of the exact sum of nonnegative terms (elementwise)."""
-    if all(type(t) is float or type(t) is np.float64 for t in terms):
+    first = terms[0]
+    if (type(first) is float or type(first) is np.float64) and all(
+            type(t) is float or type(t) is np.float64 for t in terms):
         # scalars: the same additions and steps in Python floats (no array round trips)
-        acc = float(terms[0])  # type: ignore[arg-type]
+        acc = float(first)  # type: ignore[arg-type]
         for t in terms[1:]:
             acc = math.nextafter(acc + float(t), math.inf)  # type: ignore[arg-type]
         return np.asarray(acc, dtype=float)
-    total = np.asarray(terms[0], dtype=float)
+    total = np.asarray(first, dtype=float)
     for t in terms[1:]:
         if not (type(t) is float or type(t) is np.float64
                 or (type(t) is np.ndarray and t.dtype == np.float64)):
             t = np.asarray(t, dtype=float)
-        total = np.nextafter(total + t, np.inf)
+        total = total + t                 # a new array (never the caller's)
+        if type(total) is np.ndarray and total.ndim:
+            np.nextafter(total, np.inf, out=total)
+        else:
+            total = np.nextafter(total, np.inf)
     return np.asarray(total, dtype=float)
 
 
