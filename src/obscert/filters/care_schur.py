@@ -13,7 +13,8 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-__all__ = ["filter_care_schur", "filter_care_schur_factor", "SCHUR_CARE_MAX_COND", "SCHUR_CARE_MIN_SEPARATION"]
+__all__ = ["filter_care_schur", "filter_care_schur_factor", "SCHUR_CARE_MAX_COND",
+           "SCHUR_CARE_MIN_SEPARATION"]
 
 #: Largest condition number of the basis block ``U1`` accepted from the Schur method.
 SCHUR_CARE_MAX_COND = 1e10

@@ -89,7 +89,7 @@ def add_up(*terms: ArrayLike) -> Array:
     if (type(first) is float or type(first) is np.float64) and all(
             type(t) is float or type(t) is np.float64 for t in terms):
         # scalars: the same additions and steps in Python floats (no array round trips)
-        acc = float(first)  # type: ignore[arg-type]
+        acc = float(first)
         for t in terms[1:]:
             acc = math.nextafter(acc + float(t), math.inf)  # type: ignore[arg-type]
         return np.asarray(acc, dtype=float)
