@@ -85,9 +85,12 @@ def boundary_kernel(qa: fmpq_mat, qc: fmpq_mat, n: int, discrete: bool
     column.  ``None`` when the kernel is not one-dimensional (nothing is concluded).
     """
     lam0 = 1 if discrete else 0
-    rows = [[qa[i, j] - (lam0 if i == j else 0) for j in range(n)] for i in range(n)]
-    rows += [[qc[i, j] for j in range(n)] for i in range(qc.nrows())]
-    r, pivots = rref_fmpq(fmpq_mat(rows))
+    entries = qa.entries()                       # row-major: A, then the rows of C
+    if lam0:
+        for i in range(n):
+            entries[i * n + i] -= lam0
+    entries += qc.entries()
+    r, pivots = rref_fmpq(fmpq_mat(n + qc.nrows(), n, entries))
     if len(pivots) != n - 1:
         return None
     return kernel_fmpq(r, pivots, n)

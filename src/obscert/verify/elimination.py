@@ -54,7 +54,8 @@ def rref_fmpq(q: fmpq_mat) -> tuple[fmpq_mat, tuple[int, ...]]:
     pivots: list[int] = []
     for i in range(rank):
         pivots.append(next(j for j in range(pivots[-1] + 1 if pivots else 0, n) if r[i, j] != 0))
-    return fmpq_mat([[r[i, j] for j in range(n)] for i in range(rank)]) if rank else \
+    # the first ``rank`` rows, from the row-major entries in one list
+    return fmpq_mat(rank, n, r.entries()[: rank * n]) if rank else \
         fmpq_mat(0, n), tuple(pivots)
 
 
