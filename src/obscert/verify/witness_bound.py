@@ -56,6 +56,7 @@ from ..errors import ModelError
 from .floating import add_up, matmul_error, rounding_error, up
 from .norms import vector_norm_lower, vector_norm_upper
 from .scaled_pair import ScaledPair
+from .smallest_singular import smallest_triple
 
 __all__ = ["WitnessBound", "witness_upper_bound", "witness_from_starts", "witness_residual_upper",
            "in_region"]
@@ -178,6 +179,8 @@ class _Sigma:
         self.idx = np.arange(self.n)
         self.discrete = discrete
         self.best, self.best_lam, self.count = math.inf, 0j, 0
+        self.block: NDArray[np.complex128] | None = None
+        self.known: dict[complex, float] = {}
 
     def lam(self, t: Array) -> tuple[complex, complex, complex]:
         """``lambda(t)`` and its partial derivatives."""
@@ -193,8 +196,12 @@ class _Sigma:
         return M
 
     def value(self, lam: complex) -> float:
+        """Values-only ``sigma_min`` (remembered: a start ranked twice is evaluated once)."""
+        if lam in self.known:
+            return self.known[lam]
         self.count += 1
         s = float(np.linalg.svd(self.matrix(lam), compute_uv=False)[-1])
+        self.known[lam] = s
         if s < self.best and in_region(lam, self.discrete):
             self.best, self.best_lam = s, lam
         return s
@@ -206,19 +213,24 @@ class _Sigma:
         M[:, self.idx, self.idx] -= np.asarray(lams, dtype=complex)[:, None]
         s = np.asarray(np.linalg.svd(M, compute_uv=False)[:, -1], dtype=float)
         self.count += len(lams)
+        self.known.update(zip(lams, (float(v) for v in s)))
         for lam, v in zip(lams, s):
             if v < self.best and in_region(lam, self.discrete):
                 self.best, self.best_lam = float(v), lam
         return s
 
     def value_grad(self, t: Array) -> tuple[float, Array]:
+        """Value and gradient from the smallest singular triple
+        (:func:`~obscert.verify.smallest_singular.smallest_triple`, warm-started from the
+        previous point's block; its value is never below ``sigma_min``)."""
         lam, d0, d1 = self.lam(t)
         self.count += 1
-        U, s, Vh = np.linalg.svd(self.matrix(lam), full_matrices=False)
-        sigma = float(s[-1])
+        triple = smallest_triple(self.matrix(lam), self.block)
+        self.block = triple.block
+        sigma = triple.sigma
         if sigma < self.best and in_region(lam, self.discrete):
             self.best, self.best_lam = sigma, lam
-        w = complex(np.vdot(U[: self.n, -1], Vh[-1].conj()))
+        w = complex(np.vdot(triple.u[: self.n], triple.v))
         return sigma, np.array([-(d0 * w).real, -(d1 * w).real])
 
     def coords(self, lam: complex) -> Array:
