@@ -97,3 +97,50 @@ def test_bad_input_is_named():
         normal_form(np.array([[np.nan]]), np.ones((1, 1)))
     with pytest.raises(AttributeError):
         form.e0 = 0.0  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_complex_cholesky_never_proves_a_level_above_the_svd(seed):
+    """Random pairs, graded up to 1e6 and with centres at eigenvalues of A (ill-conditioned
+    M(c)): a level above the SVD's sigma_min (plus its rounding) is never proven, and a
+    level of half of it is proven wherever the test resolves it."""
+    rng = np.random.default_rng(100 + seed)
+    n, p = int(rng.integers(3, 70)), int(rng.integers(1, 4))
+    D = np.geomspace(1.0, [1.0, 1e2, 1e6, 1e3][seed % 4], n)
+    A = (rng.standard_normal((n, n)) * D[None, :]) / D[:, None]
+    C = rng.standard_normal((p, n)) * D[None, :]
+    form = normal_form(A, C)
+    eig = np.linalg.eigvals(A)
+    c = np.concatenate([rng.uniform(-2, 2, 24) + 1j * rng.uniform(0, 2, 24),
+                        eig[:8] + 1e-9 * rng.standard_normal(min(8, n))])
+    M = np.broadcast_to(np.vstack([A, C]).astype(complex), (c.size, n + p, n)).copy()
+    M[:, np.arange(n), np.arange(n)] -= c[:, None]
+    sv = np.linalg.svd(M, compute_uv=False)
+    s, big = sv[:, -1], sv[:, 0]
+    slack = 1e3 * (n + p) * n * 2.0**-53 * big  # the SVD's own error, generously
+    for factor in (1.0 + 1e-9, 1.0 + 1e-6, 2.0):
+        assert not np.any(threshold_test(form, c, s * factor + slack))
+    # at half sigma_min, a resolvable level (epsilon + loss <= level^2 / 16) leaves the shifted
+    # matrix a smallest eigenvalue near 3/4 sigma_min^2, far above the factorisation's error
+    low = 0.5 * s
+    ok = threshold_test(form, c, low)
+    assert np.array_equal(ok, threshold_resolvable(form, c, low))
+    if seed % 4 == 0:  # ungraded: most centres are within the test's resolution
+        assert np.count_nonzero(ok) >= c.size // 2
+
+
+def test_benchmark_model_covering_bracket_is_kept():
+    """The 100-state 2-output integer model: the covering with the complex test reaches its
+    target at least as high as the real-embedding test did (lower 0.0011770 relative)."""
+    from obscert.bench.systems import integer_bench_system
+    from obscert.certify.balanced_pair import scaled_pair
+    from obscert.verify.covering import covering_lower_bound
+    from obscert.verify.witness_bound import witness_upper_bound
+
+    sys = integer_bench_system().system
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    w = witness_upper_bound(pair)
+    assert w.upper <= 0.004709
+    cov = covering_lower_bound(pair, w.upper_abs, target_ratio=0.25, max_evaluations=2000)
+    assert cov.stopped == "target" and cov.lower >= 0.0011770
+    assert cov.threshold_proven >= 600  # most cells settled without an SVD
