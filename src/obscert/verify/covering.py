@@ -55,9 +55,9 @@ candidate: the best ones are returned so that a verified witness can be built th
 settled at the threshold ``t`` once ``sigma(c) >= t + sqrt(2) h``, a yes/no question that
 does not need the value.  For ``n >= 32`` states (below, the stacked SVD is as cheap) each
 new cell is first given the rigorous test ``sigma(c) >= (1 + 2^-20) t + sqrt(2) h`` of
-:mod:`obscert.verify.normal_threshold` (a shifted Cholesky factorisation of the normal
-matrix ``M(c)^H M(c)``, about a sixth of an SVD at ``n = 100``, and rigorous under IEEE
-arithmetic alone); a cell that passes keeps that bound.  The SVD is used where the value
+:mod:`obscert.verify.normal_threshold` (a shifted complex Cholesky factorisation of the
+normal matrix ``M(c)^H M(c)``, about a tenth of a values-only SVD at ``n = 100``, and
+rigorous under IEEE arithmetic alone); a cell that passes keeps that bound.  The SVD is used where the value
 is needed: on the initial grid, where the test cannot resolve the level (``t`` near
 ``sqrt(n u) ||M||``, where squaring loses the information), where the parent's value is
 already below ``t`` (the child cannot pass), and on a failed cell fine enough (``sqrt(2) h``
@@ -376,7 +376,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
               f"sigma_min(M(lambda)) >= sigma_min(M(c)) - |lambda - c|, after {svds} "
               f"stacked-SVD evaluations and {tests} Cholesky threshold tests: "
               f"{by_test} squares proven by the threshold test lambda_min(M(c)^H M(c) - s^2 I) "
-              f"> 0 (shifted Cholesky of the real embedding with its rounding bound), "
+              f"> 0 (shifted complex Cholesky with its rounding bound), "
               f"{len(heap) - by_test} by the SVD with the backward-error bound "
               f"{SVD_ERROR_FACTOR:g}(n+p)n u ||M(c)||_F; stopped by {stopped}")
     return CoveringBound(lower, lower_abs, target_ratio * est / norm_up if norm_up else 0.0,
