@@ -141,18 +141,17 @@ def normal_form(A: Array, C: Array) -> NormalForm:
     return NormalForm(G, S, K, e0, _row_sum(np.abs(G)), _row_sum(np.abs(S)), _row_sum(np.abs(K)))
 
 
-def _normal_into(form: NormalForm, x: float, y: float, q: float, shift: float, out: CArray
-                 ) -> None:
-    """Write the computed ``fl(fl(N(c)) - shift I)`` into ``out`` (complex, ``(n, n)``);
-    ``q = fl(x^2 + y^2)``.  The real part is ``fl(fl(G - x S) + q)`` on the diagonal, then
-    minus the shift; the imaginary part ``fl(y K)`` (zero on the diagonal)."""
-    n = form.G.shape[0]
+def _normal_into(form: NormalForm, x: float, y: float, q: float, shift: float, out: CArray,
+                 diag: Array) -> None:
+    """Write the computed ``fl(fl(N(c)) - shift I)`` into ``out`` (complex, ``(n, n)``, C
+    order); ``q = fl(x^2 + y^2)``, ``diag`` the view of the real part of ``out``'s diagonal.
+    The real part is ``fl(fl(G - x S) + q)`` on the diagonal, then minus the shift; the
+    imaginary part ``fl(y K)`` (zero on the diagonal)."""
     X = out.real
     np.multiply(form.S, -x, out=X)          # fl(-x S) = -fl(x S)
     np.add(form.G, X, out=X)                # fl(G - x S)
-    idx = np.arange(n)
-    X[idx, idx] += q
-    X[idx, idx] -= shift
+    diag += q
+    diag -= shift
     np.multiply(form.K, y, out=out.imag)
 
 
@@ -228,15 +227,16 @@ def threshold_test(form: NormalForm, c: NDArray[np.complex128], levels: Array
     shift = up((s_sq + eps + loss) * _SAFE)
     tried = ((eps + loss) <= _RESOLVABLE * s_sq) & np.isfinite(shift)
     n = form.G.shape[0]
-    idx = np.arange(n)
     # written in C order (as G, S, K are) and passed as its transpose, which is
     # Fortran-ordered without a copy: LAPACK factors H^T = conj(H), exactly the conjugate of
     # the computed matrix, with the same eigenvalues and the same rounding analysis
     H = np.zeros((n, n), dtype=complex)
-    for k in np.flatnonzero(tried):
-        x, y = float(c[k].real), float(c[k].imag)
-        _normal_into(form, x, y, x * x + y * y, float(shift[k]), H)
-        if not np.all(H.real[idx, idx] > 0):
+    diag = H.reshape(-1)[:: n + 1].real  # a view of the real parts of H's diagonal
+    xs, ys, shifts = c.real.tolist(), c.imag.tolist(), shift.tolist()
+    for k in np.flatnonzero(tried).tolist():
+        x, y = xs[k], ys[k]
+        _normal_into(form, x, y, x * x + y * y, shifts[k], H, diag)
+        if not (diag > 0).all():
             continue
         L, info = lapack.zpotrf(H.T, lower=1, clean=0, overwrite_a=1)
         out[k] = info == 0 and bool(np.all(np.isfinite(L)))

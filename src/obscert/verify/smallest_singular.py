@@ -40,7 +40,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 from scipy.linalg import lapack
 
@@ -129,22 +128,19 @@ def smallest_triple(M: CArray, start: CArray | None = None, *, block: int = BLOC
     qr, _, _, info = lapack.zgeqrf(M)
     if info != 0:
         return _full(M, k, 0)
-    R = np.triu(qr[:n])
+    R = np.asfortranarray(np.triu(qr[:n]))
     floor = _ROUNDING * float(np.linalg.norm(R))
     V = start
     for step in range(1, max_steps + 1):
-        try:
-            Y = sla.solve_triangular(R, V, trans="C", check_finite=False)
-            W = sla.solve_triangular(R, Y, check_finite=False)
-        except np.linalg.LinAlgError:
-            return _full(M, k, step)
-        if not np.all(np.isfinite(W)):
-            return _full(M, k, step)
+        Y, info_h = lapack.ztrtrs(R, V, trans=2)  # R^-H V
+        W, info = lapack.ztrtrs(R, Y)             # R^-1 R^-H V
+        if info_h != 0 or info != 0 or not np.all(np.isfinite(W)):
+            return _full(M, k, step)              # R exactly singular, or overflow
         W = np.linalg.qr(W)[0]
         ub, sb, vbh = np.linalg.svd(R @ W, full_matrices=False)
         V = W @ vbh.conj().T
         v, sig = V[:, -1], float(sb[-1])
-        res = float(np.linalg.norm(R.conj().T @ ub[:, -1] - sig * v))
+        res = float(np.linalg.norm((ub[:, -1].conj() @ R).conj() - sig * v))  # R^H u - s v
         gap = float(sb[-2]) - sig
         if res <= max(RESIDUAL_RTOL * gap, floor):
             v = v / np.linalg.norm(v)

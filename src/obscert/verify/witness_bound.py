@@ -295,6 +295,7 @@ def witness_upper_bound(pair: ScaledPair) -> WitnessBound:
     norm_a = float(np.linalg.norm(A, 2))
     radius = float(up(norm_a + float(pair.norm_upper) + (1.0 if discrete else 0.0)))
     eig = _eigen_starts(A, C, discrete, _EIGEN_STARTS)
+    f.values(eig)  # one stacked SVD, remembered by f.value for the rankings
     eig_vals = sorted(eig, key=f.value)
     freqs = np.array([abs(math.atan2(z.imag, z.real)) if discrete else abs(z.imag) for z in eig])
     grid = _grid(f, radius, freqs[freqs <= (math.pi if discrete else radius)], _GRID_STARTS)
