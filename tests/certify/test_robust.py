@@ -40,18 +40,3 @@ def test_fallback_is_tried_only_when_allowed():
         assert "fallback not tried" in without.reason
         assert with_fb.ok or "fallback (Kalman gain" in with_fb.reason
 
-
-def test_infeasible_limit_ends_the_first_pass_after_two_solves():
-    """The 100-state integer model has no certificate within 40 times the witness's level:
-    the first level and the limit are solved, nothing in between (monotone feasibility)."""
-    from obscert.bench.systems import integer_bench_system
-    from obscert.verify.witness_bound import witness_upper_bound
-
-    sys = integer_bench_system().system
-    pair = scaled_pair(sys.A, sys.C, discrete=False)
-    w = witness_upper_bound(pair)
-    hint = w.upper_abs / pair.time_scale
-    cert = robust_certificate(sys.A, sys.C, pair=pair, distance_hint=hint,
-                              min_radius=0.025 * w.upper, fallback=False)
-    assert not cert.ok and "fallback not tried" in cert.reason
-    assert cert.riccati_solves == 2

@@ -170,21 +170,11 @@ def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
     """An estimate ``g`` of ``gamma*`` with ``1.05 g`` feasible (``None``: none up to ``limit``).
 
     ``gamma0 <= gamma*`` is assumed; growing steps (2, 2, then 16) bracket ``gamma*``,
-    then geometric bisections narrow the bracket to a factor ``2**(1/16)``.  When ``limit``
-    is between 4 and 64 times the first level (the steps would take three solves to reach
-    it: the first pass of the robust route, whose ``limit`` is about 40 ``gamma0``),
-    ``limit`` is solved first: feasibility is monotone in ``gamma`` (a filter with
-    ``||.||_inf < gamma`` has it below every larger level too, Zhou, Doyle and Glover 1996,
-    ch. 16), so an infeasible ``limit`` ends the search after two solves instead of four;
-    otherwise the steps proceed with ``limit`` cached (one solve more when a level below
-    it is feasible).  Far larger limits are not tried first: near ``gamma ~ 1e15`` the
-    consistency test is at rounding level and the monotonicity is lost numerically.
+    then geometric bisections narrow the bracket to a factor ``2**(1/16)``.
     """
     first = BACKOFFS[0] * gamma0
     if solve(first) is not None:
         return gamma0  # gamma* in [gamma0, 1.05 gamma0]
-    if 4.0 * first < limit <= 64.0 * first and solve(limit) is None:
-        return None
     lo, hi, steps = first, 2.0 * first, 0
     while solve(hi) is None:
         steps += 1
