@@ -3,8 +3,6 @@ decide, and the bracket stays proven (lower <= upper) whichever evidence gives i
 
 from __future__ import annotations
 
-import numpy as np
-
 from obscert.bench.reliability_cases import make_case
 from obscert.certify.evidence import check_robust_evidence
 from obscert.certify.robust_route import CERT_FLOOR, robust_outcome
@@ -36,15 +34,3 @@ def test_deep_certificate_pass_when_the_covering_is_cut_short():
     assert 1e-9 < out.bracket.lower < CERT_FLOOR * out.bracket.upper <= out.bracket.upper
     ok, _, lower = check_robust_evidence(ev, sys, 0.0)
     assert ok and lower >= ev.lower
-
-
-def test_kalman_candidate_is_computed_on_first_use_only():
-    from obscert.certify.robust_route import _kalman_candidate
-
-    sys = _single_output_case()
-    out = robust_outcome(sys, 0.0, 1e-9)
-    assert out.certificate_pair == (None, None) and out.kalman_from is not None
-    assert "lyapunov_pair" not in out.__dict__  # not computed yet
-    P, L = _kalman_candidate(out.kalman_from, 0.0)
-    assert np.array_equal(out.P, P) and np.array_equal(out.L, L)
-    assert "lyapunov_pair" in out.__dict__

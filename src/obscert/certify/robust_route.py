@@ -25,7 +25,6 @@ exact shifted pair, relative to the norm of the computed one.
 
 from __future__ import annotations
 
-import functools
 import math
 import warnings
 from dataclasses import dataclass, replace
@@ -86,12 +85,9 @@ class RobustOutcome:
         Proves ``bracket.lower`` (``None`` when ``lower = 0``).
     perturbation : Perturbation
         Proves ``bracket.upper``.
-    certificate_pair : tuple of (ndarray or None)
-        ``(P, L)`` from the bounded-real certificate (``(None, None)`` without one).
-    kalman_from : ScaledPair or None
-        The scaled pair whose Kalman gain gives the candidate when the certificate gave
-        none (``None``: no candidate); see :attr:`P`.
-    rate : float
+    P, L : ndarray or None
+        A Lyapunov candidate for the *original* coordinates from the bounded-real
+        certificate (``L`` for ``A``, already multiplied back by ``rho`` in discrete time).
     attempts : tuple of str
     riccati_solves : int
     """
@@ -99,31 +95,10 @@ class RobustOutcome:
     bracket: DistanceBracket
     evidence: RobustEvidence | None
     perturbation: Perturbation
-    certificate_pair: tuple[Array | None, Array | None]
-    kalman_from: ScaledPair | None
-    rate: float
+    P: Array | None
+    L: Array | None
     attempts: tuple[str, ...]
     riccati_solves: int
-
-    @functools.cached_property
-    def lyapunov_pair(self) -> tuple[Array | None, Array | None]:
-        """A Lyapunov candidate ``(P, L)`` for the *original* coordinates (``L`` for ``A``,
-        already multiplied back by ``rho`` in discrete time): the bounded-real certificate's,
-        else the Kalman gain's (:func:`_kalman_candidate`), computed on first use only (the
-        structural candidate is usually verified first and makes it unnecessary)."""
-        if self.certificate_pair[0] is not None or self.kalman_from is None:
-            return self.certificate_pair
-        return _kalman_candidate(self.kalman_from, self.rate)
-
-    @property
-    def P(self) -> Array | None:
-        """``P`` of :attr:`lyapunov_pair`."""
-        return self.lyapunov_pair[0]
-
-    @property
-    def L(self) -> Array | None:
-        """``L`` of :attr:`lyapunov_pair`."""
-        return self.lyapunov_pair[1]
 
 
 def _shown(x: float, upper: bool) -> str:
@@ -221,7 +196,7 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
         bracket = DistanceBracket(0.0, pert.size, pair.norm, frozen(pair.state_scale),
                                   complex(witness.eigenvalue), "not computed: the witness "
                                   "decides (upper <= data_rtol)", witness.method)
-        return RobustOutcome(bracket, None, pert, (None, None), None, rate, tuple(attempts), 0)
+        return RobustOutcome(bracket, None, pert, None, None, tuple(attempts), 0)
 
     hint = witness.upper_abs / pair.time_scale
     hint_arg = hint if math.isfinite(hint) and hint > 0 else None
@@ -262,14 +237,15 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
             evidence = RobustEvidence("covering", None, None, pair.state_scale,
                                       pair.output_scale, pair.time_scale, 0.0, cov_lower, pert)
     P, L = _lyapunov_candidate(cert, rate, discrete)
+    if P is None:
+        P, L = _kalman_candidate(pair, rate)
     bracket = bracket_from_parts(witness, cert, covering)
     lower = evidence.lower if evidence is not None else 0.0
     if lower > pert.size:
         raise RuntimeError(f"internal error: proven lower bound {lower!r} exceeds proven upper "
                            f"bound {pert.size!r} of the distance to non-detectability")
     bracket = replace(bracket, lower=lower, upper=pert.size)
-    return RobustOutcome(bracket, evidence, pert, (P, L), None if P is not None else pair, rate,
-                         tuple(attempts), solves)
+    return RobustOutcome(bracket, evidence, pert, P, L, tuple(attempts), solves)
 
 
 def _cert_evidence(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: ScaledPair
