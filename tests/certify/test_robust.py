@@ -39,4 +39,3 @@ def test_fallback_is_tried_only_when_allowed():
     else:
         assert "fallback not tried" in without.reason
         assert with_fb.ok or "fallback (Kalman gain" in with_fb.reason
-
