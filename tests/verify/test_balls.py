@@ -68,3 +68,30 @@ def test_ball_enclosure_is_exact_where_every_operation_is() -> None:
     assert np.all(Eb < 1e-290)
     F, E = continuous_residual(A, C, P, L, 0.5)
     assert np.all(E > 1e-17)                     # the a-priori bound does not know this
+
+
+def test_split_bounds_every_point_of_each_ball_by_the_entry_formula() -> None:
+    """``_split`` gives, entry by entry, the nearest float ``f`` of the midpoint and one ulp
+    above the nearest float of ``(b - f).abs_upper()``; each ball lies in ``[F - E, F + E]``."""
+    from flint import arb, arb_mat, ctx
+
+    from obscert.verify.balls import _split
+
+    rng = np.random.default_rng(7)
+    old = ctx.prec
+    ctx.prec = 53
+    try:
+        a = arb_mat(6, 5, rng.standard_normal(30).tolist())
+        b = arb_mat(5, 4, (rng.standard_normal(20) * 1e-3).tolist())
+        balls = a * b + arb_mat(6, 4, [arb(1.0 / 3.0, 1e-9)] * 24)   # radii from rounding + 1e-9
+    finally:
+        ctx.prec = old
+    F, E = _split(balls)
+    assert F.shape == E.shape == (6, 4)
+    for k, ball in enumerate(balls.entries()):
+        f = float(ball.mid())
+        assert F.flat[k] == f
+        assert E.flat[k] == np.nextafter(float((ball - f).abs_upper()), np.inf)
+        assert E.flat[k] > 0
+        lo, hi = arb(F.flat[k]) - arb(E.flat[k]), arb(F.flat[k]) + arb(E.flat[k])
+        assert bool(ball.lower() >= lo.lower()) and bool(ball.upper() <= hi.upper())

@@ -5,6 +5,7 @@ certificate."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -15,6 +16,7 @@ from obscert.certify.robust import robust_certificate
 from obscert.errors import ModelError
 from obscert.system import LinearSystem
 from obscert.testing import planted_system
+from obscert.testing.planted import integer_block_system
 from obscert.verify.covering import covering_lower_bound
 from obscert.verify.witness_bound import witness_upper_bound
 
@@ -221,3 +223,23 @@ def test_threshold_test_is_automatic_from_32_states():
         cov = covering_lower_bound(pair, witness_upper_bound(pair).upper_abs,
                                    target_ratio=0.5)
         assert (cov.threshold_tests > 0) is used
+
+
+def _svd_count(cov) -> int:
+    """The stacked-SVD evaluations a covering's method string reports."""
+    return int(re.search(r"after (\d+) stacked-SVD evaluations", cov.method).group(1))
+
+
+def test_threshold_route_settles_the_initial_grid_without_the_svd():
+    """From the start the threshold is ``target`` times the witness's upper bound, so the
+    initial cells go to the Cholesky test first; far fewer SVDs, the same proven target."""
+    sys = integer_block_system(40, 2, 3, 1)
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    w = witness_upper_bound(pair)
+    svd = covering_lower_bound(pair, w.upper_abs, target_ratio=0.25, cholesky=False)
+    chol = covering_lower_bound(pair, w.upper_abs, target_ratio=0.25, cholesky=True)
+    assert svd.stopped == chol.stopped == "target"
+    assert chol.lower >= 0.25 * min(w.upper, chol.best_value) * (1 - 1e-12)
+    assert chol.lower <= w.upper and chol.lower * float(pair.norm_upper) <= _sampled_min(pair)
+    assert chol.threshold_proven > 0
+    assert _svd_count(chol) < _svd_count(svd) / 4

@@ -53,21 +53,16 @@ def _ball(a: Array) -> arb_mat:
     return arb_mat(a.shape[0], a.shape[1], a.ravel().tolist())
 
 
-def _float_upper(x: arb) -> float:
-    """A float ``>= x`` for a nonnegative point/ball upper value (one ulp above the
-    nearest conversion covers rounding to nearest and truncation alike)."""
-    return float(up(float(x)))
-
-
 def _split(balls: arb_mat) -> tuple[Array, Array]:
     """``(F, E)``: nearest floats to the midpoints and ``E >= |x - F|`` for every x in the ball."""
     m, n = balls.nrows(), balls.ncols()
-    F = np.empty((m, n))
-    E = np.empty((m, n))
-    for k, b in enumerate(balls.entries()):
-        f = float(b.mid())
-        F.flat[k] = f
-        E.flat[k] = _float_upper((b - f).abs_upper())
+    entries = balls.entries()
+    mids = [float(b.mid()) for b in entries]
+    # ``|x - f| <= (b - f).abs_upper()`` for every x in the ball; its nearest float one ulp
+    # up is a float above it (whether the conversion rounds to nearest or truncates)
+    dist = np.array([float((b - f).abs_upper()) for b, f in zip(entries, mids)], dtype=float)
+    F = np.array(mids, dtype=float).reshape(m, n)
+    E = np.asarray(up(dist), dtype=float).reshape(m, n)
     return F, E
 
 

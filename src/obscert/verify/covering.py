@@ -58,11 +58,12 @@ new cell is first given the rigorous test ``sigma(c) >= (1 + 2^-20) t + sqrt(2) 
 :mod:`obscert.verify.normal_threshold` (a shifted complex Cholesky factorisation of the
 normal matrix ``M(c)^H M(c)``, about a tenth of a values-only SVD at ``n = 100``, and
 rigorous under IEEE arithmetic alone); a cell that passes keeps that bound.  The SVD is used where the value
-is needed: on the initial grid, where the test cannot resolve the level (``t`` near
-``sqrt(n u) ||M||``, where squaring loses the information), where the parent's value is
-already below ``t`` (the child cannot pass), and on a failed cell fine enough (``sqrt(2) h``
-at most the upper estimate) that its value is a competitive candidate; a coarser failed
-cell keeps its parent's bound and is split.  The method string says how many cells of the
+is needed: where the test cannot resolve the level (``t`` near ``sqrt(n u) ||M||``, where
+squaring loses the information), where the parent's value is already below ``t`` (the child
+cannot pass), and on a failed cell fine enough (``sqrt(2) h`` at most the upper estimate)
+that its value is a competitive candidate; a coarser failed cell keeps its parent's bound
+and is split.  The threshold is known from the start (``target_ratio`` times the witness's
+upper bound), so the initial grid is tested too.  The method string says how many cells of the
 final cover each argument proved.
 
 Related global methods: the level-set test on the boundary through a Hamiltonian
@@ -327,7 +328,8 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
                                   float(sig[k]), int(tags[k])))
             seq += 1
 
-    push(x, y, h, parent, np.full(x.size, math.nan), np.full(x.size, _SVD), 0.0)
+    push(x, y, h, parent, np.full(x.size, math.nan), np.full(x.size, _SVD),
+         upper_s if form is not None else 0.0)
     stopped = ""
     while True:
         est = min(upper_s, best_value)
