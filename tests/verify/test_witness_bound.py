@@ -11,6 +11,8 @@ import pytest
 from obscert.certify.balanced_pair import scaled_pair
 from obscert.errors import ModelError
 from obscert.testing import planted_system
+from obscert.testing.planted import integer_block_system
+from obscert.verify import witness_bound as wb
 from obscert.verify.scaled_pair import rescale
 from obscert.verify.witness_bound import (
     _into_region,
@@ -110,3 +112,17 @@ def test_rescale_rejects_inexact_or_non_power_of_two_scalings():
         rescale(A, C, [1.0, 1.0], [1.0], 3.0)
     with pytest.raises(ModelError, match="not exact"):
         rescale(np.array([[0.0, 1.2345e-300], [0.0, 1.0]]), C, [1.0, 2.0**-60], [1.0])
+
+
+@pytest.mark.parametrize("n", [20, 64])
+def test_search_by_the_smallest_triple_finds_what_the_svd_finds(n, monkeypatch):
+    """The gradient steps by QR and inverse iteration (used from 48 states on) and by the
+    full SVD (below) reach the same witness on the integer block model."""
+    sys = integer_block_system(n, 2, 3, 1)
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    found = {}
+    for route, threshold in (("svd", 10**9), ("triple", 1)):
+        monkeypatch.setattr(wb, "_TRIPLE_MIN_STATES", threshold)
+        found[route] = wb.witness_upper_bound(pair)
+    assert found["triple"].upper == pytest.approx(found["svd"].upper, rel=1e-9)
+    assert abs(found["triple"].eigenvalue - found["svd"].eigenvalue) <= 1e-6 * abs(found["svd"].eigenvalue)

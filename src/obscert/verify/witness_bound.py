@@ -66,6 +66,9 @@ Array = NDArray[np.float64]
 _EIGEN_STARTS = 6
 _GRID_STARTS = 3
 _LOCAL_RUNS = 6
+_TRIPLE_MIN_STATES = 48
+"""From this many states on the search's gradient steps take the smallest triple by QR and
+inverse iteration (:mod:`obscert.verify.smallest_singular`); below, the full SVD is cheaper."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -220,17 +223,22 @@ class _Sigma:
         return s
 
     def value_grad(self, t: Array) -> tuple[float, Array]:
-        """Value and gradient from the smallest singular triple
-        (:func:`~obscert.verify.smallest_singular.smallest_triple`, warm-started from the
-        previous point's block; its value is never below ``sigma_min``)."""
+        """Value and gradient from the smallest singular triple: from 48 states on by
+        :func:`~obscert.verify.smallest_singular.smallest_triple` (warm-started from the
+        previous point's block; its value is never below ``sigma_min``), below by the SVD."""
         lam, d0, d1 = self.lam(t)
         self.count += 1
-        triple = smallest_triple(self.matrix(lam), self.block)
-        self.block = triple.block
-        sigma = triple.sigma
+        if self.n >= _TRIPLE_MIN_STATES:
+            triple = smallest_triple(self.matrix(lam), self.block)
+            self.block = triple.block
+            sigma = triple.sigma
+            w = complex(np.vdot(triple.u[: self.n], triple.v))
+        else:
+            U, s, Vh = np.linalg.svd(self.matrix(lam), full_matrices=False)
+            sigma = float(s[-1])
+            w = complex(np.vdot(U[: self.n, -1], Vh[-1].conj()))
         if sigma < self.best and in_region(lam, self.discrete):
             self.best, self.best_lam = sigma, lam
-        w = complex(np.vdot(triple.u[: self.n], triple.v))
         return sigma, np.array([-(d0 * w).real, -(d1 * w).real])
 
     def coords(self, lam: complex) -> Array:
