@@ -147,6 +147,7 @@ def test_vector_reads_plain_numbers_like_arrays(value):
 
 @pytest.mark.parametrize("value, message", [
     ([0.1, math.inf, 0.2], r"alpha\[1\]"), ((0.1, math.nan, 0.2), r"alpha\[1\]"),
+    (np.array([0.1, 0.2, -math.inf]), r"alpha\[2\]"), (np.zeros(4), "sequence of 3"),
     ([0.1, True, 0.2], r"alpha\[1\]"), ([0.1, 0.2], "sequence of 3"), ([0.1, "x", 0.2], r"alpha\[1\]"),
 ])
 def test_vector_names_the_bad_entry(value, message):
@@ -157,3 +158,11 @@ def test_vector_names_the_bad_entry(value, message):
 def test_vector_keeps_infinite_entries_where_allowed():
     np.testing.assert_array_equal(_vector("tau", [1.0, math.inf, 2], 3, allow_inf=True),
                                   [1.0, math.inf, 2.0])
+
+
+def test_vector_returns_a_copy_of_a_float_array():
+    value = np.array([0.5, -2.0, 3.0])
+    out = _vector("alpha", value, 3)
+    np.testing.assert_array_equal(out, value)
+    out[0] = 9.0
+    assert value[0] == 0.5

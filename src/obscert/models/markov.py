@@ -205,13 +205,17 @@ def _positive(name: str, value: Any) -> float:
 
 def _vector(name: str, value: Any, size: int, *, allow_inf: bool = False) -> NDArray[np.float64]:
     """A scalar (repeated ``size`` times) or a sequence of exactly ``size`` real numbers."""
+    fast = None
     if (type(value) is list or type(value) is tuple) and len(value) == size \
             and all(type(v) is float or type(v) is int for v in value):
-        # the common case (plain Python numbers, as parsed from TOML): no per-item checks;
-        # a non-finite entry falls through to them, which name it
+        # the common cases (plain Python numbers, as parsed from TOML, or a float array
+        # built by another block): no per-item checks; a non-finite entry falls through
+        # to them, which name it
         fast = np.array(value, dtype=float)
-        if np.isfinite(fast).all():
-            return fast
+    elif type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
+        fast = value.copy()
+    if fast is not None and np.isfinite(fast).all():
+        return fast
     if isinstance(value, (str, bytes)) or value is None:
         raise ModelError(f"parameter {name} must be a number or a sequence of {size} numbers, "
                          f"found {value!r}")
