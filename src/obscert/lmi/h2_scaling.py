@@ -32,7 +32,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
-from ..structure.balance import Balancing, balance_pair, nearest_power_of_two, spectral_norm
+from ..structure.balance import Balancing, balance_pair, nearest_power_of_two
+from ..verify.norms import spectral_norm
 
 __all__ = ["ObserverScaling", "observer_scaling"]
 

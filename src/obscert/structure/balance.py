@@ -26,9 +26,9 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from .._arrays import frozen
-from ..verify.norms import spectral_norm as _sigma_max
+from ..verify.norms import spectral_norm
 
-__all__ = ["Balancing", "balance_pair", "IRREDUCIBLE_FLOOR", "nearest_power_of_two", "spectral_norm"]
+__all__ = ["Balancing", "balance_pair", "IRREDUCIBLE_FLOOR", "nearest_power_of_two"]
 
 #: Size, relative to the smallest nonzero entry, of the coupling added between every pair
 #: of coordinates before balancing (see :func:`balance_pair`).
@@ -132,11 +132,6 @@ def balance_pair(A: NDArray, C: NDArray, *, enabled: bool = True) -> Balancing:
     e = e0 * e1 * gamma
     # dividing by a power of two scales the computed norm exactly
     return Balancing(frozen(d), frozen(e), frozen(A_s), frozen(C_s), nA, nC / gamma)
-
-
-def spectral_norm(X: NDArray) -> float:
-    """Computed ``||X||_2`` (LAPACK SVD), ``0.0`` for an empty matrix."""
-    return _sigma_max(X)
 
 
 def _pow2(x: NDArray) -> NDArray:
