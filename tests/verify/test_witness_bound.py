@@ -126,3 +126,34 @@ def test_search_by_the_smallest_triple_finds_what_the_svd_finds(n, monkeypatch):
         found[route] = wb.witness_upper_bound(pair)
     assert found["triple"].upper == pytest.approx(found["svd"].upper, rel=1e-9)
     assert abs(found["triple"].eigenvalue - found["svd"].eigenvalue) <= 1e-6 * abs(found["svd"].eigenvalue)
+
+
+@pytest.mark.parametrize("seed", [0, 3, 6, 9, 14, 26])
+def test_large_pairs_find_the_witness_of_the_full_svd_search(seed, monkeypatch):
+    """From 48 states on the grid is valued on the normal matrix and a local run stops where
+    it joins an earlier run's end; on planted pairs (continuous and discrete, ill-scaled)
+    this reaches the upper bound of the search by full SVDs that runs every start to the end."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(48, 101))
+    dt = None if seed % 2 == 0 else 0.1
+    ev = [complex(rng.uniform(-0.5, 0.2))] if dt is None else [complex(rng.uniform(0.5, 1.1))]
+    p = int(rng.integers(1, 4))
+    sys = planted_system(n, ev, p=p, rng=rng, spread=[1, 1e3, 1e6][seed % 3], dt=dt).system
+    pair = scaled_pair(sys.A, sys.C, discrete=dt is not None)
+    fast = wb.witness_upper_bound(pair)
+    monkeypatch.setattr(wb, "_TRIPLE_MIN_STATES", 10**9)
+    full = wb.witness_upper_bound(pair)
+    assert fast.upper == pytest.approx(full.upper, rel=1e-9, abs=1e-13)
+
+
+def test_a_run_that_joins_an_earlier_end_stops_there(monkeypatch):
+    """Two starts in one basin: the second run stops once it is within the join distance of
+    the first run's end, so it evaluates less than it does without the rule."""
+    sys = integer_block_system(64, 2, 3, 1)
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    counts = {}
+    for join in (0.0, wb._JOIN):
+        monkeypatch.setattr(wb, "_JOIN", join)
+        counts[join] = wb.witness_upper_bound(pair)
+    assert counts[wb._JOIN].upper == pytest.approx(counts[0.0].upper, rel=1e-9)
+    assert counts[wb._JOIN].evaluations < counts[0.0].evaluations

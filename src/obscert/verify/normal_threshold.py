@@ -76,8 +76,8 @@ from ..errors import ModelError
 from .definiteness import _cholesky_factor
 from .floating import ETA, U, matmul_error, symmetrised, up
 
-__all__ = ["NormalForm", "normal_form", "threshold_margins", "threshold_resolvable",
-           "threshold_test"]
+__all__ = ["NormalForm", "normal_form", "normal_matrix_into", "threshold_margins",
+           "threshold_resolvable", "threshold_test"]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -141,8 +141,8 @@ def normal_form(A: Array, C: Array) -> NormalForm:
     return NormalForm(G, S, K, e0, _row_sum(np.abs(G)), _row_sum(np.abs(S)), _row_sum(np.abs(K)))
 
 
-def _normal_into(form: NormalForm, x: float, y: float, q: float, shift: float, out: CArray,
-                 diag: Array) -> None:
+def normal_matrix_into(form: NormalForm, x: float, y: float, q: float, shift: float,
+                       out: CArray, diag: Array) -> None:
     """Write the computed ``fl(fl(N(c)) - shift I)`` into ``out`` (complex, ``(n, n)``, C
     order); ``q = fl(x^2 + y^2)``, ``diag`` the view of the real part of ``out``'s diagonal.
     The real part is ``fl(fl(G - x S) + q)`` on the diagonal, then minus the shift; the
@@ -159,8 +159,8 @@ def threshold_margins(form: NormalForm, c: NDArray[np.complex128]) -> tuple[Arra
     r"""``(epsilon(c), loss bound)`` for the centres ``c`` (module docstring).
 
     The diagonal of the computed ``X`` is ``fl(fl(G_ii - x S_ii) + q)``, the same operations
-    as :func:`_normal_into`; its sum and maximum are inflated by ``4 m u`` and ``4 u`` so the
-    bound holds whatever order the sum is taken in.
+    as :func:`normal_matrix_into`; its sum and maximum are inflated by ``4 m u`` and ``4 u``
+    so the bound holds whatever order the sum is taken in.
     """
     n = form.G.shape[0]
     m = 2 * n
@@ -235,7 +235,7 @@ def threshold_test(form: NormalForm, c: NDArray[np.complex128], levels: Array
     xs, ys, shifts = c.real.tolist(), c.imag.tolist(), shift.tolist()
     for k in np.flatnonzero(tried).tolist():
         x, y = xs[k], ys[k]
-        _normal_into(form, x, y, x * x + y * y, shifts[k], H, diag)
+        normal_matrix_into(form, x, y, x * x + y * y, shifts[k], H, diag)
         if not (diag > 0).all():
             continue
         L, info = lapack.zpotrf(H.T, lower=1, clean=0, overwrite_a=1)

@@ -45,6 +45,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from flint import fmpq
@@ -54,6 +55,8 @@ from scipy.optimize import minimize
 from .._arrays import frozen
 from ..errors import ModelError
 from .floating import add_up, matmul_error, rounding_error, up
+from .normal_threshold import NormalForm, normal_form
+from .normal_values import smallest_values
 from .norms import vector_norm_lower, vector_norm_upper
 from .scaled_pair import ScaledPair
 from .smallest_singular import smallest_triple
@@ -68,7 +71,15 @@ _GRID_STARTS = 3
 _LOCAL_RUNS = 6
 _TRIPLE_MIN_STATES = 48
 """From this many states on the search's gradient steps take the smallest triple by QR and
-inverse iteration (:mod:`obscert.verify.smallest_singular`); below, the full SVD is cheaper."""
+inverse iteration (:mod:`obscert.verify.smallest_singular`), the boundary grid is valued by
+inverse iteration on the normal matrix (:mod:`obscert.verify.normal_values`), and a local
+run that comes near an earlier run's end stops there (``_JOIN``); below, the full SVD is
+cheaper and every run goes to convergence."""
+_JOIN = 1e-3
+"""From 48 states on a local run stops at an iterate within ``1e-3 R`` (``R`` the radius of
+the search region) of the point an earlier run ended at: it is descending into a minimum
+already found (at n = 100 the projected eigenvalues and the grid's minima often come in such
+pairs, and the second run would spend most of its steps refining the same minimum)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,6 +195,7 @@ class _Sigma:
         self.best, self.best_lam, self.count = math.inf, 0j, 0
         self.block: NDArray[np.complex128] | None = None
         self.known: dict[complex, float] = {}
+        self.form: NormalForm | None = None
 
     def lam(self, t: Array) -> tuple[complex, complex, complex]:
         """``lambda(t)`` and its partial derivatives."""
@@ -220,6 +232,27 @@ class _Sigma:
         for lam, v in zip(lams, s):
             if v < self.best and in_region(lam, self.discrete):
                 self.best, self.best_lam = float(v), lam
+        return s
+
+    def grid_values(self, lams: list[complex]) -> Array:
+        """:meth:`values` along a grid: from 48 states on estimated by inverse iteration on
+        the normal matrix (:func:`~obscert.verify.normal_values.smallest_values`, never below
+        ``sigma_min``; the SVD where it does not settle), below by the stacked SVD."""
+        if self.n < _TRIPLE_MIN_STATES:
+            return self.values(lams)
+        if self.form is None:
+            self.form = normal_form(self.stacked[: self.n].real, self.stacked[self.n:].real)
+        s = smallest_values(self.form, self.stacked, lams)
+        unsettled = np.isnan(s)
+        if unsettled.any():
+            s[unsettled] = self.values([z for z, u in zip(lams, unsettled) if u])
+        for lam, v, u in zip(lams, s.tolist(), unsettled.tolist()):
+            if u:
+                continue  # recorded by values()
+            self.count += 1
+            self.known[lam] = v
+            if v < self.best and in_region(lam, self.discrete):
+                self.best, self.best_lam = v, lam
         return s
 
     def value_grad(self, t: Array) -> tuple[float, Array]:
@@ -275,7 +308,7 @@ def _grid(f: _Sigma, radius: float, freqs: Array, keep: int) -> list[complex]:
         ts = np.unique(np.concatenate([np.linspace(0.0, radius, 41),
                                        np.geomspace(1e-8 * radius, radius, 24), freqs]))
         lams = [complex(0.0, t) for t in ts]
-    vals = f.values(lams)
+    vals = f.grid_values(lams)
     m = len(vals)
     idx = [i for i in range(m) if vals[i] <= vals[max(i - 1, 0)] and vals[i] <= vals[min(i + 1, m - 1)]]
     idx = sorted(idx, key=lambda i: vals[i])[:keep]
@@ -311,14 +344,36 @@ def witness_upper_bound(pair: ScaledPair) -> WitnessBound:
     starts = sorted(starts, key=f.value)[:_LOCAL_RUNS]
     bounds = [(0.0, radius), (0.0, math.pi if discrete else radius)]
     floor = 16.0 * n * 2.0**-53 * float(pair.norm_upper)  # rounding level of sigma_min
-    for z in starts:
-        if f.best <= floor:
-            break
-        minimize(f.value_grad, f.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
-                 options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
+    _descend(f, starts, bounds, floor, _JOIN * radius)
     method = ("witness perturbation -r v^H/||v||^2 at the best lambda of a local search "
               "(projected eigenvalues, boundary grid, L-BFGS-B), residual bounded rigorously")
     return _verified(pair, f, method)
+
+
+def _descend(f: _Sigma, starts: list[complex], bounds: list[tuple[float, float]], floor: float,
+             join: float, *, value_first: bool = False) -> None:
+    """Local runs (L-BFGS-B) from ``starts`` in turn, until ``f.best`` reaches ``floor``.
+
+    From 48 states on a run stops at an iterate within ``join`` of an earlier run's end
+    (``_JOIN``).  ``value_first``: evaluate each start before the floor test (the starts of
+    :func:`witness_from_starts` have no value yet).
+    """
+    ends: list[complex] = []
+
+    def joins(intermediate_result: Any) -> None:
+        lam = f.lam(intermediate_result.x)[0]
+        if any(abs(lam - e) <= join for e in ends):
+            raise StopIteration
+
+    for z in starts:
+        if value_first:
+            f.value(z)
+        if f.best <= floor:
+            break
+        run = minimize(f.value_grad, f.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
+                       callback=joins if ends and f.n >= _TRIPLE_MIN_STATES else None,
+                       options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
+        ends.append(f.lam(run.x)[0])
 
 
 def _verified(pair: ScaledPair, f: _Sigma, method: str) -> WitnessBound:
@@ -366,11 +421,6 @@ def witness_from_starts(pair: ScaledPair, starts: list[complex], *, method: str)
     radius = float(up(norm_a + float(pair.norm_upper) + (1.0 if discrete else 0.0)))
     bounds = [(0.0, radius), (0.0, math.pi if discrete else radius)]
     floor = 16.0 * A.shape[0] * 2.0**-53 * float(pair.norm_upper)
-    for z in starts:
-        z = _into_region(complex(z), discrete)
-        f.value(z)
-        if f.best <= floor:
-            break
-        minimize(f.value_grad, f.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
-                 options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
+    _descend(f, [_into_region(complex(z), discrete) for z in starts], bounds, floor,
+             _JOIN * radius, value_first=True)
     return _verified(pair, f, method)
