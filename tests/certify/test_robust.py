@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from obscert.certify.balanced_pair import scaled_pair
-from obscert.certify.robust import robust_certificate
+from obscert.certify.robust import _BRACKET, BACKOFFS, _locate, robust_certificate
 from obscert.testing import planted_system
 
 
@@ -39,3 +40,45 @@ def test_fallback_is_tried_only_when_allowed():
     else:
         assert "fallback not tried" in without.reason
         assert with_fb.ok or "fallback (Kalman gain" in with_fb.reason
+
+
+class _Threshold:
+    """A stand-in for the Riccati solver: feasible exactly from ``g_star`` on; records calls."""
+
+    def __init__(self, g_star: float) -> None:
+        self.g_star, self.calls = g_star, []
+
+    def __call__(self, gamma: float):
+        self.calls.append(gamma)
+        return (np.eye(1), np.eye(1)) if gamma >= self.g_star else None
+
+
+@pytest.mark.parametrize("factor", [1.01, 1.5, 2.0, 3.0, 4.0, 5.0, 17.0, 30.0])
+def test_gamma_search_brackets_the_threshold_on_the_doubling_lattice(factor):
+    """The located gamma is within the final bracket of the feasibility threshold, every
+    solve lies on the lattice 1.05 gamma0 2^(k/32) (the first bisection of [g1, 4 g1] is
+    exactly 2 g1; the last bisection may halve once more when rounding leaves the ratio a hair
+    above the bracket) when the threshold is at most 4 g1, and 2 g1 is not solved when 4 g1
+    already fails."""
+    gamma0, limit = 3.7, 3.7 * 40.0
+    g1 = BACKOFFS[0] * gamma0
+    solver = _Threshold(factor * g1)
+    g = _locate(solver, gamma0, limit)
+    assert g is not None
+    hi = BACKOFFS[0] * g
+    assert hi >= solver.g_star and hi / _BRACKET < solver.g_star * (1 + 1e-12)
+    assert len(set(solver.calls)) == len(solver.calls)
+    for gamma in solver.calls if factor <= 4.0 else ():
+        k = 32.0 * np.log2(gamma / g1)
+        assert abs(k - round(k)) < 1e-9
+    assert (2.0 * g1 in solver.calls) == (factor <= 4.0)
+
+
+def test_gamma_search_gives_up_at_the_limit():
+    solver = _Threshold(1e9)
+    assert _locate(solver, 1.0, 40.0) is None
+    assert solver.calls == [BACKOFFS[0], 4.0 * BACKOFFS[0], 40.0]
+    # a limit below 4 g1: doubling, then the limit
+    solver = _Threshold(1e9)
+    assert _locate(solver, 1.0, 3.0) is None
+    assert solver.calls == [BACKOFFS[0], 2.0 * BACKOFFS[0], 3.0]

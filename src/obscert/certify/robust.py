@@ -169,19 +169,22 @@ class _Solver:
 def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
     """An estimate ``g`` of ``gamma*`` with ``1.05 g`` feasible (``None``: none up to ``limit``).
 
-    ``gamma0 <= gamma*`` is assumed; growing steps (2, 2, then 16) bracket ``gamma*``,
-    then geometric bisections narrow the bracket to a factor ``2**(1/16)``.
+    ``gamma0 <= gamma*`` is assumed.  From ``g1 = 1.05 gamma0`` growing steps bracket
+    ``gamma*`` (``4 g1``, then factors of 16 up to the limit, which is tried itself; ``2 g1``
+    and ``4 g1`` when ``4 g1`` is beyond the limit), then geometric bisections narrow the
+    bracket to a factor ``2**(1/16)``.  The first bisection of ``[g1, 4 g1]`` is exactly
+    ``2 g1`` (``sqrt(fl(x^2)) = x`` in binary64), so the solves are those of doubling twice,
+    except that ``2 g1`` is not solved when ``4 g1`` already fails.
     """
     first = BACKOFFS[0] * gamma0
     if solve(first) is not None:
         return gamma0  # gamma* in [gamma0, 1.05 gamma0]
-    lo, hi, steps = first, 2.0 * first, 0
+    lo, hi = first, (4.0 if 4.0 * first <= limit else 2.0) * first
     while solve(hi) is None:
-        steps += 1
         if hi >= limit:
             return None
-        # accelerate: few solves to the limit, which is tried itself
-        lo, hi = hi, min(hi * (2.0 if steps < 2 else 16.0), limit)
+        # accelerate: few solves to the limit
+        lo, hi = hi, min(hi * (2.0 if hi < 4.0 * first else 16.0), limit)
     while hi / lo > _BRACKET:
         mid = math.sqrt(lo * hi)
         if solve(mid) is not None:
