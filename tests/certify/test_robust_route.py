@@ -3,6 +3,8 @@ decide, and the bracket stays proven (lower <= upper) whichever evidence gives i
 
 from __future__ import annotations
 
+import numpy as np
+
 from obscert.bench.reliability_cases import make_case
 from obscert.certify.evidence import check_robust_evidence
 from obscert.certify.robust_route import CERT_FLOOR, robust_outcome
@@ -21,7 +23,12 @@ def test_covering_decides_when_the_first_pass_finds_no_certificate():
     assert any("none proven near the witness" in a for a in out.attempts)
     assert sum(a.startswith("robust-certificate") for a in out.attempts) == 1  # no deep pass
     assert 0.1 * out.bracket.upper <= out.bracket.lower <= out.bracket.upper
-    assert out.P is not None and out.L is not None  # the Kalman gain's Lyapunov pair
+    # no bounded-real (P, L); the Kalman gain's Lyapunov pair is built on request
+    assert out.P is None and out.L is None
+    P, L = out.kalman_candidate()
+    assert P is not None and L is not None
+    assert P.shape == (sys.n, sys.n) and L.shape == (sys.n, sys.C.shape[0])
+    assert np.linalg.eigvalsh(P)[0] > 0
 
 
 def test_deep_certificate_pass_when_the_covering_is_cut_short():

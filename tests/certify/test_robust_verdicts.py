@@ -229,10 +229,15 @@ def test_integer_model_n100_two_outputs_ends_with_a_bracket():
     d = cert.distance
     assert d.lower >= 0.1 * d.upper
     # the first certificate pass stops near the witness and skips the fixed-gain fallback;
-    # the covering decides, the Kalman gain's Lyapunov pair supplies (P, L)
+    # the covering decides; the structural P is definite only on paper (its unobservable
+    # block is at rounding level), so the structural gain with the closed loop's Lyapunov
+    # matrix supplies (P, L), and the Kalman gain is not needed
     assert "fallback not tried" in d.lower_method
     assert cert.robust.kind == "covering"
-    assert cert.P is not None and "P and L by robust" in cert.solver.method
+    assert cert.P is not None and "P and L by structure-gain" in cert.solver.method
+    assert any(a.startswith("lyapunov-structure+riccati: P > 0 not proven")
+               for a in cert.solver.attempts)
+    assert not any(a.startswith("lyapunov-kalman") for a in cert.solver.attempts)
 
 
 # ----------------------------------------------------------------------------- loose brackets

@@ -24,10 +24,17 @@ does), so the fast route comes first.  In the orthogonal observability form of t
 4. Map back: ``L = D Z L~ E^{-1}``, ``P = D^{-1} Z P~ Z' D^{-1}``.
 
 This needs ``A22 + a I`` Hurwitz (``A22 / rho`` Schur): the caller checks the headroom.
+
+When the weight ``mu`` is so small that ``P`` is positive definite only on paper (the
+unobservable block then sits at rounding level of the observable one), the same gain serves
+with a Lyapunov matrix of the whole closed loop (:func:`closed_loop_candidate`): ``F = A_b -
+L_b C_b`` in the balanced coordinates, ``(F + a I)' P_b + P_b (F + a I) = -I`` (discrete:
+``(F/rho)' P_b (F/rho) - P_b = -I``), one Lyapunov solve of the full size.
 """
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,7 +46,7 @@ from ..structure.decomposition import orthonormal_completion
 from ..structure.observability import ObservabilityReport
 from ..verify.norms import spectral_norm
 
-__all__ = ["Candidate", "lyapunov_candidate", "decay_headroom"]
+__all__ = ["Candidate", "lyapunov_candidate", "closed_loop_candidate", "decay_headroom"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,6 +113,45 @@ def lyapunov_candidate(report: ObservabilityReport, rate: float) -> Candidate:
     if not (np.all(np.isfinite(Ps)) and np.all(np.isfinite(Ls))):
         return Candidate(None, None, "closed-form construction produced non-finite entries")
     return Candidate(bal.gram_to_original(Ps), bal.gain_to_original(Ls), "structure+riccati")
+
+
+def closed_loop_candidate(report: ObservabilityReport, rate: float, L: NDArray) -> Candidate:
+    """``(P, L)`` for a given gain: ``P`` the Lyapunov matrix of its closed loop (module
+    docstring), solved in the balanced coordinates of ``report`` and mapped back.
+
+    Parameters
+    ----------
+    report
+        Structure of the pair (its balancing is used).
+    rate
+        Continuous: the rate ``a >= 0``; discrete: the factor ``0 < rho <= 1``.
+    L : ndarray, shape (n, p)
+        Gain in original coordinates (the structural candidate's).
+
+    Returns
+    -------
+    Candidate
+        ``P`` is ``None``, with a note, when the solve fails.  A closed loop that is not
+        stable at the rate gives a ``P`` that is not positive definite: the verification
+        rejects it.
+    """
+    bal = report.balancing
+    As, Cs = np.asarray(bal.A), np.asarray(bal.C)
+    n = As.shape[0]
+    Ls = (np.asarray(L, dtype=float) / bal.state_scale[:, None]) * bal.output_scale[None, :]
+    F = As - Ls @ Cs
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            Ps = (sla.solve_discrete_lyapunov((F / rate).T, np.eye(n)) if report.discrete else
+                  sla.solve_continuous_lyapunov((F + rate * np.eye(n)).T, -np.eye(n)))
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        return Candidate(None, None, f"closed-loop Lyapunov solve failed: {exc}")
+    Ps = 0.5 * (Ps + Ps.T)
+    if not np.all(np.isfinite(Ps)):
+        return Candidate(None, None, "closed-loop Lyapunov solve produced non-finite entries")
+    P = bal.gram_to_original(Ps)
+    return Candidate(0.5 * (P + P.T), bal.gain_to_original(Ls), "structure-gain+lyapunov")
 
 
 def _observable_part(A11: NDArray, C1: NDArray, rate: float, discrete: bool

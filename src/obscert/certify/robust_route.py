@@ -87,9 +87,15 @@ class RobustOutcome:
         Proves ``bracket.upper``.
     P, L : ndarray or None
         A Lyapunov candidate for the *original* coordinates from the bounded-real
-        certificate (``L`` for ``A``, already multiplied back by ``rho`` in discrete time).
+        certificate (``L`` for ``A``, already multiplied back by ``rho`` in discrete time);
+        ``None`` when no bounded-real certificate was proven (:meth:`kalman_candidate`
+        then gives one).
     attempts : tuple of str
     riccati_solves : int
+    pair : ScaledPair
+        The scaled (at a requested rate: shifted) pair of the computations.
+    rate : float
+        The requested rate.
     """
 
     bracket: DistanceBracket
@@ -99,6 +105,13 @@ class RobustOutcome:
     L: Array | None
     attempts: tuple[str, ...]
     riccati_solves: int
+    pair: ScaledPair
+    rate: float
+
+    def kalman_candidate(self) -> tuple[Array | None, Array | None]:
+        """A Lyapunov ``(P, L)`` for the original coordinates from the Kalman gain of the
+        scaled pair (:func:`_kalman_candidate`; ``(None, None)`` when none was found)."""
+        return _kalman_candidate(self.pair, self.rate)
 
 
 def _shown(x: float, upper: bool) -> str:
@@ -196,7 +209,7 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
         bracket = DistanceBracket(0.0, pert.size, pair.norm, frozen(pair.state_scale),
                                   complex(witness.eigenvalue), "not computed: the witness "
                                   "decides (upper <= data_rtol)", witness.method)
-        return RobustOutcome(bracket, None, pert, None, None, tuple(attempts), 0)
+        return RobustOutcome(bracket, None, pert, None, None, tuple(attempts), 0, pair, rate)
 
     hint = witness.upper_abs / pair.time_scale
     hint_arg = hint if math.isfinite(hint) and hint > 0 else None
@@ -237,15 +250,13 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
             evidence = RobustEvidence("covering", None, None, pair.state_scale,
                                       pair.output_scale, pair.time_scale, 0.0, cov_lower, pert)
     P, L = _lyapunov_candidate(cert, rate, discrete)
-    if P is None:
-        P, L = _kalman_candidate(pair, rate)
     bracket = bracket_from_parts(witness, cert, covering)
     lower = evidence.lower if evidence is not None else 0.0
     if lower > pert.size:
         raise RuntimeError(f"internal error: proven lower bound {lower!r} exceeds proven upper "
                            f"bound {pert.size!r} of the distance to non-detectability")
     bracket = replace(bracket, lower=lower, upper=pert.size)
-    return RobustOutcome(bracket, evidence, pert, P, L, tuple(attempts), solves)
+    return RobustOutcome(bracket, evidence, pert, P, L, tuple(attempts), solves, pair, rate)
 
 
 def _cert_evidence(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: ScaledPair
@@ -266,7 +277,7 @@ def _cert_attempt(lower: float, evidence: RobustEvidence | None, floored: bool) 
 
 def _kalman_candidate(pair: ScaledPair, rate: float) -> tuple[Array | None, Array | None]:
     """A Lyapunov ``(P, L)`` for the original coordinates from the Kalman gain of the scaled
-    pair when no bounded-real certificate gave one: ``F = A_s - L_s C_s``, ``F'P_s + P_s F =
+    pair, for when no bounded-real certificate gave one: ``F = A_s - L_s C_s``, ``F'P_s + P_s F =
     -I`` (discrete: ``F'P_s F - P_s = -I``), ``P = D^-1 P_s D^-1``, ``L = D L_s E^-1``
     (times ``rho`` in discrete time).  A candidate only: it is verified before use."""
     As, Cs = np.asarray(pair.A), np.asarray(pair.C)

@@ -19,7 +19,7 @@ from ..system import LinearSystem
 from ..tolerances import Tolerances, fmt_lower, fmt_upper
 from ..verify.lyapunov import Mode
 from .bracket import DistanceBracket
-from .candidates import decay_headroom, lyapunov_candidate
+from .candidates import closed_loop_candidate, decay_headroom, lyapunov_candidate
 from .certificate import DetectabilityCertificate, Verdict, Witness
 from .lyapunov_pair import VerifiedPair, certificate_margins, lmi_candidate, verify_best
 from .robust_route import RobustOutcome, robust_outcome
@@ -73,27 +73,40 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
     found: VerifiedPair | None = None
     certified_rate = rate
     raw_status = ""
-    tries: list[tuple[str, Any]] = []
+    tries: list[str] = []
     if method == "lmi":
-        tries.append(("lmi", None))
+        tries.append("lmi")
     else:
         # the structural candidate first: its (P, L), rate and margins are continuous in the
         # data, whereas the gamma-iteration's choice of candidate can flip between data that
-        # differ at rounding level (shown output must not); the robust (P, L) is in .robust
-        tries.append(("structure+riccati", None))
-        tries.append(("robust", None))
-    for route, _ in tries:
+        # differ at rounding level (shown output must not); the robust (P, L) is in .robust.
+        # Without a bounded-real (P, L): the structural gain with a Lyapunov matrix of the
+        # whole closed loop (when the block-diagonal P is definite only on paper), then the
+        # Kalman gain of the scaled pair
+        tries.append("structure+riccati")
+        tries.extend(["robust"] if out.P is not None else ["structure-gain", "kalman"])
+    structural = None
+    for route in tries:
         if route == "robust":
-            P, L, why0 = out.P, out.L, "no bounded-real (P, L) (covering bound)"
+            P, L, why0 = out.P, out.L, "no bounded-real (P, L)"
+        elif route == "kalman":
+            P, L = out.kalman_candidate()
+            why0 = "no stabilising Kalman gain of the scaled pair"
         elif route == "lmi":
             P, L, raw_status, status = lmi_candidate(rep, rate, lmi_settings)
             why0 = status
+        elif route == "structure-gain":
+            cand = (closed_loop_candidate(rep, rate, structural.L)
+                    if structural is not None and structural.L is not None else None)
+            P, L = (cand.P, cand.L) if cand is not None else (None, None)
+            why0 = cand.note if cand is not None else "no structural gain"
         else:
             room = decay_headroom(rep)
             has_room = room < rate if sys.discrete else room > rate
-            cand = lyapunov_candidate(rep, rate) if has_room else None
-            P, L = (cand.P, cand.L) if cand is not None else (None, None)
-            why0 = cand.note if cand is not None else "no headroom above the requested rate"
+            structural = lyapunov_candidate(rep, rate) if has_room else None
+            P, L = (structural.P, structural.L) if structural is not None else (None, None)
+            why0 = (structural.note if structural is not None else
+                    "no headroom above the requested rate")
         if P is None or L is None:
             attempts.append(f"lyapunov-{route}: {why0}")
             continue
