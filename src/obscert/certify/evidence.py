@@ -38,7 +38,8 @@ from ..verify.bounded_real import verify_bounded_real
 from ..verify.covering import covering_lower_bound
 from ..verify.floating import down, up
 from ..verify.scaled_pair import ScaledPair
-from ..verify.witness_bound import in_region, witness_residual_upper
+from ..verify.witness_bound import witness_residual_upper
+from ..verify.witness_search import in_region
 from .balanced_pair import pair_from_scales, shift_error_bound, shifted_matrix
 
 __all__ = ["Perturbation", "RobustEvidence", "check_perturbation", "check_robust_evidence",

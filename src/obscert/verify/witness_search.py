@@ -1,0 +1,275 @@
+r"""The local search behind the witness upper bound (:mod:`obscert.verify.witness_bound`).
+
+For the scaled pair ``(A, C)`` and ``M(lambda) = [A - lambda I; C]`` the search looks for
+the smallest ``sigma(lambda) = sigma_min(M(lambda))`` over ``Omega = {Re lambda >= 0}``
+(continuous time) or ``{|lambda| >= 1}`` (discrete time).
+
+**Starts and steps.**  ``sigma(lambda)`` is 1-Lipschitz in ``lambda`` (Weyl's
+inequality), and for ``|lambda| > ||A|| + ||[A; C]||`` (plus 1 in discrete time) it
+exceeds its value at ``0`` (at ``1``), so the minimiser lies in a bounded part of
+``Omega``.  Starting points: the eigenvalues of ``A`` projected onto ``Omega`` (ranked by
+the cheap bound ``||C w|| + dist(lambda, Omega)`` of their unit eigenvectors ``w``), and
+the best points of a grid on the boundary.  From the best of them a bound-constrained
+quasi-Newton search (L-BFGS-B) with the exact gradient
+
+.. math:: \partial\sigma/\partial t = -\mathrm{Re}\,\big((\partial\lambda/\partial t)\,
+          u_1^H v\big)
+
+(``u = [u_1; u_2]``, ``v`` the singular vectors of the smallest singular value; simple
+singular value assumed) moves inside ``Omega`` or along its boundary.  The search is
+local: it may miss the global minimiser, and then bounds ``d`` less tightly.  The runs stop
+once a value reaches the rounding level of ``sigma_min`` (a marginal unobservable mode).
+
+From 48 states on the boundary grid is valued by inverse iteration on the normal matrix
+(:mod:`obscert.verify.normal_values`), the gradient steps take the smallest triple by QR and
+inverse iteration (:mod:`obscert.verify.smallest_singular`), and a local run stops where it
+joins an earlier run's end.  Nothing here is a proof: the witness at the best point is
+verified by :func:`obscert.verify.witness_bound.witness_residual_upper`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from flint import fmpq
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+
+from .floating import up
+from .normal_threshold import NormalForm, normal_form
+from .normal_values import smallest_values
+from .smallest_singular import smallest_triple
+
+__all__ = ["Sigma", "in_region", "into_region", "search_starts", "descend", "search_bounds"]
+
+Array = NDArray[np.float64]
+
+_EIGEN_STARTS = 6
+_GRID_STARTS = 3
+_LOCAL_RUNS = 6
+_TRIPLE_MIN_STATES = 48
+"""From this many states on the search's gradient steps take the smallest triple by QR and
+inverse iteration (:mod:`obscert.verify.smallest_singular`), the boundary grid is valued by
+inverse iteration on the normal matrix (:mod:`obscert.verify.normal_values`), and a local
+run that comes near an earlier run's end stops there (``_JOIN``); below, the full SVD is
+cheaper and every run goes to convergence."""
+_JOIN = 1e-3
+"""From 48 states on a local run stops at an iterate within ``1e-3 R`` (``R`` the radius of
+the search region) of the point an earlier run ended at: it is descending into a minimum
+already found (at n = 100 the projected eigenvalues and the grid's minima often come in such
+pairs, and the second run would spend most of its steps refining the same minimum)."""
+
+
+# --------------------------------------------------------------------------- region
+def in_region(lam: complex, discrete: bool) -> bool:
+    """Whether ``lam`` lies in ``Omega`` exactly (rational arithmetic in discrete time)."""
+    if not discrete:
+        return lam.real >= 0.0
+    re, im = fmpq(*lam.real.as_integer_ratio()), fmpq(*lam.imag.as_integer_ratio())
+    return re * re + im * im >= 1
+
+
+def into_region(lam: complex, discrete: bool) -> complex:
+    """``lam`` projected onto ``Omega``, made to lie in it exactly."""
+    lam = complex(lam.real, abs(lam.imag))
+    if not discrete:
+        return complex(max(lam.real, 0.0), lam.imag)
+    r = abs(lam)
+    if r == 0.0:
+        lam, r = 1.0 + 0j, 1.0
+    if r < 1.0:
+        lam = lam / r
+    factor = 1.0
+    while not in_region(lam, True):
+        factor = float(up(factor))
+        lam = complex(lam.real * factor, lam.imag * factor)
+    return lam
+
+
+# --------------------------------------------------------------------------- search
+class Sigma:
+    """``t -> sigma_min(M(lambda(t)))`` with gradient; remembers the best point.
+
+    ``t`` are the search coordinates: ``(Re lambda, Im lambda)`` in continuous time,
+    ``(|lambda| - 1, arg lambda)`` in discrete time."""
+
+    def __init__(self, A: Array, C: Array, discrete: bool) -> None:
+        self.A, self.C = A, C
+        self.stacked = np.vstack([A, C]).astype(complex)
+        self.n = A.shape[0]
+        self.idx = np.arange(self.n)
+        self.discrete = discrete
+        self.best, self.best_lam, self.count = math.inf, 0j, 0
+        self.block: NDArray[np.complex128] | None = None
+        self.known: dict[complex, float] = {}
+        self.form: NormalForm | None = None
+
+    def lam(self, t: Array) -> tuple[complex, complex, complex]:
+        """``lambda(t)`` and its partial derivatives."""
+        if not self.discrete:
+            return complex(t[0], t[1]), 1.0 + 0j, 1j
+        rho, theta = float(t[0]), float(t[1])
+        e = complex(math.cos(theta), math.sin(theta))
+        return (1.0 + rho) * e, e, 1j * (1.0 + rho) * e
+
+    def matrix(self, lam: complex) -> NDArray[np.complex128]:
+        M = self.stacked.copy()
+        M[self.idx, self.idx] -= lam
+        return M
+
+    def value(self, lam: complex) -> float:
+        """Values-only ``sigma_min`` (remembered: a start ranked twice is evaluated once)."""
+        if lam in self.known:
+            return self.known[lam]
+        self.count += 1
+        s = float(np.linalg.svd(self.matrix(lam), compute_uv=False)[-1])
+        self.known[lam] = s
+        if s < self.best and in_region(lam, self.discrete):
+            self.best, self.best_lam = s, lam
+        return s
+
+    def values(self, lams: list[complex]) -> Array:
+        """:meth:`value` at every point, by one stacked SVD (the same LAPACK routine per
+        matrix, so the same numbers); the best point is the first minimum in order."""
+        M = np.broadcast_to(self.stacked, (len(lams),) + self.stacked.shape).copy()
+        M[:, self.idx, self.idx] -= np.asarray(lams, dtype=complex)[:, None]
+        s = np.asarray(np.linalg.svd(M, compute_uv=False)[:, -1], dtype=float)
+        self.count += len(lams)
+        self.known.update(zip(lams, (float(v) for v in s)))
+        for lam, v in zip(lams, s):
+            if v < self.best and in_region(lam, self.discrete):
+                self.best, self.best_lam = float(v), lam
+        return s
+
+    def grid_values(self, lams: list[complex]) -> Array:
+        """:meth:`values` along a grid: from 48 states on estimated by inverse iteration on
+        the normal matrix (:func:`~obscert.verify.normal_values.smallest_values`, never below
+        ``sigma_min``; the SVD where it does not settle), below by the stacked SVD."""
+        if self.n < _TRIPLE_MIN_STATES:
+            return self.values(lams)
+        if self.form is None:
+            self.form = normal_form(self.A, self.C)
+        s = smallest_values(self.form, self.stacked, lams)
+        unsettled = np.isnan(s)
+        if unsettled.any():
+            s[unsettled] = self.values([z for z, u in zip(lams, unsettled) if u])
+        for lam, v, u in zip(lams, s.tolist(), unsettled.tolist()):
+            if u:
+                continue  # recorded by values()
+            self.count += 1
+            self.known[lam] = v
+            if v < self.best and in_region(lam, self.discrete):
+                self.best, self.best_lam = v, lam
+        return s
+
+    def value_grad(self, t: Array) -> tuple[float, Array]:
+        """Value and gradient from the smallest singular triple: from 48 states on by
+        :func:`~obscert.verify.smallest_singular.smallest_triple` (warm-started from the
+        previous point's block; its value is never below ``sigma_min``), below by the SVD."""
+        lam, d0, d1 = self.lam(t)
+        self.count += 1
+        if self.n >= _TRIPLE_MIN_STATES:
+            triple = smallest_triple(self.matrix(lam), self.block)
+            self.block = triple.block
+            sigma = triple.sigma
+            w = complex(np.vdot(triple.u[: self.n], triple.v))
+        else:
+            U, s, Vh = np.linalg.svd(self.matrix(lam), full_matrices=False)
+            sigma = float(s[-1])
+            w = complex(np.vdot(U[: self.n, -1], Vh[-1].conj()))
+        if sigma < self.best and in_region(lam, self.discrete):
+            self.best, self.best_lam = sigma, lam
+        return sigma, np.array([-(d0 * w).real, -(d1 * w).real])
+
+    def coords(self, lam: complex) -> Array:
+        if not self.discrete:
+            return np.array([lam.real, abs(lam.imag)])
+        return np.array([max(abs(lam) - 1.0, 0.0), abs(math.atan2(lam.imag, lam.real))])
+
+
+def _eigen_starts(A: Array, C: Array, discrete: bool, keep: int) -> list[complex]:
+    """Projected eigenvalues ranked by ``||C w|| + dist(lambda, Omega)`` (unit ``w``)."""
+    vals, vecs = np.linalg.eig(A)
+    vecs = vecs / np.maximum(np.linalg.norm(vecs, axis=0), 1e-300)[None, :]
+    out = np.linalg.norm(C @ vecs, axis=0) if C.shape[0] else np.zeros(vals.size)
+    proj = [into_region(complex(z), discrete) for z in vals]
+    dist = np.array([abs(z - complex(v.real, abs(v.imag))) for z, v in zip(proj, vals)])
+    order = np.argsort(out + dist, kind="stable")
+    seen: list[complex] = []
+    for i in order:
+        z = proj[int(i)]
+        if all(abs(z - s) > 1e-12 * (1.0 + abs(z)) for s in seen):
+            seen.append(z)
+        if len(seen) >= keep:
+            break
+    return seen
+
+
+def _grid(f: Sigma, radius: float, freqs: Array, keep: int) -> list[complex]:
+    """Boundary points of the grid that are local minima, best ``keep`` first."""
+    if f.discrete:
+        ts = np.unique(np.concatenate([np.linspace(0.0, math.pi, 49), freqs]))
+        lams = [complex(math.cos(t), math.sin(t)) for t in ts]
+        lams = [into_region(z, True) for z in lams]
+    else:
+        ts = np.unique(np.concatenate([np.linspace(0.0, radius, 41),
+                                       np.geomspace(1e-8 * radius, radius, 24), freqs]))
+        lams = [complex(0.0, t) for t in ts]
+    vals = f.grid_values(lams)
+    m = len(vals)
+    idx = [i for i in range(m) if vals[i] <= vals[max(i - 1, 0)] and vals[i] <= vals[min(i + 1, m - 1)]]
+    idx = sorted(idx, key=lambda i: vals[i])[:keep]
+    return [lams[i] for i in idx]
+
+
+def descend(f: Sigma, starts: list[complex], bounds: list[tuple[float, float]], floor: float,
+            radius: float, *, value_first: bool = False) -> None:
+    """Local runs (L-BFGS-B) from ``starts`` in turn, until ``f.best`` reaches ``floor``.
+
+    From 48 states on a run stops at an iterate within ``_JOIN radius`` of an earlier run's
+    end.  ``value_first``: evaluate each start before the floor test (starts handed in from
+    outside have no value yet).
+    """
+    join = _JOIN * radius
+    ends: list[complex] = []
+
+    def joins(intermediate_result: Any) -> None:
+        lam = f.lam(intermediate_result.x)[0]
+        if any(abs(lam - e) <= join for e in ends):
+            raise StopIteration
+
+    for z in starts:
+        if value_first:
+            f.value(z)
+        if f.best <= floor:
+            break
+        run = minimize(f.value_grad, f.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
+                       callback=joins if ends and f.n >= _TRIPLE_MIN_STATES else None,
+                       options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
+        ends.append(f.lam(run.x)[0])
+
+
+def search_bounds(A: Array, norm_upper: float, discrete: bool
+                  ) -> tuple[float, list[tuple[float, float]], float]:
+    """``(R, bounds, floor)``: the radius ``R = ||A||_2 + ||[A; C]||_2`` (plus 1 in discrete
+    time) beyond which no minimiser lies, the coordinate bounds of the runs, and the
+    rounding level of ``sigma_min`` at which the search stops (``16 n u ||[A; C]||``)."""
+    norm_a = float(np.linalg.norm(A, 2))
+    radius = float(up(norm_a + float(norm_upper) + (1.0 if discrete else 0.0)))
+    bounds = [(0.0, radius), (0.0, math.pi if discrete else radius)]
+    return radius, bounds, 16.0 * A.shape[0] * 2.0**-53 * float(norm_upper)
+
+
+def search_starts(f: Sigma, radius: float) -> list[complex]:
+    """The starting points of the runs: the best projected eigenvalues and the best two
+    local minima of the boundary grid, at most ``_LOCAL_RUNS``, best value first."""
+    eig = _eigen_starts(f.A, f.C, f.discrete, _EIGEN_STARTS)
+    f.values(eig)  # one stacked SVD, remembered by f.value for the rankings
+    eig_vals = sorted(eig, key=f.value)
+    freqs = np.array([abs(math.atan2(z.imag, z.real)) if f.discrete else abs(z.imag)
+                      for z in eig])
+    grid = _grid(f, radius, freqs[freqs <= (math.pi if f.discrete else radius)], _GRID_STARTS)
+    starts = eig_vals[: _LOCAL_RUNS - len(grid[:2])] + grid[:2]
+    return sorted(starts, key=f.value)[:_LOCAL_RUNS]
