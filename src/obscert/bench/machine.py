@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["machine_info", "blas_limited"]
+__all__ = ["machine_info", "blas_limited", "single_threaded_blas"]
 
 
 def _version(dist: str) -> str:
@@ -82,3 +82,17 @@ def blas_limited(threads: int | None) -> Iterator[str]:
         return
     with threadpool_limits(limits=threads, user_api="blas"):
         yield f"limited to {threads} thread(s) with threadpoolctl"
+
+
+def single_threaded_blas() -> None:
+    """Limit BLAS to one thread for the rest of the process (a pool worker's initializer).
+
+    Worker processes that each run a multi-threaded BLAS on the same cores oversubscribe
+    them: OpenBLAS threads that wait for each other can make a 0.5 s certificate take tens
+    of seconds, and wall-time budgets then end searches early.
+    """
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        return
+    threadpool_limits(limits=1, user_api="blas")

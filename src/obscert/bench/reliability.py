@@ -47,6 +47,7 @@ import numpy as np
 from ..errors import ModelError, SolverError
 from ..tolerances import Tolerances
 from .cases import machine_info
+from .machine import single_threaded_blas
 from .reliability_cases import (
     FAMILY_SHARES,
     FAULT_KINDS,
@@ -268,7 +269,8 @@ def run_reliability(*, count: int = DEFAULT_COUNT, seed: int | None = None,
     seed
         Seed of the run; ``None`` draws a new one (printed and recorded).
     workers
-        Processes (1: in this process).
+        Processes (1: in this process); each worker runs a single-threaded BLAS
+        (:func:`~obscert.bench.machine.single_threaded_blas`).
     out_dir
         Directory of the two files; ``None`` writes nothing.
     data_rtol
@@ -318,12 +320,14 @@ def run_reliability(*, count: int = DEFAULT_COUNT, seed: int | None = None,
         for t in tasks:
             collect(_run_chunk(t))
     else:
-        with ProcessPoolExecutor(max_workers=int(workers)) as pool:
+        with ProcessPoolExecutor(max_workers=int(workers),
+                                 initializer=single_threaded_blas) as pool:
             for batch in pool.map(_run_chunk, tasks):
                 collect(batch)
     records.sort(key=lambda r: r["index"])
     seconds = time.perf_counter() - t0
     config = {"count": count, "seed": seed, "data_rtol": rtol, "workers": int(workers),
+              "blas_threads_per_worker": 1 if workers > 1 else "not limited",
               "max_n": max_n, "families": dict(FAMILY_SHARES),
               "size_buckets": [list(b) for b in SIZE_BUCKETS], "k_range": list(K_RANGE),
               "fault_share": FAULT_SHARE, "fault_kinds": list(FAULT_KINDS),
