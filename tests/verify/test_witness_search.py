@@ -68,3 +68,21 @@ def test_a_run_that_joins_an_earlier_end_stops_there(monkeypatch):
         counts[join] = wb.witness_upper_bound(pair)
     assert counts[ws._JOIN].upper == pytest.approx(counts[0.0].upper, rel=1e-9)
     assert counts[ws._JOIN].evaluations < counts[0.0].evaluations
+
+
+def test_grid_points_that_do_not_settle_are_valued_by_the_svd(monkeypatch):
+    """With one inverse-iteration step no grid point settles: every one is left to the
+    stacked SVD, and the values are exactly the SVD's."""
+    from obscert.verify import normal_values
+
+    sys = integer_block_system(64, 2, 3, 1)
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    A, C = np.asarray(pair.A), np.asarray(pair.C)
+    lams = [complex(0.0, t) for t in np.linspace(0.0, 1.0, 9)]
+    monkeypatch.setattr(normal_values, "MAX_STEPS", 1)
+    got = ws.Sigma(A, C, False).grid_values(lams)
+    ref = ws.Sigma(A, C, False).values(lams)
+    assert np.array_equal(got, ref)
+    monkeypatch.undo()
+    settled = ws.Sigma(A, C, False).grid_values(lams)
+    assert np.all(settled >= ref * (1 - 1e-13)) and np.all(settled <= ref * (1 + 1e-4))
