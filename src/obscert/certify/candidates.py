@@ -46,7 +46,8 @@ from ..structure.decomposition import orthonormal_completion
 from ..structure.observability import ObservabilityReport
 from ..verify.norms import spectral_norm
 
-__all__ = ["Candidate", "lyapunov_candidate", "closed_loop_candidate", "decay_headroom"]
+__all__ = ["Candidate", "lyapunov_candidate", "closed_loop_candidate", "closed_loop_lyapunov",
+           "decay_headroom"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -131,7 +132,7 @@ def closed_loop_candidate(report: ObservabilityReport, rate: float, L: NDArray) 
     Returns
     -------
     Candidate
-        ``P`` is ``None``, with a note, when the solve fails.  A closed loop that is not
+        ``P`` is ``None``, with a note, when the solve fails or is not finite.  A closed loop that is not
         stable at the rate gives a ``P`` that is not positive definite: the verification
         rejects it.
     """
@@ -140,18 +141,26 @@ def closed_loop_candidate(report: ObservabilityReport, rate: float, L: NDArray) 
     n = As.shape[0]
     Ls = (np.asarray(L, dtype=float) / bal.state_scale[:, None]) * bal.output_scale[None, :]
     F = As - Ls @ Cs
+    Ps = closed_loop_lyapunov(F / rate if report.discrete else F + rate * np.eye(n),
+                              report.discrete)
+    if Ps is None or not np.isfinite(Ps).all():
+        return Candidate(None, None, "closed-loop Lyapunov solve failed or is not finite")
+    P = bal.gram_to_original(Ps)
+    return Candidate(0.5 * (P + P.T), bal.gain_to_original(Ls), "structure-gain+lyapunov")
+
+
+def closed_loop_lyapunov(F: NDArray, discrete: bool) -> NDArray | None:
+    """Symmetrised solution ``P`` of ``F'P + P F = -I`` (discrete: ``F'P F - P = -I``), or
+    ``None`` when SciPy's solver fails (a candidate only: it is verified before use)."""
+    n = F.shape[0]
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            Ps = (sla.solve_discrete_lyapunov((F / rate).T, np.eye(n)) if report.discrete else
-                  sla.solve_continuous_lyapunov((F + rate * np.eye(n)).T, -np.eye(n)))
-    except (np.linalg.LinAlgError, ValueError) as exc:
-        return Candidate(None, None, f"closed-loop Lyapunov solve failed: {exc}")
-    Ps = 0.5 * (Ps + Ps.T)
-    if not np.all(np.isfinite(Ps)):
-        return Candidate(None, None, "closed-loop Lyapunov solve produced non-finite entries")
-    P = bal.gram_to_original(Ps)
-    return Candidate(0.5 * (P + P.T), bal.gain_to_original(Ls), "structure-gain+lyapunov")
+            P = (sla.solve_discrete_lyapunov(F.T, np.eye(n)) if discrete else
+                 sla.solve_continuous_lyapunov(F.T, -np.eye(n)))
+    except (np.linalg.LinAlgError, ValueError):
+        return None
+    return 0.5 * (P + P.T)
 
 
 def _observable_part(A11: NDArray, C1: NDArray, rate: float, discrete: bool

@@ -26,11 +26,9 @@ exact shifted pair, relative to the norm of the computed one.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, replace
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from .._arrays import frozen
@@ -42,6 +40,7 @@ from ..verify.scaled_pair import ScaledPair
 from ..verify.witness_bound import WitnessBound, witness_upper_bound
 from .balanced_pair import scaled_pair, shift_error_bound, shifted_matrix
 from .bracket import DistanceBracket, bracket_from_parts, witness_after_covering
+from .candidates import closed_loop_lyapunov
 from .evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
 from .fixed_gain import kalman_gain
 from .robust import RobustCertificate, robust_certificate
@@ -285,16 +284,11 @@ def _kalman_candidate(pair: ScaledPair, rate: float) -> tuple[Array | None, Arra
     if kal is None:
         return None, None
     Ls, F = kal
-    n = As.shape[0]
-    try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            Ps = (sla.solve_discrete_lyapunov(F.T, np.eye(n)) if pair.discrete else
-                  sla.solve_continuous_lyapunov(F.T, -np.eye(n)))
-    except (np.linalg.LinAlgError, ValueError):
+    Ps = closed_loop_lyapunov(F, pair.discrete)
+    if Ps is None:
         return None, None
     d = np.asarray(pair.state_scale)
-    P = (0.5 * (Ps + Ps.T) / d[None, :]) / d[:, None]
+    P = (Ps / d[None, :]) / d[:, None]
     P = 0.5 * (P + P.T)
     L = (d[:, None] * Ls) / np.asarray(pair.output_scale)[None, :]
     L = L * (rate if pair.discrete else 1.0)

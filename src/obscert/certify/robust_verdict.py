@@ -87,8 +87,8 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
         tries.extend(["robust"] if out.P is not None else ["structure-gain", "kalman"])
     structural = None
     for route in tries:
-        if route == "robust":
-            P, L, why0 = out.P, out.L, "no bounded-real (P, L)"
+        if route == "robust":  # only tried when the bounded-real certificate gave (P, L)
+            P, L, why0 = out.P, out.L, ""
         elif route == "kalman":
             P, L = out.kalman_candidate()
             why0 = "no stabilising Kalman gain of the scaled pair"

@@ -57,14 +57,14 @@ does not need the value.  For ``n >= 32`` states (below, the stacked SVD is as c
 new cell is first given the rigorous test ``sigma(c) >= (1 + 2^-20) t + sqrt(2) h`` of
 :mod:`obscert.verify.normal_threshold` (a shifted complex Cholesky factorisation of the
 normal matrix ``M(c)^H M(c)``, about a tenth of a values-only SVD at ``n = 100``, and
-rigorous under IEEE arithmetic alone); a cell that passes keeps that bound.  The SVD is used where the value
-is needed: where the test cannot resolve the level (``t`` near ``sqrt(n u) ||M||``, where
-squaring loses the information), where the parent's value is already below ``t`` (the child
-cannot pass), and on a failed cell fine enough (``sqrt(2) h`` at most the upper estimate)
-that its value is a competitive candidate; a coarser failed cell keeps its parent's bound
-and is split.  The threshold is known from the start (``target_ratio`` times the witness's
-upper bound), so the initial grid is tested too.  The method string says how many cells of the
-final cover each argument proved.
+rigorous under IEEE arithmetic alone); a cell that passes keeps that bound.  The SVD is
+used where the value is needed: where the test cannot resolve the level (``t`` near
+``sqrt(n u) ||M||``, where squaring loses the information), where the parent's value is
+already below ``t`` (the child cannot pass), and on a failed cell fine enough (``sqrt(2) h``
+at most the upper estimate) that its value is a competitive candidate; a coarser failed
+cell keeps its parent's bound and is split.  The threshold is known from the start
+(``target_ratio`` times the witness's upper bound), so the initial grid is tested too.  The
+method string says how many cells of the final cover each argument proved.
 
 Related global methods: the level-set test on the boundary through a Hamiltonian
 eigenproblem (R. Byers, SIAM J. Sci. Stat. Comput. 9 (1988) 875-881) and, for the distance
