@@ -251,4 +251,4 @@ def test_every_public_function_is_an_entry_point():
     assert len(public) >= 20
     missing = [n for n in public if not getattr(getattr(oc, n), "__obscert_entry_point__", False)]
     assert not missing, f"public functions without obscert.entry.entry_point: {missing}"
-    assert getattr(cli.entry._dispatch, "__obscert_entry_point__", False)
+    assert getattr(cli.dispatch._dispatch, "__obscert_entry_point__", False)

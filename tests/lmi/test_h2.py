@@ -22,7 +22,7 @@ import pytest
 
 from obscert.errors import ModelError
 from obscert.filters.discretization import discretize
-from obscert.filters.norms import h2_norm_observer
+from obscert.filters.h2_norm import h2_norm_observer
 from obscert.filters.riccati import kalman_filter
 from obscert.lmi import ClarabelSettings, SolveStatus
 from obscert.lmi.h2 import H2Result, h2_observer_lmi

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from obscert.errors import ModelError
+from obscert.lmi.observer_problem import ObserverProblem, decay_parts
 from obscert.lmi.rate_bisection import max_rate_lmi
-from obscert.lmi.synthesis import ObserverProblem, decay_parts
 from obscert.testing.planted import planted_system
 
 

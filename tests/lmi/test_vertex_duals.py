@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
+from obscert.lmi.observer_problem import ObserverProblem, region_parts
 from obscert.lmi.regions import half_plane
-from obscert.lmi.synthesis import ObserverProblem, region_parts
 from obscert.lmi.vertex_duals import check_dual, infeasible_subset
 from obscert.testing.planted import planted_system
 
@@ -65,8 +65,8 @@ def test_feasible_vertex_set_has_no_infeasible_subset():
 
 def test_dual_and_bisection_names_live_in_their_own_modules():
     """One home per name: synthesis (below both) no longer re-exports them (no cycle)."""
+    import obscert.lmi.observer_problem as syn
     import obscert.lmi.rate_bisection as rb
-    import obscert.lmi.synthesis as syn
     import obscert.lmi.vertex_duals as vd
 
     for module, names in ((vd, ("DualCheck", "check_dual", "infeasible_subset", "DUAL_RTOL",
@@ -74,4 +74,4 @@ def test_dual_and_bisection_names_live_in_their_own_modules():
                           (rb, ("RateStep", "RateSearch", "max_rate_lmi"))):
         for name in names:
             assert name in module.__all__
-            assert not hasattr(syn, name), f"obscert.lmi.synthesis still carries {name}"
+            assert not hasattr(syn, name), f"obscert.lmi.observer_problem still carries {name}"

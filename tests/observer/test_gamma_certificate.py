@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from obscert.filters.h2_norm import error_system
 from obscert.filters.hinf import hinf_norm
-from obscert.filters.norms import error_system
 from obscert.observer import synthesize_observer
 from obscert.observer.gamma_certificate import gamma_certificate, verify_gamma_certificate
 from obscert.testing.planted import planted_system

@@ -8,7 +8,7 @@ import clarabel
 import numpy as np
 import pytest
 
-import obscert.lmi.synthesis as syn
+import obscert.lmi.observer_problem as syn
 from obscert.lmi.regions import disk, half_plane, sector, vertical_strip
 from obscert.models import sins16
 from obscert.observer.design_check import check_design

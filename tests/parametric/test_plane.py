@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from flint import fmpq
 
-from obscert.parametric.elimination import Budget
+from obscert.parametric.fraction_free import Budget
 from obscert.parametric.plane import plane_points
 from obscert.parametric.rational_functions import parameter_context
 

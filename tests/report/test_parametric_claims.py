@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import obscert as oc
-from obscert.parametric.text import shown_equation
+from obscert.parametric.text_rendering import shown_equation
 from obscert.report.parametric_claims import PARAMETRIC_CASES, holds_on
 
 

@@ -71,8 +71,8 @@ from .cases import (
     warm_up,
 )
 from .contention import CONTENTION_SIZES, CONTENTION_TARGET, ContentionRow, contention_rows
-from .markdown import render_markdown
-from .result import BenchResult, BenchRow, BenchTarget
+from .run_markdown import render_markdown
+from .run_result import BenchResult, BenchRow, BenchTarget
 from .timing_targets import TARGETS
 
 __all__ = ["BenchRow", "BenchTarget", "BenchResult", "BenchmarkError", "run_benchmarks",

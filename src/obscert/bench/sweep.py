@@ -136,7 +136,7 @@ def _loop(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any]) -> list[s
 
 
 def _sweep(block: Sequence[Mapping[str, Any]], opts: Mapping[str, Any], **kw: Any) -> list[str]:
-    from ..sweep.run import sweep
+    from ..sweep.driver import sweep
 
     return [str(v) for v in sweep("sins16", block, fixed=FIXED, certify=opts, **kw).verdicts()]
 
@@ -200,8 +200,8 @@ def run_sweep_benchmarks(points: int = 2000, rounds: int = 4, *, dask: bool = Tr
     ModelError
         If ``rounds < 1`` or ``points < rounds``.
     """
+    from ..sweep.driver import sweep
     from ..sweep.executors import dask_available
-    from ..sweep.run import sweep
     from .cases import machine_info
 
     if not (isinstance(points, int) and isinstance(rounds, int)) or rounds < 1 or points < rounds:

@@ -1,6 +1,6 @@
 """The ``obscert`` command line: :func:`run` (argv -> exit code) and :func:`main`.
 
-Parser (parser), entry points (entry), console and exit codes (console), the certify
+Parser (parser), run and its entry point (dispatch), console and exit codes (console), the certify
 summary (summary) and the commands (certify_cmds, check_cmd, report_cmds).
 May import every package of obscert (it is the top of the order).
 """
@@ -16,7 +16,7 @@ from .console import (
     EXIT_REFUTED,
     EXIT_USAGE,
 )
-from .entry import main, run
+from .dispatch import main, run
 from .parser import build_parser
 from .summary import distance_text, format_summary
 

@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 
 from ..parametric import ExactRouteTooLarge, parametric_observability, sampled_generic_rank
-from ..parametric.text import render
+from ..parametric.text_rendering import render
 from ..problems import load_problem
 from ..problems.parametric_check import parametric_results
 from .console import EXIT_INCONCLUSIVE, EXIT_INVALID, EXIT_OK, EXIT_REFUTED, _Console, _emit_json

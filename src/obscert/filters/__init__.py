@@ -8,7 +8,7 @@ May import: the core, verify, structure, models.
 from __future__ import annotations
 
 from .discretization import discretize
-from .norms import (
+from .h2_norm import (
     FrequencyPeak,
     HinfNorm,
     ObserverCovariance,

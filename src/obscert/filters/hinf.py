@@ -1,8 +1,8 @@
 """Solver-free H-infinity norm of a state-space system: Hamiltonian test and frequency sweep.
 
 Nothing here calls a conic solver: every number comes from an eigenvalue decomposition or a
-frequency response, so the results of :mod:`obscert.lmi.hinf` can be checked independently
-(on the observer error system of :func:`obscert.filters.norms.error_system`).  :func:`hinf_norm`
+frequency response, so the results of :mod:`obscert.lmi.hinf_observer` can be checked independently
+(on the observer error system of :func:`obscert.filters.h2_norm.error_system`).  :func:`hinf_norm`
 computes the norm, :func:`hinf_lower_bound_sweep` a lower bound from frequency responses
 alone, :func:`verify_gamma` decides whether a level bounds the norm.
 

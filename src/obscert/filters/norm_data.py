@@ -1,6 +1,6 @@
 """Shared input checks and exact balancing of the solver-free norms.
 
-Used by :mod:`obscert.filters.norms` (H2 error covariance, observer error systems) and
+Used by :mod:`obscert.filters.h2_norm` (H2 error covariance, observer error systems) and
 :mod:`obscert.filters.hinf` (H-infinity norm): validation of the sample time and of the
 state-space matrices, the stability test of ``A`` with the stability margin of
 :class:`~obscert.tolerances.Tolerances`, and the exact power-of-two diagonal balancing

@@ -3,7 +3,7 @@ r"""H2-optimal observer gain from an LMI, polished on the LMI's optimality condi
 **Problem.**  For ``x' = A x + G w``, ``y = C x + v`` with white noise of covariance
 ``[[Q, N], [N', R]]`` (``R > 0``) the observer ``x_hat' = A x_hat + L (y - C x_hat)`` has
 error ``e' = (A - L C) e + G w - L v`` (discrete time, predictor form: ``e[k+1] = ...``
-alike) and steady-state covariance ``X_L`` (:func:`obscert.filters.norms.h2_norm_observer`).
+alike) and steady-state covariance ``X_L`` (:func:`obscert.filters.h2_norm.h2_norm_observer`).
 Minimise ``trace(W X_L)`` over stabilising ``L``: after decorrelating the noise and scaling
 the data (:mod:`obscert.lmi.h2_scaling`), by an LMI in the observability-Gramian form of the
 cost (Boyd, El Ghaoui, Feron & Balakrishnan, SIAM 1994, sec. 6.3.2 and 10.2;
@@ -57,7 +57,7 @@ from numpy.typing import ArrayLike, NDArray
 from .._arrays import frozen, frozen_or_none
 from ..errors import ModelError
 from ..filters.discretization import COVARIANCE_RTOL, as_covariance
-from ..filters.norms import h2_norm_observer
+from ..filters.h2_norm import h2_norm_observer
 from ..system import as_real_matrix
 from .h2_polish import _gram_scaled, _polish
 from .h2_scaling import (  # re-exported: the names importable from here before the split
@@ -85,7 +85,7 @@ class H2Result:
         Gain: the polished LMI gain (the LMI gain itself if no polishing step was
         accepted); ``None`` when the LMI left no stabilising gain.
     X : ndarray (n, n) or None
-        Error covariance of ``L`` (Lyapunov equation, :func:`obscert.filters.norms.h2_norm_observer`):
+        Error covariance of ``L`` (Lyapunov equation, :func:`obscert.filters.h2_norm.h2_norm_observer`):
         the steady-state covariance (discrete: a-priori), and so a bound on nothing less.
     P : ndarray (n, n) or None
         Lyapunov matrix of the error dynamics: ``(A-LC)'P + P(A-LC) = -D^-2``

@@ -18,7 +18,7 @@ scaled data ``A_s = T D^-1 A D``, ``C_s = E^-1 C D``, ``G_s = sqrt(T) D^-1 G``,
 exponent, where the rounding is that of one multiplication.
 
 :class:`ObserverScaling` holds the coordinates (:func:`observer_scaling`; also used by
-:mod:`obscert.lmi.hinf`) and their further diagonal rescaling
+:mod:`obscert.lmi.hinf_observer`) and their further diagonal rescaling
 (:meth:`ObserverScaling.rescaled`, the covariance rescaling of :mod:`obscert.lmi.h2`);
 :func:`_noise_data` forms the decorrelated, scaled noise data of the LMI.
 """

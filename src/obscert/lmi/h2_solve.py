@@ -18,7 +18,7 @@ feasible ``P`` definite and every ``L~ = P^-1 Y`` stabilising).  Unlike the cova
 (variable ``X^-1``), ``P`` stays bounded when the process noise is singular.  The LMI is
 built with ``W = I`` (the weight does not change the optimal gain, see
 :mod:`obscert.lmi.h2`) and solved by :func:`obscert.lmi.solver.solve`; its gain is evaluated
-on the original data (:func:`obscert.filters.norms.h2_norm_observer`).
+on the original data (:func:`obscert.filters.h2_norm.h2_norm_observer`).
 
 **Covariance rescaling.**  The next coordinates scale the states by powers of two
 ``S_ii ~ sqrt(X_ii)`` for the covariance ``X`` of a stabilising gain
@@ -36,7 +36,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
-from ..filters.norms import ObserverCovariance, h2_norm_observer
+from ..filters.h2_norm import ObserverCovariance, h2_norm_observer
 from .detectability import detectability_lmi
 from .h2_polish import _covariance
 from .h2_scaling import ObserverScaling, _noise_data, _Scaled

@@ -1,10 +1,10 @@
 """Bisection for the largest decay rate of the common-P observer LMI.
 
-The decay family of :mod:`obscert.lmi.synthesis` (:func:`~obscert.lmi.synthesis.decay_parts`)
+The decay family of :mod:`obscert.lmi.observer_problem` (:func:`~obscert.lmi.observer_problem.decay_parts`)
 has one rate parameter ``t``: continuous ``half_plane(a)`` with ``t = a``, discrete
 ``disk(0, rho)`` with ``t = 1 - rho``.  Feasibility is monotone in ``t`` (a larger rate is
 a smaller region), so :func:`max_rate_lmi` bisects on ``t`` with one compiled
-:class:`~obscert.lmi.synthesis.ObserverProblem`, recording every step (:class:`RateStep`)
+:class:`~obscert.lmi.observer_problem.ObserverProblem`, recording every step (:class:`RateStep`)
 in a :class:`RateSearch`.
 """
 
@@ -15,8 +15,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from ..errors import ModelError
+from .observer_problem import ObserverLmiSolution, ObserverProblem
 from .solver import ClarabelSettings
-from .synthesis import ObserverLmiSolution, ObserverProblem
 
 __all__ = ["RateStep", "RateSearch", "max_rate_lmi"]
 

@@ -15,7 +15,7 @@ and the congruence ``I_k (x) P`` this is
     L_D (x) P + M_D (x) (P F) + M_D' (x) (F' P) < 0,
 
 the form used for observers ``F = A - L C``: with ``Y = P L`` the products
-``P F = P A - Y C`` are affine in ``(P, Y)`` (built in :mod:`obscert.lmi.synthesis`,
+``P F = P A - Y C`` are affine in ``(P, Y)`` (built in :mod:`obscert.lmi.observer_problem`,
 verified in :mod:`obscert.observer.design_check`).
 
 Constructors (all open sets):

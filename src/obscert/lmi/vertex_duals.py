@@ -1,6 +1,6 @@
 """Farkas certificates of an infeasible common-P observer LMI and small infeasible vertex sets.
 
-The common-P region LMI of :mod:`obscert.lmi.synthesis`, for vertex pairs ``(A_i, C_i)``
+The common-P region LMI of :mod:`obscert.lmi.observer_problem`, for vertex pairs ``(A_i, C_i)``
 and region parts ``j`` with characteristic data ``(L_j(t), M_j)``,
 
     P >= I,     Phi_ij(P, Y) = L_j(t) (x) P + M_j (x) N_i + M_j' (x) N_i'  <=  -I,
@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .observer_problem import GainScaling, LmiPart, ObserverLmiSolution, ObserverProblem
 from .solver import ClarabelSettings
-from .synthesis import GainScaling, LmiPart, ObserverLmiSolution, ObserverProblem
 
 __all__ = ["DualCheck", "check_dual", "infeasible_subset", "DUAL_RTOL", "PAIR_SEARCH_MAX"]
 

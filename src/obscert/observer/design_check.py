@@ -9,14 +9,14 @@ in :func:`obscert.observer.region_check.verify_region` (rigorous-float or exact)
 computed eigenvalues of ``A - L C`` must lie in the region up to
 :data:`~obscert.observer.region_check.EIGENVALUE_CONSISTENCY_RTOL` (a consistency check, not a proof).
 H2 designs: ``P`` certifies stability and the cost recomputed by
-:func:`obscert.filters.norms.h2_norm_observer` agrees with the stored bound within
+:func:`obscert.filters.h2_norm.h2_norm_observer` agrees with the stored bound within
 :data:`H2_BOUND_RTOL`; H-infinity designs: ``gamma`` is proven by the bounded-real certificate ``P``
 (:func:`obscert.observer.gamma_certificate.verify_gamma_certificate`).
 
 Evidence against a design: an unobservable mode ``A v = lambda v``, ``C v = 0`` outside the
 region (:func:`find_obstruction`) is an eigenvalue of ``A - L C`` for every ``L``
 (Hautus 1969), checked by :func:`obscert.verify.verify_witness` as a backward error; for a
-vertex set, the Farkas certificate of the common-P LMI (:func:`obscert.lmi.synthesis.
+vertex set, the Farkas certificate of the common-P LMI (:func:`obscert.lmi.observer_problem.
 check_dual`).  :func:`check_design` re-checks a whole :class:`obscert.observer.ObserverDesign`.
 
 Module layout.  The region residuals and :func:`verify_region` live in
@@ -221,7 +221,7 @@ def check_design(design: Any, mode: Mode | None = None) -> DesignCheck:
 
     ``"designed"``: decay/region certificates at every vertex (:func:`check_design_data`);
     ``"h2"``: ``P`` certifies stability (:func:`obscert.verify.verify_lyapunov`) and the
-    cost recomputed by :func:`obscert.filters.norms.h2_norm_observer` agrees with ``bound`` within
+    cost recomputed by :func:`obscert.filters.h2_norm.h2_norm_observer` agrees with ``bound`` within
     :data:`H2_BOUND_RTOL`; ``"hinf"``: ``gamma`` proven by the bounded-real certificate ``P``
     (:func:`obscert.observer.gamma_certificate.verify_gamma_certificate`, rigorous float).
     ``"infeasible"``: the witness (backward error at most ``rank_rtol``, eigenvalue outside
@@ -281,7 +281,7 @@ def _with_radius(design: Any, out: DesignCheck) -> DesignCheck:
 
 
 def _check_h2(design: Any, mode: Mode) -> DesignCheck:
-    from ..filters.norms import h2_norm_observer
+    from ..filters.h2_norm import h2_norm_observer
 
     sys = design.system
     chk = verify_lyapunov(sys.A, sys.C, design.P, design.L, dt=sys.dt, mode=mode)
@@ -353,7 +353,7 @@ def _check_infeasible(design: Any, mode: Mode) -> DesignCheck:
     duals = design.details.get("duals") if isinstance(design.details, dict) else None
     if duals is None or design.breaking_vertices is None or design.region is None:
         return DesignCheck(False, mode, (), None, "no witness and no Farkas certificate to check")
-    from ..lmi.synthesis import common_scaling, region_parts
+    from ..lmi.observer_problem import common_scaling, region_parts
     from ..lmi.vertex_duals import check_dual
 
     sc = common_scaling([(s.A, s.C) for s in design.systems], design.system.discrete)

@@ -1,7 +1,7 @@
 r"""A proven H-infinity level of an observer's error system: bounded-real certificate.
 
 The error system of a gain ``L`` is ``e' = F e + B d``, ``z = E e`` with ``F = A - L C``,
-``B = B_w - L D_w`` (:func:`obscert.filters.norms.error_system`; discrete time
+``B = B_w - L D_w`` (:func:`obscert.filters.h2_norm.error_system`; discrete time
 ``e[k+1] = ...`` alike).  A level ``gamma`` bounds its norm, ``||E (sI - F)^{-1} B||_inf <
 gamma`` with ``F`` stable, when some ``P > 0`` satisfies the bounded-real inequality
 (Zhou, Doyle and Glover, "Robust and Optimal Control", 1996, the bounded-real lemma and its
@@ -231,7 +231,7 @@ def gamma_certificate(A: ArrayLike, C: ArrayLike, L: ArrayLike, B_w: ArrayLike,
     discrete : bool
     lmi : (ndarray, float), optional
         ``(P, level)`` of the bounded-real LMI in its divided form (``P`` feasible at
-        ``level``, :mod:`obscert.lmi.hinf`): at every ``gamma >= level``, ``gamma P`` is a
+        ``level``, :mod:`obscert.lmi.hinf_observer`): at every ``gamma >= level``, ``gamma P`` is a
         candidate too, tried before the Riccati solution (where the gain is large the
         Hamiltonian of the Riccati equation is too ill-conditioned to give one).
     """

@@ -10,10 +10,10 @@ run.  ``verification["structured"]`` records what the candidate did (and why it 
 * ``"h2"``: :func:`obscert.lmi.h2.h2_observer_lmi` minimises ``trace(W X_L)`` of the error
   covariance (Anderson & Moore, "Optimal Filtering", 1979, ch. 5); the design is verified by
   a stability certificate of ``A - L C`` and the cost recomputed from one Lyapunov equation
-  (:func:`obscert.filters.norms.h2_norm_observer`).
-* ``"hinf"``: :func:`obscert.lmi.hinf.hinf_observer_lmi` bounds the H-infinity norm of the
+  (:func:`obscert.filters.h2_norm.h2_norm_observer`).
+* ``"hinf"``: :func:`obscert.lmi.hinf_observer.hinf_observer_lmi` bounds the H-infinity norm of the
   error system from ``d = [w; v]`` (``B_w = [G, 0]``, ``D_w = [0, I_p]``) to ``z = E e``
-  (:func:`obscert.filters.norms.error_system`); the level ``gamma`` is proven just above the
+  (:func:`obscert.filters.h2_norm.error_system`); the level ``gamma`` is proven just above the
   computed norm by a verified bounded-real certificate
   (:mod:`obscert.observer.gamma_certificate`), whose matrix is the design's ``P``.
 
@@ -182,7 +182,7 @@ def hinf_design(sys: LinearSystem, *, G: Any, E: Any, settings: Any) -> Observer
     ModelError
         For a ``G`` of the wrong shape.
     """
-    from ..lmi.hinf import hinf_observer_lmi
+    from ..lmi.hinf_observer import hinf_observer_lmi
     from .gamma_certificate import gamma_certificate
 
     g = noise_input_matrix(sys, G)

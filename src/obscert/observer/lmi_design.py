@@ -17,9 +17,9 @@ For ``x_hat' = A x_hat + L (y - C x_hat)`` the objectives are
   :func:`obscert.observer.region_check.verify_region`).
 
 With several vertices ``(A_i, C_i)`` one gain and one common ``P`` must serve every vertex
-(:mod:`obscert.lmi.synthesis`).  The LMIs are solved on balanced data: one common
+(:mod:`obscert.lmi.observer_problem`).  The LMIs are solved on balanced data: one common
 power-of-two diagonal scaling from the elementwise maximum of the vertices
-(:func:`obscert.lmi.synthesis.common_scaling`, :func:`obscert.structure.balance_pair`) and,
+(:func:`obscert.lmi.observer_problem.common_scaling`, :func:`obscert.structure.balance_pair`) and,
 in continuous time, a power-of-two time scale; a candidate is mapped back exactly and
 verified on the original data of every vertex (:func:`obscert.observer.design_check.check_design_data`).
 
@@ -72,7 +72,7 @@ class _LmiRun:
 
     def __init__(self, systems: tuple[LinearSystem, ...], objective: str, region: Region,
                  max_gain_norm: float | None, settings: Any) -> None:
-        from ..lmi import synthesis as syn
+        from ..lmi import observer_problem as syn
 
         self.syn, self.systems, self.objective = syn, systems, objective
         self.discrete = systems[0].discrete

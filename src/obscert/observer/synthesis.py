@@ -8,9 +8,9 @@ Objectives (the gain ``L`` of ``x_hat' = A x_hat + L (y - C x_hat)``):
   (no gain moves them: they are eigenvalues of every ``A - L C``).
 * ``"region"``: every eigenvalue in an LMI region (:mod:`obscert.lmi.regions`), certified by
   the Chilali-Gahinet inequality (:func:`obscert.observer.region_check.verify_region`).
-* ``"h2"`` / ``"hinf"``: delegated to :mod:`obscert.lmi.h2` / :mod:`obscert.lmi.hinf`; the
-  H2 cost is recomputed by :func:`obscert.filters.norms.h2_norm_observer`, gamma confirmed by
-  :func:`obscert.filters.norms.verify_gamma`.
+* ``"h2"`` / ``"hinf"``: delegated to :mod:`obscert.lmi.h2` / :mod:`obscert.lmi.hinf_observer`; the
+  H2 cost is recomputed by :func:`obscert.filters.h2_norm.h2_norm_observer`, gamma confirmed by
+  :func:`obscert.filters.h2_norm.verify_gamma`.
 
 ``vertices=[sys_1, ..., sys_k]`` asks for ONE gain with ONE common ``P`` valid at every
 vertex (decay and region).  LMIs are solved on balanced data (one common power-of-two
@@ -177,7 +177,7 @@ def synthesize_observer(
         One gain and one common ``P`` for all (``"decay"``, ``"region"``).
     max_gain_norm : float, optional
         ``||L||_2 <= max_gain_norm`` (``"decay"``, ``"region"``), by a sufficient LMI
-        (:mod:`obscert.lmi.synthesis`); verified afterwards with a rigorous norm bound.
+        (:mod:`obscert.lmi.observer_problem`); verified afterwards with a rigorous norm bound.
     maximize_decay : bool
         ``"decay"``: bisect for the largest certified rate, up to the supremum set by the
         unobservable modes (``verification["decay_supremum"]``; ``None`` for an observable

@@ -9,11 +9,11 @@ May import: the core, verify, structure, models.
 from __future__ import annotations
 
 from .analysis import parametric_observability, sampled_generic_rank
+from .analysis_result import Component, Detectability, ModeVerdict, ParametricObservability, PointCheck
 from .builders import symbolic_from_builder
-from .elimination import Budget, ExactRouteTooLarge
 from .expressions import parse_condition, parse_expression
+from .fraction_free import Budget, ExactRouteTooLarge
 from .rational_functions import RationalFunction
-from .result import Component, Detectability, ModeVerdict, ParametricObservability, PointCheck
 from .symbolic import SymbolicSystem, symbolic_system
 
 __all__ = [

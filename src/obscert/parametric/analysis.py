@@ -3,10 +3,10 @@
 The model is a builder (with ``params`` symbolic and the rest ``fixed``,
 :func:`~obscert.parametric.builders.symbolic_from_builder`) or a
 :class:`~obscert.parametric.symbolic.SymbolicSystem`.  The locus is computed exactly
-(:mod:`obscert.parametric.locus`) within a :class:`~obscert.parametric.elimination.Budget`;
+(:mod:`obscert.parametric.locus`) within a :class:`~obscert.parametric.fraction_free.Budget`;
 then every component and the generic case are compared at random rational points with the
 exact rank of the model there and with the float :func:`obscert.observability` of its
-binary64 rounding (:class:`~obscert.parametric.result.PointCheck`).
+binary64 rounding (:class:`~obscert.parametric.analysis_result.PointCheck`).
 
 The float route, :func:`sampled_generic_rank`, stays available for models beyond the
 budget: the largest float rank at random points, a lower bound of the generic rank that
@@ -27,11 +27,11 @@ from ..entry import entry_point
 from ..errors import ModelError
 from ..structure import observability
 from ..system import LinearSystem
+from .analysis_result import Component, Detectability, ModeVerdict, ParametricObservability, PointCheck
 from .builders import symbolic_from_builder
-from .elimination import Budget, ExactRouteTooLarge
+from .fraction_free import Budget, ExactRouteTooLarge
 from .locus import LocusNode, analyse_locus, node_equations
 from .modes import mode_verdict
-from .result import Component, Detectability, ModeVerdict, ParametricObservability, PointCheck
 from .splitting import primitive
 from .symbolic import SymbolicSystem
 

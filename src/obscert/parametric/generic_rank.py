@@ -31,7 +31,7 @@ from dataclasses import dataclass
 from flint import fmpq, fmpq_mpoly
 
 from ..errors import ObscertError
-from .elimination import Budget, PolyMatrix, determinant, is_zero_matrix, mat_mul, polynomial_kernel
+from .fraction_free import Budget, PolyMatrix, determinant, is_zero_matrix, mat_mul, polynomial_kernel
 from .symbolic import SymbolicSystem
 
 __all__ = ["PRIME", "ATTEMPTS", "GenericRank", "generic_rank", "polynomial_matrices"]

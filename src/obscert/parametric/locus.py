@@ -39,7 +39,7 @@ from fractions import Fraction
 from flint import fmpq_mpoly
 
 from .algebraic import has_real_root, rank_at_roots, rank_on_hypersurface_sample
-from .elimination import Budget, PolyMatrix
+from .fraction_free import Budget, PolyMatrix
 from .generic_rank import generic_rank
 from .rational_functions import RationalFunction, parameter_context
 from .splitting import NoRealPoints, Piece, Unresolved, primitive, split_zeros

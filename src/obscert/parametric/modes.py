@@ -20,8 +20,8 @@ from fractions import Fraction
 from flint import fmpq_mpoly
 
 from ..structure.polystab import polynomial_stability
+from .analysis_result import Detectability, ModeVerdict
 from .rational_functions import RationalFunction, parameter_context
-from .result import Detectability, ModeVerdict
 from .symbolic import SymbolicSystem
 
 __all__ = ["mode_verdict"]

@@ -38,7 +38,7 @@ from math import lcm
 
 from flint import fmpq, fmpq_mpoly, fmpq_poly, fmpz_mpoly, fmpz_mpoly_ctx
 
-from .elimination import Budget
+from .fraction_free import Budget
 from .real_roots import real_root_count, separating_points
 
 __all__ = ["PlanePoints", "PlaneSplit", "plane_points", "MAX_PAIRS"]

@@ -28,7 +28,7 @@ from typing import Any
 
 from flint import fmpq_mpoly, fmpq_mpoly_ctx, fmpz_mpoly, fmpz_mpoly_ctx, fmpz_mpoly_vec
 
-from .elimination import Budget, ExactRouteTooLarge
+from .fraction_free import Budget, ExactRouteTooLarge
 from .plane import plane_points
 from .rational_functions import parameter_context
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 
 from .expectations import ExpectationResult, ProblemOutcome, check_expectations, evaluate_problem
 from .files import discover, is_sweep_file, load_problem
-from .flight import DegreeInputs, FlightSpec
 from .flight_check import FlightOutcome, check_flight_expectations, evaluate_flight, rank_steps
+from .flight_table import DegreeInputs, FlightSpec
 from .loading import parse_problem
 from .parametric_table import ParametricSpec
 from .problem import CertifyOptions, Expectation, Problem, SynthesizeOptions, problem_error

@@ -28,7 +28,7 @@ import numpy as np
 
 from .._arrays import json_safe
 from ..errors import ModelError, ProblemFileError
-from .flight import FlightSpec
+from .flight_table import FlightSpec
 from .problem import ExpectationResult, Problem
 from .schema import find_line
 

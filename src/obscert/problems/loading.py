@@ -42,7 +42,7 @@ error)::
                   paper_claim (str, not checked), note (str, not checked)
 
 Exactly one of ``[model]``, ``[system]`` and ``[flight]`` must be present.  A ``[flight]``
-problem (:mod:`obscert.problems.flight`, which documents its keys) has no ``[certify]`` or
+problem (:mod:`obscert.problems.flight_table`, which documents its keys) has no ``[certify]`` or
 ``[synthesize]``; its ``[expect]`` takes ``interval_rank``, ``observable``,
 ``unobservable_states`` (over the interval) and ``ratio_max`` / ``ratio_min`` (with
 ``[flight.degree]``), not ``rank``, ``verdict`` or ``min_decay_rate``, which only the other
@@ -107,7 +107,7 @@ import numpy as np
 from ..errors import ModelError, ProblemFileError
 from ..system import LinearSystem
 from ..tolerances import Tolerances
-from .flight import parse_flight
+from .flight_table import parse_flight
 from .imported_builder import import_builder, is_import_reference
 from .named_matrices import resolve_named_matrices
 from .options import parse_certify, parse_expect, parse_synthesize

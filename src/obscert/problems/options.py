@@ -18,7 +18,7 @@ from typing import Any
 from .._arrays import frozen
 from ..errors import ModelError
 from ..system import LinearSystem, as_real_matrix
-from .flight import Fail, FlightSpec
+from .flight_table import Fail, FlightSpec
 from .problem import CertifyOptions, Expectation, SynthesizeOptions
 from .schema import _FLIGHT_ONLY, _REGION_KINDS, _TIME_INVARIANT_ONLY, _is_number, kind, short
 

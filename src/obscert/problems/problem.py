@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 from ..errors import ProblemFileError
 from ..system import LinearSystem
 from ..tolerances import Tolerances
-from .flight import FlightSpec
+from .flight_table import FlightSpec
 from .parametric_table import ParametricSpec
 from .schema import _SCHEMA, find_line
 
@@ -136,7 +136,7 @@ class Problem:
     raw : Mapping
         The parsed TOML document.
     flight : FlightSpec or None
-        The ``[flight]`` table (:mod:`obscert.problems.flight`); ``None`` for a
+        The ``[flight]`` table (:mod:`obscert.problems.flight_table`); ``None`` for a
         time-invariant ``[model]`` / ``[system]`` problem.
     export : ExportOptions
         The ``[export]`` table.

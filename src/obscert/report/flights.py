@@ -1,6 +1,6 @@
 """The flights section of a report: rank growth along the interval and per-state ratios.
 
-A ``[flight]`` problem (:mod:`obscert.problems.flight`) has no detectability certificate:
+A ``[flight]`` problem (:mod:`obscert.problems.flight_table`) has no detectability certificate:
 its evidence is the rank of the square-root Gramian over ``[t0, tf]`` (seed eq. 4-7,
 :func:`obscert.interval_observability`) and, with ``[flight.degree]``, the ratio of
 posterior to prior standard deviation of every state (:func:`obscert.degree_of_observability`;

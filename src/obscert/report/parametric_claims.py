@@ -5,7 +5,7 @@ stationary and accelerating cases, :func:`parametric_md` states the generic rank
 rank-drop components (exact equations, rank and unobservable modes there) and the
 parameter set on which the claim holds, from :func:`obscert.parametric_observability`
 (every component cross-checked against :func:`obscert.observability` at random points).
-Long numbers are rounded for display (:func:`obscert.parametric.text.shown_equation`).
+Long numbers are rounded for display (:func:`obscert.parametric.text_rendering.shown_equation`).
 The analyses are computed once per process (:func:`parametric_results`).
 """
 
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..parametric import Component, Detectability, ParametricObservability, parametric_observability
-from ..parametric.text import shown_equation
+from ..parametric.text_rendering import shown_equation
 from .text import md_table
 
 __all__ = ["ParametricCase", "PARAMETRIC_CASES", "parametric_results", "parametric_md", "holds_on"]

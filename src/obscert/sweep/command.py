@@ -98,8 +98,8 @@ def _missing(console: Any, what: str) -> int:
 
 def sweep_command(args: argparse.Namespace, console: Any) -> int:
     """Run ``obscert sweep`` (see the module docstring)."""
-    from .files import load_sweep
-    from .run import run_spec
+    from .driver import run_spec
+    from .sweep_file import load_sweep
 
     spec = load_sweep(args.file)
     try:

@@ -1,5 +1,5 @@
 """What a sweep computes: :class:`SweepSpec`, from the Python API (:func:`make_spec`) or
-from a TOML sweep file (:mod:`obscert.sweep.files`).
+from a TOML sweep file (:mod:`obscert.sweep.sweep_file`).
 
 A parameter may appear in only one of ``fixed`` and the grid (or ranges), must be a
 keyword of the builder, and may not be named after a result column

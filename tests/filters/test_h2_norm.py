@@ -1,4 +1,4 @@
-"""Tests of obscert.filters.norms: solver-free H2 error covariance and the observer error system.
+"""Tests of obscert.filters.h2_norm: solver-free H2 error covariance and the observer error system.
 
 References: python-control 0.10 (``control.norm``, its own Lyapunov solves) on random
 stable systems; textbook closed form: ``1 / (s + a)`` has H2 norm ``1 / sqrt(2 a)``.
@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from obscert.errors import ModelError
-from obscert.filters.norms import error_system, h2_norm_observer
+from obscert.filters.h2_norm import error_system, h2_norm_observer
 
 
 def test_error_system_matrices():
@@ -95,8 +95,8 @@ def test_h2_rejects_bad_noise():
 
 
 def test_hinf_names_are_re_exported_from_norms():
+    import obscert.filters.h2_norm as norms
     import obscert.filters.hinf as hn
-    import obscert.filters.norms as norms
 
     for name in ("HinfNorm", "FrequencyPeak", "hinf_norm", "hinf_lower_bound_sweep",
                  "verify_gamma", "CANDIDATE_RTOL"):

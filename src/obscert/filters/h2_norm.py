@@ -5,7 +5,7 @@ Lyapunov equation, so the results of :mod:`obscert.lmi.h2` can be checked indepe
 The H-infinity norm (Hamiltonian test, level-set iteration, frequency sweep) lives in
 :mod:`obscert.filters.hinf`; :class:`HinfNorm`, :class:`FrequencyPeak`, :func:`hinf_norm`,
 :func:`hinf_lower_bound_sweep`, :func:`verify_gamma` and :data:`CANDIDATE_RTOL` are
-re-exported here, so ``from obscert.filters.norms import hinf_norm`` keeps working.
+re-exported here, so ``from obscert.filters.h2_norm import hinf_norm`` keeps working.
 
 **H2 (error covariance).**  The observer ``x_hat' = A x_hat + L (y - C x_hat)`` of
 ``x' = A x + G w``, ``y = C x + v`` (white noise with ``E[w w'] = Q``, ``E[v v'] = R``,
@@ -24,7 +24,7 @@ normalised noise to ``W^(1/2) e`` (Anderson & Moore, "Optimal Filtering", 1979, 
 
 **Error system.**  :func:`error_system` gives the matrices ``(A - L C, B_w - L D_w, E, 0)``
 of the observer error from a disturbance ``d`` to ``z = E e``, the system whose H-infinity
-norm :mod:`obscert.lmi.hinf` bounds.
+norm :mod:`obscert.lmi.hinf_observer` bounds.
 
 All computations start with an exact power-of-two diagonal balancing
 (:func:`scipy.linalg.matrix_balance`), and stability of ``A - L C`` is decided with the

@@ -1,4 +1,4 @@
-"""Chunk sizes of obscert.sweep.run: what each executor gets by default."""
+"""Chunk sizes of obscert.sweep.driver: what each executor gets by default."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import pytest
 
 import obscert as oc
-from obscert.sweep.run import DASK_CHUNKS_PER_WORKER, MAX_CHUNK, default_chunk_size
+from obscert.sweep.driver import DASK_CHUNKS_PER_WORKER, MAX_CHUNK, default_chunk_size
 
 
 @pytest.mark.parametrize("n, workers, expected", [

@@ -83,7 +83,7 @@ def test_a_non_boolean_robust_names_the_certify_key(tmp_path: Path) -> None:
 
 def test_parser_limits_in_a_sweep_file_name_line_and_key(tmp_path):
     from obscert.errors import ProblemFileError
-    from obscert.sweep.files import parse_sweep
+    from obscert.sweep.sweep_file import parse_sweep
 
     deep = '[sweep]\nname = "s"\nbuilder = "sins16"\n[sweep.grid]\ng = ' + "[" * 2000 + "]" * 2000 + "\n"
     with pytest.raises(ProblemFileError, match="nested too deeply .*sweep files need") as info:

@@ -2,7 +2,7 @@
 
 :class:`BenchRow` (one timed case on one system), :class:`BenchTarget` (a pass/fail target
 from the same run) and :class:`BenchResult` (the run, as written to ``benchmarks.json`` and
-rendered by :mod:`obscert.bench.markdown`).
+rendered by :mod:`obscert.bench.run_markdown`).
 """
 
 from __future__ import annotations

@@ -21,7 +21,7 @@ documented there); this package only wires their arguments.
 Global options (before or after the subcommand): ``--version``, ``-v/--verbose``
 (traceback of internal errors), ``--quiet`` (no progress bar, no informational lines).
 
-A ``[flight]`` problem (:mod:`obscert.problems.flight`) is certified by its rank over the
+A ``[flight]`` problem (:mod:`obscert.problems.flight_table`) is certified by its rank over the
 interval: verdict ``observable`` (exit 0), ``not_observable`` (1) or ``inconclusive`` (3).
 
 ``--data-rtol X`` overrides the file's ``[tolerances] data_rtol``: the relative precision

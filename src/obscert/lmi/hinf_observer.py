@@ -7,7 +7,7 @@ r"""H-infinity observer gain from the bounded-real lemma.
     e' = (A - L C) e + (B_w - L D_w) d,        z = E e
 
 (discrete time: ``e[k+1] = ...`` alike).  Minimise ``gamma`` such that ``A - L C`` is
-stable and ``||T_zd||_inf < gamma`` (:func:`obscert.filters.norms.error_system`).
+stable and ``||T_zd||_inf < gamma`` (:func:`obscert.filters.h2_norm.error_system`).
 
 **LMI** (bounded-real lemma: S. Boyd, L. El Ghaoui, E. Feron, V. Balakrishnan, "Linear
 Matrix Inequalities in System and Control Theory", SIAM 1994, sec. 7.5.1; P. Gahinet,
@@ -56,7 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen
 from ..errors import ModelError
-from ..filters.norms import HinfNorm, error_system, hinf_norm
+from ..filters.h2_norm import HinfNorm, error_system, hinf_norm
 from ..structure.balance import nearest_power_of_two
 from ..system import as_real_matrix
 from .h2 import observer_scaling
@@ -98,7 +98,7 @@ class HinfResult:
         Lyapunov matrix of the bounded-real LMI at ``level`` (original coordinates).
     gamma : float
         ``||T_zd||_inf`` of the returned gain, the upper end of the bracket of
-        :func:`obscert.filters.norms.hinf_norm` (independent of the solver); ``inf`` when
+        :func:`obscert.filters.h2_norm.hinf_norm` (independent of the solver); ``inf`` when
         ``A - L C`` is not stable or there is no gain.
     lmi_gamma : float
         The LMI's optimal level (first solve), ``inf`` without a solution.
@@ -110,7 +110,7 @@ class HinfResult:
     first_outcome : SolveOutcome
         The minimisation of gamma.
     closed_loop_norm : HinfNorm or None
-        The full result of :func:`obscert.filters.norms.hinf_norm` for ``L``.
+        The full result of :func:`obscert.filters.h2_norm.hinf_norm` for ``L``.
     regularized : bool
         Whether ``E`` was augmented (module docstring).
     discrete : bool

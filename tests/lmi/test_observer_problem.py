@@ -1,4 +1,4 @@
-"""Tests of obscert.lmi.synthesis: region LMIs, decay family, common scaling, gain bound.
+"""Tests of obscert.lmi.observer_problem: region LMIs, decay family, common scaling, gain bound.
 
 The decay bisection is tested in tests/lmi/test_rate_bisection.py, the Farkas duals and
 infeasible vertex subsets in tests/lmi/test_vertex_duals.py.
@@ -14,14 +14,14 @@ import pytest
 
 from obscert.errors import ModelError
 from obscert.lmi import solve
-from obscert.lmi.regions import decay_region, disk, half_plane, sector, vertical_strip
-from obscert.lmi.synthesis import (
+from obscert.lmi.observer_problem import (
     GainScaling,
     ObserverProblem,
     common_scaling,
     decay_parts,
     region_parts,
 )
+from obscert.lmi.regions import decay_region, disk, half_plane, sector, vertical_strip
 from obscert.testing.planted import planted_system
 
 

@@ -1,10 +1,10 @@
-"""Markdown rendering of benchmark results (obscert.bench.markdown), on hand-built data."""
+"""Markdown rendering of benchmark results (obscert.bench.run_markdown), on hand-built data."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-from obscert.bench.markdown import render_markdown
+from obscert.bench.run_markdown import render_markdown
 from obscert.bench.runner import BenchResult, BenchRow, BenchTarget
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import statistics
 
-from .result import BenchResult
+from .run_result import BenchResult
 
 __all__ = ["render_markdown"]
 

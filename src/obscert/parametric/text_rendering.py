@@ -1,4 +1,4 @@
-"""Plain-text rendering of a :class:`~obscert.parametric.result.ParametricObservability`.
+"""Plain-text rendering of a :class:`~obscert.parametric.analysis_result.ParametricObservability`.
 
 Long exact numbers (the 17-digit decimals of computed model entries such as ``tan L``)
 are shown rounded to :data:`SHOWN_DIGITS` significant digits and marked ``~``; the exact
@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from fractions import Fraction
 
-from .result import Component, ParametricObservability
+from .analysis_result import Component, ParametricObservability
 
 __all__ = ["SHOWN_DIGITS", "shown_equation", "render"]
 
