@@ -2,7 +2,7 @@
 
 References: python-control 0.10 (``control.norm``, its own Lyapunov solves) on random
 stable systems; textbook closed form: ``1 / (s + a)`` has H2 norm ``1 / sqrt(2 a)``.
-The H-infinity tests are in tests/test_hinf_norm.py.
+The H-infinity tests are in tests/filters/test_hinf.py.
 """
 
 from __future__ import annotations
@@ -93,11 +93,3 @@ def test_h2_rejects_bad_noise():
     with pytest.raises(ModelError, match="weight"):
         h2_norm_observer(*args, [[1.0]], [[1.0]], weight=[[-1.0]])
 
-
-def test_hinf_names_are_re_exported_from_norms():
-    import obscert.filters.h2_norm as norms
-    import obscert.filters.hinf as hn
-
-    for name in ("HinfNorm", "FrequencyPeak", "hinf_norm", "hinf_lower_bound_sweep",
-                 "verify_gamma", "CANDIDATE_RTOL"):
-        assert getattr(norms, name) is getattr(hn, name)

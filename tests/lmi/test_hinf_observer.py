@@ -1,7 +1,7 @@
 """Tests of obscert.lmi.hinf_observer: the H-infinity observer LMI (bounded-real lemma).
 
 Every gamma is confirmed without the solver: the Hamiltonian test of
-:func:`obscert.filters.h2_norm.verify_gamma` passes at ``gamma (1 + 1e-6)`` and fails at
+:func:`obscert.filters.hinf.verify_gamma` passes at ``gamma (1 + 1e-6)`` and fails at
 ``gamma (1 - 1e-3)`` for the returned gain, and a dense frequency sweep stays below it.
 Global optimality (continuous time) is checked against the H-infinity filtering Riccati
 equation of K.M. Nagpal, P.P. Khargonekar, "Filtering and smoothing in an H-infinity
@@ -24,7 +24,8 @@ import scipy.linalg as sla
 from scipy.optimize import minimize_scalar
 
 from obscert.errors import ModelError
-from obscert.filters.h2_norm import error_system, hinf_lower_bound_sweep, verify_gamma
+from obscert.filters.h2_norm import error_system
+from obscert.filters.hinf import hinf_lower_bound_sweep, verify_gamma
 from obscert.lmi import ClarabelSettings
 from obscert.lmi.hinf_observer import HinfResult, hinf_observer_lmi
 from obscert.testing.planted import planted_system

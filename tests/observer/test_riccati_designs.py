@@ -12,7 +12,8 @@ import pytest
 
 import obscert.certify.candidates as candidates
 import obscert.observer.riccati_designs as rd
-from obscert.filters.h2_norm import error_system, verify_gamma
+from obscert.filters.h2_norm import error_system
+from obscert.filters.hinf import verify_gamma
 from obscert.models.cdplayer import cd_player
 from obscert.observer.riccati_designs import RiccatiCandidate, hinf_filter_gain
 from obscert.observer.synthesis import synthesize_observer

@@ -8,16 +8,8 @@ May import: the core, verify, structure, models.
 from __future__ import annotations
 
 from .discretization import discretize
-from .h2_norm import (
-    FrequencyPeak,
-    HinfNorm,
-    ObserverCovariance,
-    error_system,
-    h2_norm_observer,
-    hinf_lower_bound_sweep,
-    hinf_norm,
-    verify_gamma,
-)
+from .h2_norm import ObserverCovariance, error_system, h2_norm_observer
+from .hinf import FrequencyPeak, HinfNorm, hinf_lower_bound_sweep, hinf_norm, verify_gamma
 from .riccati import KalmanComparison, KalmanFilter, RiccatiError, compare_kalman_methods, kalman_filter
 
 __all__ = [

@@ -3,9 +3,7 @@
 Nothing here calls a conic solver: every number comes from an eigenvalue decomposition or a
 Lyapunov equation, so the results of :mod:`obscert.lmi.h2` can be checked independently.
 The H-infinity norm (Hamiltonian test, level-set iteration, frequency sweep) lives in
-:mod:`obscert.filters.hinf`; :class:`HinfNorm`, :class:`FrequencyPeak`, :func:`hinf_norm`,
-:func:`hinf_lower_bound_sweep`, :func:`verify_gamma` and :data:`CANDIDATE_RTOL` are
-re-exported here, so ``from obscert.filters.h2_norm import hinf_norm`` keeps working.
+:mod:`obscert.filters.hinf`.
 
 **H2 (error covariance).**  The observer ``x_hat' = A x_hat + L (y - C x_hat)`` of
 ``x' = A x + G w``, ``y = C x + v`` (white noise with ``E[w w'] = Q``, ``E[v v'] = R``,
@@ -45,27 +43,9 @@ from ..errors import ModelError
 from ..system import as_real_matrix
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .discretization import COVARIANCE_RTOL, as_covariance
-from .hinf import (  # re-exported: the names importable from here before the split
-    CANDIDATE_RTOL,
-    FrequencyPeak,
-    HinfNorm,
-    hinf_lower_bound_sweep,
-    hinf_norm,
-    verify_gamma,
-)
 from .norm_data import _balance, _is_stable, _square, _time_step
 
-__all__ = [
-    "ObserverCovariance",
-    "HinfNorm",
-    "FrequencyPeak",
-    "h2_norm_observer",
-    "hinf_norm",
-    "hinf_lower_bound_sweep",
-    "verify_gamma",
-    "CANDIDATE_RTOL",
-    "error_system",
-]
+__all__ = ["ObserverCovariance", "h2_norm_observer", "error_system"]
 
 Array = NDArray[np.float64]
 

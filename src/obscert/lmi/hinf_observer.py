@@ -56,7 +56,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen
 from ..errors import ModelError
-from ..filters.h2_norm import HinfNorm, error_system, hinf_norm
+from ..filters.h2_norm import error_system
+from ..filters.hinf import HinfNorm, hinf_norm
 from ..structure.balance import nearest_power_of_two
 from ..system import as_real_matrix
 from .h2 import observer_scaling
@@ -98,7 +99,7 @@ class HinfResult:
         Lyapunov matrix of the bounded-real LMI at ``level`` (original coordinates).
     gamma : float
         ``||T_zd||_inf`` of the returned gain, the upper end of the bracket of
-        :func:`obscert.filters.h2_norm.hinf_norm` (independent of the solver); ``inf`` when
+        :func:`obscert.filters.hinf.hinf_norm` (independent of the solver); ``inf`` when
         ``A - L C`` is not stable or there is no gain.
     lmi_gamma : float
         The LMI's optimal level (first solve), ``inf`` without a solution.
@@ -110,7 +111,7 @@ class HinfResult:
     first_outcome : SolveOutcome
         The minimisation of gamma.
     closed_loop_norm : HinfNorm or None
-        The full result of :func:`obscert.filters.h2_norm.hinf_norm` for ``L``.
+        The full result of :func:`obscert.filters.hinf.hinf_norm` for ``L``.
     regularized : bool
         Whether ``E`` was augmented (module docstring).
     discrete : bool

@@ -70,10 +70,10 @@ stops."""
 HINF_BACKOFFS = (1e-4, 1e-3, 1e-2, 3e-2, 1e-1, 3e-1, 1.0)
 """The gain is computed at ``(1 + b)`` times the least solvable level found, for the first
 ``b`` of these whose closed loop has a level confirmed by
-:func:`obscert.filters.h2_norm.verify_gamma` (the LMI route backs off its optimum by
+:func:`obscert.filters.hinf.verify_gamma` (the LMI route backs off its optimum by
 :data:`obscert.lmi.hinf_observer.HINF_BACKOFF` alike).  At the infimum the Riccati solution is
 unbounded, and close to it the central gain is large: the stability and axis tests of
-:func:`~obscert.filters.h2_norm.verify_gamma`, whose tolerances are relative to the norms of
+:func:`~obscert.filters.hinf.verify_gamma`, whose tolerances are relative to the norms of
 the closed loop and of its Hamiltonian, then cannot confirm a level (a 6-state example:
 ``||L|| ~ 2e4`` at ``1e-4`` above the optimum, confirmed from ``1e-3``; the CD player
 benchmark, whose slowest mode ``-0.024`` no gain moves: confirmed from ``1e-1``, where
@@ -305,7 +305,7 @@ def hinf_filter_gain(sys: LinearSystem, G: Array, E: Array, gamma: float) -> Arr
     with ``gamma^2 I - E Y E' > 0``) that passes the floating-point tests (residual and
     definiteness at :data:`RICCATI_CANDIDATE_RTOL`, the Hamiltonian's split clear of the
     axis) or its gain does not make ``A - L C`` stable.  A floating-point test, not a proof:
-    the level of a gain is confirmed only by :func:`obscert.filters.h2_norm.verify_gamma`.
+    the level of a gain is confirmed only by :func:`obscert.filters.hinf.verify_gamma`.
     """
     return _hinf_gain(_hinf_data(sys, G, E), float(gamma))
 
@@ -314,14 +314,14 @@ def hinf_candidate(sys: LinearSystem, *, G: Array, E: Array) -> RiccatiCandidate
     """Near-optimal H-infinity gain by bisection of the level on Riccati solvability.
 
     1. The Kalman gain of ``W = G G'``, ``R = I`` (the limit ``gamma -> inf``) and its
-       closed-loop norm ``gamma_K`` (:func:`obscert.filters.h2_norm.hinf_norm`): every level
+       closed-loop norm ``gamma_K`` (:func:`obscert.filters.hinf.hinf_norm`): every level
        above ``gamma_K`` is solvable (doubled, at most ten times, until the test agrees).
     2. Halving from there until a level is not solvable (at most
        :data:`HINF_MAX_HALVINGS`), then bisection of ``log gamma`` to the relative width
        :data:`HINF_RTOL`.
     3. For each backoff ``b`` of :data:`HINF_BACKOFFS` in turn, the gain at ``(1 + b)``
        times the least solvable level and the first level that
-       :func:`obscert.filters.h2_norm.verify_gamma` confirms for its closed loop among its
+       :func:`obscert.filters.hinf.verify_gamma` confirms for its closed loop among its
        computed norm, that norm raised by ``1e-9`` and ``1e-6`` (relative), and the level of
        the gain: ``bound``; the first backoff with a confirmed level ends the search.
 
@@ -340,7 +340,8 @@ def hinf_candidate(sys: LinearSystem, *, G: Array, E: Array) -> RiccatiCandidate
         gain does not exist or no level is solvable; ``bound`` None when no level of the
         gain's closed loop is confirmed.
     """
-    from ..filters.h2_norm import error_system, hinf_norm, verify_gamma
+    from ..filters.h2_norm import error_system
+    from ..filters.hinf import hinf_norm, verify_gamma
     from ..filters.kalman_data import RiccatiError
     from ..filters.riccati import kalman_filter
 

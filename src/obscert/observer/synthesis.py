@@ -10,7 +10,7 @@ Objectives (the gain ``L`` of ``x_hat' = A x_hat + L (y - C x_hat)``):
   the Chilali-Gahinet inequality (:func:`obscert.observer.region_check.verify_region`).
 * ``"h2"`` / ``"hinf"``: delegated to :mod:`obscert.lmi.h2` / :mod:`obscert.lmi.hinf_observer`; the
   H2 cost is recomputed by :func:`obscert.filters.h2_norm.h2_norm_observer`, gamma confirmed by
-  :func:`obscert.filters.h2_norm.verify_gamma`.
+  :func:`obscert.filters.hinf.verify_gamma`.
 
 ``vertices=[sys_1, ..., sys_k]`` asks for ONE gain with ONE common ``P`` valid at every
 vertex (decay and region).  LMIs are solved on balanced data (one common power-of-two
