@@ -40,7 +40,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
 )
 RANK = {package: rank for rank, layer in enumerate(LAYERS) for package in layer}
 
-CORE_MODULES = {"system", "errors", "tolerances", "_arrays", "entry"}
+CORE_MODULES = {"system", "errors", "tolerances", "arrays", "_arrays", "entry"}
 API_MODULES = {"__init__"}
 CLI_MODULES = {"__main__"}
 MAX_TOP_LEVEL_MODULES = 8
@@ -238,7 +238,7 @@ def test_checker_sees_imports_inside_functions_and_type_checking_blocks(tmp_path
 @pytest.mark.parametrize(("module", "package"), [
     ("obscert", "api"), ("obscert.cli", "cli"), ("obscert.cli.parser", "cli"),
     ("obscert.__main__", "cli"), ("obscert.system", "core"),
-    ("obscert._arrays", "core"), ("obscert.lmi.solver", "lmi"), ("obscert.verify", "verify"),
+    ("obscert.arrays", "core"), ("obscert.lmi.solver", "lmi"), ("obscert.verify", "verify"),
 ])
 def test_checker_maps_modules_to_layers(module: str, package: str) -> None:
     assert package_of(module) == package

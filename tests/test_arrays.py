@@ -1,4 +1,4 @@
-"""_arrays: read-only copies, bit-exact matrix JSON, strict-JSON conversion."""
+"""arrays: read-only copies, bit-exact matrix JSON, strict-JSON conversion."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
-from obscert._arrays import frozen, frozen_or_none, json_safe, matrix_from_json, matrix_to_json
+from obscert.arrays import frozen, frozen_or_none, json_safe, matrix_from_json, matrix_to_json
 
 SPECIAL = [0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, 2.225073858507201e-308,
            1.7976931348623157e308, -1.7976931348623157e308, 0.1, 1.0 / 3.0, 1e-300, 2.0**60]

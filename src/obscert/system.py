@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._arrays import frozen, matrix_from_json, matrix_to_json
+from .arrays import frozen, matrix_from_json, matrix_to_json
 from .errors import ModelError
 
 __all__ = ["MAX_ENTRY_MAGNITUDE", "LinearSystem", "as_real_matrix"]

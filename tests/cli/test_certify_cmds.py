@@ -136,7 +136,7 @@ EXAMPLES = ROOT / "problems" / "examples"
 
 def test_synthesize_designs_verifies_and_exports(cli, tmp_path: Path) -> None:
     pytest.importorskip("obscert.observer")
-    from obscert.export.gain import load_exported_json
+    from obscert.export.json_document import load_exported_json
 
     example = EXAMPLES / "explicit-continuous.toml"
     code, out, _ = cli("synthesize", str(example))
@@ -395,16 +395,16 @@ def _sized_problem(tmp_path, n: int, robust: bool = True):
 def test_large_models_show_phases_and_warn_before_minutes(tmp_path, capsys, n, robust, warned,
                                                           phases):
     from obscert.cli.certify_cmds import _large_model_notes
-    from obscert.cli.console import _Console
+    from obscert.cli.console import Console
     from obscert.entry import announce_phase
 
     problem = _sized_problem(tmp_path, n, robust)
-    with _large_model_notes(problem, _Console(quiet=False, verbose=False)):
+    with _large_model_notes(problem, Console(quiet=False, verbose=False)):
         announce_phase("observability structure")
     err = capsys.readouterr().err
     assert ("estimated (by size) to take" in err) is warned
     assert ("certify: observability structure" in err) is phases
-    with _large_model_notes(problem, _Console(quiet=True, verbose=False)):
+    with _large_model_notes(problem, Console(quiet=True, verbose=False)):
         announce_phase("observability structure")
     assert capsys.readouterr().err == ""
 

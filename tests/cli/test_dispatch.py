@@ -101,7 +101,7 @@ def test_ctrl_c_during_certify_exits_130_with_one_line(cli, monkeypatch, tmp_pat
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(certify_cmds, "_evaluate", interrupted)
+    monkeypatch.setattr(certify_cmds, "evaluate_problem_file", interrupted)
     path = tmp_path / "p.toml"
     path.write_text('[problem]\nname = "t"\n[model]\nbuilder = "sins16"\n', encoding="utf-8")
     code, out, err = cli("certify", str(path))

@@ -10,8 +10,10 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert._arrays import frozen
-from obscert.export.gain import ExportError, export_gain, load_exported_json
+from obscert.arrays import frozen
+from obscert.export.gain import export_gain
+from obscert.export.json_document import load_exported_json
+from obscert.export.rounding import ExportError
 from obscert.models import sins16
 from obscert.testing.planted import planted_system
 from obscert.verify import verify_lyapunov

@@ -12,7 +12,8 @@ import pytest
 
 import obscert as oc
 import obscert.export.gain as export
-from obscert.export.gain import ExportError, export_gain
+from obscert.export.gain import export_gain
+from obscert.export.rounding import ExportError
 from obscert.models import single_channel_augmented, sins16
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))

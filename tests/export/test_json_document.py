@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.export.gain import ExportError, export_gain, load_exported_json
+from obscert.export.gain import export_gain
+from obscert.export.json_document import load_exported_json
+from obscert.export.rounding import ExportError
 from obscert.models import sins16
 
 NEGATIVE = dict(alpha_gyro=(-0.001, -0.04, -0.025), alpha_accel=(-0.001, -0.04, -0.025))

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.export.gain import check_rounding, export_gain, load_exported_json
+from obscert.export.gain import export_gain
+from obscert.export.json_document import load_exported_json
+from obscert.export.rounding import check_rounding
 from obscert.models import sins16
 from obscert.observer.synthesis import synthesize_observer
 from obscert.testing.planted import planted_system

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import scipy.linalg as sla
 
-from obscert._arrays import matrix_from_json
+from obscert.arrays import matrix_from_json
 from obscert.errors import ModelError
 from obscert.filters.riccati import (
     RICCATI_RTOL,

@@ -9,17 +9,17 @@ import pytest
 
 from obscert.verify.definiteness import (
     _best_lower_bound,
-    _certify,
-    _cholesky_factor,
-    _cholesky_loss,
-    _row_sum_norm_upper,
     _underflow_level,
+    certify_validated,
+    cholesky_error_factor,
+    cholesky_lower_bound,
+    row_sum_norm_upper,
 )
 from obscert.verify.floating import ETA, U, add_up, down, up
 
 
 def _loss_reference(S: np.ndarray, s: float) -> float | None:
-    """The loss of ``_cholesky_loss`` written out with the array and scalar helpers."""
+    """The loss of ``cholesky_lower_bound`` written out with the array and scalar helpers."""
     n = S.shape[0]
     H = np.array(S, dtype=float)
     idx = np.arange(n)
@@ -35,7 +35,7 @@ def _loss_reference(S: np.ndarray, s: float) -> float | None:
         return None
     trace_up = float(up(math.fsum(d.tolist())))
     dmax = float(d.max())
-    return float(add_up(up(_cholesky_factor(n) * trace_up),
+    return float(add_up(up(cholesky_error_factor(n) * trace_up),
                         up(n * (n + 3) * ETA * up(1.0 + dmax)), up(U * dmax), ETA))
 
 
@@ -54,26 +54,26 @@ def test_cholesky_loss_matches_the_plain_formula(n: int) -> None:
         est = float(np.linalg.eigvalsh(S)[0])
         for s in (0.0, 0.5 * est, est * (1 - 1e-9), 2.0 * est):
             ref = _loss_reference(S, s)
-            assert _cholesky_loss(S, s) == ref
-            assert _cholesky_loss(S, s, finite=True) == ref
+            assert cholesky_lower_bound(S, s) == ref
+            assert cholesky_lower_bound(S, s, finite=True) == ref
             # a transposed (Fortran-ordered) view gives the same answer
-            assert _cholesky_loss(np.asfortranarray(S), s) == ref
+            assert cholesky_lower_bound(np.asfortranarray(S), s) == ref
 
 
 def test_cholesky_loss_rejects_an_overflowing_shift_and_leaves_its_input_alone() -> None:
     S = np.array([[2.0, 1.0], [1.0, 2.0]])
     keep = S.copy()
-    assert _cholesky_loss(S, 3.0) is None                         # S - 3 I is indefinite
+    assert cholesky_lower_bound(S, 3.0) is None                         # S - 3 I is indefinite
     big = np.array([[1.7e308, 0.0], [0.0, 1.7e308]])
     with np.errstate(over="ignore"):
-        assert _cholesky_loss(big, -1.7e308, finite=True) is None  # the diagonal overflows
+        assert cholesky_lower_bound(big, -1.7e308, finite=True) is None  # the diagonal overflows
     assert np.array_equal(S, keep)
 
 
 @pytest.mark.parametrize("n", [1, 2, 7, 16, 40])
 def test_underflow_level_is_the_row_sum_bound_of_the_scaled_zero_error(n: int) -> None:
     G = add_up(np.ldexp(np.zeros((n, n)), np.zeros((n, n), dtype=int)), 2.0 * ETA)
-    assert _underflow_level(n) == _row_sum_norm_upper(np.maximum(G, G.T))
+    assert _underflow_level(n) == row_sum_norm_upper(np.maximum(G, G.T))
     assert _underflow_level(n) >= n * 2.0 * ETA
 
 
@@ -81,7 +81,7 @@ def test_certify_without_an_error_matrix_equals_it_with_a_zero_error_matrix() ->
     rng = np.random.default_rng(5)
     for n in (2, 9, 16):
         M = _spd(rng, n, 6)
-        a, b = _certify(M, None), _certify(M, np.zeros((n, n)))
+        a, b = certify_validated(M, None), certify_validated(M, np.zeros((n, n)))
         assert a.ok and b.ok
         assert a.scaled_lower_bound == b.scaled_lower_bound
         assert a.error_bound == b.error_bound

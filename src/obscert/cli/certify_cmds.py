@@ -25,18 +25,18 @@ from ..errors import ModelError, ProblemFileError
 from ..problems import Problem, ProblemOutcome, evaluate_problem, load_problem, problem_error
 from ..tolerances import fmt_small
 from .console import (
-    _VERDICT_EXIT,
     EXIT_INCONCLUSIVE,
     EXIT_OK,
     EXIT_REFUTED,
     EXIT_USAGE,
-    _Console,
-    _emit_json,
+    VERDICT_EXIT,
+    Console,
+    emit_json,
 )
-from .summary import _distance_record, _fmt_complex, distance_text, format_summary
+from .summary import distance_record, distance_text, format_complex, format_summary
 
 
-def _with_data_rtol(problem: Problem, data_rtol: float | None) -> Problem:
+def with_data_rtol(problem: Problem, data_rtol: float | None) -> Problem:
     """``problem`` with ``--data-rtol`` applied to its tolerances."""
     if data_rtol is None:
         return problem
@@ -64,7 +64,7 @@ def estimated_seconds(n: int, robust: bool) -> float:
     return float(base * (max(n, 1) / 100.0) ** power)
 
 
-def _large_model_notes(problem: Problem, console: _Console) -> Any:
+def _large_model_notes(problem: Problem, console: Console) -> Any:
     """Warn before a long run; a listener that prints each phase (a large model only)."""
     import contextlib
     import time
@@ -97,21 +97,22 @@ def _duration(seconds: float) -> str:
     return "more than a day"
 
 
-def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
-    problem = _with_data_rtol(load_problem(args.file, allow_imports=not args.no_import),
-                              args.data_rtol)
+def certify_command(args: argparse.Namespace, console: Console) -> int:
+    """``obscert certify``: certify one problem file, print the summary; the verdict's exit code."""
+    problem = with_data_rtol(load_problem(args.file, allow_imports=not args.no_import),
+                             args.data_rtol)
     if problem.flight is not None:
         return _certify_flight(args, console, problem)
     with _large_model_notes(problem, console):
-        outcome = _evaluate(problem, exact=True if args.exact else None)
+        outcome = evaluate_problem_file(problem, exact=True if args.exact else None)
     cert, report = outcome.certificate, outcome.report
-    code = _VERDICT_EXIT[str(cert.verdict)]
+    code = VERDICT_EXIT[str(cert.verdict)]
     if args.json:
-        _emit_json(console, {
+        emit_json(console, {
             "command": "certify", "verdict": str(cert.verdict), "exit_code": code,
             "problem": problem.name, "file": str(args.file),
             "verification": cert.verification, "reason": cert.reason,
-            "distance": _distance_record(cert), "certificate": cert.to_dict(),
+            "distance": distance_record(cert), "certificate": cert.to_dict(),
             "observability": report.to_dict()})
     elif console.quiet:
         console.out(f"{problem.name}: {cert.verdict}")
@@ -121,14 +122,14 @@ def _cmd_certify(args: argparse.Namespace, console: _Console) -> int:
 
 
 
-def _certify_flight(args: argparse.Namespace, console: _Console, problem: Problem) -> int:
+def _certify_flight(args: argparse.Namespace, console: Console, problem: Problem) -> int:
     """A [flight] problem: the rank over its interval (obscert.problems.flight_check)."""
     if args.exact:
         console.error("--exact applies to time-invariant problems; a [flight] problem has no "
                       "exact route")
         return EXIT_USAGE
     outcome = evaluate_problem(problem)
-    code = _VERDICT_EXIT[outcome.verdict]
+    code = VERDICT_EXIT[outcome.verdict]
     if args.json:
         payload = {"command": "certify", "exit_code": code, **outcome.to_dict()}
         console.out(json.dumps(payload, indent=1, allow_nan=False))
@@ -139,7 +140,7 @@ def _certify_flight(args: argparse.Namespace, console: _Console, problem: Proble
     return code
 
 
-def _evaluate(problem: Problem, exact: bool | None = None) -> ProblemOutcome:
+def evaluate_problem_file(problem: Problem, exact: bool | None = None) -> ProblemOutcome:
     """:func:`evaluate_problem`, with a bad ``[certify]`` value reported against the file."""
     try:
         return evaluate_problem(problem, exact=exact)
@@ -151,11 +152,12 @@ def _evaluate(problem: Problem, exact: bool | None = None) -> ProblemOutcome:
 
 
 # --------------------------------------------------------------------------- synthesize
-def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
+def synthesize_command(args: argparse.Namespace, console: Console) -> int:
+    """``obscert synthesize``: design the file's observer, print it, export it on request."""
     from ..export import ExportError, export_filter, export_gain
     from ..observer import OBJECTIVE_KEYWORDS, synthesize_observer
 
-    problem = _with_data_rtol(load_problem(args.file), args.data_rtol)
+    problem = with_data_rtol(load_problem(args.file), args.data_rtol)
     if problem.flight is not None:
         raise ProblemFileError("synthesize designs a gain for a time-invariant [model] or [system]; "
                                "a [flight] problem has none", file=str(problem.path), key="flight")
@@ -238,7 +240,7 @@ def _cmd_synthesize(args: argparse.Namespace, console: _Console) -> int:
         record["exit_code"] = code
         to_dict = getattr(design, "to_dict", None)
         record["design"] = to_dict() if callable(to_dict) else None
-        _emit_json(console, record)
+        emit_json(console, record)
     return code
 
 
@@ -288,13 +290,13 @@ def _design_summary(problem: Problem, objective: str, design: Any, evidence: boo
         rows = np.atleast_2d(np.asarray(eigs))
         for i, row in enumerate(rows):
             label = "closed-loop eigenvalues" + (f" (vertex {i})" if len(rows) > 1 else "")
-            lines.append(f"{label}: " + ", ".join(_fmt_complex(z) for z in row))
+            lines.append(f"{label}: " + ", ".join(format_complex(z) for z in row))
     cert = getattr(design, "detectability", None)
     if str(design.verdict) == "not_detectable" and cert is not None and cert.witness is not None:
         wit = cert.witness
         kind = "exact" if wit.exact else f"backward error {fmt_small(wit.backward_error)}"
         scale = float(np.linalg.norm(np.asarray(cert.system.A), 2))
-        lines.append(f"witness:    eigenvalue {_fmt_complex(wit.eigenvalue, 0.0 if wit.exact else scale)}"
+        lines.append(f"witness:    eigenvalue {format_complex(wit.eigenvalue, 0.0 if wit.exact else scale)}"
                      f" with A v = lambda v, C v = 0 ({kind}), as obscert certify gives")
     if design.reason:
         lines.append(f"reason:     {design.reason}")

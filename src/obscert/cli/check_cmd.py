@@ -18,32 +18,33 @@ from typing import Any
 from ..errors import ModelError, ProblemFileError
 from ..problems import discover, load_problem
 from ..problems.parametric_check import check_parametric, has_parametric_expectations
-from .certify_cmds import _evaluate, _with_data_rtol
+from .certify_cmds import evaluate_problem_file, with_data_rtol
 from .console import (
     EXIT_INTERNAL,
     EXIT_INVALID,
     EXIT_OK,
     EXIT_REFUTED,
-    _Console,
-    _emit_json,
-    _error_detail,
-    _Progress,
+    Console,
+    Progress,
+    emit_json,
+    error_detail,
 )
-from .summary import _distance_record
+from .summary import distance_record
 
 
-def _cmd_check(args: argparse.Namespace, console: _Console) -> int:
+def check_command(args: argparse.Namespace, console: Console) -> int:
+    """``obscert check``: evaluate every problem file found against its ``[expect]`` table."""
     files = discover(args.paths)
     if not files:
         console.error(f"no problem files (*.toml) found in {', '.join(args.paths)}")
         if args.json:
-            _emit_json(console, {"command": "check", "exit_code": EXIT_INVALID,
-                                 "counts": {k: 0 for k in _CHECK_EXIT}, "files": [],
-                                 "error": {"type": "ProblemFileError",
-                                           "message": f"no problem files (*.toml) found in "
+            emit_json(console, {"command": "check", "exit_code": EXIT_INVALID,
+                                "counts": {k: 0 for k in _CHECK_EXIT}, "files": [],
+                                "error": {"type": "ProblemFileError",
+                                          "message": f"no problem files (*.toml) found in "
                                                       f"{', '.join(args.paths)}"}})
         return EXIT_INVALID
-    progress = _Progress(len(files), console)
+    progress = Progress(len(files), console)
     counts = dict.fromkeys(_CHECK_EXIT, 0)
     records = []
     for i, path in enumerate(files):
@@ -63,7 +64,7 @@ def _cmd_check(args: argparse.Namespace, console: _Console) -> int:
     else:
         code = EXIT_INTERNAL if counts["error"] else EXIT_OK
     if args.json:
-        _emit_json(console, {"command": "check", "exit_code": code, "counts": counts, "files": records})
+        emit_json(console, {"command": "check", "exit_code": code, "counts": counts, "files": records})
     else:
         console.out(f"check: {len(files)} problem file(s): {counts['pass']} passed, {counts['fail']} "
                     f"failed, {counts['invalid']} invalid, {counts['error']} internal error(s)")
@@ -82,7 +83,7 @@ def _expectation_record(result: Any) -> dict[str, Any]:
             "message": result.message}
 
 
-def _check_one(path: Path, console: _Console, data_rtol: float | None = None,
+def _check_one(path: Path, console: Console, data_rtol: float | None = None,
                allow_imports: bool = True) -> tuple[str, dict[str, Any]]:
     """The text line and the JSON record of one problem file under ``obscert check``."""
     record: dict[str, Any] = {"file": str(path), "problem": None, "status": "", "exit_code": 0,
@@ -93,25 +94,25 @@ def _check_one(path: Path, console: _Console, data_rtol: float | None = None,
         return line, record
 
     try:
-        problem = _with_data_rtol(load_problem(path, allow_imports=allow_imports), data_rtol)
+        problem = with_data_rtol(load_problem(path, allow_imports=allow_imports), data_rtol)
         record["problem"] = problem.name
-        outcome = _evaluate(problem)
+        outcome = evaluate_problem_file(problem)
         results = list(outcome.results)
         spec = problem.parametric
         if spec is not None and has_parametric_expectations(spec):
             results.extend(check_parametric(spec))
     except (ProblemFileError, ModelError) as exc:
-        record["error"] = _error_detail(exc)
+        record["error"] = error_detail(exc)
         named = isinstance(exc, ProblemFileError) and exc.file is not None
         return done("invalid", f"INVALID {exc}" if named else f"INVALID {path}: {exc}")
     except Exception as exc:  # noqa: BLE001 - per-file boundary: collected, reported, turned into exit 5
         if console.verbose:
             traceback.print_exception(exc, file=sys.stderr)
-        record["error"] = _error_detail(exc)
+        record["error"] = error_detail(exc)
         return done("error", f"ERROR   {path}: internal error {type(exc).__name__}: {exc}")
     verdict = str(outcome.verdict)
     record["verdict"] = verdict
-    record["distance"] = _distance_record(outcome.certificate)
+    record["distance"] = distance_record(outcome.certificate)
     bad = [r for r in results if not r.ok]
     record["passed"] = [_expectation_record(r) for r in results if r.ok]
     record["failed"] = [_expectation_record(r) for r in bad]

@@ -1,7 +1,7 @@
 """Exit codes, the console (standard output and error) and the progress bar of the CLI.
 
 Output streams are looked up at call time, so tests capture them with ``capsys``; every
-``--json`` document goes through :func:`_emit_json` (strict JSON, no NaN literals).
+``--json`` document goes through :func:`emit_json` (strict JSON, no NaN literals).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import traceback
 from collections.abc import Callable
 from typing import Any, TextIO
 
-from .._arrays import json_safe
+from ..arrays import json_safe
 from ..errors import ProblemFileError
 
 EXIT_OK, EXIT_REFUTED, EXIT_USAGE, EXIT_INCONCLUSIVE, EXIT_INVALID, EXIT_INTERNAL = range(6)
@@ -21,13 +21,14 @@ EXIT_CODES = {"ok": EXIT_OK, "refuted": EXIT_REFUTED, "usage": EXIT_USAGE,
 #: A run cut short by a signal exits as a shell reports it: 128 + SIGINT (Ctrl-C), 128 + SIGTERM.
 SIGNAL_EXITS = {"interrupted": 130, "terminated": 143}
 EXIT_INTERRUPTED, EXIT_TERMINATED = SIGNAL_EXITS["interrupted"], SIGNAL_EXITS["terminated"]
-_VERDICT_EXIT = {"detectable": EXIT_OK, "not_detectable": EXIT_REFUTED,
-                 "inconclusive": EXIT_INCONCLUSIVE,
-                 "observable": EXIT_OK, "not_observable": EXIT_REFUTED}  # [flight] problems
+#: Exit code of each verdict of a certify run (``obscert certify``, ``obscert check``).
+VERDICT_EXIT = {"detectable": EXIT_OK, "not_detectable": EXIT_REFUTED,
+                "inconclusive": EXIT_INCONCLUSIVE,
+                "observable": EXIT_OK, "not_observable": EXIT_REFUTED}  # [flight] problems
 
 
 
-class _Console:
+class Console:
     """Where output goes; streams are looked up at call time (testable with capsys)."""
 
     def __init__(self, quiet: bool, verbose: bool) -> None:
@@ -51,11 +52,11 @@ class _Console:
             print("obscert: run with -v for the traceback", file=sys.stderr)
 
 
-class _Progress:
+class Progress:
     """The progress bar (:func:`obscert.sweep.progress.progress_bar`, tqdm) on stderr,
     drawn only on a terminal and for several items."""
 
-    def __init__(self, total: int, console: _Console, stream: TextIO | None = None) -> None:
+    def __init__(self, total: int, console: Console, stream: TextIO | None = None) -> None:
         from ..sweep.progress import progress_bar
 
         self.total = total
@@ -76,12 +77,12 @@ class _Progress:
             self.bar.clear()
 
 
-def _emit_json(console: _Console, payload: dict[str, Any]) -> None:
+def emit_json(console: Console, payload: dict[str, Any]) -> None:
     """One strict JSON document on standard output (no NaN/Infinity literals)."""
     console.out(json.dumps(json_safe(payload), indent=1, allow_nan=False))
 
 
-def _error_detail(exc: BaseException) -> dict[str, Any]:
+def error_detail(exc: BaseException) -> dict[str, Any]:
     """What went wrong, for a JSON record: class, message and, for a problem file, key and line."""
     out: dict[str, Any] = {"type": type(exc).__name__, "message": str(exc)}
     if isinstance(exc, ProblemFileError):
@@ -89,14 +90,15 @@ def _error_detail(exc: BaseException) -> dict[str, Any]:
     return out
 
 
-def _failure_record(command: str, file: Any, code: int, exc: BaseException) -> dict[str, Any]:
+def failure_record(command: str, file: Any, code: int, exc: BaseException) -> dict[str, Any]:
     """The JSON document of a run that ended in invalid input (4) or an internal error (5)."""
     return {"command": command, "verdict": None, "exit_code": code, "problem": None,
-            "file": None if file is None else str(file), "error": _error_detail(exc)}
+            "file": None if file is None else str(file), "error": error_detail(exc)}
 
 
 
-def _callback(progress: _Progress) -> Callable[[int, int, str], None]:
+def progress_callback(progress: Progress) -> Callable[[int, int, str], None]:
+    """A ``(done, total, label)`` callback that advances ``progress``."""
     def step(done: int, total: int, label: str) -> None:
         progress.total = max(total, 1)
         progress.show(done, label)

@@ -58,9 +58,9 @@ from .console import (
     EXIT_INVALID,
     EXIT_TERMINATED,
     EXIT_USAGE,
-    _Console,
-    _emit_json,
-    _failure_record,
+    Console,
+    emit_json,
+    failure_record,
 )
 from .parser import build_parser
 
@@ -78,7 +78,7 @@ def run(argv: Sequence[str] | None = None) -> int:
         args = parser.parse_args(None if argv is None else list(argv))
     except SystemExit as exc:
         return exc.code if isinstance(exc.code, int) else EXIT_USAGE
-    console = _Console(getattr(args, "quiet", False), getattr(args, "verbose", False))
+    console = Console(getattr(args, "quiet", False), getattr(args, "verbose", False))
     if args.command is None:
         parser.print_usage(sys.stderr)
         console.error("a command is required "
@@ -107,12 +107,12 @@ def run(argv: Sequence[str] | None = None) -> int:
         console.internal(exc)
         code, failure = EXIT_INTERNAL, exc
     if getattr(args, "json", False):  # --json promises one document on standard output
-        _emit_json(console, _failure_record(args.command, getattr(args, "file", None), code, failure))
+        emit_json(console, failure_record(args.command, getattr(args, "file", None), code, failure))
     return code
 
 
 @entry_point(models=())
-def _dispatch(args: argparse.Namespace, console: _Console) -> int:
+def _dispatch(args: argparse.Namespace, console: Console) -> int:
     """Run the chosen command under the BLAS thread limit of obscert (:mod:`obscert.entry`)."""
     return int(args.func(args, console))
 

@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import ModelError
-from .console import EXIT_OK, EXIT_USAGE, _Console
+from .console import EXIT_OK, EXIT_USAGE, Console
 
 __all__ = ["add_init_arguments", "init_command"]
 
@@ -62,7 +62,7 @@ def _params(items: list[str]) -> dict[str, Any] | str:
     return out
 
 
-def init_command(args: argparse.Namespace, console: _Console) -> int:
+def init_command(args: argparse.Namespace, console: Console) -> int:
     """Run ``obscert init`` (module docstring)."""
     from ..entry import as_linear_system
     from ..models import BUILDERS, build_model

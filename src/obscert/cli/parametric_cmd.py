@@ -15,10 +15,11 @@ from ..parametric import ExactRouteTooLarge, parametric_observability, sampled_g
 from ..parametric.text_rendering import render
 from ..problems import load_problem
 from ..problems.parametric_check import parametric_results
-from .console import EXIT_INCONCLUSIVE, EXIT_INVALID, EXIT_OK, EXIT_REFUTED, _Console, _emit_json
+from .console import EXIT_INCONCLUSIVE, EXIT_INVALID, EXIT_OK, EXIT_REFUTED, Console, emit_json
 
 
-def _cmd_parametric(args: argparse.Namespace, console: _Console) -> int:
+def parametric_command(args: argparse.Namespace, console: Console) -> int:
+    """``obscert parametric``: the parametric observability of the file's ``[parametric]`` table."""
     problem = load_problem(args.file)
     spec = problem.parametric
     if spec is None:
@@ -31,8 +32,8 @@ def _cmd_parametric(args: argparse.Namespace, console: _Console) -> int:
         console.error(str(exc))
         console.out(f"float route: generic rank {rank} of {spec.model.n} at sampled points")
         if args.json:
-            _emit_json(console, {"problem": problem.name, "exit_code": EXIT_INCONCLUSIVE,
-                                 "error": str(exc), "sampled_generic_rank": rank})
+            emit_json(console, {"problem": problem.name, "exit_code": EXIT_INCONCLUSIVE,
+                                "error": str(exc), "sampled_generic_rank": rank})
         return EXIT_INCONCLUSIVE
     found = frozenset(", ".join(c.condition) for c in result.components)
     unconfirmed = not result.complete and spec.conditions == found  # exit 3, not a failure
@@ -40,8 +41,8 @@ def _cmd_parametric(args: argparse.Namespace, console: _Console) -> int:
                 if not r.ok and not (unconfirmed and r.key == "parametric.conditions")]
     code = EXIT_REFUTED if failures else (EXIT_OK if result.complete else EXIT_INCONCLUSIVE)
     if args.json:
-        _emit_json(console, {"problem": problem.name, "exit_code": code, "failures": failures,
-                             "result": result.to_dict()})
+        emit_json(console, {"problem": problem.name, "exit_code": code, "failures": failures,
+                            "result": result.to_dict()})
         return code
     console.out(f"{problem.name}")
     console.out(render(result))
@@ -50,4 +51,4 @@ def _cmd_parametric(args: argparse.Namespace, console: _Console) -> int:
     return code
 
 
-__all__ = ["_cmd_parametric"]
+__all__ = ["parametric_command"]

@@ -7,11 +7,11 @@ import math
 
 from ..problems import OBJECTIVES
 from ..problems.imported_builder import IMPORT_WARNING
-from .certify_cmds import _cmd_certify, _cmd_synthesize
-from .check_cmd import _cmd_check
+from .certify_cmds import certify_command, synthesize_command
+from .check_cmd import check_command
 from .init_cmd import add_init_arguments, init_command
-from .parametric_cmd import _cmd_parametric
-from .report_cmds import _cmd_bench, _cmd_report
+from .parametric_cmd import parametric_command
+from .report_cmds import bench_command, report_command
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print one JSON document (verdict, exit_code, problem, file, certificate)")
     p.add_argument("--exact", action="store_true", help="verify in exact rational arithmetic")
     _data_rtol_option(p)
-    p.set_defaults(func=_cmd_certify)
+    p.set_defaults(func=certify_command)
 
     p = sub.add_parser("synthesize", parents=[common], help="design a verified observer gain",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -77,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true",
                    help="print one JSON document (verdict, exit_code, problem, file, design)")
     _data_rtol_option(p)
-    p.set_defaults(func=_cmd_synthesize)
+    p.set_defaults(func=synthesize_command)
 
     p = sub.add_parser("check", parents=[common], help="run every [expect] table (regression gate)",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -92,7 +92,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true",
                    help="print one JSON document with one record per file")
     _data_rtol_option(p)
-    p.set_defaults(func=_cmd_check)
+    p.set_defaults(func=check_command)
 
     p = sub.add_parser("parametric", parents=[common],
                        help="generic rank and exact rank-drop locus over symbolic parameters",
@@ -102,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
                                         " --json"))
     p.add_argument("file", metavar="PROBLEM.toml")
     p.add_argument("--json", action="store_true", help="print one JSON document")
-    p.set_defaults(func=_cmd_parametric)
+    p.set_defaults(func=parametric_command)
 
     p = sub.add_parser("report", parents=[common], help="write Markdown/JSON reports",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -111,7 +111,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("paths", nargs="*", metavar="PATH", default=["problems"],
                    help="problem files or folders; default: ./problems")
     p.add_argument("-o", "--output", metavar="DIR", required=True, help="output directory")
-    p.set_defaults(func=_cmd_report)
+    p.set_defaults(func=report_command)
 
     p = sub.add_parser("bench", parents=[common], help="run the benchmarks",
                        formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -135,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="reliability: worker processes")
     p.add_argument("-o", "--output", metavar="DIR", default=None,
                    help="output directory (default: the benchmark's own, reports/)")
-    p.set_defaults(func=_cmd_bench)
+    p.set_defaults(func=bench_command)
 
     p = sub.add_parser("init", parents=[common], help="write a problem file from a model")
     add_init_arguments(p)

@@ -13,10 +13,11 @@ from pathlib import Path
 from typing import Any
 
 from ..problems import discover, load_problem
-from .console import EXIT_INVALID, EXIT_OK, EXIT_REFUTED, _callback, _Console, _Progress
+from .console import EXIT_INVALID, EXIT_OK, EXIT_REFUTED, Console, Progress, progress_callback
 
 
-def _cmd_report(args: argparse.Namespace, console: _Console) -> int:
+def report_command(args: argparse.Namespace, console: Console) -> int:
+    """``obscert report``: write the Markdown and JSON reports of the problem files found."""
     from ..report import write_reports
 
     files = discover(args.paths)
@@ -24,8 +25,8 @@ def _cmd_report(args: argparse.Namespace, console: _Console) -> int:
         console.error(f"no problem files (*.toml) found in {', '.join(args.paths)}")
         return EXIT_INVALID
     problems = [load_problem(f) for f in files]
-    progress = _Progress(len(problems), console)
-    written = write_reports(problems, Path(args.output), progress=_callback(progress))
+    progress = Progress(len(problems), console)
+    written = write_reports(problems, Path(args.output), progress=progress_callback(progress))
     progress.clear()
     figures = [p for p in written or () if Path(p).suffix == ".png"]
     for item in written or ():
@@ -36,7 +37,8 @@ def _cmd_report(args: argparse.Namespace, console: _Console) -> int:
     return EXIT_OK
 
 
-def _cmd_bench(args: argparse.Namespace, console: _Console) -> int:
+def bench_command(args: argparse.Namespace, console: Console) -> int:
+    """``obscert bench``: run one benchmark suite and write its reports."""
     if args.suite == "reliability":
         return _cmd_reliability(args, console)
     if args.suite == "sweep":
@@ -58,7 +60,7 @@ def _cmd_bench(args: argparse.Namespace, console: _Console) -> int:
     return EXIT_OK
 
 
-def _cmd_sweep_bench(args: argparse.Namespace, console: _Console) -> int:
+def _cmd_sweep_bench(args: argparse.Namespace, console: Console) -> int:
     from ..bench.sweep import run_sweep_benchmarks, write_sweep_benchmarks
 
     points = args.points if args.points is not None else (200 if args.quick else 2000)
@@ -72,7 +74,7 @@ def _cmd_sweep_bench(args: argparse.Namespace, console: _Console) -> int:
     return EXIT_OK
 
 
-def _cmd_reliability(args: argparse.Namespace, console: _Console) -> int:
+def _cmd_reliability(args: argparse.Namespace, console: Console) -> int:
     from ..bench.reliability import DEFAULT_COUNT, run_reliability
 
     progress = None if console.quiet else (lambda msg: print(msg, file=sys.stderr))

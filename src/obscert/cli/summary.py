@@ -18,7 +18,7 @@ from ..tolerances import ROUNDING_LEVEL, fmt_bracket, fmt_rate, fmt_small, margi
 __all__ = ["format_summary", "distance_text"]
 
 
-def _distance_record(cert: Any) -> dict[str, Any] | None:
+def distance_record(cert: Any) -> dict[str, Any] | None:
     """The bracket for ``--json``: proven bounds (exact binary64 values) and the precision."""
     dist = getattr(cert, "distance", None)
     if dist is None:
@@ -93,7 +93,7 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
             lines.append("unobservable directions (vectors the state moves along unseen):")
             lines.extend(f"    {direction_text(c)}" for c in rep.combinations)
             lines.append("unobservable eigenvalues: "
-                         + ", ".join(_fmt_complex(z, scale) for z in rep.unobservable_eigenvalues))
+                         + ", ".join(format_complex(z, scale) for z in rep.unobservable_eigenvalues))
     if str(certificate.verdict) == "detectable":
         what = ("rate a (errors decay like exp(-a t))" if sys_.dt is None else
                 "factor rho (errors decay like rho^k)")
@@ -110,7 +110,8 @@ def format_summary(certificate: Any, report: Any = None, problem: Problem | None
     wit = certificate.witness
     if wit is not None:
         kind = "exact" if wit.exact else f"backward error {fmt_small(wit.backward_error)}"
-        lines.append(f"witness:      eigenvalue {_fmt_complex(wit.eigenvalue, 0.0 if wit.exact else scale)} "
+        shown = format_complex(wit.eigenvalue, 0.0 if wit.exact else scale)
+        lines.append(f"witness:      eigenvalue {shown} "
                      f"with A v = lambda v, C v = 0 ({kind})")
     solver = certificate.solver
     lines.append(f"verified:     {certificate.verification} (route {solver.method})")
@@ -144,7 +145,7 @@ def _rank_text(rep: Any, verbose: bool = False) -> str:
     return f"{state}; singular-value gap {ev.gap:.2g}{weak}"
 
 
-def _fmt_complex(z: complex, scale: float = 0.0) -> str:
+def format_complex(z: complex, scale: float = 0.0) -> str:
     """``z`` with 6 significant digits; a part of magnitude at most ``ROUNDING_LEVEL * scale``
     is written ``~0`` (an exact zero stays ``0``)."""
     z = complex(z)

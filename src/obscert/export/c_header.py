@@ -17,8 +17,8 @@ from __future__ import annotations
 import math
 
 from ..tolerances import fmt_lower, fmt_upper
-from .json_document import _decimal, _provenance
-from .rounding import ExportError, RoundingCheck, _Source, radius_refusal
+from .json_document import provenance_record, shortest_decimal
+from .rounding import ExportError, GainSource, RoundingCheck, radius_refusal
 
 _C_TYPE = {"float32": "float", "float64": "double"}
 
@@ -47,7 +47,7 @@ def _comment_safe(text: str) -> str:
     return str(text).replace("*/", "* /").replace("\n", " ").replace("\r", " ")
 
 
-def _radius_lines(src: _Source, chk: RoundingCheck) -> list[str]:
+def _radius_lines(src: GainSource, chk: RoundingCheck) -> list[str]:
     """The robustness radius in the comment (rounded down; the upper bound rounded up)."""
     dist = getattr(src.obj, "distance", None)
     upper = ("" if dist is None or not math.isfinite(dist.upper) else
@@ -59,14 +59,15 @@ def _radius_lines(src: _Source, chk: RoundingCheck) -> list[str]:
             + ("holds)" if chk.radius_ok else "NOT above it)")]
 
 
-def _c_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
-            forced: bool) -> str:
+def gain_c_text(src: GainSource, chk: RoundingCheck, name: str, problem: str | None,
+                forced: bool) -> str:
+    """The C header of an exported gain: the rounded ``L``, its dimensions, provenance and radius."""
     s, dtype = src.system, chk.dtype
     if s.p == 0 or s.n == 0:
         raise ExportError(f"a C array needs n > 0 and p > 0, found n = {s.n}, p = {s.p}")
     ctype, macro = _C_TYPE[dtype], name.upper()
     suffix = "f" if dtype == "float32" else ""
-    prov = _provenance(src, problem)
+    prov = provenance_record(src, problem)
     lines = [f"/* {name}: observer gain L ({s.n} x {s.p}) exported by obscert "
              f"{prov['obscert_version']}",
              f" * problem: {_comment_safe(problem or '(not given)')}",
@@ -108,7 +109,7 @@ def _c_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
         f"{j}: {_comment_safe(nm)}" for j, nm in enumerate(s.output_names)) + " */",
               f"static const {ctype} {name}_L[{macro}_N][{macro}_P] = {{"]
     for i, row in enumerate(chk.L_rounded):
-        vals = ", ".join(_decimal(float(x), dtype) + suffix for x in row)
+        vals = ", ".join(shortest_decimal(float(x), dtype) + suffix for x in row)
         sep = "," if i + 1 < s.n else " "
         lines.append(f"    {{{vals}}}{sep} /* {i}: {_comment_safe(s.state_names[i])} */")
     lines += ["};", "", f"#endif /* {macro}_H */", ""]

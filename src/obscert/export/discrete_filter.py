@@ -53,7 +53,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError
 from ..filters.riccati import KalmanFilter, RiccatiError, kalman_filter
 from ..structure.balance import balance_pair

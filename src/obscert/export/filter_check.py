@@ -56,7 +56,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError
 from ..system import LinearSystem
 from ..verify.definiteness import certify_positive_definite

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import parse_json_text
+from ..arrays import parse_json_text
 from ..errors import ModelError
 from .filter_check import CertifiedFilter
 from .json_document import obscert_version, shortest_decimal

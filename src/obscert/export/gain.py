@@ -15,9 +15,6 @@ reproduces ``L_r`` bit for bit; the JSON form also stores every value as ``float
 
 Module layout.  The rounding check is in :mod:`obscert.export.rounding`, the JSON document
 and its reader in :mod:`obscert.export.json_document`, the C header in :mod:`obscert.export.c_header`.
-:class:`ExportError`, :class:`RoundingCheck`, :func:`check_rounding`,
-:func:`load_exported_json`, :data:`EXPORT_FORMAT`, :data:`EXPORT_VERSION` and :data:`DTYPES`
-are re-exported here, so ``from obscert.export import check_rounding`` keeps working.
 """
 
 from __future__ import annotations
@@ -27,24 +24,11 @@ from pathlib import Path
 from typing import Any
 
 from ..entry import entry_point
-from .c_header import _c_text
-from .json_document import (  # re-exported: the names importable from here before the split
-    EXPORT_FORMAT,
-    EXPORT_VERSION,
-    _json_text,
-    load_exported_json,
-)
-from .rounding import (  # re-exported: the names importable from here before the split
-    DTYPES,
-    ExportError,
-    RoundingCheck,
-    _source,
-    check_rounding,
-    radius_refusal,
-)
+from .c_header import gain_c_text
+from .json_document import gain_json_text
+from .rounding import ExportError, check_rounding, gain_source, radius_refusal
 
-__all__ = ["ExportError", "RoundingCheck", "check_rounding", "export_gain",
-           "load_exported_json", "EXPORT_FORMAT", "EXPORT_VERSION", "DTYPES"]
+__all__ = ["export_gain"]
 
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
@@ -99,7 +83,7 @@ def export_gain(design_or_certificate: Any, *, fmt: str = "json", path: str | Pa
     if not isinstance(force, bool):
         raise ExportError(f"force must be True or False, found {force!r}")
     chk = check_rounding(design_or_certificate, dtype, data_rtol=data_rtol)
-    src = _source(design_or_certificate)
+    src = gain_source(design_or_certificate)
     if not chk.ok_before:
         raise ExportError(f"the source certificate itself does not verify: {chk.reason}", check=chk)
     if not chk.ok_after and not force:
@@ -109,7 +93,7 @@ def export_gain(design_or_certificate: Any, *, fmt: str = "json", path: str | Pa
             "float64, or pass force=True to export anyway", check=chk)
     if not chk.radius_ok and not force:
         raise ExportError(radius_refusal(chk), check=chk)
-    text = (_json_text if fmt == "json" else _c_text)(src, chk, name, problem, force)
+    text = (gain_json_text if fmt == "json" else gain_c_text)(src, chk, name, problem, force)
     if path is not None:
         Path(path).write_text(text, encoding="utf-8")
     return text

@@ -4,8 +4,8 @@ The document (format :data:`EXPORT_FORMAT`, version :data:`EXPORT_VERSION`) hold
 rounded gain ``L_r`` and the certificate's ``P``, each entry twice: as ``float.hex`` and as
 the shortest decimal string that rounds back to the same number of the chosen type
 (``numpy.format_float_positional`` / ``format_float_scientific`` with ``unique=True``,
-Steele-White/Dragon4 shortest round-trip; :func:`_decimal`), with the system's names and
-time domain, the provenance record (:func:`_provenance`: problem, fingerprints, obscert
+Steele-White/Dragon4 shortest round-trip; :func:`shortest_decimal`), with the system's names and
+time domain, the provenance record (:func:`provenance_record`: problem, fingerprints, obscert
 version, objective, certified rate or bound, verification mode) and the
 :class:`~obscert.export.rounding.RoundingCheck`, and ``robustness_radius``: the relative
 radius proven for the rounded gain, rounded down to 3 significant digits (no
@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import parse_json_text
+from ..arrays import parse_json_text
 from ..entry import entry_point
 from ..errors import ModelError
-from .rounding import DTYPES, ExportError, RoundingCheck, _Source
+from .rounding import DTYPES, ExportError, GainSource, RoundingCheck
 
 __all__ = ["load_exported_json", "EXPORT_FORMAT", "EXPORT_VERSION", "shortest_decimal",
            "obscert_version"]
@@ -44,8 +44,6 @@ def shortest_decimal(x: float, dtype: str) -> str:
     return np.format_float_scientific(v, unique=True)
 
 
-_decimal = shortest_decimal
-
 
 def obscert_version() -> str:
     """The installed obscert version (``"unknown"`` when not installed)."""
@@ -58,7 +56,8 @@ def obscert_version() -> str:
 _version = obscert_version
 
 
-def _provenance(src: _Source, problem: str | None) -> dict[str, Any]:
+def provenance_record(src: GainSource, problem: str | None) -> dict[str, Any]:
+    """Where an exported gain comes from: problem, fingerprints, obscert version, objective, rate."""
     rate = src.rate
     systems = getattr(src.obj, "systems", (src.system,))
     return {"problem": problem, "system_fingerprint": src.system.fingerprint(),
@@ -71,7 +70,7 @@ def _provenance(src: _Source, problem: str | None) -> dict[str, Any]:
             "verification": src.mode}
 
 
-def radius_record(src: _Source, chk: RoundingCheck) -> dict[str, Any]:
+def radius_record(src: GainSource, chk: RoundingCheck) -> dict[str, Any]:
     """The shown robustness radius of an export (bounds rounded in the safe direction)."""
     from ..tolerances import fmt_lower, fmt_upper
 
@@ -84,21 +83,22 @@ def radius_record(src: _Source, chk: RoundingCheck) -> dict[str, Any]:
                        "no gain can exceed 'distance_upper'"}
 
 
-def _json_text(src: _Source, chk: RoundingCheck, name: str, problem: str | None,
-               forced: bool) -> str:
+def gain_json_text(src: GainSource, chk: RoundingCheck, name: str, problem: str | None,
+                   forced: bool) -> str:
+    """The JSON document of an exported gain (every matrix as ``float.hex`` and shortest decimal)."""
     s, dtype = src.system, chk.dtype
     L = chk.L_rounded
 
     def mat(M: NDArray[np.float64], dt_: str) -> dict[str, Any]:
         return {"shape": list(M.shape), "hex": [[float(x).hex() for x in row] for row in M],
-                "decimal": [[_decimal(float(x), dt_) for x in row] for row in M]}
+                "decimal": [[shortest_decimal(float(x), dt_) for x in row] for row in M]}
 
     doc = {"format": EXPORT_FORMAT, "version": EXPORT_VERSION, "name": name, "dtype": dtype,
            "n": s.n, "p": s.p, "time_domain": "discrete" if s.discrete else "continuous",
            "dt": None if s.dt is None else float(s.dt).hex(),
            "dt_decimal": None if s.dt is None else repr(float(s.dt)),
            "state_names": list(s.state_names), "output_names": list(s.output_names),
-           "provenance": _provenance(src, problem), "L": mat(L, dtype),
+           "provenance": provenance_record(src, problem), "L": mat(L, dtype),
            "P": mat(src.P, "float64"), "rounding_check": chk.to_dict(),
            "robustness_radius": radius_record(src, chk), "forced": forced}
     return json.dumps(doc, indent=1) + "\n"

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..certify.certificate import DetectabilityCertificate, Verdict
 from ..entry import entry_point
 from ..errors import ObscertError
@@ -145,7 +145,9 @@ class RoundingCheck:
 
 # --------------------------------------------------------------------------- sources
 @dataclass(frozen=True)
-class _Source:
+class GainSource:
+    """A verified gain to export and what certifies it (``P``, objective, rate, mode, source)."""
+
     L: NDArray[np.float64]
     P: NDArray[np.float64]
     system: LinearSystem
@@ -155,14 +157,19 @@ class _Source:
     obj: Any
 
 
-def _source(obj: Any) -> _Source:
+def gain_source(obj: Any) -> GainSource:
+    """The :class:`GainSource` of a detectable certificate or a designed observer.
+
+    Anything else, or a certificate or design without a verified gain, raises
+    :class:`ExportError`.
+    """
     if isinstance(obj, DetectabilityCertificate):
         if obj.verdict is not Verdict.DETECTABLE or obj.L is None or obj.P is None:
             raise ExportError(f"the certificate is {obj.verdict.value!r}, not 'detectable': "
                               "it holds no verified gain to export")
         mode: Mode = "exact" if obj.verification == "exact" else "rigorous-float"
-        return _Source(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
-                       "detectability certificate", obj.decay_rate, mode, obj)
+        return GainSource(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
+                          "detectability certificate", obj.decay_rate, mode, obj)
     from ..observer.design import ObserverDesign
 
     if isinstance(obj, ObserverDesign):
@@ -171,8 +178,8 @@ def _source(obj: Any) -> _Source:
                               "it holds no verified gain to export")
         mode = obj.verification.get("mode", "rigorous-float")
         rate = obj.bound if obj.objective == "decay" else None
-        return _Source(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
-                       obj.objective, rate, mode, obj)
+        return GainSource(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
+                          obj.objective, rate, mode, obj)
     raise ExportError("export_gain expects a DetectabilityCertificate or an ObserverDesign, "
                       f"found {type(obj).__name__}")
 
@@ -188,7 +195,7 @@ def _smallest(values: list[float]) -> float:
     return min(values) if values and all(math.isfinite(v) for v in values) else math.nan
 
 
-def _verify_with(src: _Source, L: NDArray[np.float64]) -> tuple[bool, float, float, str, str]:
+def _verify_with(src: GainSource, L: NDArray[np.float64]) -> tuple[bool, float, float, str, str]:
     """(ok, margin, residual bound / ||P||, reason, what) of the certificate with gain ``L``."""
     norm_p = float(np.linalg.norm(src.P, 2))
     if isinstance(src.obj, DetectabilityCertificate):
@@ -255,7 +262,7 @@ def _data_rtol(obj: Any, data_rtol: float | None) -> float:
     return DEFAULT_TOLERANCES.data_rtol
 
 
-def _radii(src: _Source, L_r: NDArray[np.float64]) -> tuple[float, float, str]:
+def _radii(src: GainSource, L_r: NDArray[np.float64]) -> tuple[float, float, str]:
     """Proven radius of ``L`` and of ``L_r`` (module docstring) and why none for ``L_r``."""
     from ..errors import ModelError
     from ..observer.design_radius import gain_radius
@@ -296,7 +303,7 @@ def check_rounding(design_or_certificate: Any, dtype: str = "float32", *,
     """
     if dtype not in DTYPES:
         raise ExportError(f"dtype must be one of {DTYPES}, found {dtype!r}")
-    src = _source(design_or_certificate)
+    src = gain_source(design_or_certificate)
     limit = _data_rtol(src.obj, data_rtol)
     if not np.all(np.isfinite(src.L)):
         raise ExportError("the gain L has non-finite entries")

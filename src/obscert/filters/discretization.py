@@ -32,7 +32,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..entry import entry_point
 from ..errors import ModelError
 from ..system import LinearSystem, as_real_matrix

@@ -38,12 +38,12 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError
 from ..system import as_real_matrix
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .discretization import COVARIANCE_RTOL, as_covariance
-from .norm_data import _balance, _is_stable, _square, _time_step
+from .norm_data import balance_exactly, checked_time_step, square_matrix, stable_by_margin
 
 __all__ = ["ObserverCovariance", "h2_norm_observer", "error_system"]
 
@@ -133,9 +133,9 @@ def h2_norm_observer(
     (:func:`scipy.linalg.solve_continuous_lyapunov`, :func:`scipy.linalg.solve_discrete_lyapunov`)
     after an exact power-of-two balancing ``F_s = T^-1 F T``: ``X = T X_s T``.
     """
-    discrete = _time_step(dt)
+    discrete = checked_time_step(dt)
     tol_ = DEFAULT_TOLERANCES if tol is None else tol
-    a = _square("A", A)
+    a = square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
     p = c.shape[0]
@@ -153,11 +153,11 @@ def h2_norm_observer(
                              f"semidefinite; its smallest eigenvalue is {eig[0]:.6g}")
     w = np.eye(n) if weight is None else as_covariance("weight", weight, n, what="weight W")
     F = a - l_ @ c
-    stable, bound = _is_stable(F, discrete, tol_)
+    stable, bound = stable_by_margin(F, discrete, tol_)
     if not stable:
         return ObserverCovariance(None, math.inf, False, bound, math.nan)
     M = _noise_term(g, l_, q, r, nn)
-    Fs, _, _, t = _balance(F, np.zeros((n, 0)), np.zeros((0, n)))
+    Fs, _, _, t = balance_exactly(F, np.zeros((n, 0)), np.zeros((0, n)))
     Ms = M / np.outer(t, t)
     if discrete:
         Xs = sla.solve_discrete_lyapunov(Fs, Ms)
@@ -182,7 +182,7 @@ def error_system(A: ArrayLike, C: ArrayLike, L: ArrayLike, B_w: ArrayLike, D_w: 
     ``x' = A x + B_w d``, ``y = C x + D_w d``, ``e = x - x_hat`` gives
     ``e' = (A - L C) e + (B_w - L D_w) d``; the same matrices hold in discrete time.
     """
-    a = _square("A", A)
+    a = square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
     l_ = as_real_matrix("L", L, (n, c.shape[0]))

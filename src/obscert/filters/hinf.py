@@ -43,7 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from .norm_data import _abcd, _balance, _is_stable, _time_step
+from .norm_data import balance_exactly, checked_time_step, stable_by_margin, state_space_matrices
 
 __all__ = [
     "HinfNorm",
@@ -159,15 +159,15 @@ def _prepare(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None,
              dt: float | None, tol: Tolerances
              ) -> tuple[tuple[Array, Array, Array, Array], bool, bool]:
     """Validated, balanced, continuous-equivalent data; ``(data, discrete, stable)``."""
-    discrete = _time_step(dt)
-    a, b, c, d = _abcd(A, B, C, D)
-    stable, _ = _is_stable(a, discrete, tol)
+    discrete = checked_time_step(dt)
+    a, b, c, d = state_space_matrices(A, B, C, D)
+    stable, _ = stable_by_margin(a, discrete, tol)
     if not stable:
         return (a, b, c, d), discrete, False
-    a, b, c, _ = _balance(a, b, c)
+    a, b, c, _ = balance_exactly(a, b, c)
     if discrete:
         a, b, c, d = _continuous_equivalent(a, b, c, d)
-        a, b, c, _ = _balance(a, b, c)
+        a, b, c, _ = balance_exactly(a, b, c)
     return (a, b, c, d), discrete, True
 
 
@@ -283,11 +283,11 @@ def hinf_lower_bound_sweep(
     frequencies : array_like, optional
         Frequencies in rad per time unit to use instead of the grid.
     """
-    _time_step(dt)  # validates dt; None is continuous time
-    a, b, c, d = _abcd(A, B, C, D)
+    checked_time_step(dt)  # validates dt; None is continuous time
+    a, b, c, d = state_space_matrices(A, B, C, D)
     if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < 2:
         raise ModelError(f"points must be an integer >= 2, found {points!r}")
-    a, b, c, _ = _balance(a, b, c)
+    a, b, c, _ = balance_exactly(a, b, c)
     eig = np.linalg.eigvals(a) if a.size else np.zeros(0, dtype=complex)
     if frequencies is not None:
         w = np.asarray(frequencies, dtype=float).ravel()

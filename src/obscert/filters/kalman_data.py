@@ -1,9 +1,9 @@
 """The data of the Kalman Riccati equations: validated noise, the residual, the existence test.
 
-:func:`_noise` checks ``Q >= 0``, ``R > 0`` and ``[[Q, N], [N', R]] >= 0`` and removes the
+:func:`kalman_noise` checks ``Q >= 0``, ``R > 0`` and ``[[Q, N], [N', R]] >= 0`` and removes the
 cross term (``A_bar = A - G N R^-1 C``, ``Q_bar = Q - N R^-1 N'``; B.D.O. Anderson,
-J.B. Moore, "Optimal Filtering", Prentice-Hall 1979, ch. 5); :func:`_residual` is the
-relative residual of a CARE / DARE solution on the original data; :func:`_diagnose` tests
+J.B. Moore, "Optimal Filtering", Prentice-Hall 1979, ch. 5); :func:`riccati_residual` is the
+relative residual of a CARE / DARE solution on the original data; :func:`diagnose_existence` tests
 the existence conditions of a stabilising solution ((A, C) detectable, no unreachable mode
 of ``(A_bar, G Q_bar^(1/2))`` on the stability boundary; V. Kucera, IEEE TAC 17(3), 1972)
 and raises :class:`RiccatiError` naming the offending mode; :func:`boundary_obstruction`
@@ -48,7 +48,7 @@ class RiccatiError(ObscertError, ValueError):
 
 
 @dataclass(frozen=True, eq=False)
-class _Noise:
+class KalmanNoise:
     """Validated noise data; ``GN = G N`` (zero without cross term), ``A_bar``, ``Q_bar``."""
 
     G: NDArray[np.float64]
@@ -61,15 +61,16 @@ class _Noise:
     cross_gain: NDArray[np.float64]  # G N R^-1
 
 
-def _noise(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | None,
-           N: ArrayLike | None) -> _Noise:
+def kalman_noise(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | None,
+                 N: ArrayLike | None) -> KalmanNoise:
+    """The validated :class:`KalmanNoise` of ``(G, Q, R, N)``: ``[[Q, N], [N', R]] >= 0``, ``R > 0``."""
     G_ = noise_input_matrix(sys, G, Q)
     g, p = G_.shape[1], sys.p
     Q_ = as_covariance("Q", Q, g, what=f"process noise covariance, {g} x {g} as G has {g} columns")
     R_ = as_covariance("R", R, p, definite=True, what=f"measurement noise covariance, {p} x {p}")
     if N is None:
         zero = np.zeros((sys.n, p))
-        return _Noise(G_, Q_, R_, zero, False, np.array(sys.A), Q_, zero)
+        return KalmanNoise(G_, Q_, R_, zero, False, np.array(sys.A), Q_, zero)
     N_ = as_real_matrix("N", N, (g, p))
     RinvNt = np.linalg.solve(R_, N_.T)
     NRN = 0.5 * (N_ @ RinvNt + (N_ @ RinvNt).T)
@@ -81,14 +82,14 @@ def _noise(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | None,
                          f"semidefinite; its Schur complement Q - N R^-1 N' has eigenvalue "
                          f"{low:.6g} (scale {scale:.6g}): N is too large for Q and R")
     cross = G_ @ RinvNt.T
-    return _Noise(G_, Q_, R_, G_ @ N_, True, sys.A - cross @ sys.C, Q_bar, cross)
+    return KalmanNoise(G_, Q_, R_, G_ @ N_, True, sys.A - cross @ sys.C, Q_bar, cross)
 
 
 def _fmt(z: complex) -> str:  # "1", "0+2j": no "-0" or "+0j" noise
     return f"{z.real + 0.0:.6g}" + ("" if z.imag == 0 else f"{z.imag:+.6g}j")
 
 
-def _obstruction(sys: LinearSystem, noise: _Noise, tol: Tolerances, tail: str
+def _obstruction(sys: LinearSystem, noise: KalmanNoise, tol: Tolerances, tail: str
                  ) -> RiccatiError | None:
     """The :class:`RiccatiError` naming a mode that rules out a stabilising solution, or
     ``None`` when both existence conditions hold."""
@@ -124,7 +125,7 @@ def _obstruction(sys: LinearSystem, noise: _Noise, tol: Tolerances, tail: str
     return None
 
 
-def _diagnose(sys: LinearSystem, noise: _Noise, tol: Tolerances, failure: str) -> None:
+def diagnose_existence(sys: LinearSystem, noise: KalmanNoise, tol: Tolerances, failure: str) -> None:
     """Raise :class:`RiccatiError` naming a mode that rules out a stabilising solution.
 
     Returns silently when both existence conditions hold (the failure is numerical).
@@ -153,10 +154,10 @@ def boundary_obstruction(sys: LinearSystem, Q: ArrayLike, R: ArrayLike,
     """
     from ..tolerances import DEFAULT_TOLERANCES
 
-    return _obstruction(sys, _noise(sys, Q, R, G, N), DEFAULT_TOLERANCES if tol is None else tol, "")
+    return _obstruction(sys, kalman_noise(sys, Q, R, G, N), DEFAULT_TOLERANCES if tol is None else tol, "")
 
 
-def _residual(sys: LinearSystem, noise: _Noise, X: NDArray) -> float:
+def riccati_residual(sys: LinearSystem, noise: KalmanNoise, X: NDArray) -> float:
     """Relative residual: ``||Res||_F`` over the sum of the Frobenius norms of its terms."""
     A, C = sys.A, sys.C
     if sys.discrete:

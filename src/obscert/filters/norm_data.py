@@ -22,7 +22,8 @@ from ..tolerances import Tolerances
 Array = NDArray[np.float64]
 
 
-def _time_step(dt: float | None) -> bool:
+def checked_time_step(dt: float | None) -> bool:
+    """Whether ``dt`` is a sample time (discrete) or ``None`` (continuous); :class:`ModelError` otherwise."""
     if dt is None:
         return False
     ok = not isinstance(dt, bool) and isinstance(dt, (int, float, np.integer, np.floating))
@@ -32,16 +33,18 @@ def _time_step(dt: float | None) -> bool:
     return True
 
 
-def _square(name: str, value: ArrayLike) -> Array:
+def square_matrix(name: str, value: ArrayLike) -> Array:
+    """A real square matrix named ``name``; :class:`ModelError` otherwise."""
     m = as_real_matrix(name, value)
     if m.shape[0] != m.shape[1]:
         raise ModelError(f"matrix {name} must be square, found shape {m.shape}")
     return m
 
 
-def _abcd(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None
-          ) -> tuple[Array, Array, Array, Array]:
-    a = _square("A", A)
+def state_space_matrices(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None
+                         ) -> tuple[Array, Array, Array, Array]:
+    """``(A, B, C, D)`` checked for shape (``D`` zero when ``None``)."""
+    a = square_matrix("A", A)
     n = a.shape[0]
     b = as_real_matrix("B", B, (n, None))
     c = as_real_matrix("C", C, (None, n))
@@ -58,16 +61,16 @@ def _spectral_bound(a: Array, discrete: bool) -> float:
     return float(np.max(np.abs(eig))) if discrete else float(np.max(eig.real))
 
 
-def _is_stable(a: Array, discrete: bool, tol: Tolerances) -> tuple[bool, float]:
+def stable_by_margin(a: Array, discrete: bool, tol: Tolerances) -> tuple[bool, float]:
     """Stable by more than the margin; in continuous time relative to ``||A||_2`` after
     an exact diagonal balancing (which changes no eigenvalue)."""
     bound = _spectral_bound(a, discrete)
-    norm = float(np.linalg.norm(_balance(a, a[:, :0], a[:0, :])[0], 2)) if a.size else 0.0
+    norm = float(np.linalg.norm(balance_exactly(a, a[:, :0], a[:0, :])[0], 2)) if a.size else 0.0
     margin = tol.stability_margin(norm, discrete)
     return (bound < 1.0 - margin) if discrete else (bound < -margin), bound
 
 
-def _balance(a: Array, b: Array, c: Array) -> tuple[Array, Array, Array, Array]:
+def balance_exactly(a: Array, b: Array, c: Array) -> tuple[Array, Array, Array, Array]:
     """Exact diagonal similarity ``T^-1 A T`` (powers of two); returns the scale too."""
     if a.shape[0] == 0:
         return a, b, c, np.ones(0)

@@ -51,14 +51,20 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen, frozen_or_none, matrix_to_json
+from ..arrays import frozen, frozen_or_none, matrix_to_json
 from ..entry import entry_point
 from ..errors import ModelError
 from ..structure.balance import balance_pair
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .discretization import rel_asymmetry
-from .kalman_data import RiccatiError, _diagnose, _Noise, _noise, _residual  # RiccatiError re-exported
+from .kalman_data import (  # RiccatiError re-exported
+    KalmanNoise,
+    RiccatiError,
+    diagnose_existence,
+    kalman_noise,
+    riccati_residual,
+)
 from .riccati_newton import NEWTON_MAX_STEPS, newton_refine
 
 __all__ = ["RICCATI_RTOL", "NEWTON_TRIGGER_RTOL", "RiccatiError", "KalmanFilter",
@@ -76,7 +82,7 @@ allows); typical solver answers stay near ``1e-15`` and are left as they are."""
 Method = Literal["scipy", "control"]
 
 
-def _solve(sys: LinearSystem, noise: _Noise, method: Method) -> tuple[NDArray, NDArray | None]:
+def _solve(sys: LinearSystem, noise: KalmanNoise, method: Method) -> tuple[NDArray, NDArray | None]:
     """Return ``X`` and, from python-control, its gain (the predictor gain in discrete time)."""
     A, C = sys.A, sys.C
     try:
@@ -178,7 +184,7 @@ class KalmanFilter:
         return out
 
 
-def _assemble(sys: LinearSystem, noise: _Noise, X_raw: NDArray, L_solver: NDArray | None,
+def _assemble(sys: LinearSystem, noise: KalmanNoise, X_raw: NDArray, L_solver: NDArray | None,
               method: str, tol: Tolerances, *, newton_steps: int = 0,
               solver_residual: float | None = None) -> KalmanFilter:
     """Gains from ``X`` and the post-solve checks, all on the original data."""
@@ -200,7 +206,7 @@ def _assemble(sys: LinearSystem, noise: _Noise, X_raw: NDArray, L_solver: NDArra
     else:
         L = np.linalg.solve(R, C @ X + noise.GN.T).T
     L = L if L_solver is None else L_solver
-    residual = _residual(sys, noise, X)
+    residual = riccati_residual(sys, noise, X)
     if not residual <= RICCATI_RTOL:
         failures.append(f"relative Riccati residual {residual:.3g} exceeds {RICCATI_RTOL:g}")
     eigs = np.linalg.eigvals(A - L @ C)
@@ -226,7 +232,7 @@ def _assemble(sys: LinearSystem, noise: _Noise, X_raw: NDArray, L_solver: NDArra
         solver_residual=residual if solver_residual is None else solver_residual)
 
 
-def _refine(sys: LinearSystem, noise: _Noise, kf: KalmanFilter, method: str, tol: Tolerances,
+def _refine(sys: LinearSystem, noise: KalmanNoise, kf: KalmanFilter, method: str, tol: Tolerances,
             max_steps: int) -> KalmanFilter:
     """Newton steps from the solver's ``X`` when it failed a check or its residual is large.
 
@@ -245,7 +251,7 @@ def _refine(sys: LinearSystem, noise: _Noise, kf: KalmanFilter, method: str, tol
     W = noise.G @ noise.Q_bar @ noise.G.T
     ref = newton_refine((noise.A_bar * d[None, :]) / d[:, None], sys.C * d[None, :],
                         0.5 * (W + W.T) / dd, noise.R, np.asarray(kf.X) / dd, sys.discrete,
-                        lambda Xb: _residual(sys, noise, Xb * dd), max_steps=max_steps)
+                        lambda Xb: riccati_residual(sys, noise, Xb * dd), max_steps=max_steps)
     if ref.steps == 0:
         if kf.ok:
             return kf
@@ -326,11 +332,11 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
         raise ModelError(f"max_newton_steps must be a non-negative integer, found "
                          f"{max_newton_steps!r}")
     tol_ = DEFAULT_TOLERANCES if tol is None else tol
-    noise = _noise(sys, Q, R, G, N)
+    noise = kalman_noise(sys, Q, R, G, N)
     try:
         X, L_solver = _solve(sys, noise, method)
     except RiccatiError as exc:
-        _diagnose(sys, noise, tol_, str(exc))
+        diagnose_existence(sys, noise, tol_, str(exc))
         raise RiccatiError(f"{exc}; the existence conditions appear to hold, so the problem "
                            "is probably badly scaled or close to their boundary",
                            kind="solver_failed") from exc
@@ -341,7 +347,7 @@ def kalman_filter(sys: LinearSystem, Q: ArrayLike, R: ArrayLike, G: ArrayLike | 
         given["N"] = np.asarray(N, dtype=float)
     kf = dataclasses.replace(kf, system=sys, noise={k: frozen(v) for k, v in given.items()})
     if not kf.ok:
-        _diagnose(sys, noise, tol_, kf.reason)
+        diagnose_existence(sys, noise, tol_, kf.reason)
         if throw:
             raise RiccatiError(f"the {method} Riccati solution failed verification: "
                                f"{kf.reason}", kind="not_verified")

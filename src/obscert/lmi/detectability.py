@@ -43,7 +43,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen_or_none
+from ..arrays import frozen_or_none
 from ..errors import ModelError
 from ..system import as_real_matrix
 from .solver import ClarabelSettings, SolveOutcome, solve

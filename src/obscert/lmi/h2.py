@@ -41,9 +41,7 @@ equations only (:mod:`obscert.lmi.h2_polish`).
 Module layout.  :mod:`obscert.lmi.h2_scaling` holds the coordinates and the decorrelated
 noise data, :mod:`obscert.lmi.h2_solve` the LMI and one solve in given coordinates,
 :mod:`obscert.lmi.h2_polish` the polishing; this module validates the data, runs the
-solves and assembles :class:`H2Result`.  :class:`ObserverScaling` and
-:func:`observer_scaling` are re-exported here, so
-``from obscert.lmi.h2 import observer_scaling`` keeps working.
+solves and assembles :class:`H2Result`.
 """
 
 from __future__ import annotations
@@ -54,20 +52,17 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen, frozen_or_none
+from ..arrays import frozen, frozen_or_none
 from ..errors import ModelError
 from ..filters.discretization import COVARIANCE_RTOL, as_covariance
 from ..filters.h2_norm import h2_norm_observer
 from ..system import as_real_matrix
-from .h2_polish import _gram_scaled, _polish
-from .h2_scaling import (  # re-exported: the names importable from here before the split
-    ObserverScaling,
-    observer_scaling,
-)
-from .h2_solve import _covariance_scale, _Pass, _seed_covariance, _solve_pass
+from .h2_polish import polish_gain, unit_lyapunov_solution
+from .h2_scaling import ObserverScaling, observer_scaling
+from .h2_solve import H2Pass, covariance_scale, seed_covariance, solve_pass
 from .solver import ClarabelSettings, SolveOutcome
 
-__all__ = ["ObserverScaling", "observer_scaling", "H2Result", "h2_observer_lmi"]
+__all__ = ["H2Result", "h2_observer_lmi"]
 
 Array = NDArray[np.float64]
 
@@ -207,17 +202,17 @@ def h2_observer_lmi(
     discrete = bool(discrete)
     dt = 1.0 if discrete else None
 
-    def attempt(sc: ObserverScaling) -> _Pass:
-        return _solve_pass(sc, a, c, g, q, r, nn, w, discrete, settings)
+    def attempt(sc: ObserverScaling) -> H2Pass:
+        return solve_pass(sc, a, c, g, q, r, nn, w, discrete, settings)
 
     sc0 = observer_scaling(a, c, discrete)
     passes = [attempt(sc0)]
     X = passes[0].X
     if X is None:  # precondition with a detectability-LMI gain; it is never the result
-        X = _seed_covariance(passes[0].data, discrete, settings)
+        X = seed_covariance(passes[0].data, discrete, settings)
     s = np.ones(a.shape[0])
     for _ in range(RESCALE_MAX_PASSES):
-        step = None if X is None else _covariance_scale(X)
+        step = None if X is None else covariance_scale(X)
         if step is None or np.all(step == 1.0):
             break
         s = s * step
@@ -242,13 +237,13 @@ def h2_observer_lmi(
     note += f"; polished: solve {passes.index(best)}"
     sc, d, outcome, Lt_lmi = best.scaling, best.data, best.outcome, gain.Lt
     lmi_L, lmi_cov = gain.lmi_L, gain.lmi_cov
-    Lt, steps, polish_note = _polish(d, Lt_lmi, discrete)
+    Lt, steps, polish_note = polish_gain(d, Lt_lmi, discrete)
     L = lmi_L if steps == 0 else sc.gain_to_original(Lt + d.cross)
     cov = lmi_cov if steps == 0 else h2_norm_observer(a, c, L, g, q, r, nn, dt, w)
     F_bal = (sc.A - (Lt + d.cross) @ sc.C) / sc.time_scale
     if steps == 0 or not cov.stable:
         L, cov = lmi_L, lmi_cov
         F_bal = (sc.A - (Lt_lmi + d.cross) @ sc.C) / sc.time_scale
-    P_orig = sc.balancing.gram_to_original(_gram_scaled(F_bal, discrete))
+    P_orig = sc.balancing.gram_to_original(unit_lyapunov_solution(F_bal, discrete))
     return H2Result(frozen(L), cov.X, frozen(P_orig), cov.value, frozen(lmi_L), lmi_cov.value,
                     outcome, steps > 0, polish_note, steps, discrete, "", note)

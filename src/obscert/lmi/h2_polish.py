@@ -21,8 +21,8 @@ It solves Lyapunov equations only, never a Riccati equation; the step itself
 and ``trace X`` decreases (up to the estimated evaluation error of the traces,
 :func:`_cost_error`); the first rejected step ends the iteration.
 
-Also here: the error covariance of a gain in scaled coordinates (:func:`_covariance`) and
-the unit Lyapunov solution of a closed loop (:func:`_gram_scaled`).
+Also here: the error covariance of a gain in scaled coordinates (:func:`scaled_gain_covariance`) and
+the unit Lyapunov solution of a closed loop (:func:`unit_lyapunov_solution`).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from ..filters.riccati_newton import gain_covariance, stationary_gain
-from .h2_scaling import _Scaled
+from .h2_scaling import ScaledNoise
 
 __all__ = ["POLISH_MAX_STEPS", "POLISH_STEP_RTOL", "POLISH_STALL_RTOL"]
 
@@ -51,12 +51,12 @@ POLISH_STALL_RTOL = 1e-8
 iteration has reached the rounding level of the Lyapunov solves, and polishing stops."""
 
 
-def _covariance(d: _Scaled, Lt: Array, discrete: bool) -> Array | None:
+def scaled_gain_covariance(d: ScaledNoise, Lt: Array, discrete: bool) -> Array | None:
     """``X`` of the gain ``L~`` in scaled coordinates, ``None`` if ``A~ - L~ C`` is unstable."""
     return gain_covariance(d.A, d.C, d.Bw @ d.Bw.T, d.R, Lt, discrete)
 
 
-def _cost_error(d: _Scaled, Lt: Array, X: Array, discrete: bool) -> float:
+def _cost_error(d: ScaledNoise, Lt: Array, X: Array, discrete: bool) -> float:
     """Estimated error of ``trace X`` as computed for the gain ``L~``.
 
     The error ``E = X_hat - X`` of a computed solution solves ``F E + E F' = Res``
@@ -67,7 +67,7 @@ def _cost_error(d: _Scaled, Lt: Array, X: Array, discrete: bool) -> float:
     """
     F = d.A - Lt @ d.C
     M = d.Bw @ d.Bw.T + Lt @ d.R @ Lt.T
-    PI = _gram_scaled(F, discrete)
+    PI = unit_lyapunov_solution(F, discrete)
     nF, nX = float(np.linalg.norm(F, 2)), float(np.linalg.norm(X, 2))
     if discrete:
         res = F @ X @ F.T - X + M
@@ -80,7 +80,7 @@ def _cost_error(d: _Scaled, Lt: Array, X: Array, discrete: bool) -> float:
     return abs(float(np.sum(PI * res))) + n * unit * float(np.linalg.norm(PI, 2)) * size
 
 
-def _polish(d: _Scaled, Lt: Array, discrete: bool) -> tuple[Array, int, str]:
+def polish_gain(d: ScaledNoise, Lt: Array, discrete: bool) -> tuple[Array, int, str]:
     """Kleinman/Hewer iteration from ``L~``; returns the gain, accepted steps and a note.
 
     A step is accepted when the closed loop stays stable and ``trace X`` does not increase
@@ -89,7 +89,7 @@ def _polish(d: _Scaled, Lt: Array, discrete: bool) -> tuple[Array, int, str]:
     step, when a step changes the gain by at most :data:`POLISH_STEP_RTOL`, or when the
     change no longer halves (quadratic convergence has reached the rounding level).
     """
-    X = _covariance(d, Lt, discrete)
+    X = scaled_gain_covariance(d, Lt, discrete)
     if X is None:
         return Lt, 0, "not polished: the LMI gain does not stabilise the error dynamics"
     start = cost = float(np.trace(X))
@@ -97,7 +97,7 @@ def _polish(d: _Scaled, Lt: Array, discrete: bool) -> tuple[Array, int, str]:
     steps, why, previous = 0, f"step limit {POLISH_MAX_STEPS} reached", math.inf
     for _ in range(POLISH_MAX_STEPS):
         L_next = stationary_gain(d.A, d.C, d.R, X, discrete)
-        X_next = _covariance(d, L_next, discrete)
+        X_next = scaled_gain_covariance(d, L_next, discrete)
         if X_next is None:
             why = "next step rejected: it does not stabilise the error dynamics"
             break
@@ -124,7 +124,7 @@ def _polish(d: _Scaled, Lt: Array, discrete: bool) -> tuple[Array, int, str]:
     return Lt, steps, note
 
 
-def _gram_scaled(F: Array, discrete: bool) -> Array:
+def unit_lyapunov_solution(F: Array, discrete: bool) -> Array:
     """``F' P + P F = -I`` (discrete ``P - F' P F = I``), symmetrised."""
     n = F.shape[0]
     P = (sla.solve_discrete_lyapunov(F.T, np.eye(n)) if discrete

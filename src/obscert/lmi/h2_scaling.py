@@ -20,7 +20,7 @@ exponent, where the rounding is that of one multiplication.
 :class:`ObserverScaling` holds the coordinates (:func:`observer_scaling`; also used by
 :mod:`obscert.lmi.hinf_observer`) and their further diagonal rescaling
 (:meth:`ObserverScaling.rescaled`, the covariance rescaling of :mod:`obscert.lmi.h2`);
-:func:`_noise_data` forms the decorrelated, scaled noise data of the LMI.
+:func:`scaled_noise_data` forms the decorrelated, scaled noise data of the LMI.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..structure.balance import Balancing, balance_pair, nearest_power_of_two
 from ..verify.norms import spectral_norm
 
@@ -104,7 +104,7 @@ def observer_scaling(A: Array, C: Array, discrete: bool) -> ObserverScaling:
 
 
 @dataclass(frozen=True)
-class _Scaled:
+class ScaledNoise:
     """Decorrelated, scaled noise data: ``A~``, ``C``, ``B_w``, ``R``, ``R_c``, ``G N R^-1``."""
 
     A: Array
@@ -115,8 +115,9 @@ class _Scaled:
     cross: Array
 
 
-def _noise_data(sc: ObserverScaling, G: Array, Q: Array, R: Array, N: Array | None
-                ) -> _Scaled:
+def scaled_noise_data(sc: ObserverScaling, G: Array, Q: Array, R: Array, N: Array | None
+                      ) -> ScaledNoise:
+    """The noise data in the coordinates ``sc``: decorrelated (``N`` removed), ``B_w B_w' = Q~``."""
     T = sc.time_scale
     e = sc.balancing.output_scale
     Gs = math.sqrt(T) * sc.states_in(G)
@@ -136,4 +137,4 @@ def _noise_data(sc: ObserverScaling, G: Array, Q: Array, R: Array, N: Array | No
     c = 1.0 / nearest_power_of_two(max(float(np.linalg.norm(Bw, 2)) ** 2, float(np.linalg.norm(Rs, 2))))
     Rs = c * Rs
     Rc = np.asarray(np.linalg.cholesky(0.5 * (Rs + Rs.T)), dtype=np.float64)  # float64 in, float64 out
-    return _Scaled(A, C, math.sqrt(c) * Bw, Rs, Rc, cross)
+    return ScaledNoise(A, C, math.sqrt(c) * Bw, Rs, Rc, cross)

@@ -22,9 +22,9 @@ on the original data (:func:`obscert.filters.h2_norm.h2_norm_observer`).
 
 **Covariance rescaling.**  The next coordinates scale the states by powers of two
 ``S_ii ~ sqrt(X_ii)`` for the covariance ``X`` of a stabilising gain
-(:func:`_covariance_scale`), normalised to geometric mean about 1.  When the first solve
+(:func:`covariance_scale`), normalised to geometric mean about 1.  When the first solve
 leaves no stabilising gain, ``X`` is that of a gain of the detectability LMI
-(:func:`obscert.lmi.detectability_lmi`) on the same data (:func:`_seed_covariance`): a
+(:func:`obscert.lmi.detectability_lmi`) on the same data (:func:`seed_covariance`): a
 preconditioner only, never the result.
 """
 
@@ -38,8 +38,8 @@ from numpy.typing import NDArray
 
 from ..filters.h2_norm import ObserverCovariance, h2_norm_observer
 from .detectability import detectability_lmi
-from .h2_polish import _covariance
-from .h2_scaling import ObserverScaling, _noise_data, _Scaled
+from .h2_polish import scaled_gain_covariance
+from .h2_scaling import ObserverScaling, ScaledNoise, scaled_noise_data
 from .solver import ClarabelSettings, SolveOutcome, solve
 
 Array = NDArray[np.float64]
@@ -49,7 +49,7 @@ def _sym(X: cp.Expression) -> cp.Expression:
     return (X + X.T) / 2
 
 
-def _lmi(d: _Scaled, discrete: bool) -> tuple[cp.Problem, cp.Variable, cp.Variable]:
+def _lmi(d: ScaledNoise, discrete: bool) -> tuple[cp.Problem, cp.Variable, cp.Variable]:
     n, p = d.C.shape[1], d.C.shape[0]
     P = cp.Variable((n, n), symmetric=True, name="P")
     Y = cp.Variable((n, p), name="Y")
@@ -67,7 +67,7 @@ def _lmi(d: _Scaled, discrete: bool) -> tuple[cp.Problem, cp.Variable, cp.Variab
 
 
 @dataclass(frozen=True, eq=False)
-class _Pass:
+class H2Pass:
     """One H2 LMI solve in given coordinates.
 
     ``Lt`` is the LMI gain ``P^-1 Y`` of the decorrelated scaled pair, ``lmi_L`` the same
@@ -77,7 +77,7 @@ class _Pass:
     """
 
     scaling: ObserverScaling
-    data: _Scaled
+    data: ScaledNoise
     outcome: SolveOutcome
     Lt: Array | None
     lmi_L: Array | None
@@ -110,9 +110,9 @@ class _Stabilising:
     X: Array
 
 
-def _solve_pass(sc: ObserverScaling, a: Array, c: Array, g: Array, q: Array, r: Array,
-                nn: Array | None, w: Array | None, discrete: bool,
-                settings: ClarabelSettings | None) -> _Pass:
+def solve_pass(sc: ObserverScaling, a: Array, c: Array, g: Array, q: Array, r: Array,
+               nn: Array | None, w: Array | None, discrete: bool,
+               settings: ClarabelSettings | None) -> H2Pass:
     """Solve the H2 LMI in the coordinates ``sc`` and evaluate its gain on the original data.
 
     Parameters
@@ -125,14 +125,14 @@ def _solve_pass(sc: ObserverScaling, a: Array, c: Array, g: Array, q: Array, r: 
 
     Returns
     -------
-    _Pass
+    H2Pass
     """
-    d = _noise_data(sc, g, q, r, nn)
+    d = scaled_noise_data(sc, g, q, r, nn)
     problem, P, Y = _lmi(d, discrete)
     outcome = solve(problem, settings=settings)
 
-    def failed(reason: str, Lt: Array | None = None, lmi_L: Array | None = None) -> _Pass:
-        return _Pass(sc, d, outcome, Lt, lmi_L, None, None, reason)
+    def failed(reason: str, Lt: Array | None = None, lmi_L: Array | None = None) -> H2Pass:
+        return H2Pass(sc, d, outcome, Lt, lmi_L, None, None, reason)
 
     if P.value is None or Y.value is None:
         return failed("the LMI solve left no candidate: " + (outcome.message or "no values"))
@@ -145,15 +145,15 @@ def _solve_pass(sc: ObserverScaling, a: Array, c: Array, g: Array, q: Array, r: 
         return failed("the LMI's gain P^-1 Y is not finite")
     lmi_L = sc.gain_to_original(Lt + d.cross)
     cov = h2_norm_observer(a, c, lmi_L, g, q, r, nn, 1.0 if discrete else None, w)
-    X = _covariance(d, Lt, discrete)
+    X = scaled_gain_covariance(d, Lt, discrete)
     if not cov.stable or X is None:
         return failed("the LMI's gain does not stabilise the error dynamics"
                       + (f" ({outcome.message})" if outcome.message else ""), Lt, lmi_L)
-    return _Pass(sc, d, outcome, Lt, lmi_L, cov, X, "")
+    return H2Pass(sc, d, outcome, Lt, lmi_L, cov, X, "")
 
 
-def _seed_covariance(d: _Scaled, discrete: bool, settings: ClarabelSettings | None
-                     ) -> Array | None:
+def seed_covariance(d: ScaledNoise, discrete: bool, settings: ClarabelSettings | None
+                    ) -> Array | None:
     """Covariance of a detectability-LMI gain of ``(A~, C)``: the first rescaling's data.
 
     Returns
@@ -164,10 +164,10 @@ def _seed_covariance(d: _Scaled, discrete: bool, settings: ClarabelSettings | No
     sol = detectability_lmi(d.A, d.C, discrete=discrete, settings=settings)
     if sol.L is None or not np.all(np.isfinite(sol.L)):
         return None
-    return _covariance(d, np.asarray(sol.L), discrete)
+    return scaled_gain_covariance(d, np.asarray(sol.L), discrete)
 
 
-def _covariance_scale(X: Array) -> Array | None:
+def covariance_scale(X: Array) -> Array | None:
     """Power-of-two state factors ``~ sqrt(X_ii)``, normalised to geometric mean about 1.
 
     Returns

@@ -38,7 +38,7 @@ gain without the solver (Hamiltonian level sets).
 ``[E e; eps ||E|| e]``, an upper bound of the original norm.
 
 **Scaling.**  ``x = D z``, ``y = E_y y_s`` and (continuous time) ``t = T tau`` from
-:func:`obscert.lmi.h2.observer_scaling`, then powers of two ``b`` on ``(B_w, D_w)`` and
+:func:`obscert.lmi.h2_scaling.observer_scaling`, then powers of two ``b`` on ``(B_w, D_w)`` and
 ``e`` on ``E``.  The scaled data ``A_s = T D^-1 A D``, ``B_s = T D^-1 B_w / b``,
 ``C_s = E_y^-1 C D``, ``D_s = E_y^-1 D_w / b``, ``E_s = E D / e`` has the norm
 ``gamma_s = gamma / (b e)`` and the gain ``L_s = T D^-1 L E_y``; the Lyapunov matrix of
@@ -54,13 +54,13 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError
 from ..filters.h2_norm import error_system
 from ..filters.hinf import HinfNorm, hinf_norm
 from ..structure.balance import nearest_power_of_two
 from ..system import as_real_matrix
-from .h2 import observer_scaling
+from .h2_scaling import observer_scaling
 from .solver import ClarabelSettings, SolveOutcome, solve
 
 __all__ = ["HINF_BACKOFF", "HINF_REGULARIZATION", "HinfResult", "hinf_observer_lmi"]

@@ -53,7 +53,7 @@ import cvxpy as cp
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen, frozen_or_none
+from ..arrays import frozen, frozen_or_none
 from ..errors import ModelError
 from ..structure.balance import nearest_power_of_two
 from .regions import Region

@@ -48,7 +48,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen, matrix_from_json, matrix_to_json
+from ..arrays import frozen, matrix_from_json, matrix_to_json
 from ..errors import ModelError
 from ..system import as_real_matrix
 

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError, ObscertWarning
 from ..system import LinearSystem
 from .ned15 import dcm_body_to_ned, normal_gravity

@@ -14,14 +14,13 @@ when driven); the seed paper prints positive ``alpha`` values, which are unstabl
 states: this is the operation that turns the seed paper's single-channel model (its eq. 12)
 into its augmented 5-state model (Kortunov & Proskura 2006, section 3).
 
-The small validators at the end (``_real``, ``_vector``, ``_selection``...) are shared by
+The small validators at the end (``real_value``, ``vector_value``, ``selection_value``...) are shared by
 the builders in :mod:`obscert.models.seed` and :mod:`obscert.models.ned15`; they raise
 :class:`~obscert.errors.ModelError` naming the parameter and what was expected.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -30,6 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..system import LinearSystem
+from .parameters import vector_value
 
 __all__ = ["gauss_markov_augment", "rates_from_taus"]
 
@@ -57,7 +57,7 @@ def rates_from_taus(name: str, taus: Any, size: int) -> NDArray[np.float64]:
     ModelError
         If a ``tau`` is not a positive number (zero, negative, NaN) or the length is wrong.
     """
-    values = _vector(name, taus, size, allow_inf=True)
+    values = vector_value(name, taus, size, allow_inf=True)
     for i, tau in enumerate(values):
         if not tau > 0.0:
             raise ModelError(
@@ -123,7 +123,7 @@ def gauss_markov_augment(
     k = len(columns)
     if (alphas is None) == (taus is None):
         raise ModelError("gauss_markov_augment needs exactly one of alphas= or taus=")
-    rates = _vector("alphas", alphas, k) if taus is None else rates_from_taus("taus", taus, k)
+    rates = vector_value("alphas", alphas, k) if taus is None else rates_from_taus("taus", taus, k)
     selected = [sys.input_names[j] for j in columns]
     new_states = list(selected) if state_names is None else list(state_names)
     new_noises = [f"xi_{nm}" for nm in selected] if noise_names is None else list(noise_names)
@@ -182,80 +182,3 @@ def _input_columns(sys: LinearSystem, inputs: Sequence[str | int]) -> list[int]:
             raise ModelError(f"input {sys.input_names[j]!r} is selected more than once")
         columns.append(j)
     return columns
-
-
-# --------------------------------------------------------------------------- shared checks
-def _real(name: str, value: Any, *, allow_inf: bool = False) -> float:
-    """A real number (bool rejected); finite unless ``allow_inf`` (NaN always rejected)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ModelError(f"parameter {name} must be a real number, found {value!r}")
-    out = float(value)
-    if math.isnan(out) or (math.isinf(out) and not allow_inf):
-        raise ModelError(f"parameter {name} must be a finite real number, found {value!r}")
-    return out
-
-
-def _positive(name: str, value: Any) -> float:
-    """A finite real number > 0."""
-    out = _real(name, value)
-    if out <= 0.0:
-        raise ModelError(f"parameter {name} must be positive, found {value!r}")
-    return out
-
-
-def _vector(name: str, value: Any, size: int, *, allow_inf: bool = False) -> NDArray[np.float64]:
-    """A scalar (repeated ``size`` times) or a sequence of exactly ``size`` real numbers."""
-    fast = None
-    if (type(value) is list or type(value) is tuple) and len(value) == size \
-            and all(type(v) is float or type(v) is int for v in value):
-        # the common cases (plain Python numbers, as parsed from TOML, or a float array
-        # built by another block): no per-item checks; a non-finite entry falls through
-        # to them, which name it
-        fast = np.array(value, dtype=float)
-    elif type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        fast = value.copy()
-    if fast is not None and np.isfinite(fast).all():
-        return fast
-    if isinstance(value, (str, bytes)) or value is None:
-        raise ModelError(f"parameter {name} must be a number or a sequence of {size} numbers, "
-                         f"found {value!r}")
-    if np.ndim(value) == 0:
-        return np.full(size, _real(name, value, allow_inf=allow_inf))
-    items = list(np.asarray(value, dtype=object).ravel()) if np.ndim(value) == 1 else None
-    if items is None or len(items) != size:
-        raise ModelError(
-            f"parameter {name} must be a number or a sequence of {size} numbers, "
-            f"found shape {np.shape(value)}"
-        )
-    return np.array([_real(f"{name}[{i}]", v, allow_inf=allow_inf) for i, v in enumerate(items)])
-
-
-def _triple(name: str, value: Any) -> NDArray[np.float64]:
-    """A sequence of exactly three finite real numbers (no scalar broadcasting)."""
-    if np.ndim(value) != 1:
-        raise ModelError(f"parameter {name} must be a sequence of 3 numbers, found {value!r}")
-    return _vector(name, value, 3)
-
-
-def _choice(name: str, value: Any, allowed: Sequence[str]) -> str:
-    """One of the strings in ``allowed``."""
-    if not isinstance(value, str) or value not in allowed:
-        raise ModelError(f"parameter {name} must be one of {list(allowed)}, found {value!r}")
-    return value
-
-
-def _selection(name: str, value: Any, allowed: Sequence[str], *, allow_empty: bool) -> tuple[str, ...]:
-    """A duplicate-free selection from ``allowed`` (order kept); a bare string is one item."""
-    items = (value,) if isinstance(value, str) else value
-    if not isinstance(items, Sequence) or isinstance(items, bytes):
-        raise ModelError(f"parameter {name} must be a sequence drawn from {list(allowed)}, found {value!r}")
-    out: list[str] = []
-    for item in items:
-        if not isinstance(item, str) or item not in allowed:
-            raise ModelError(f"parameter {name} may only contain {list(allowed)}, found {item!r}")
-        if item in out:
-            raise ModelError(f"parameter {name} lists {item!r} more than once")
-        out.append(item)
-    if not out and not allow_empty:
-        raise ModelError(f"parameter {name} must select at least one of {list(allowed)}")
-    return tuple(out)

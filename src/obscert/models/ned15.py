@@ -49,10 +49,11 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError
 from ..system import LinearSystem
-from .markov import _positive, _real, _selection, _triple, rates_from_taus
+from .markov import rates_from_taus
+from .parameters import positive_value, real_value, selection_value, triple_value
 from .seed_blocks import axis_rotation
 
 __all__ = [
@@ -82,7 +83,7 @@ _MEASURES = ("position", "velocity")
 
 def skew(v: ArrayLike) -> NDArray[np.float64]:
     """The cross-product matrix ``[v x]`` with ``[v x] u = v x u``."""
-    x, y, z = _triple("v", v)
+    x, y, z = triple_value("v", v)
     return frozen([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
@@ -124,7 +125,7 @@ def transport_rate_ned(latitude: float, height: float, velocity: ArrayLike) -> N
     """``omega_en^n = (v_E/(R_N+h), -v_N/(R_M+h), -v_E tan L/(R_N+h))`` (rad/s)."""
     lat = _latitude(latitude)
     h = _height(height, lat)
-    v_n, v_e, _ = _triple("velocity", velocity)
+    v_n, v_e, _ = triple_value("velocity", velocity)
     r_m, r_n = (r + h for r in radii_of_curvature(lat))
     return frozen([v_e / r_n, -v_n / r_m, -v_e * math.tan(lat) / r_n])
 
@@ -183,15 +184,15 @@ def ned15(
     """
     lat = _latitude(latitude)
     h = _height(height, lat)
-    v = _triple("velocity", velocity)
-    roll, pitch, heading = _triple("attitude", attitude)
-    outputs = _selection("measure", measure, _MEASURES, allow_empty=False)
+    v = triple_value("velocity", velocity)
+    roll, pitch, heading = triple_value("attitude", attitude)
+    outputs = selection_value("measure", measure, _MEASURES, allow_empty=False)
     alpha_g = rates_from_taus("tau_gyro", tau_gyro, 3)
     alpha_a = rates_from_taus("tau_accel", tau_accel, 3)
-    g = normal_gravity(lat, h) if gravity is None else _positive("gravity", gravity)
+    g = normal_gravity(lat, h) if gravity is None else positive_value("gravity", gravity)
 
     c_bn = dcm_body_to_ned(roll, pitch, heading)
-    f_n = np.array([0.0, 0.0, -g]) if specific_force_body is None else c_bn @ _triple(
+    f_n = np.array([0.0, 0.0, -g]) if specific_force_body is None else c_bn @ triple_value(
         "specific_force_body", specific_force_body)
     r_mer, r_tra = radii_of_curvature(lat)
     r_m, r_n = r_mer + h, r_tra + h
@@ -238,7 +239,7 @@ def ned15(
 
 
 def _latitude(latitude: float) -> float:
-    lat = _real("latitude", latitude)
+    lat = real_value("latitude", latitude)
     if not abs(lat) < math.pi / 2:
         raise ModelError(
             f"parameter latitude must be in radians with |latitude| < pi/2 (the model is "
@@ -248,7 +249,7 @@ def _latitude(latitude: float) -> float:
 
 
 def _height(height: float, lat: float) -> float:
-    h = _real("height", height)
+    h = real_value("height", height)
     r_m, _ = radii_of_curvature(lat)
     if not h > -0.5 * r_m:
         raise ModelError(f"parameter height must be above -R_M/2 (m), found {height!r}")

@@ -31,9 +31,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..system import LinearSystem
-from .markov import _positive, _real, _selection, _triple, _vector
+from .parameters import positive_value, real_value, selection_value, triple_value, vector_value
 from .seed_blocks import (  # re-exported: the blocks of sins16
-    _AXES3,
+    AXES,
     QUATERNION_PRODUCTS,
     ROTATION_SEQUENCES,
     VERTICAL_AXES,
@@ -82,7 +82,7 @@ def single_channel(g: float = 9.81) -> LinearSystem:
     ``C0 = [[0, 1, 0], [0, 0, 1]]`` (velocity and position errors measured), ``D0 = 0``.
     The paper's claim C1: rank 3, observable.
     """
-    g = _positive("g", g)
+    g = positive_value("g", g)
     return LinearSystem(
         [[0.0, 0.0, 0.0], [g, 0.0, 0.0], [0.0, 1.0, 0.0]],
         [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
@@ -121,10 +121,10 @@ def single_channel_augmented(
         ``d_omega``), then the white noises ``xi_omega``, ``xi_w`` of the included models.
         The same system as ``gauss_markov_augment(single_channel(g), ...)``.
     """
-    g = _positive("g", g)
-    groups = _selection("include", include, _GROUPS, allow_empty=True)
+    g = positive_value("g", g)
+    groups = selection_value("include", include, _GROUPS, allow_empty=True)
     given = {"gyro": alpha_gyro, "accel": alpha_accel}
-    rates = {grp: _real(f"alpha_{grp}", value) for grp, value in given.items()
+    rates = {grp: real_value(f"alpha_{grp}", value) for grp, value in given.items()
              if grp in groups or value is not None}
     modelled = [grp for grp in _GROUPS if grp in groups]
     raw = [grp for grp in _GROUPS if grp not in groups]
@@ -156,7 +156,7 @@ def _dcm(value: ArrayLike) -> NDArray[np.float64]:
     shape = np.shape(value)
     if shape not in ((3, 3), (9,)):
         raise ModelError(f"parameter dcm must be a 3 x 3 matrix or 9 numbers row by row, found shape {shape}")
-    return _vector("dcm", list(np.ravel(np.asarray(value, dtype=object))), 9).reshape(3, 3)
+    return vector_value("dcm", list(np.ravel(np.asarray(value, dtype=object))), 9).reshape(3, 3)
 
 
 def sins16(
@@ -229,12 +229,13 @@ def sins16(
         Markov states one to one (``d(domega)/dt = A_omega_omega domega + xi_omega``).  The
         paper's own input matrix of eq. 2 is printed in a garbled form and is not used.
     """
-    groups = _selection("include", include, _GROUPS, allow_empty=True)
-    outputs = _selection("measure", measure, _MEASURES, allow_empty=False)
-    roll, pitch, heading = _triple("angles", angles)
+    groups = selection_value("include", include, _GROUPS, allow_empty=True)
+    outputs = selection_value("measure", measure, _MEASURES, allow_empty=False)
+    roll, pitch, heading = triple_value("angles", angles)
     m_n1 = direction_cosines(roll, pitch, heading, sequence, vertical_axis) if dcm is None else _dcm(dcm)
     lq = error_quaternion(quaternion_error)
-    rates = {"gyro": _vector("alpha_gyro", alpha_gyro, 3), "accel": _vector("alpha_accel", alpha_accel, 3)}
+    rates = {"gyro": vector_value("alpha_gyro", alpha_gyro, 3),
+             "accel": vector_value("alpha_accel", alpha_accel, 3)}
     present = [grp for grp in _GROUPS if grp in groups]  # canonical order: gyro, accel
     markov = {grp: slice(10 + 3 * k, 13 + 3 * k) for k, grp in enumerate(present)}
     n = 10 + 3 * len(present)
@@ -255,9 +256,9 @@ def sins16(
     c = np.vstack([np.eye(n)[rows[kind]] for kind in outputs])
 
     sensor = {"gyro": "omega", "accel": "w"}
-    names = ["dl1", "dl2", "dl3", "dl4"] + [f"d{q}_{ax}" for q in "VR" for ax in _AXES3]
-    names += [f"d{sensor[grp]}_{ax}" for grp in present for ax in _AXES3]
-    noise = [f"xi_{sensor[grp]}_{ax}" for grp in present for ax in _AXES3]
+    names = ["dl1", "dl2", "dl3", "dl4"] + [f"d{q}_{ax}" for q in "VR" for ax in AXES]
+    names += [f"d{sensor[grp]}_{ax}" for grp in present for ax in AXES]
+    noise = [f"xi_{sensor[grp]}_{ax}" for grp in present for ax in AXES]
     out_names = [f"y_{names[i]}" for kind in outputs for i in range(10)[rows[kind]]]
     return LinearSystem(a, c, B=b if noise else None, state_names=names,
                         output_names=out_names, input_names=noise or None)

@@ -17,10 +17,10 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError
 from ..system import as_real_matrix
-from .markov import _choice, _positive, _real, _triple, _vector
+from .parameters import choice_value, positive_value, real_value, triple_value, vector_value
 
 __all__ = [
     "QUATERNION_PRODUCTS", "ROTATION_SEQUENCES", "VERTICAL_AXES",
@@ -39,7 +39,8 @@ VERTICAL_AXES = ("y", "z")
 """Which navigation axis heading turns about (see :func:`direction_cosines`)."""
 _ANGLE_AXES = {"y": {"heading": "y", "pitch": "z", "roll": "x"},
                "z": {"heading": "z", "pitch": "y", "roll": "x"}}
-_AXES3 = ("x", "y", "z")
+#: The three body or navigation axes, in order.
+AXES = ("x", "y", "z")
 
 
 # --------------------------------------------------------------------------- rotations
@@ -50,10 +51,10 @@ def axis_rotation(axis: str, angle: float) -> NDArray[np.float64]:
     columns are the rotated frame's axes in the original frame, so ``R`` maps coordinates
     in the rotated frame to the original one.
     """
-    axis = _choice("axis", axis, _AXES3)
-    a = _real("angle", angle)
+    axis = choice_value("axis", axis, AXES)
+    a = real_value("angle", angle)
     c, s = math.cos(a), math.sin(a)
-    i = _AXES3.index(axis)
+    i = AXES.index(axis)
     j, k = (i + 1) % 3, (i + 2) % 3
     r = np.eye(3)
     r[j, j], r[j, k], r[k, j], r[k, k] = c, -s, s, c
@@ -91,10 +92,10 @@ def direction_cosines(
         roll about x), which treats the paper's z axis as vertical although the rest of
         eq. 2 has y vertical; offered to show the effect of that reading.
     """
-    order = _choice("sequence", sequence, ROTATION_SEQUENCES).split("-")
-    axes = _ANGLE_AXES[_choice("vertical_axis", vertical_axis, VERTICAL_AXES)]
-    angles = {"roll": _real("roll", roll), "pitch": _real("pitch", pitch),
-              "heading": _real("heading", heading)}
+    order = choice_value("sequence", sequence, ROTATION_SEQUENCES).split("-")
+    axes = _ANGLE_AXES[choice_value("vertical_axis", vertical_axis, VERTICAL_AXES)]
+    angles = {"roll": real_value("roll", roll), "pitch": real_value("pitch", pitch),
+              "heading": real_value("heading", heading)}
     m = np.eye(3)
     for name in order:
         m = m @ axis_rotation(axes[name], angles[name])
@@ -108,7 +109,7 @@ def error_quaternion(quaternion_error: ArrayLike) -> NDArray[np.float64]:
     ``l1 = sqrt(1 - (l2^2 + l3^2 + l4^2))`` (scalar part first).  Raises
     :class:`ModelError` if the vector part has norm above 1.
     """
-    v = _triple("quaternion_error", quaternion_error)
+    v = triple_value("quaternion_error", quaternion_error)
     rest = 1.0 - float(v @ v)
     if rest < 0.0:
         raise ModelError(
@@ -124,13 +125,13 @@ def quaternion_left_matrix(q: ArrayLike) -> NDArray[np.float64]:
     ``q o p = (q0 p0 - qv.pv, q0 pv + p0 qv + qv x pv)`` (Hamilton convention; Sola,
     "Quaternion kinematics for the error-state Kalman filter", 2017, eq. 18).
     """
-    q0, q1, q2, q3 = _vector("q", q, 4)
+    q0, q1, q2, q3 = vector_value("q", q, 4)
     return frozen([[q0, -q1, -q2, -q3], [q1, q0, -q3, q2], [q2, q3, q0, -q1], [q3, -q2, q1, q0]])
 
 
 def quaternion_right_matrix(q: ArrayLike) -> NDArray[np.float64]:
     """``R(q)`` with ``p o q = R(q) p`` for the Hamilton product (scalar part first)."""
-    q0, q1, q2, q3 = _vector("q", q, 4)
+    q0, q1, q2, q3 = vector_value("q", q, 4)
     return frozen([[q0, -q1, -q2, -q3], [q1, q0, q3, -q2], [q2, -q3, q0, q1], [q3, q2, -q1, q0]])
 
 
@@ -149,9 +150,9 @@ def quaternion_rate_block(gyro_error: ArrayLike, product: str = "printed") -> ND
         (Trawny & Roumeliotis, "Indirect Kalman filter for 3D attitude estimation", 2005),
         i.e. the Hamilton product in the reversed order ``-1/2 w o dl``.
     """
-    w = _triple("gyro_error", gyro_error)
+    w = triple_value("gyro_error", gyro_error)
     pure = np.concatenate([[0.0], w])
-    if _choice("quaternion_product", product, QUATERNION_PRODUCTS) == "jpl":
+    if choice_value("quaternion_product", product, QUATERNION_PRODUCTS) == "jpl":
         return frozen(-0.5 * quaternion_left_matrix(pure))
     return frozen(-0.5 * quaternion_right_matrix(pure))
 
@@ -175,9 +176,9 @@ def quaternion_drift_block(
 
     At ``l = (1, 0, 0, 0)`` all three give ``-1/2 [0; I3] M_n1``.
     """
-    l1, l2, l3, l4 = _vector("quaternion", quaternion, 4)
+    l1, l2, l3, l4 = vector_value("quaternion", quaternion, 4)
     m = as_real_matrix("m_n1", m_n1, (3, 3))
-    kind = _choice("quaternion_product", product, QUATERNION_PRODUCTS)
+    kind = choice_value("quaternion_product", product, QUATERNION_PRODUCTS)
     if kind == "printed":
         pattern = np.array([[-l2, -l3, -l4], [l1, -l4, l3], [l4, l1, -l2], [l3, l2, l1]])
     elif kind == "hamilton":
@@ -193,7 +194,7 @@ def specific_force_block(specific_force: ArrayLike) -> NDArray[np.float64]:
     ``w = specific_force`` is the apparent acceleration in the navigation frame.  The last
     three columns are ``2 [w x]``: the velocity error rate is ``2 w x (l2, l3, l4)``.
     """
-    wx, wy, wz = _triple("specific_force", specific_force)
+    wx, wy, wz = triple_value("specific_force", specific_force)
     return frozen(2.0 * np.array([[0.0, 0.0, -wz, wy], [0.0, wz, 0.0, -wx], [0.0, -wy, wx, 0.0]]))
 
 
@@ -203,6 +204,6 @@ def vertical_gravity_block(g: float, earth_radius: float) -> NDArray[np.float64]
     Note that the free-air gravity gradient gives ``2 g / R`` (the standard vertical-channel
     term, see :mod:`obscert.models.ned15`); the paper prints ``g / R_3``, kept here.
     """
-    g = _positive("g", g)
-    radius = _positive("earth_radius", earth_radius)
+    g = positive_value("g", g)
+    radius = positive_value("earth_radius", earth_radius)
     return frozen(np.diag([0.0, g / radius, 0.0]))

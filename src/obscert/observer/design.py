@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen, matrix_from_json, matrix_to_json, parse_json_text
+from ..arrays import frozen, matrix_from_json, matrix_to_json, parse_json_text
 from ..certify.bracket import DistanceBracket
 from ..certify.certificate import DetectabilityCertificate
 from ..certify.evidence import RobustEvidence

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen, matrix_from_json, matrix_to_json
+from ..arrays import frozen, matrix_from_json, matrix_to_json
 from ..errors import ModelError
 from ..lmi.regions import Region, decay_region
 from ..system import LinearSystem

@@ -49,7 +49,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..certify.balanced_pair import scaled_pair
 from ..certify.bracket import DistanceBracket, pair_scales
 from ..certify.evidence import RobustEvidence, check_robust_evidence

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen, frozen_or_none
+from ..arrays import frozen, frozen_or_none
 from ..errors import ModelError
 from ..filters.discretization import noise_input_matrix
 from ..system import LinearSystem, as_real_matrix

@@ -45,7 +45,7 @@ from ..verify.floating import (
 )
 from ..verify.inputs import certificate_data
 from ..verify.norms import norm2_upper
-from ..verify.residual import _align, _closed_loop_exact_object, _dyadic, closed_loop
+from ..verify.residual import closed_loop, closed_loop_dyadic, dyadic_object_array
 
 __all__ = [
     "RegionCheck",
@@ -139,18 +139,26 @@ def region_residual(A: ArrayLike, C: ArrayLike, P: ArrayLike, L: ArrayLike,
     return [_part_residual(part, p, Q, EQ) for part in region.parts]
 
 
+def _align(
+    x: NDArray[np.object_], ex: int, y: NDArray[np.object_], ey: int
+) -> tuple[NDArray[np.object_], NDArray[np.object_], int]:
+    """Bring ``x 2**-ex`` and ``y 2**-ey`` to the common exponent ``max(ex, ey)``."""
+    e = max(ex, ey)
+    return x * (1 << (e - ex)), y * (1 << (e - ey)), e
+
+
 def region_residual_exact(A: ArrayLike, C: ArrayLike, P: ArrayLike, L: ArrayLike,
                           region: Region) -> list[NDArray[np.object_]]:
     """Per region part: an integer matrix ``Z_j`` with ``R_j = Z_j * 2**-e_j`` exactly."""
     a, c, p, l_ = certificate_data(A, C, P, L)
     n = a.shape[0]
-    zk, ek = _closed_loop_exact_object(a, c, l_)
-    zp, ep = _dyadic(p, "P")
+    zk, ek = closed_loop_dyadic(a, c, l_)
+    zp, ep = dyadic_object_array(p, "P")
     zn = zp.dot(zk)                              # N = P K, exponent ep + ek
     out = []
     for part in region.parts:
-        zl, el = _dyadic(part.L, "L_D")
-        zm, em = _dyadic(part.M, "M_D")
+        zl, el = dyadic_object_array(part.L, "L_D")
+        zm, em = dyadic_object_array(part.M, "M_D")
         k = part.size
         Z = np.empty((k * n, k * n), dtype=object)
         for r in range(k):

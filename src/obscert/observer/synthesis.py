@@ -50,7 +50,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..entry import entry_point
 from ..errors import ModelError
 from ..system import LinearSystem

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from .._arrays import json_safe
+from ..arrays import json_safe
 from ..errors import ModelError, ProblemFileError
 from .flight_table import FlightSpec
 from .problem import ExpectationResult, Problem

@@ -48,11 +48,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError, ProblemFileError
 from ..models import flight as flights
 from ..system import LinearSystem, as_real_matrix
-from .schema import _FLIGHT_DEGREE, _REQUIRED, _has_type, _is_number, is_param_value, kind, short
+from .schema import FLIGHT_DEGREE, REQUIRED, has_type, is_number, is_param_value, kind, short
 
 __all__ = ["FlightSpec", "DegreeInputs", "parse_flight"]
 
@@ -237,32 +237,35 @@ def _evaluate(system_at: Callable[[float], LinearSystem], t: float, params: Mapp
 
 def _degree(table: Mapping[str, Any] | None, system: LinearSystem, fail: Fail) -> DegreeInputs | None:
     """``[flight.degree]``: keys, types and shapes (``P0``, ``R`` positive definite)."""
-    from ..structure.degree import _spd, _symmetric  # the rules degree_of_observability applies
+    from ..structure.degree import (  # the rules degree_of_observability applies
+        spd_cholesky_factor,
+        symmetric_matrix,
+    )
 
     if table is None:
         return None
     for key, value in table.items():
-        if key not in _FLIGHT_DEGREE:
+        if key not in FLIGHT_DEGREE:
             raise fail(f"flight.degree.{key}", f"unknown key '{key}' in [flight.degree]; known keys: "
-                       f"{sorted(_FLIGHT_DEGREE)}")
-        if not _has_type(value, _FLIGHT_DEGREE[key]):
-            raise fail(f"flight.degree.{key}", f"must be {_FLIGHT_DEGREE[key]}, found {kind(value)} "
+                       f"{sorted(FLIGHT_DEGREE)}")
+        if not has_type(value, FLIGHT_DEGREE[key]):
+            raise fail(f"flight.degree.{key}", f"must be {FLIGHT_DEGREE[key]}, found {kind(value)} "
                        f"{short(value)}")
-    for key in _REQUIRED["flight.degree"]:
+    for key in REQUIRED["flight.degree"]:
         if key not in table:
             raise fail("flight.degree", f"[flight.degree] needs the key '{key}'")
     n = system.n
     G = None
     try:
         for key, size in (("P0", n), ("R", system.p)):
-            _spd(key, table[key], size)
+            spd_cholesky_factor(key, table[key], size)
         if "G" in table:
             if "Q" not in table:
                 raise fail("flight.degree.G", "G is given without Q; give the process-noise "
                            "covariance Q too")
             G = frozen(as_real_matrix("G", table["G"], (n, None)))
         if "Q" in table:
-            _symmetric("Q", table["Q"], G.shape[1] if G is not None else (system.m or n))
+            symmetric_matrix("Q", table["Q"], G.shape[1] if G is not None else (system.m or n))
     except ModelError as exc:
         m = re.match(r"(?:matrix )?(P0|R|Q|G)\b", str(exc))
         raise fail(f"flight.degree.{m.group(1)}" if m else "flight.degree", str(exc)) from None
@@ -271,4 +274,4 @@ def _degree(table: Mapping[str, Any] | None, system: LinearSystem, fail: Fail) -
 
 
 def _frozen_value(value: Any) -> Any:
-    return value if value is None or _is_number(value) else frozen(np.asarray(value, dtype=float))
+    return value if value is None or is_number(value) else frozen(np.asarray(value, dtype=float))

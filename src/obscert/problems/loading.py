@@ -114,17 +114,17 @@ from .options import parse_certify, parse_expect, parse_synthesize
 from .parametric_table import has_expressions, nominal_system_table, parse_parametric
 from .problem import CertifyOptions, ExportOptions, Problem, SynthesizeOptions
 from .schema import (
-    _CHOICES,
-    _EXPR_MATRIX,
-    _REQUIRED,
-    _SCHEMA,
-    _SYSTEM_MATRIX,
-    _has_type,
-    _int_text,
-    _oversized_integer,
+    CHOICES,
+    EXPR_MATRIX,
+    REQUIRED,
+    SCHEMA,
+    SYSTEM_MATRIX,
     find_line,
+    has_type,
+    int_text,
     is_param_value,
     kind,
+    oversized_integer,
     read_toml,
     short,
 )
@@ -148,11 +148,11 @@ def parse_problem(text: str, path: str | Path | None = None, *,
     where = None if path is None else str(path)
     doc = read_toml(text, where)
     loader = _Loader(doc, text, where, None if path is None else Path(path), allow_imports)
-    big = _oversized_integer(doc)
+    big = oversized_integer(doc)
     if big is not None:
         key, index, value = big
         entry = f" (entry {index})" if index else ""
-        raise loader.fail(key, f"integer{entry} {_int_text(value)} is outside the 64-bit range "
+        raise loader.fail(key, f"integer{entry} {int_text(value)} is outside the 64-bit range "
                           "TOML allows (-2**63 .. 2**63 - 1); write large values as floats")
     return loader.problem()
 
@@ -170,8 +170,8 @@ class _Loader:
 
     def problem(self) -> Problem:
         for table, value in self.doc.items():
-            if table not in _SCHEMA:
-                raise self.fail(table, f"unknown table [{table}]; known tables: {sorted(_SCHEMA)}")
+            if table not in SCHEMA:
+                raise self.fail(table, f"unknown table [{table}]; known tables: {sorted(SCHEMA)}")
             if not isinstance(value, dict):
                 raise self.fail(table, f"[{table}] must be a table, found {kind(value)}")
             self.check_table(table, value)
@@ -239,22 +239,22 @@ class _Loader:
         )
 
     def check_table(self, table: str, values: dict[str, Any]) -> None:
-        spec = _SCHEMA[table]
+        spec = SCHEMA[table]
         for key, value in values.items():
             dotted = f"{table}.{key}"
             if key not in spec:
                 raise self.fail(dotted, f"unknown key '{key}' in [{table}]; known keys: {sorted(spec)}")
             want = spec[key]
-            if want == _EXPR_MATRIX and "parametric" not in self.doc:
+            if want == EXPR_MATRIX and "parametric" not in self.doc:
                 # expression entries only with a [parametric] table; without one a matrix is
                 # dense numbers or a table of entries by name (obscert.problems.named_matrices)
-                want = _SYSTEM_MATRIX
-            if not _has_type(value, want):
+                want = SYSTEM_MATRIX
+            if not has_type(value, want):
                 raise self.fail(dotted, f"must be {want}, found {kind(value)} {short(value)}")
-            choices = _CHOICES.get((table, key))
+            choices = CHOICES.get((table, key))
             if choices is not None and value not in choices:
                 raise self.fail(dotted, f"must be one of {list(choices)}, found {short(value)}")
-        for key in _REQUIRED.get(table, ()):
+        for key in REQUIRED.get(table, ()):
             if key not in values:
                 raise self.fail(table, f"[{table}] needs the key '{key}'")
 

@@ -15,12 +15,12 @@ from collections.abc import Callable, Mapping
 from types import MappingProxyType
 from typing import Any
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError
 from ..system import LinearSystem, as_real_matrix
 from .flight_table import Fail, FlightSpec
 from .problem import CertifyOptions, Expectation, SynthesizeOptions
-from .schema import _FLIGHT_ONLY, _REGION_KINDS, _TIME_INVARIANT_ONLY, _is_number, kind, short
+from .schema import FLIGHT_ONLY, REGION_KINDS, TIME_INVARIANT_ONLY, is_number, kind, short
 
 __all__ = ["parse_certify", "parse_synthesize", "parse_expect"]
 
@@ -71,11 +71,11 @@ def parse_synthesize(doc: Mapping[str, Any], system: LinearSystem, builder: str 
 def _region_part(region: str, value: Any, fail: Fail) -> float | tuple[float, float]:
     """One ``[synthesize.region]`` entry: a number, or a pair for the two-number kinds."""
     key = f"synthesize.region.{region}"
-    if region not in _REGION_KINDS:
-        raise fail(key, f"unknown region '{region}'; known: {list(_REGION_KINDS)}")
-    pair = _REGION_KINDS[region] == 2
-    ok = (_is_number(value) if not pair else
-          isinstance(value, list) and len(value) == 2 and all(_is_number(v) for v in value))
+    if region not in REGION_KINDS:
+        raise fail(key, f"unknown region '{region}'; known: {list(REGION_KINDS)}")
+    pair = REGION_KINDS[region] == 2
+    ok = (is_number(value) if not pair else
+          isinstance(value, list) and len(value) == 2 and all(is_number(v) for v in value))
     if not ok:
         expected = "a list of 2 numbers" if pair else "a number"
         raise fail(key, f"must be {expected}, found {short(value)}")
@@ -113,7 +113,7 @@ def parse_expect(doc: Mapping[str, Any], system: LinearSystem, fail: Fail,
     """``[expect]`` (type-checked): the keys of the problem's kind only (time-invariant or
     ``[flight]``), ranks in ``0..n``, state names of the system, bounds in range."""
     table = dict(doc.get("expect", {}))
-    wrong = _TIME_INVARIANT_ONLY if flight is not None else _FLIGHT_ONLY
+    wrong = TIME_INVARIANT_ONLY if flight is not None else FLIGHT_ONLY
     for key in wrong:
         if key in table:
             raise fail(f"expect.{key}", (
@@ -168,7 +168,7 @@ def _ratio_bounds(key: str, bounds: Mapping[str, Any], system: LinearSystem,
         if name not in system.state_names:
             raise fail(f"expect.{key}.{name}", f"'{name}' is not a state name of the "
                             f"system; states: {list(system.state_names)}")
-        if not _is_number(value) or not 0.0 <= float(value) <= 1.0:
+        if not is_number(value) or not 0.0 <= float(value) <= 1.0:
             raise fail(f"expect.{key}.{name}", "a ratio of posterior to prior standard "
                             f"deviation lies in [0, 1], found {kind(value)} {short(value)}")
         out[name] = float(value)

@@ -22,7 +22,7 @@ from ..system import LinearSystem
 from ..tolerances import Tolerances
 from .flight_table import FlightSpec
 from .parametric_table import ParametricSpec
-from .schema import _SCHEMA, find_line
+from .schema import SCHEMA, find_line
 
 __all__ = ["Problem", "CertifyOptions", "SynthesizeOptions", "Expectation", "ExpectationResult",
            "problem_error"]
@@ -167,7 +167,7 @@ def problem_error(problem: Problem, table: str, exc: Exception) -> ProblemFileEr
     the problem's file and the key of ``table`` that the message mentions first (the table
     itself when it mentions none), with the line where found."""
     message = str(exc)
-    spots = [(m.start(), key) for key in _SCHEMA[table]
+    spots = [(m.start(), key) for key in SCHEMA[table]
              if (m := re.search(rf"\b{re.escape(key)}\b", message))]
     key = f"{table}.{min(spots)[1]}" if spots else table
     line = None

@@ -1,13 +1,13 @@
 """The schema table of problem files and its checks: key types, choices, error lines.
 
 :mod:`obscert.problems.loading` documents the schema (every table and key) and loads files;
-this module holds the table it checks against (``_SCHEMA``: table -> key -> type tag),
+this module holds the table it checks against (``SCHEMA``: table -> key -> type tag),
 the required keys, the allowed choices (:data:`VERDICTS`, :data:`OBJECTIVES`,
 :data:`CERTIFY_METHODS`, :data:`FLIGHT_VERDICTS`, :data:`MANOEUVRES`), the type tests
 behind the tags, the short descriptions of a found value used in messages, and the
 best-effort search for the line of a dotted key (:func:`find_line`), and the document-wide
 checks that the TOML parser leaves to its caller: integers outside the 64-bit range
-(:func:`_oversized_integer`), builder parameter values (:func:`is_param_value`), and where
+(:func:`oversized_integer`), builder parameter values (:func:`is_param_value`), and where
 a too deeply nested value or an overlong integer sits when the parser gives up without a
 position (:func:`_parser_limit_site`).
 """
@@ -42,17 +42,19 @@ _STR, _BOOL, _INT, _FLOAT, _MATRIX, _NAMES, _TABLE, _TABLES = (
     "a string", "a boolean", "an integer", "a number", "a matrix (array of equal-length arrays of numbers)",
     "a list of strings", "a table", "an array of tables")
 _NUMBERS = "a list of numbers"
-_EXPR_MATRIX = "a matrix (array of equal-length arrays of numbers or expression strings)"
+#: The type of ``[system]`` ``A`` and ``C``: numbers or expressions of the parameters.
+EXPR_MATRIX = "a matrix (array of equal-length arrays of numbers or expression strings)"
 #: [system] matrices: dense, or a table of entries by name (obscert.problems.named_matrices)
-_SYSTEM_MATRIX = ("a matrix (array of equal-length arrays of numbers) or a table of entries "
-                  "(row name, then column name = number)")
+SYSTEM_MATRIX = ("a matrix (array of equal-length arrays of numbers) or a table of entries "
+                 "(row name, then column name = number)")
 _SAMPLES = "a list of 3 numbers or an array of such lists (one per sample time)"
 _COVARIANCE = "a number, a list of numbers (a diagonal) or a matrix"
 
-_SCHEMA: dict[str, dict[str, str]] = {
+#: Every table of a problem file and its keys, each with the type it must have.
+SCHEMA: dict[str, dict[str, str]] = {
     "problem": {"name": _STR, "source": _STR, "description": _STR},
     "model": {"builder": _STR, "params": _TABLE},
-    "system": {"A": _EXPR_MATRIX, "C": _EXPR_MATRIX, "B": _SYSTEM_MATRIX, "D": _SYSTEM_MATRIX,
+    "system": {"A": EXPR_MATRIX, "C": EXPR_MATRIX, "B": SYSTEM_MATRIX, "D": SYSTEM_MATRIX,
                "dt": _FLOAT,
                "state_names": _NAMES, "output_names": _NAMES, "input_names": _NAMES},
     "tolerances": {"rank_rtol": _FLOAT, "stability_rtol": _FLOAT, "stability_atol": _FLOAT,
@@ -76,21 +78,26 @@ _SCHEMA: dict[str, dict[str, str]] = {
                    "conditions": _NAMES},
 }
 #: ``[flight.degree]``: the inputs of :func:`obscert.degree_of_observability`.
-_FLIGHT_DEGREE = {"P0": _COVARIANCE, "R": _COVARIANCE, "Q": _COVARIANCE, "G": _MATRIX}
-#: ``[expect]`` keys that only a ``[flight]`` problem has, and those it cannot have.
-_FLIGHT_ONLY = ("interval_rank", "ratio_max", "ratio_min")
-_TIME_INVARIANT_ONLY = ("rank", "verdict", "min_decay_rate")
-_REGION_KINDS = {"half_plane": 1, "sector": 1, "disk": 2, "vertical_strip": 2}
-_REQUIRED = {"problem": ("name",), "model": ("builder",), "system": ("A", "C"), "parametric": ("params",),
-             "flight": ("builder",), "flight.degree": ("P0", "R")}
-_CHOICES = {("certify", "method"): CERTIFY_METHODS, ("synthesize", "objective"): OBJECTIVES,
-            ("export", "format"): ("c", "json"), ("export", "form"): ("filter", "predictor"),
-            ("export", "dtype"): ("float32", "float64"),
-            ("expect", "verdict"): VERDICTS, ("flight", "builder"): ("ned15", "sins16"),
-            ("flight", "manoeuvre"): MANOEUVRES, ("flight", "interpolation"): ("linear", "previous")}
+FLIGHT_DEGREE = {"P0": _COVARIANCE, "R": _COVARIANCE, "Q": _COVARIANCE, "G": _MATRIX}
+#: ``[expect]`` keys that only a ``[flight]`` problem has.
+FLIGHT_ONLY = ("interval_rank", "ratio_max", "ratio_min")
+#: ``[expect]`` keys that a ``[flight]`` problem cannot have.
+TIME_INVARIANT_ONLY = ("rank", "verdict", "min_decay_rate")
+#: The LMI region kinds of ``[synthesize.region]`` and how many numbers each takes.
+REGION_KINDS = {"half_plane": 1, "sector": 1, "disk": 2, "vertical_strip": 2}
+#: The keys each table must have.
+REQUIRED = {"problem": ("name",), "model": ("builder",), "system": ("A", "C"), "parametric": ("params",),
+            "flight": ("builder",), "flight.degree": ("P0", "R")}
+#: The allowed values of the keys that take one of a few strings, by ``(table, key)``.
+CHOICES = {("certify", "method"): CERTIFY_METHODS, ("synthesize", "objective"): OBJECTIVES,
+           ("export", "format"): ("c", "json"), ("export", "form"): ("filter", "predictor"),
+           ("export", "dtype"): ("float32", "float64"),
+           ("expect", "verdict"): VERDICTS, ("flight", "builder"): ("ned15", "sins16"),
+           ("flight", "manoeuvre"): MANOEUVRES, ("flight", "interpolation"): ("linear", "previous")}
 
 
-def _is_number(v: Any) -> bool:
+def is_number(v: Any) -> bool:
+    """Whether ``v`` is a TOML number (an integer or a float, not a boolean)."""
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
@@ -98,25 +105,25 @@ _TYPE_TESTS: dict[str, Callable[[Any], bool]] = {
     _STR: lambda v: isinstance(v, str),
     _BOOL: lambda v: isinstance(v, bool),
     _INT: lambda v: isinstance(v, int) and not isinstance(v, bool),
-    _FLOAT: _is_number,
+    _FLOAT: is_number,
     _NAMES: lambda v: isinstance(v, list) and all(isinstance(x, str) for x in v),
     _TABLE: lambda v: isinstance(v, dict),
     _TABLES: lambda v: isinstance(v, list) and all(isinstance(x, dict) for x in v),
-    _NUMBERS: lambda v: isinstance(v, list) and all(_is_number(x) for x in v),
+    _NUMBERS: lambda v: isinstance(v, list) and all(is_number(x) for x in v),
     # shapes against the sample times and finiteness are checked by FlightProfile
-    _SAMPLES: lambda v: isinstance(v, list) and (all(_is_number(x) for x in v) or all(
-        isinstance(row, list) and all(_is_number(x) for x in row) for row in v)),
-    _COVARIANCE: lambda v: _is_number(v) or (isinstance(v, list) and (
-        all(_is_number(x) for x in v) or _TYPE_TESTS[_MATRIX](v))),
-    _EXPR_MATRIX: lambda v: isinstance(v, list) and all(
-        isinstance(row, list) and len(row) == len(v[0]) and all(_is_number(x) or isinstance(x, str)
+    _SAMPLES: lambda v: isinstance(v, list) and (all(is_number(x) for x in v) or all(
+        isinstance(row, list) and all(is_number(x) for x in row) for row in v)),
+    _COVARIANCE: lambda v: is_number(v) or (isinstance(v, list) and (
+        all(is_number(x) for x in v) or _TYPE_TESTS[_MATRIX](v))),
+    EXPR_MATRIX: lambda v: isinstance(v, list) and all(
+        isinstance(row, list) and len(row) == len(v[0]) and all(is_number(x) or isinstance(x, str)
                                                                 for x in row) for row in v),
     # shapes against the other matrices and finiteness are checked by as_real_matrix
     _MATRIX: lambda v: isinstance(v, list) and all(
-        isinstance(row, list) and len(row) == len(v[0]) and all(_is_number(x) for x in row)
+        isinstance(row, list) and len(row) == len(v[0]) and all(is_number(x) for x in row)
         for row in v),
     # the entries of a table are checked by obscert.problems.named_matrices
-    _SYSTEM_MATRIX: lambda v: isinstance(v, dict) or _TYPE_TESTS[_MATRIX](v),
+    SYSTEM_MATRIX: lambda v: isinstance(v, dict) or _TYPE_TESTS[_MATRIX](v),
 }
 
 
@@ -135,7 +142,7 @@ def is_param_value(v: Any) -> bool:
     return _is_scalar(v) or (isinstance(v, list) and all(_is_scalar(x) for x in v))
 
 
-def _oversized_integer(doc: dict[str, Any]) -> tuple[str, str, int] | None:
+def oversized_integer(doc: dict[str, Any]) -> tuple[str, str, int] | None:
     """The first integer of ``doc`` (document order) outside ``[-2**63, 2**63 - 1]``.
 
     Returns ``(dotted key, entry index inside the key's array or "", value)`` or ``None``.
@@ -157,7 +164,7 @@ def _oversized_integer(doc: dict[str, Any]) -> tuple[str, str, int] | None:
     return None
 
 
-def _int_text(value: int) -> str:
+def int_text(value: int) -> str:
     """A (possibly huge) integer for messages: its digits up to 30 of them, else their
     count (never converted to text in full, which Python limits)."""
     if -(10**30) < value < 10**30:
@@ -167,7 +174,8 @@ def _int_text(value: int) -> str:
     return f"with {digits} digits"
 
 
-def _has_type(value: Any, want: str) -> bool:
+def has_type(value: Any, want: str) -> bool:
+    """Whether ``value`` has the schema type ``want`` (one of the type tags of :data:`SCHEMA`)."""
     return bool(_TYPE_TESTS[want](value))
 
 
@@ -193,7 +201,7 @@ _SHORT_REPR.maxlevel = 4
 def short(value: Any) -> str:
     """``repr(value)`` cut to 40 characters for messages (huge integers by their size)."""
     if isinstance(value, int) and not isinstance(value, bool) and not -(10**30) < value < 10**30:
-        return f"<an integer {_int_text(value)}>"
+        return f"<an integer {int_text(value)}>"
     try:
         text = repr(value)
     except RecursionError:  # nested deeper than the interpreter's stack allows

@@ -25,7 +25,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..verify.norms import spectral_norm
 
 __all__ = ["Balancing", "balance_pair", "IRREDUCIBLE_FLOOR", "nearest_power_of_two"]

@@ -40,12 +40,12 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from .._arrays import frozen, json_safe
+from ..arrays import frozen, json_safe
 from ..entry import entry_point
 from ..errors import ModelError
 from ..system import as_real_matrix
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from .intervals import _r_factor
+from .intervals import r_factor
 from .propagation import Propagation, SystemAt, propagate
 
 __all__ = ["DegreeOfObservability", "degree_of_observability"]
@@ -114,7 +114,7 @@ class DegreeOfObservability:
         })
 
 
-def _symmetric(name: str, value: ArrayLike, size: int) -> NDArray:
+def symmetric_matrix(name: str, value: ArrayLike, size: int) -> NDArray:
     """A symmetric matrix from a number, a vector (its diagonal) or a matrix."""
     arr = np.asarray(value, dtype=float) if not isinstance(value, (str, bytes)) else None
     if arr is None or arr.dtype.kind not in "fiu":
@@ -131,9 +131,9 @@ def _symmetric(name: str, value: ArrayLike, size: int) -> NDArray:
     return 0.5 * (M + M.T)
 
 
-def _spd(name: str, value: ArrayLike, size: int) -> NDArray:
-    """The Cholesky factor of a symmetric positive definite matrix (see :func:`_symmetric`)."""
-    M = _symmetric(name, value, size)
+def spd_cholesky_factor(name: str, value: ArrayLike, size: int) -> NDArray:
+    """The Cholesky factor of a symmetric positive definite matrix (see :func:`symmetric_matrix`)."""
+    M = symmetric_matrix(name, value, size)
     try:
         return np.linalg.cholesky(M)
     except np.linalg.LinAlgError:
@@ -148,7 +148,7 @@ def _psd_factor(M: NDArray) -> NDArray:
 
 def _tria(M: NDArray) -> NDArray:
     """Lower-triangular ``S`` with ``S S' = M M'`` (QR of ``M'``)."""
-    r = _r_factor(M.T)
+    r = r_factor(M.T)
     return r.T[:, : M.shape[0]] if r.shape[0] >= M.shape[0] else np.hstack(
         [r.T, np.zeros((M.shape[0], M.shape[0] - r.shape[0]))])
 
@@ -202,8 +202,8 @@ def degree_of_observability(
     sys0 = prop.system
     n, p = sys0.n, sys0.p
     d = np.asarray(prop.state_scale)
-    L0 = _spd("P0", P0, n) / d[:, None]  # balanced coordinates: P0_z = D^-1 P0 D^-1
-    Lr = _spd("R", R, p)
+    L0 = spd_cholesky_factor("P0", P0, n) / d[:, None]  # balanced coordinates: P0_z = D^-1 P0 D^-1
+    Lr = spd_cholesky_factor("R", R, p)
     if Q is None:
         if G is not None:
             raise ModelError("G is given without Q; give the process-noise covariance Q too")
@@ -241,7 +241,7 @@ def _information(prop: Propagation, L0: NDArray, Lr: NDArray) -> tuple[list, lis
     for k in range(F.shape[0]):
         FL = F[k] @ L0
         blk = np.sqrt(prop.weights[k]) * sla.solve_triangular(Lr, np.asarray(prop.C[k]) @ FL, lower=True)
-        U = _r_factor(np.vstack([U, blk]))
+        U = r_factor(np.vstack([U, blk]))
         _, s, vh = np.linalg.svd(U)
         s_full = np.zeros(n)
         s_full[: s.size] = s
@@ -270,7 +270,7 @@ def _filter(prop: Propagation, L0: NDArray, Lr: NDArray, Q: ArrayLike, G: ArrayL
         Gm = np.asarray(sys0.B) if sys0.m else np.eye(n)
     else:
         Gm = as_real_matrix("G", G, (n, None))
-    Qm = _symmetric("Q", Q, Gm.shape[1])
+    Qm = symmetric_matrix("Q", Q, Gm.shape[1])
     if np.min(np.linalg.eigvalsh(Qm)) < -1e-12 * max(1.0, float(np.max(np.abs(Qm)))):
         raise ModelError("Q must be positive semidefinite (it has a negative eigenvalue)")
     Lq = _psd_factor(Qm)

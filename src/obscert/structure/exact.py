@@ -55,7 +55,7 @@ import numpy as np
 from flint import fmpq, fmpq_mat
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..entry import entry_point
 from ..errors import ModelError
 from ..verify.elimination import charpoly_exact, kernel_fmpq, rank_exact, rref_fmpq

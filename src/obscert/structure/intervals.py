@@ -40,7 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen, json_safe
+from ..arrays import frozen, json_safe
 from ..entry import entry_point
 from ..errors import ModelError
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
@@ -168,7 +168,7 @@ def _rank(s: NDArray, rtol: float) -> int:
     return int(np.count_nonzero(s > rtol * s[0])) if s.size and s[0] > 0 else 0
 
 
-def _r_factor(a: NDArray) -> NDArray[np.float64]:
+def r_factor(a: NDArray) -> NDArray[np.float64]:
     """The triangular factor ``R`` of ``a = Q R`` (``numpy.linalg.qr(a, mode="r")``)."""
     # numpy's stubs declare a QRResult for every mode; mode "r" returns the R array alone
     r: NDArray[np.float64] = np.linalg.qr(a, mode="r")  # type: ignore[assignment]
@@ -181,7 +181,7 @@ def _growth(blocks: NDArray, rtol: float) -> tuple[NDArray, NDArray]:
     U = np.zeros((0, n))
     ranks = np.zeros(blocks.shape[0], dtype=np.int64)
     for k, blk in enumerate(blocks):
-        U = _r_factor(np.vstack([U, blk]))
+        U = r_factor(np.vstack([U, blk]))
         ranks[k] = _rank(np.linalg.svd(U, compute_uv=False), rtol)
     return U, ranks
 

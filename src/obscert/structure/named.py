@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 
 __all__ = ["Combination", "coordinate_presence", "reduced_directions", "format_combination"]
 

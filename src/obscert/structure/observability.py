@@ -22,13 +22,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..entry import entry_point
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .balance import balance_pair
 from .named import coordinate_presence
-from .observability_report import ObservabilityReport, RankEvidence, _Deferred  # re-exported
+from .observability_report import DeferredEvidence, ObservabilityReport, RankEvidence  # re-exported
 from .pbh import Mode, stability_of
 from .staircase import StaircaseStep, controllability_staircase
 
@@ -153,8 +153,8 @@ def observability(
     eig_unobs, w_unobs = (np.linalg.eig(K_unobs) if r < n
                           else (np.zeros(0, complex), np.zeros((0, 0))))
     ref = scale if scale > 0 else 1.0
-    deferred = _Deferred(sys, bal, Z2, K_obs, eig_unobs, w_unobs, V_orig, margin, ref,
-                         nA_s, tol)
+    deferred = DeferredEvidence(sys, bal, Z2, K_obs, eig_unobs, w_unobs, V_orig, margin, ref,
+                                nA_s, tol)
 
     presence = coordinate_presence(Z2)
     unobs_states = tuple(nm for nm, pr in zip(sys.state_names, presence) if pr > COORDINATE_ATOL)

@@ -4,7 +4,7 @@
 decomposition and the structural verdict; :class:`RankEvidence` the singular values of the
 staircase behind the rank and how close the decision was.  The PBH modes (Hautus test, one
 SVD per eigenvalue), the Kalman decomposition (seed eq. 10) and the four-part decomposition
-(seed eq. 9) are evaluated on first access from what :class:`_Deferred` keeps.
+(seed eq. 9) are evaluated on first access from what :class:`DeferredEvidence` keeps.
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen, json_safe
+from ..arrays import frozen, json_safe
 from ..system import LinearSystem
 from ..tolerances import Tolerances
 from .balance import Balancing
@@ -158,7 +158,7 @@ class ObservabilityReport:
     reason: str
     balancing: Balancing
     discrete: bool
-    _deferred: _Deferred = field(repr=False, compare=False)
+    _deferred: DeferredEvidence = field(repr=False, compare=False)
 
     @cached_property
     def combinations(self) -> tuple[Combination, ...]:
@@ -215,7 +215,7 @@ def _fmt(z: complex) -> str:
 
 
 @dataclass(frozen=True, eq=False)
-class _Deferred:
+class DeferredEvidence:
     """What the PBH modes and the four-part decomposition need, kept for lazy evaluation.
 
     They, and the Kalman decomposition, are evidence beside the structural answer, not

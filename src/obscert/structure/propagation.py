@@ -36,7 +36,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..errors import ModelError
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances

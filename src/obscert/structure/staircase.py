@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 
 __all__ = ["StaircaseStep", "Staircase", "controllability_staircase"]
 

@@ -30,7 +30,7 @@ import uuid
 from pathlib import Path
 from typing import Any
 
-from .._arrays import parse_json_text
+from ..arrays import parse_json_text
 from ..errors import ModelError, ProblemFileError
 from .spec import SweepSpec, plain
 

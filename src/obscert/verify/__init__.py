@@ -3,7 +3,7 @@
 Public: verify_lyapunov, robustness_radius, verify_witness(_exact), verify_dual,
 distance_estimate (float estimate), certify_positive_definite, the robust-bracket
 checks (witness_upper_bound, verify_bounded_real, covering_lower_bound, ScaledPair) and their result types.
-May import: the core (system, errors, tolerances, _arrays) only.
+May import: the core (system, errors, tolerances, arrays) only.
 """
 
 from __future__ import annotations

@@ -22,10 +22,10 @@ from ..system import as_real_matrix
 from .floating import (
     ETA,
     U,
-    _frac_up,
     abs_matmul_upper,
     add_up,
     down,
+    fraction_up,
     gamma,
     up,
 )
@@ -80,13 +80,18 @@ class DefinitenessCheck:
 
 
 @functools.lru_cache(maxsize=256)
-def _cholesky_factor(n: int) -> float:
-    """A float ``>= g / (1 - g)`` with ``g = gamma_(n+3)`` (see :func:`_cholesky_loss`)."""
+def cholesky_error_factor(n: int) -> float:
+    """A float ``>= g / (1 - g)`` with ``g = gamma_(n+3)`` (see :func:`cholesky_lower_bound`)."""
     num, den = gamma(n + 3).as_integer_ratio()       # g = num / den exactly
-    return _frac_up(num, den - num)
+    return fraction_up(num, den - num)
 
 
-def _cholesky_loss(S: Array, s: float, *, finite: bool = False) -> float | None:
+#: The former private name, still imported by :mod:`obscert.verify.normal_threshold`; goes
+#: when that module imports :func:`cholesky_error_factor`.
+_cholesky_factor = cholesky_error_factor
+
+
+def cholesky_lower_bound(S: Array, s: float, *, finite: bool = False) -> float | None:
     """Proven lower bound on ``lambda_min(S)`` from a Cholesky of ``fl(S - s I)``, or None.
 
     With ``H = fl(S - s I)`` and computed factor ``G``: ``G' G = H + dH``,
@@ -111,7 +116,7 @@ def _cholesky_loss(S: Array, s: float, *, finite: bool = False) -> float | None:
         return None
     if not np.isfinite(G).all():
         return None
-    factor = _cholesky_factor(n)
+    factor = cholesky_error_factor(n)
     # the scalar steps of add_up and up, in Python floats
     nxt = math.nextafter
     trace_up = nxt(math.fsum(d.tolist()), math.inf)
@@ -139,7 +144,7 @@ def _best_lower_bound(S: Array, need: float) -> tuple[float, float] | None:
     shifts = [est - 16.0 * beta, est - max(16.0 * beta, est * 2.0**-20),
               est - max(16.0 * beta, est / 1024.0), 0.5 * est, s_min]
     for s in sorted({x for x in shifts if x >= s_min}, reverse=True):
-        loss = _cholesky_loss(S, s, finite=True)
+        loss = cholesky_lower_bound(S, s, finite=True)
         if loss is None:
             continue
         lower = float(down(s - loss))
@@ -148,13 +153,13 @@ def _best_lower_bound(S: Array, need: float) -> tuple[float, float] | None:
     return None
 
 
-def _scaling_exponents(d: Array) -> NDArray[np.int64]:
+def power_of_four_exponents(d: Array) -> NDArray[np.int64]:
     """Integers ``k_i`` with ``d_i / 4**k_i`` in ``[1/2, 2)``."""
     _, e = np.frexp(d)
     return np.asarray(e // 2, dtype=np.int64)
 
 
-def _row_sum_norm_upper(G: Array) -> float:
+def row_sum_norm_upper(G: Array) -> float:
     """Upper bound of ``||G||_2`` for a nonnegative symmetric ``G`` (max row sum)."""
     if G.size == 0:
         return 0.0
@@ -164,14 +169,14 @@ def _row_sum_norm_upper(G: Array) -> float:
 
 @functools.lru_cache(maxsize=256)
 def _underflow_level(n: int) -> float:
-    """The error level ``t`` of :func:`_certify` without an error matrix: the row-sum bound
+    """The error level ``t`` of :func:`certify_validated` without an error matrix: the row-sum bound
     of the ``n x n`` matrix whose entries are all ``up(2 ETA)`` (the scaled zero error plus
     the underflow allowance), computed as for a given error matrix, once per ``n``."""
     G = add_up(np.zeros((n, n)), 2.0 * ETA)
-    return _row_sum_norm_upper(np.maximum(G, G.T))
+    return row_sum_norm_upper(np.maximum(G, G.T))
 
 
-def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck:
+def certify_validated(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck:
     """:func:`certify_positive_definite` on validated data (``M`` exactly symmetric).
 
     ``tight=False`` skips the second, unscaled attempt that only sharpens the lower bound:
@@ -189,7 +194,7 @@ def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck
         what = "is not positive" if Ed[i] == 0 else f"does not exceed its error bound {Ed[i]:.3e}"
         return DefinitenessCheck(False, math.nan, math.nan, math.nan, math.nan, _METHOD,
                                  f"diagonal entry [{i}, {i}] = {d[i]:.6e} {what}")
-    k = _scaling_exponents(d)
+    k = power_of_four_exponents(d)
     shift = -(k[:, None] + k[None, :])
     S = np.ldexp(M, shift)
     # 2 ETA covers underflow in scaling M and E; without E it is the only perturbation.
@@ -197,7 +202,7 @@ def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck
         t = _underflow_level(n)
     else:
         G = add_up(np.ldexp(E, shift), 2.0 * ETA)
-        t = _row_sum_norm_upper(np.maximum(G, G.T))
+        t = row_sum_norm_upper(np.maximum(G, G.T))
     found = _best_lower_bound(S, t)
     if found is None:
         est = float(np.linalg.eigvalsh(S)[0]) if np.isfinite(S).all() else math.nan
@@ -212,7 +217,7 @@ def _certify(M: Array, E: Array | None, tight: bool = True) -> DefinitenessCheck
     scaled = float(down(lower_s - t))
     lower = float(down(np.ldexp(scaled, 2 * int(k.min()))))
     # A direct (unscaled) attempt can give a better absolute bound on well-scaled data.
-    tM = 0.0 if E is None else _row_sum_norm_upper(np.maximum(E, E.T))
+    tM = 0.0 if E is None else row_sum_norm_upper(np.maximum(E, E.T))
     direct = _best_lower_bound(M, tM) if tight and np.isfinite(M).all() else None
     if direct is not None:
         lower = max(lower, float(down(direct[0] - tM)))
@@ -280,4 +285,4 @@ def certify_positive_definite(M: ArrayLike, error: ArrayLike | None = None) -> D
         e = as_real_matrix("error", error, m.shape)
         if (e < 0).any():
             raise ModelError("matrix error must be entrywise nonnegative (an error bound)")
-    return _certify(m, e)
+    return certify_validated(m, e)

@@ -22,7 +22,7 @@ from typing import Any
 from flint import fmpq, fmpq_mat, fmpz_mat
 
 from ..errors import ModelError
-from .rational import RationalMatrix, _Ratio, lcm_scale, to_fmpq_mat, to_fmpz_mat
+from .rational import Ratio, RationalMatrix, lcm_scale, to_fmpq_mat, to_fmpz_mat
 
 __all__ = [
     "rref_exact",
@@ -40,7 +40,7 @@ __all__ = [
 # --------------------------------------------------------------------------- elimination
 
 
-def row_integer(ratios: list[list[_Ratio]]) -> list[list[int]]:
+def row_integer(ratios: list[list[Ratio]]) -> list[list[int]]:
     """Scale each row by its own common denominator (row space unchanged)."""
     return [lcm_scale([r])[0][0] if r else [] for r in ratios]
 

@@ -64,7 +64,7 @@ def down(x: ArrayLike) -> Array:
     return np.nextafter(x, -np.inf)
 
 
-def _frac_up(num: int, den: int) -> float:
+def fraction_up(num: int, den: int) -> float:
     """A float ``>= num / den`` (``den > 0``; Python's ``int / int`` rounds to nearest)."""
     return float(up(num / den))
 
@@ -74,13 +74,13 @@ def gamma(k: int) -> float:
     """A float ``>= gamma_k = k u / (1 - k u)`` (Higham 2002, eq. 3.8)."""
     if k * U >= 0.25:
         raise ModelError(f"dimension {k} is too large for the rounding-error bounds (k u >= 1/4)")
-    return _frac_up(k, 2**53 - k)
+    return fraction_up(k, 2**53 - k)
 
 
 @functools.lru_cache(maxsize=256)
-def _recip_one_minus_gamma(k: int) -> float:
+def recip_one_minus_gamma_up(k: int) -> float:
     """A float ``>= 1 / (1 - gamma_k) = (1 - k u) / (1 - 2 k u)``."""
-    return _frac_up(2**53 - k, 2**53 - 2 * k)
+    return fraction_up(2**53 - k, 2**53 - 2 * k)
 
 
 def add_up(*terms: ArrayLike) -> Array:
@@ -116,7 +116,7 @@ def abs_matmul_upper(X: Array, Y: Array) -> Array:
     if k == 0:
         return np.zeros(X.shape[:-1] + Y.shape[1:])
     Z = X @ Y
-    return up(add_up(Z, 2 * k * ETA) * _recip_one_minus_gamma(k))
+    return up(add_up(Z, 2 * k * ETA) * recip_one_minus_gamma_up(k))
 
 
 def matmul_error(absX: Array, absY: Array, bound: Array | None = None) -> Array:

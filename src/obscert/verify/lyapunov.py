@@ -52,9 +52,9 @@ from ..errors import ModelError
 from .balls import residual_enclosure_arb
 from .definiteness import (
     DefinitenessCheck,
-    _certify,
-    _row_sum_norm_upper,
     certify_positive_definite,
+    certify_validated,
+    row_sum_norm_upper,
 )
 from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .exact_definiteness import integer_pd
@@ -190,17 +190,17 @@ class LyapunovCheck:
 def _float_checks(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rate: float
                   ) -> tuple[DefinitenessCheck, DefinitenessCheck, float]:
     """The checks of ``P > 0`` and ``R > 0`` and the bound of ``||fl(R) - R||_2``."""
-    p_chk = _certify(p, None)
+    p_chk = certify_validated(p, None)
     F, E = (discrete_residual if discrete else continuous_residual)(a, c, p, l_, rate)
-    r_chk = _certify(F, E)
+    r_chk = certify_validated(F, E)
     if p_chk.ok and not r_chk.ok and np.isfinite(F).all():
         # the tighter (slower) ball-arithmetic enclosure may prove what the a-priori one
         # cannot (not tried when P > 0 already failed: the check fails either way)
         Fb, Eb = residual_enclosure_arb(a, c, p, l_, rate, discrete)
-        b_chk = _certify(Fb, Eb)
+        b_chk = certify_validated(Fb, Eb)
         if b_chk.ok:
-            return p_chk, b_chk, _row_sum_norm_upper(Eb)
-    return p_chk, r_chk, _row_sum_norm_upper(E)
+            return p_chk, b_chk, row_sum_norm_upper(Eb)
+    return p_chk, r_chk, row_sum_norm_upper(E)
 
 
 def _reason(p_chk: DefinitenessCheck, r_chk: DefinitenessCheck, discrete: bool) -> str:

@@ -13,7 +13,7 @@ r"""Rigorous bounds of vector and spectral norms in binary64.
   (``|fl(G) - G| <= gamma_m |X|'|X|`` entrywise, Higham, "Accuracy and Stability of
   Numerical Algorithms", 2nd ed., SIAM 2002, sec. 3.5, and ``|| |X|'|X| ||_2 <=
   ||X||_F^2``), and a Cholesky of ``H - s I`` that succeeds proves ``lambda_min(H) >= s -
-  loss`` (:func:`obscert.verify.definiteness._cholesky_loss`); ``s - loss > e`` then proves
+  loss`` (:func:`obscert.verify.definiteness.cholesky_lower_bound`); ``s - loss > e`` then proves
   ``c I - G > 0``.  This scalar error bound needs about ``n (m + n) u < 2**-31`` (``n`` up to
   about a thousand); otherwise the entrywise error of ``fl(G)`` and a diagonally scaled
   test are used, and ``sqrt(||X||_1 ||X||_inf)`` is the bound when neither proves ``c``.
@@ -30,17 +30,17 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .definiteness import _certify, _cholesky_loss, _row_sum_norm_upper, _scaling_exponents
+from .definiteness import certify_validated, cholesky_lower_bound, power_of_four_exponents, row_sum_norm_upper
 from .floating import (
     ETA,
     U,
-    _frac_up,
-    _recip_one_minus_gamma,
     abs_matmul_upper,
     add_up,
     down,
+    fraction_up,
     gamma,
     matmul_error,
+    recip_one_minus_gamma_up,
     rounding_error,
     symmetrised,
     up,
@@ -91,7 +91,7 @@ def _sum_squares(x: ArrayLike) -> tuple[int, int]:
 def vector_norm_upper(x: ArrayLike) -> float:
     """Upper bound of the 2-norm of a real (or complex) array, via an exact sum of squares."""
     num, den = _sum_squares(x)
-    return float(up(math.sqrt(_frac_up(num, den))))
+    return float(up(math.sqrt(fraction_up(num, den))))
 
 
 def vector_norm_lower(x: ArrayLike) -> float:
@@ -107,8 +107,8 @@ def _crude_upper(absa: Array) -> float:
     m, n = absa.shape
     # a computed sum of k nonnegative terms is at least (1 - gamma_k) times the exact one
     # (Higham 2002, eq. 4.4; additions do not underflow)
-    col = float(up(float(absa.sum(axis=0).max()) * _recip_one_minus_gamma(m)))
-    row = float(up(float(absa.sum(axis=1).max()) * _recip_one_minus_gamma(n)))
+    col = float(up(float(absa.sum(axis=0).max()) * recip_one_minus_gamma_up(m)))
+    row = float(up(float(absa.sum(axis=1).max()) * recip_one_minus_gamma_up(n)))
     return float(up(math.sqrt(float(up(col * row)))))
 
 
@@ -135,7 +135,7 @@ def _gram_upper(a: Array) -> float | None:
     s = 0.5 * (c - top)
     if not s > e:
         return None
-    loss = _cholesky_loss(H, s, finite=True)
+    loss = cholesky_lower_bound(H, s, finite=True)
     if loss is None or not float(down(s - loss)) > e:
         return None
     return float(up(math.sqrt(c)))
@@ -164,7 +164,7 @@ def norm2_upper(X: ArrayLike) -> float:
 
 def _entrywise_upper(a: Array, absa: Array) -> float:
     """``sqrt(c)`` proven with the entrywise error of ``fl(X'X)`` and the scaled test
-    (:func:`obscert.verify.definiteness._certify`), or ``inf``."""
+    (:func:`obscert.verify.definiteness.certify_validated`), or ``inf``."""
     sigma = float(np.linalg.norm(a, 2))
     c = float(up((sigma * (1.0 + 2.0**-30)) ** 2 + ETA))
     G = a.T @ a
@@ -174,34 +174,34 @@ def _entrywise_upper(a: Array, absa: Array) -> float:
     H = -Gs
     H[np.arange(n), np.arange(n)] = c - np.diag(Gs)
     Eh = add_up(Es, np.diag(rounding_error(np.diag(H))))
-    if _proven_at_smallest_shift(H, Eh) or _certify(H, Eh, tight=False).ok:
+    if _proven_at_smallest_shift(H, Eh) or certify_validated(H, Eh, tight=False).ok:
         return float(up(math.sqrt(c)))
     return math.inf
 
 
 def _proven_at_smallest_shift(M: Array, E: Array) -> bool:
-    """Whether :func:`_certify` ``(M, E)`` succeeds at its smallest admissible shift.
+    """Whether :func:`certify_validated` ``(M, E)`` succeeds at its smallest admissible shift.
 
     The same diagonal scaling, error bound ``t`` and shift ``s_min`` as
     :func:`_best_lower_bound`, which tries ``s_min`` after its larger shifts: a success
-    here is a success of :func:`_certify` (the yes/no answer only, without the
+    here is a success of :func:`certify_validated` (the yes/no answer only, without the
     eigenvalue estimate that chooses the larger shifts).  ``False`` decides nothing.
     """
     n = M.shape[0]
     d = np.diag(M)
     if not (np.isfinite(E).all() and (d > np.diag(E)).all() and np.isfinite(M).all()):
         return False
-    k = _scaling_exponents(d)
+    k = power_of_four_exponents(d)
     shift = -(k[:, None] + k[None, :])
     S = np.ldexp(M, shift)
     G = add_up(np.ldexp(E, shift), 2.0 * ETA)
-    t = _row_sum_norm_upper(np.maximum(G, G.T))
+    t = row_sum_norm_upper(np.maximum(G, G.T))
     if not np.isfinite(S).all():
         return False
     dmax = float(np.max(np.abs(np.diag(S))))
     beta = 2.0 * (n + 3) * U * (n * dmax + 1.0)
     s_min = float(up(t + 2.0 * beta))
-    loss = _cholesky_loss(S, s_min, finite=True)
+    loss = cholesky_lower_bound(S, s_min, finite=True)
     return loss is not None and float(down(s_min - loss)) > t
 
 

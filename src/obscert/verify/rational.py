@@ -61,13 +61,14 @@ __all__ = [
 
 RationalMatrix = list[list[fmpq]]
 
-_Ratio = tuple[int, int]
+#: An exact rational ``(numerator, denominator)`` with ``denominator > 0``.
+Ratio = tuple[int, int]
 
 
 # --------------------------------------------------------------------------- conversion
 
 
-def _ratio(x: Any, name: str, index: tuple[int, int]) -> _Ratio:
+def _ratio(x: Any, name: str, index: tuple[int, int]) -> Ratio:
     """Exact ``(numerator, denominator > 0)`` of one scalar entry, or ModelError."""
     if isinstance(x, (bool, np.bool_)):
         raise ModelError(f"matrix {name} must be numeric, found boolean {x!r} at index {index}")
@@ -125,7 +126,7 @@ def _shape_rows(a: Any, name: str) -> tuple[list[list[Any]], int, int]:
     return rows, len(rows), ncols
 
 
-def exact_ratios(a: Any, name: str) -> tuple[list[list[_Ratio]], int, int]:
+def exact_ratios(a: Any, name: str) -> tuple[list[list[Ratio]], int, int]:
     """Exact ``(numerator, denominator)`` pairs and the shape; see :func:`to_fractions`."""
     rows, m, n = _shape_rows(a, name)
     return [[_ratio(x, name, (i, j)) for j, x in enumerate(r)] for i, r in enumerate(rows)], m, n
@@ -240,7 +241,7 @@ def to_fmpq_mat(a: Any, name: str = "matrix") -> fmpq_mat:
     return q if den == 1 else q * fmpq(1, den)
 
 
-def lcm_scale(ratios: list[list[_Ratio]]) -> tuple[list[list[int]], int]:
+def lcm_scale(ratios: list[list[Ratio]]) -> tuple[list[list[int]], int]:
     """``(Z, d)`` with ``Z / d`` the matrix of ratios and ``d`` the lcm of the denominators."""
     den = 1
     for r in ratios:

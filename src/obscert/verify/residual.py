@@ -42,6 +42,8 @@ __all__ = [
     "discrete_residual_exact",
     "residual_exact_fmpz",
     "exact_residual_and_p",
+    "dyadic_object_array",
+    "closed_loop_dyadic",
 ]
 
 Array = NDArray[np.float64]
@@ -179,9 +181,7 @@ def _object_array(z: fmpz_mat) -> NDArray[np.object_]:
     return out
 
 
-# Integer object arrays with a power-of-two exponent, for the region residuals of
-# :mod:`obscert.observer.region_check`.
-def _dyadic(a: Array | float, name: str) -> tuple[NDArray[np.object_], int]:
+def dyadic_object_array(a: Array | float, name: str) -> tuple[NDArray[np.object_], int]:
     """Integer object array ``Z`` and ``e >= 0`` with ``a == Z * 2**-e`` exactly."""
     arr = np.atleast_2d(np.asarray(a, dtype=float))
     z, e = dyadic_scaling(arr, name)
@@ -191,15 +191,7 @@ def _dyadic(a: Array | float, name: str) -> tuple[NDArray[np.object_], int]:
     return out, e
 
 
-def _align(
-    x: NDArray[np.object_], ex: int, y: NDArray[np.object_], ey: int
-) -> tuple[NDArray[np.object_], NDArray[np.object_], int]:
-    """Bring ``x 2**-ex`` and ``y 2**-ey`` to the common exponent ``max(ex, ey)``."""
-    e = max(ex, ey)
-    return x * (1 << (e - ex)), y * (1 << (e - ey)), e
-
-
-def _closed_loop_exact_object(A: Array, C: Array, L: Array) -> tuple[NDArray[np.object_], int]:
+def closed_loop_dyadic(A: Array, C: Array, L: Array) -> tuple[NDArray[np.object_], int]:
     """``(Z, e)`` with ``A - L C = Z * 2**-e`` exactly (FLINT product), as an object array."""
     z, d = _closed_loop_exact(A, C, L)
     return _object_array(z), d.bit_length() - 1
