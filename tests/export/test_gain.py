@@ -1,8 +1,8 @@
 """export_gain: argument checks and refusals, and the names export re-exports.
 
-The JSON form is tested in tests/test_export_json.py, the C header and the refusal of a
-gain that rounding breaks in tests/test_export_c.py, the re-verification after rounding in
-tests/test_export_rounding.py.
+The JSON form is tested in tests/export/test_json_document.py, the C header and the refusal
+of a gain that rounding breaks in tests/export/test_c_header.py, the re-verification after
+rounding in tests/export/test_rounding.py.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import obscert as oc
-import obscert.export.gain as export
+import obscert.export as export
 from obscert.export.gain import export_gain
 from obscert.export.rounding import ExportError
 from obscert.models import single_channel_augmented, sins16
@@ -39,7 +39,7 @@ def test_bad_requests_raise(sins_cert):
     assert issubclass(ExportError, oc.ObscertError) and issubclass(ExportError, ValueError)
 
 
-def test_names_are_re_exported_from_export():
+def test_the_export_package_holds_the_names_of_its_modules():
     import obscert.export.json_document as export_json
     import obscert.export.rounding as export_rounding
 

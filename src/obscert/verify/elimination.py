@@ -19,19 +19,16 @@ from __future__ import annotations
 
 from typing import Any
 
-from flint import fmpq, fmpq_mat, fmpz_mat
+from flint import fmpq, fmpq_mat
 
 from ..errors import ModelError
-from .rational import Ratio, RationalMatrix, lcm_scale, to_fmpq_mat, to_fmpz_mat
+from .rational import RationalMatrix, to_fmpq_mat, to_fmpz_mat
 
 __all__ = [
     "rref_exact",
     "rank_exact",
     "nullspace_exact",
     "charpoly_exact",
-    "row_integer",
-    "nullspace_integer",
-    "charpoly_integer",
     "rref_fmpq",
     "kernel_fmpq",
 ]
@@ -40,9 +37,6 @@ __all__ = [
 # --------------------------------------------------------------------------- elimination
 
 
-def row_integer(ratios: list[list[Ratio]]) -> list[list[int]]:
-    """Scale each row by its own common denominator (row space unchanged)."""
-    return [lcm_scale([r])[0][0] if r else [] for r in ratios]
 
 
 def rref_fmpq(q: fmpq_mat) -> tuple[fmpq_mat, tuple[int, ...]]:
@@ -96,20 +90,6 @@ def rank_exact(m: Any, name: str = "matrix") -> int:
     return int(z.rank())
 
 
-def nullspace_integer(z: list[list[int]], ncols: int) -> tuple[list[list[int]], int, list[int]]:
-    """Integer kernel basis of an integer matrix: ``(Nz, d, free)`` with ``ker = span(Nz / d)``.
-
-    ``Nz`` is ``ncols x k`` (columns are basis vectors), ``Nz[free[i], j] = d * delta_ij``
-    and ``Nz / d`` is the reduced kernel basis (module docstring), ``d > 0`` least.
-    ``z`` is not modified.
-    """
-    q = fmpq_mat(len(z), ncols, [x for r in z for x in r]) if z else fmpq_mat(0, ncols)
-    r, pivots = rref_fmpq(q)
-    nq, free = kernel_fmpq(r, pivots, ncols)
-    if not free:
-        return [[] for _ in range(ncols)], 1, free
-    nz, d = nq.numer_denom()
-    return [[int(x) for x in row] for row in nz.tolist()], int(d), free
 
 
 def nullspace_exact(m: Any, name: str = "matrix") -> RationalMatrix:
@@ -126,12 +106,6 @@ def nullspace_exact(m: Any, name: str = "matrix") -> RationalMatrix:
 # --------------------------------------------------------------------------- charpoly
 
 
-def charpoly_integer(z: list[list[int]]) -> list[int]:
-    """Characteristic polynomial ``det(x I - z)`` of an integer matrix, highest first."""
-    n = len(z)
-    if n == 0:
-        return [1]
-    return [int(c) for c in reversed(fmpz_mat(z).charpoly().coeffs())]
 
 
 def charpoly_exact(m: Any, name: str = "matrix") -> list[fmpq]:
