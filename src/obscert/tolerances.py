@@ -1,4 +1,4 @@
-"""Every numerical threshold of obscert, in one documented place.
+"""Every numerical threshold a user may set, and the rules for shown numbers, in one place.
 
 Two decisions are kept strictly apart:
 
@@ -40,6 +40,11 @@ above it.
   zero: the (P, L) that proves it comes from a Riccati solve whose rounding (``eps * cond(P)``,
   often ``1e-10 .. 1e-8`` relative) moves its leading digits, so it is shown with one
   significant digit (:func:`fmt_rate`).
+
+Fixed constants that are not a user's choice (budgets of iterations and samples, slack on
+the rounding of a comparison, floors that keep a relative test defined at zero) are named
+at the top of the module that uses them, each with its reason; no threshold is a bare
+number inside a function (``tests/test_tolerances.py`` checks the small ones).
 """
 
 from __future__ import annotations

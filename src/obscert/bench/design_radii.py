@@ -36,6 +36,9 @@ from ..system import LinearSystem
 
 __all__ = ["RADIUS_TARGETS", "DESIGN_KINDS", "reference_radius", "design_radius_ratios"]
 
+VERTEX_PERTURBATION = 1e-3
+"""Relative size (to ``||A||_2``) of the random change that makes the second vertex of a design."""
+
 RADIUS_TARGETS = {"worst": 0.5, "median": 0.8}
 DESIGN_KINDS = ("decay", "region", "h2", "hinf", "vertices")
 
@@ -70,7 +73,7 @@ def _arguments(kind: str, sys: LinearSystem, rng: np.random.Generator) -> dict[s
         return {"region": disk(0.0, 0.97) if sys.discrete else half_plane(0.01)}
     if kind == "vertices":
         A = np.asarray(sys.A)
-        other = LinearSystem(A + 1e-3 * np.linalg.norm(A, 2) * rng.standard_normal(A.shape)
+        other = LinearSystem(A + VERTEX_PERTURBATION * np.linalg.norm(A, 2) * rng.standard_normal(A.shape)
                              / math.sqrt(A.size), sys.C, dt=sys.dt)
         return {"vertices": [sys, other]}
     return {}

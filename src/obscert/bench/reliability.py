@@ -64,6 +64,11 @@ from .reliability_summary import summarise
 __all__ = ["run_reliability", "run_case", "summarise", "inject_fault", "write_reliability",
            "notable_records", "FAULT_TARGETS", "DEFAULT_COUNT"]
 
+INACCURATE_P_CHANGE = 1e-4
+"""Relative change of ``P`` in half of the planted "inaccurate" solves (the solver's loose optimum)."""
+TRUTH_RTOL = 1e-12
+"""Relative slack of the comparison of a bracket with the true distance (the truth's own rounding)."""
+
 DEFAULT_COUNT = 10_000
 FAULT_TARGETS = (("obscert.lmi.detectability", "detectability_lmi"),)
 """``(module, function)`` of the LMI entry points certification calls (looked up at call
@@ -108,7 +113,7 @@ def _faulty(real: Callable[..., Any], kind: str, rng: np.random.Generator,
             out = dataclasses.replace(sol.outcome, status=SolveStatus.INACCURATE,
                                       raw_status="AlmostSolved",
                                       message=SolveStatus.INACCURATE.value)
-            P = perturbed(sol.P, 1e-4) if rng.random() < 0.5 else sol.P
+            P = perturbed(sol.P, INACCURATE_P_CHANGE) if rng.random() < 0.5 else sol.P
         else:  # "perturbed": claims solved, P moved by 1e-6 .. 1 of its norm
             out = dataclasses.replace(sol.outcome, status=SolveStatus.SOLVED, raw_status="Solved",
                                       message="")
@@ -237,7 +242,7 @@ def _judge(rec: dict[str, Any], rtol: float) -> dict[str, Any]:
     rec["bracket_inverted"] = bool(lo is not None and up is not None and lo > up)
     rec["bracket_contradicts_truth"] = bool(
         lo is not None and up is not None
-        and (lo > rec["truth_upper"] * (1 + 1e-12) or up < rec["truth_lower"] * (1 - 1e-12)))
+        and (lo > rec["truth_upper"] * (1 + TRUTH_RTOL) or up < rec["truth_lower"] * (1 - TRUTH_RTOL)))
     rec["far"] = bool(rec["truth_lower"] > 10 * rtol or rec["truth_upper"] < rtol / 10)
     lmi = rec.get("lmi")
     if lmi is not None:

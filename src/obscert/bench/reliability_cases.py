@@ -83,6 +83,9 @@ from ..testing.planted import planted_system, random_orthogonal
 __all__ = ["ReliabilityCase", "make_case", "FAMILY_SHARES", "SIZE_BUCKETS", "FAULT_SHARE",
            "FAULT_KINDS", "K_RANGE", "MAX_SPREAD", "DT"]
 
+CONDITION_SLACK = 1e-10
+"""Relative margin added to the computed condition number of an eigenvector basis (its rounding)."""
+
 EPS = float(np.finfo(float).eps)
 
 FAMILY_SHARES = (("stable", 0.30), ("unstable", 0.12), ("marginal", 0.13), ("near", 0.45))
@@ -261,7 +264,7 @@ def _stable_block(rng: np.random.Generator, r: int, discrete: bool) -> tuple[NDA
             i += 1
     W = np.eye(r) + 0.3 * rng.standard_normal((r, r)) / math.sqrt(r)
     sv = np.linalg.svd(W, compute_uv=False)
-    cond = float(sv[0] / sv[-1]) * (1.0 + 1e-10)
+    cond = float(sv[0] / sv[-1]) * (1.0 + CONDITION_SLACK)
     return W @ Lam @ np.linalg.inv(W), _MARGIN / cond
 
 

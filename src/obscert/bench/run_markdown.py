@@ -57,7 +57,7 @@ def render_markdown(res: BenchResult) -> str:
         "## Method", "",
         f"- Each case: one untimed warm-up call, then {c['repeats']} repetitions, each the mean "
         f"of `number` back-to-back calls chosen so that a repetition lasts at least "
-        f"{c['min_batch_seconds'] * 1e3:g} ms (column `runs` = repetitions x number). A case "
+        f"{c['min_batch_seconds'] * 1000.0:g} ms (column `runs` = repetitions x number). A case "
         f"whose first call takes at least {c['long_seconds']:g} s is timed by that single call "
         f"(repeat 1); in this run: {_single_runs(res)}.",
         "- Before measuring, every case ran once on small systems (imports, first-call set-up).",

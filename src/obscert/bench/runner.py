@@ -79,6 +79,12 @@ __all__ = ["BenchRow", "BenchTarget", "BenchResult", "BenchmarkError", "run_benc
            "machine_info", "render_markdown", "main", "bracket_ratios", "FULL_SIZES",
            "MIN_BATCH_SECONDS"]
 
+MAX_BATCH_CALLS = 1000
+"""Most back-to-back calls in one timed repetition of a fast case."""
+
+MIN_FIRST_CALL_SECONDS = 1e-7
+"""Floor of a first call's measured time in the batch size (a fast call may read as zero)."""
+
 FULL_SIZES = (8, 16, 32, 64, 100)
 """Planted-system sizes of the full run."""
 EXACT_SIZES = (30, 60, 100)
@@ -101,7 +107,7 @@ def _measure(fn: Callable[[], str], repeats: int, long_seconds: float
     if first >= long_seconds:
         return (first,), 1, outcome
     number = 1 if first >= MIN_BATCH_SECONDS else min(
-        1000, math.ceil(MIN_BATCH_SECONDS / max(first, 1e-7)))
+        MAX_BATCH_CALLS, math.ceil(MIN_BATCH_SECONDS / max(first, MIN_FIRST_CALL_SECONDS)))
     times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -138,7 +144,7 @@ def _paired_ratio(case: Case, base: Case, bs: BenchSystem, rounds: int) -> tuple
         f()
         first = time.perf_counter() - t0
         return 1 if first >= MIN_BATCH_SECONDS else min(
-            1000, math.ceil(MIN_BATCH_SECONDS / max(first, 1e-7)))
+            MAX_BATCH_CALLS, math.ceil(MIN_BATCH_SECONDS / max(first, MIN_FIRST_CALL_SECONDS)))
 
     nf, nb = batch_size(fn), batch_size(fb)
     ratios = []
@@ -248,7 +254,7 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
 
 def _target_text(quantity: str, threshold: float) -> str:
     if quantity == "median_seconds":
-        return f"< {threshold:g} s" if threshold >= 1 else f"< {threshold * 1e3:g} ms"
+        return f"< {threshold:g} s" if threshold >= 1 else f"< {threshold * 1000.0:g} ms"
     if quantity == "ratio_baseline":
         return f"<= {threshold:g}x baseline"
     return f"<= {threshold:g}x {'CARE' if quantity == 'ratio_care' else 'plain SDP'}"

@@ -63,6 +63,9 @@ from .zoh import zoh_enclosure
 
 __all__ = ["DiscreteFilter", "discrete_filter", "closed_loop", "FORMS", "matched_gain"]
 
+SINGULAR_RCOND = 1e-12
+"""``A`` is too close to singular for the filter form when ``sigma_min < SINGULAR_RCOND sigma_max``."""
+
 Array = NDArray[np.float64]
 FORMS = ("filter", "predictor")
 
@@ -231,7 +234,7 @@ def _from_design(des: Any, dt: float | None, form: str) -> DiscreteFilter:
             return DiscreteFilter(form, model, L, np.zeros((n, n)), des.objective,
                                   "the design's own gain" + note, data_rtol=des.data_rtol)
         sv = np.linalg.svd(np.asarray(sys.A), compute_uv=False)
-        if not sv[-1] > 1e-12 * sv[0]:
+        if not sv[-1] > SINGULAR_RCOND * sv[0]:
             raise ExportError("the filter form needs K with A K = L, but A is singular (or "
                               "nearly so); export it with form='predictor'")
         K = np.linalg.solve(sys.A, L)

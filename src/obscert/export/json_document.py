@@ -32,6 +32,9 @@ from .rounding import DTYPES, ExportError, GainSource, RoundingCheck
 __all__ = ["load_exported_json", "EXPORT_FORMAT", "EXPORT_VERSION", "shortest_decimal",
            "obscert_version"]
 
+POSITIONAL_RANGE = (1e-4, 1e9)
+"""Magnitudes written as plain decimals (others in scientific notation), as NumPy's ``repr`` does."""
+
 EXPORT_FORMAT = "obscert-observer-gain"
 EXPORT_VERSION = 1
 
@@ -39,7 +42,7 @@ EXPORT_VERSION = 1
 def shortest_decimal(x: float, dtype: str) -> str:
     """Shortest decimal that rounds back to ``x`` in ``dtype`` (``x`` is representable)."""
     v = np.float32(x) if dtype == "float32" else np.float64(x)
-    if v == 0 or 1e-4 <= abs(float(v)) < 1e9:
+    if v == 0 or POSITIONAL_RANGE[0] <= abs(float(v)) < POSITIONAL_RANGE[1]:
         return np.format_float_positional(v, unique=True)
     return np.format_float_scientific(v, unique=True)
 

@@ -47,6 +47,9 @@ from .norm_data import balance_exactly, checked_time_step, square_matrix, stable
 
 __all__ = ["ObserverCovariance", "h2_norm_observer", "error_system"]
 
+SCALE_FLOOR = 1e-300
+"""Floor of the scale of a relative test, so that all-zero data are compared with zero."""
+
 Array = NDArray[np.float64]
 
 
@@ -148,7 +151,7 @@ def h2_norm_observer(
         nn = as_real_matrix("N", N, (g.shape[1], p))
         joint = np.block([[q, nn], [nn.T, r]])
         eig = np.linalg.eigvalsh(joint)
-        if eig[0] < -COVARIANCE_RTOL * max(float(np.max(np.abs(eig))), 1e-300):
+        if eig[0] < -COVARIANCE_RTOL * max(float(np.max(np.abs(eig))), SCALE_FLOOR):
             raise ModelError("the joint noise covariance [[Q, N], [N', R]] must be positive "
                              f"semidefinite; its smallest eigenvalue is {eig[0]:.6g}")
     w = np.eye(n) if weight is None else as_covariance("weight", weight, n, what="weight W")

@@ -53,6 +53,9 @@ __all__ = [
     "verify_gamma",
 ]
 
+GRID_WIDENING = (1e-3, 1e3)
+"""Factors on the smallest and largest pole magnitude that give the ends of the frequency grid."""
+
 Array = NDArray[np.float64]
 
 CANDIDATE_RTOL = 1e-6
@@ -298,8 +301,8 @@ def hinf_lower_bound_sweep(
         w = theta / float(dt)
     else:
         mags = np.abs(eig[eig != 0])
-        lo = 1e-3 * (float(mags.min()) if mags.size else 1.0)
-        hi = 1e3 * (float(mags.max()) if mags.size else 1.0)
+        lo = GRID_WIDENING[0] * (float(mags.min()) if mags.size else 1.0)
+        hi = GRID_WIDENING[1] * (float(mags.max()) if mags.size else 1.0)
         w = np.concatenate([[0.0], np.logspace(math.log10(lo), math.log10(hi), int(points)),
                             np.abs(eig), np.abs(eig.imag)])
     w = np.unique(w)

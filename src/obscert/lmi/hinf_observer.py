@@ -65,6 +65,12 @@ from .solver import ClarabelSettings, SolveOutcome, solve
 
 __all__ = ["HINF_BACKOFF", "HINF_REGULARIZATION", "HinfResult", "hinf_observer_lmi"]
 
+BACKOFF_DECADES = 7
+"""Back-off steps ``backoff * 10**k``, ``k = 1 .. BACKOFF_DECADES``, tried for a gain not stabilising."""
+
+BACKOFF_SLACK = 1e-9
+"""Relative slack that keeps the back-off step at :data:`HINF_MAX_BACKOFF` despite rounding of ``10**k``."""
+
 Array = NDArray[np.float64]
 
 HINF_REGULARIZATION = 2.0**-20
@@ -288,8 +294,8 @@ def hinf_observer_lmi(
     note = "gain of the gamma minimisation" + ("" if norm.stable else " (not stabilising)")
     steps = [backoff] if backoff > 0.0 else []
     if steps and not norm.stable:
-        steps += [backoff * 10.0**k for k in range(1, 8)
-                  if backoff * 10.0**k <= HINF_MAX_BACKOFF * (1.0 + 1e-9)]
+        steps += [backoff * 10.0**k for k in range(1, BACKOFF_DECADES + 1)
+                  if backoff * 10.0**k <= HINF_MAX_BACKOFF * (1.0 + BACKOFF_SLACK)]
     tried = []
     for step in steps:
         level_s = g_s * (1.0 + step)

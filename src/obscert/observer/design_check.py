@@ -58,6 +58,9 @@ __all__ = ["RegionCheck", "region_residual", "region_residual_exact", "verify_re
            "eigenvalue_depth", "InfeasibilityWitness", "find_obstruction", "DesignCheck",
            "check_design_data", "check_design", "EIGENVALUE_CONSISTENCY_RTOL", "H2_BOUND_RTOL"]
 
+SCALE_FLOOR = 1e-300
+"""Floor of the scale of a relative test, so that a zero bound is compared with zero."""
+
 
 # --------------------------------------------------------------------------- infeasibility
 @dataclass(frozen=True, eq=False)
@@ -290,7 +293,7 @@ def _check_h2(design: Any, mode: Mode) -> DesignCheck:
                            sys.dt, nz.get("weight"))
     problems = [] if chk.ok else [f"stability certificate: {chk.reason}"]
     agree = cov.stable and design.bound is not None and \
-        abs(cov.value - design.bound) <= H2_BOUND_RTOL * max(abs(design.bound), 1e-300)
+        abs(cov.value - design.bound) <= H2_BOUND_RTOL * max(abs(design.bound), SCALE_FLOOR)
     if not agree:
         problems.append(f"recomputed H2 cost {cov.value:.12g} does not match the stored bound "
                         f"{design.bound!r}")

@@ -52,6 +52,9 @@ from ..filters.hinf import hinf_norm
 
 __all__ = ["KAPPAS", "DISCRETE_SLACK", "NEWTON_STEPS", "radius_norm", "riccati_candidates"]
 
+NEWTON_STOP = 1e-3
+"""Newton steps stop once the residual is this fraction of the accuracy :data:`CONTINUATION_RTOL` asks."""
+
 Array = NDArray[np.float64]
 
 KAPPAS = (1.02, 1.1, 1.5)
@@ -102,7 +105,7 @@ def _refine_continuous(F: Array, BB: Array, P: Array, q: float) -> Array:
         now = float(np.max(np.abs(res)))
         if now < size:
             best, size = P, now
-        if size < 1e-3 * CONTINUATION_RTOL * q:
+        if size < NEWTON_STOP * CONTINUATION_RTOL * q:
             break
     return best
 

@@ -61,6 +61,12 @@ __all__ = ["RiccatiCandidate", "h2_candidate", "hinf_candidate", "hinf_filter_ga
            "decay_candidate", "HINF_RTOL", "HINF_BACKOFFS", "HINF_MAX_HALVINGS",
            "HAMILTONIAN_SEPARATION_RTOL", "HAMILTONIAN_MAX_COND", "RICCATI_CANDIDATE_RTOL"]
 
+LEVEL_DOUBLINGS = 10
+"""Doublings of the H-infinity level above the norm tried for a solvable Riccati equation."""
+
+GAMMA_MARGINS = (0.0, 1e-9, 1e-6)
+"""Relative margins above the computed H-infinity norm tried as the level a gain is verified at."""
+
 Array = NDArray[np.float64]
 
 HINF_RTOL = 1e-4
@@ -370,7 +376,7 @@ def hinf_candidate(sys: LinearSystem, *, G: Array, E: Array) -> RiccatiCandidate
         return L is not None
 
     hi = norm_k.upper * (1.0 + HINF_RTOL)
-    for _ in range(10):
+    for _ in range(LEVEL_DOUBLINGS):
         if solvable(hi):
             break
         hi *= 2.0
@@ -398,7 +404,7 @@ def hinf_candidate(sys: LinearSystem, *, G: Array, E: Array) -> RiccatiCandidate
         a, b, c, d = error_system(sys.A, sys.C, L, Bw, Dw, E)
         norm = hinf_norm(a, b, c, d, sys.dt)
         tries = [] if not math.isfinite(norm.upper) else [norm.upper * (1.0 + k) for k in
-                                                         (0.0, 1e-9, 1e-6)]
+                                                         GAMMA_MARGINS]
         gamma = next((x for x in tries + [trial] if verify_gamma(a, b, c, d, x, sys.dt)), None)
         if gamma is not None:
             break

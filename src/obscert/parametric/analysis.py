@@ -37,6 +37,9 @@ from .symbolic import SymbolicSystem
 
 __all__ = ["parametric_observability", "sampled_generic_rank", "format_direction", "CHECKS_PER_COMPONENT"]
 
+POINT_ATTEMPTS = 20
+"""Random points of a component tried for one where the model's denominator does not vanish."""
+
 CHECKS_PER_COMPONENT = 2
 """Random points compared on each component and at generic points."""
 
@@ -216,7 +219,7 @@ def _checks(sym: SymbolicSystem, node: LocusNode, root: LocusNode, original: tup
     den = sym.denominator()
     free = node.model.params
     for _ in range(CHECKS_PER_COMPONENT):
-        for _attempt in range(20):
+        for _attempt in range(POINT_ATTEMPTS):
             values = {nm: _random_value(rng) for nm in free}
             point = dict(values)
             for name, phi in node.images.items():

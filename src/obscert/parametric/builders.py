@@ -48,6 +48,9 @@ from .symbolic import SymbolicSystem
 __all__ = ["RECIPROCAL_KEYWORDS", "CHECK_POINTS", "ParameterRef", "parse_parameter",
            "symbolic_from_builder", "resolve_builder"]
 
+SCALE_FLOOR = 1e-300
+"""Floor of the entry size in the error bound, so that an all-zero matrix gets a bound of zero size."""
+
 RECIPROCAL_KEYWORDS: Mapping[str, frozenset[str]] = {
     "ned15": frozenset({"tau_gyro", "tau_accel"}),
     "sins16": frozenset({"earth_radius"}),
@@ -236,7 +239,7 @@ def _check(symbolic: SymbolicSystem, fn: Callable[..., LinearSystem], base: Mapp
         a, cm = symbolic.at(point)
         exact = [[Fraction(int(x.p), int(x.q)) for x in row] for row in a.tolist() + cm.tolist()]
         size = max(float(max(abs(x) for row in exact for x in row)), float(np.max(np.abs(built))))
-        bound = 16 * max(k, 1) * _EPS * max(size, 1e-300) * max(float(max(u)), 1.0) ** k
+        bound = 16 * max(k, 1) * _EPS * max(size, SCALE_FLOOR) * max(float(max(u)), 1.0) ** k
         worst = max(abs(float(exact[i][j]) - built[i, j]) for i in range(len(exact))
                     for j in range(built.shape[1]))
         if not worst <= bound:

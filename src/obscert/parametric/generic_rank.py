@@ -36,6 +36,9 @@ from .symbolic import SymbolicSystem
 
 __all__ = ["PRIME", "ATTEMPTS", "GenericRank", "generic_rank", "polynomial_matrices"]
 
+POINT_ATTEMPTS = 20
+"""Random integer points tried for one where the denominator of the model does not vanish."""
+
 PRIME = 2**61 - 1
 """The (Mersenne) prime of the modular rank at a random point."""
 ATTEMPTS = 4
@@ -98,7 +101,7 @@ def _independent(rows: list[list[int]], order: list[int]) -> list[int]:
 
 def _point(model: SymbolicSystem, rng: random.Random) -> list[fmpq] | None:
     den = model.denominator()
-    for _ in range(20):
+    for _ in range(POINT_ATTEMPTS):
         point = [fmpq(rng.randint(-60, 60)) for _ in model.params]
         if not point or den(*point) != 0:
             return point

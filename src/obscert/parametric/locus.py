@@ -47,6 +47,9 @@ from .symbolic import SymbolicSystem
 
 __all__ = ["LocusNode", "analyse_locus", "node_equations", "contains", "unique_algebraic"]
 
+SPURIOUS_SAMPLES = 3
+"""Random points of a hypersurface sampled for the full rank before its rank drop is kept."""
+
 AlgebraicEntry = tuple[tuple[fmpq_mpoly, ...], int, bool]
 """An algebraic component: its equations (original parameters), rank, whether it has real points."""
 
@@ -143,7 +146,7 @@ def _spurious(model: SymbolicSystem, q: fmpq_mpoly, rank: int, rng: random.Rando
     """Whether the rank at some sampled points of ``q = 0`` already equals ``rank``."""
     degrees = q.degrees()
     x = max(range(len(degrees)), key=lambda i: degrees[i])
-    for _ in range(3):
+    for _ in range(SPURIOUS_SAMPLES):
         values = {nm: Fraction(rng.randint(-40, 40), rng.randint(1, 7))
                   for i, nm in enumerate(model.params) if i != x}
         if rank_on_hypersurface_sample(model, q, values) >= rank:

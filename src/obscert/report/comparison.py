@@ -18,6 +18,8 @@ import numpy as np
 from ..tolerances import fmt_small
 from .claims import Case, ReportRow
 from .facts import (
+    PARAMETER_ATOL,
+    PARAMETER_RTOL,
     certified_rate_text,
     directions,
     mode_cause,
@@ -33,6 +35,9 @@ if TYPE_CHECKING:
     from ..structure import ObservabilityReport
 
 __all__ = ["compare", "finds", "certified_by", "with_row"]
+
+DIRECTION_MISMATCH = 1e-8
+"""Largest relative distance of the paper's ``x5`` to ``ker O`` at which the direction is ``x5``."""
 
 
 def _rank_part(case: Case, siblings: Sequence[Case]) -> tuple[list[str], list[str]]:
@@ -87,9 +92,9 @@ def compare(case: Case, siblings: Sequence[Case]) -> tuple[bool | None, str]:
     rep, cert = case.outcome.report, case.outcome.certificate
     ok, bad = _rank_part(case, siblings)
     x5 = x5_check(prob, rep)
-    if x5 is not None and x5[0] < 1e-8:
+    if x5 is not None and x5[0] < DIRECTION_MISMATCH:
         aw = float(resolved_params(prob)["alpha_accel"])
-        same = abs(x5[1] - aw) <= 1e-12 + 1e-9 * abs(aw)
+        same = abs(x5[1] - aw) <= PARAMETER_ATOL + PARAMETER_RTOL * abs(aw)
         ok.append("the unobservable direction is the paper's x5 (times -g)"
                   + (" with eigenvalue alpha_w" if same else ""))
     if ref.states:

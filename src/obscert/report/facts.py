@@ -23,6 +23,11 @@ if TYPE_CHECKING:
 __all__ = ["resolved_params", "rates", "rank_AC", "directions", "worst_mode", "mode_cause",
            "stable_text", "x5_check", "certified_rate_text"]
 
+PARAMETER_ATOL = 1e-12
+"""Absolute part of the test that a computed eigenvalue equals a model parameter (a Markov rate)."""
+PARAMETER_RTOL = 1e-9
+"""Relative part of that test: the eigenvalue is computed, the parameter given."""
+
 
 def resolved_params(problem: Problem) -> dict[str, Any]:
     """The builder keywords of a problem file with the builder's defaults filled in.
@@ -163,7 +168,8 @@ def mode_cause(problem: Problem, rep: ObservabilityReport, cert: DetectabilityCe
         note = f" ({' and '.join(zero)} = {value}: {what})" if zero else ""
         return f"the unobservable mode at {fmt_eig(z, margin)} is marginal, not Hurwitz{note}"
     if z.real > 0:
-        same = [k for k, v in found.items() if any(abs(x - z.real) <= 1e-9 * max(1.0, abs(x)) for x in v)]
+        same = [k for k, v in found.items()
+                if any(abs(x - z.real) <= PARAMETER_RTOL * max(1.0, abs(x)) for x in v)]
         note = (f" (positive Markov rate {' = '.join(same)} = {fmt(z.real)}: the state grows)"
                 if same else "")
         return f"the unobservable mode at {fmt_eig(z, margin)} is unstable{note}"

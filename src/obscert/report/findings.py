@@ -15,10 +15,13 @@ import numpy as np
 
 from ..tolerances import fmt_rate
 from .claims import Case
-from .facts import rank_AC, rates, resolved_params, worst_mode
+from .facts import PARAMETER_ATOL, PARAMETER_RTOL, rank_AC, rates, resolved_params, worst_mode
 from .text import compress_names, fmt, fmt_value
 
 __all__ = ["findings_md", "units_md", "case_names"]
+
+EARTH_RADIUS = 6.371e6
+"""Earth radius in metres, the default of :func:`obscert.models.sins16`."""
 
 
 def case_names(cases: Sequence[Case]) -> str:
@@ -55,7 +58,8 @@ def _c2_finding(cases: Sequence[Case]) -> list[str]:
     pairs = [(c, float(resolved_params(c.problem)["alpha_gyro"]),
               float(resolved_params(c.problem)["alpha_accel"])) for c in c2]
     rule = all((c.outcome.report.rank == 4) == (ag == aw or aw == 0.0) for c, ag, aw in pairs)
-    eig = all(abs(complex(c.outcome.report.unobservable_eigenvalues[0]) - aw) <= 1e-12 + 1e-9 * abs(aw)
+    eig = all(abs(complex(c.outcome.report.unobservable_eigenvalues[0]) - aw)
+              <= PARAMETER_ATOL + PARAMETER_RTOL * abs(aw)
               for c, ag, aw in pairs if c.outcome.report.rank == 4)
     listing = "; ".join(f"`{c.problem.name}` ({fmt(ag)}, {fmt(aw)}): rank {c.outcome.report.rank}"
                         for c, ag, aw in pairs)
@@ -176,7 +180,7 @@ def units_md(cases: Sequence[Case]) -> list[str]:
     angle = 2.0 * math.degrees(math.asin(float(np.linalg.norm(q))))
     A = np.asarray(sins16().A)
     nz = np.abs(A[A != 0])
-    g, radius = 9.81, 6.371e6
+    g, radius = 9.81, EARTH_RADIUS
     observable = sorted((c for c in cases if c.problem.builder == "sins16" and c.row is not None
                          and c.row.verdict == "detectable" and c.outcome.report.observable),
                         key=_row_decay_rate)

@@ -41,6 +41,9 @@ __all__ = [
     "plot_rank_growth", "state_style", "STATE_COLOURS", "STATE_STYLES", "LEGEND_ROWS",
 ]
 
+SYMLOG_RTOL = 1e-12
+"""Magnitudes below this fraction of the largest are rounding noise on the symlog axes."""
+
 #: Relative singular values at or below this are drawn on the floor of the log axis
 #: (exact zeros of structured models) with their own marker.
 ZERO_FLOOR = 1e-20
@@ -110,10 +113,10 @@ def draw_staircase(ax: Any, report: Any) -> None:
 def _linthresh(values: np.ndarray, margin: float) -> float:
     """Linear band of the symlog axes: a decade below the smallest significant magnitude."""
     mags = np.abs(values[np.isfinite(values)])
-    floor = max(margin, 1e-12 * float(mags.max(initial=0.0)))
+    floor = max(margin, SYMLOG_RTOL * float(mags.max(initial=0.0)))
     significant = mags[mags > floor]
     if significant.size == 0:
-        return max(margin, 1e-12) if margin > 0 else 1.0
+        return max(margin, SYMLOG_RTOL) if margin > 0 else 1.0
     return float(10.0 ** np.floor(np.log10(significant.min()) - 1.0))
 
 
@@ -142,7 +145,7 @@ def draw_eigenvalues(ax: Any, report: Any) -> None:
     vals = np.array([complex(m.value) for m in modes], dtype=complex)
     seen: set[str] = set()
     groups: dict[tuple[float, float, str], int] = {}
-    tol = report.stability_margin if report.stability_margin > 0 else 1e-12
+    tol = report.stability_margin if report.stability_margin > 0 else SYMLOG_RTOL
     for m, z in zip(modes, vals):
         colour, marker, label = _mode_style(m)
         size = 70 if not m.observable else 30

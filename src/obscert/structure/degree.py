@@ -50,6 +50,11 @@ from .propagation import Propagation, SystemAt, propagate
 
 __all__ = ["DegreeOfObservability", "degree_of_observability"]
 
+SYMMETRY_RTOL = 1e-12
+"""Relative asymmetry of a given covariance accepted as rounding (its symmetric part is used)."""
+PSD_RTOL = 1e-12
+"""Negative eigenvalue of ``Q``, relative to ``max(1, max |Q_ij|)``, accepted as rounding."""
+
 
 @dataclass(frozen=True, eq=False)
 class DegreeOfObservability:
@@ -126,7 +131,7 @@ def symmetric_matrix(name: str, value: ArrayLike, size: int) -> NDArray:
             raise ModelError(f"{name} as a vector must have {size} entries (a diagonal), found {arr.size}")
         arr = np.diag(arr)
     M = as_real_matrix(name, arr, (size, size))
-    if not np.allclose(M, M.T, rtol=1e-12, atol=0.0):
+    if not np.allclose(M, M.T, rtol=SYMMETRY_RTOL, atol=0.0):
         raise ModelError(f"{name} must be symmetric")
     return 0.5 * (M + M.T)
 
@@ -271,7 +276,7 @@ def _filter(prop: Propagation, L0: NDArray, Lr: NDArray, Q: ArrayLike, G: ArrayL
     else:
         Gm = as_real_matrix("G", G, (n, None))
     Qm = symmetric_matrix("Q", Q, Gm.shape[1])
-    if np.min(np.linalg.eigvalsh(Qm)) < -1e-12 * max(1.0, float(np.max(np.abs(Qm)))):
+    if np.min(np.linalg.eigvalsh(Qm)) < -PSD_RTOL * max(1.0, float(np.max(np.abs(Qm)))):
         raise ModelError("Q must be positive semidefinite (it has a negative eigenvalue)")
     Lq = _psd_factor(Qm)
     Gz = Gm / d[:, None]

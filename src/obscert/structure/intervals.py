@@ -50,6 +50,9 @@ from .propagation import Propagation, SystemAt, propagate  # Propagation, propag
 
 __all__ = ["IntervalObservability", "Propagation", "interval_observability", "propagate"]
 
+SEGMENT_RTOL_FRACTION = 1e-2
+"""Default step accuracy of a refinement, as a fraction of the rank tolerance (before the 1/32)."""
+
 
 # --------------------------------------------------------------------------- rank
 @dataclass(frozen=True, eq=False)
@@ -258,7 +261,7 @@ def interval_observability(
         refinements += 1
         grid_step = float(np.max(np.diff(coarse.times)))
         step = 0.5 * grid_step
-        srtol = (1e-2 * rtol if srtol is None else srtol) / 32.0
+        srtol = (SEGMENT_RTOL_FRACTION * rtol if srtol is None else srtol) / 32.0
     _, s, vh = np.linalg.svd(U)
     n = U.shape[1]
     r = _rank(s, rtol)

@@ -22,6 +22,11 @@ from ..arrays import frozen
 
 __all__ = ["Combination", "coordinate_presence", "reduced_directions", "format_combination"]
 
+UNIT_RTOL = 1e-12
+"""A coefficient this close to one (relatively) is shown as the bare state name."""
+PIVOT_RTOL = 1e-12
+"""Entries below this fraction of the largest are zero in the row reduction of the directions."""
+
 
 @dataclass(frozen=True, eq=False)
 class Combination:
@@ -54,7 +59,7 @@ def format_combination(coefficients: tuple[tuple[str, float], ...]) -> str:
     parts: list[str] = []
     for k, (name, c) in enumerate(coefficients):
         mag = abs(c)
-        term = name if np.isclose(mag, 1.0, rtol=1e-12, atol=0.0) else f"{mag:.6g}*{name}"
+        term = name if np.isclose(mag, 1.0, rtol=UNIT_RTOL, atol=0.0) else f"{mag:.6g}*{name}"
         if k == 0:
             parts.append(("-" if c < 0 else "") + term)
         else:
@@ -122,7 +127,7 @@ def reduced_directions(
         return ()
     Vt = basis_original.T
     # normalise each column's scale so pivoting is not driven by units alone
-    tol = 1e-12 * float(np.max(np.abs(Vt)))
+    tol = PIVOT_RTOL * float(np.max(np.abs(Vt)))
     R, pivots = _rref(Vt, tol)
     out: list[Combination] = []
     for row, piv in zip(R, pivots):

@@ -44,6 +44,13 @@ from .balance import balance_pair
 
 __all__ = ["Propagation", "SystemAt", "propagate", "INITIAL_STEPS"]
 
+LAST_STEP_SLACK = 1e-12
+"""Relative slack by which a step may overshoot the knot and still be the last of its piece."""
+MIN_STEP_FRACTION = 1e-9
+"""Steps are not halved below this fraction of the interval (the error test then accepts)."""
+STEP_RTOL_FRACTION = 1e-2
+"""Default step accuracy, as a fraction of the rank tolerance."""
+
 SystemAt = Callable[[float], LinearSystem] | Sequence[LinearSystem]
 
 #: Uniform steps of the first sampling (balancing pattern, initial step bound).
@@ -207,14 +214,14 @@ def _continuous(system_at: Callable[[float], LinearSystem], t0: float, tf: float
         half: tuple[float, tuple[NDArray, NDArray]] | None = None
         while t < b:
             h = min(h, max_step)
-            last = b - t <= h * (1.0 + 1e-12)
+            last = b - t <= h * (1.0 + LAST_STEP_SLACK)
             step = b - t if last else h
             full = half[1] if half is not None and half[0] == step else _magnus4(sample, d, t, step)
             first_half = _magnus4(sample, d, t, 0.5 * step)
             second_half = _magnus4(sample, d, t + 0.5 * step, 0.5 * step)
             both = second_half[0] @ first_half[0]
             err = float(np.linalg.norm(full[0] - both, 1) / max(1.0, float(np.linalg.norm(both, 1))))
-            if err > step_rtol and step > 1e-9 * (tf - t0):
+            if err > step_rtol and step > MIN_STEP_FRACTION * (tf - t0):
                 h = 0.5 * step
                 half = (h, first_half)  # the first half is the next attempt's full step
                 continue
@@ -299,7 +306,7 @@ def propagate(system_at: SystemAt, t0: Any, tf: Any, *, tol: Tolerances | None =
         max_step = (b - a) / INITIAL_STEPS
     if not (isinstance(max_step, (int, float, np.floating)) and 0 < max_step < np.inf):
         raise ModelError(f"max_step must be a positive finite time, found {max_step!r}")
-    rtol = 1e-2 * tol.rank_rtol if step_rtol is None else float(step_rtol)
+    rtol = STEP_RTOL_FRACTION * tol.rank_rtol if step_rtol is None else float(step_rtol)
     if not 0 < rtol < 1:
         raise ModelError(f"step_rtol must be in (0, 1), found {step_rtol!r}")
     return _continuous(system_at, a, b, knots, float(max_step), rtol)

@@ -42,6 +42,9 @@ from .observability import observability
 
 __all__ = ["SegmentObservability", "segment_observability", "observability_gramian"]
 
+NAME_THRESHOLD = 1e-8
+"""A state is named as unobservable when its row of the orthonormal kernel basis exceeds this norm."""
+
 
 @dataclass(frozen=True, eq=False)
 class SegmentObservability:
@@ -148,7 +151,7 @@ def segment_observability(
         Phi = _transition(s, float(dur))
         Phi_z = ((Phi * d[None, :]) / d[:, None]) @ Phi_z
     V_z, sv, thr = _null(np.vstack(blocks), tol.rank_rtol)
-    names = tuple(nm for nm, row in zip(first.state_names, V_z) if np.linalg.norm(row) > 1e-8)
+    names = tuple(nm for nm, row in zip(first.state_names, V_z) if np.linalg.norm(row) > NAME_THRESHOLD)
     V = d[:, None] * V_z
     if V.shape[1]:
         V, _ = np.linalg.qr(V)
