@@ -1,7 +1,7 @@
 """Tests of obscert.observer.design_check: obstructions, and the region names it re-exports.
 
-Region residual bounds and region checks are tested in tests/test_region_verify.py; whole
-designs are re-checked throughout tests/test_observer_lmi.py and tests/test_observer_h2_hinf.py.
+Region residual bounds and region checks are tested in tests/observer/test_region_check.py; whole
+designs are re-checked throughout tests/observer/test_lmi_design.py and tests/observer/test_h2_hinf.py.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Tests of obscert.observer: argument and vertex validation, and the names it re-exports.
 
-The designs themselves are tested in tests/test_observer_lmi.py (decay, region, vertices,
-gain bound, solver outcomes), tests/test_observer_h2_hinf.py (H2, H-infinity) and the
-result type in tests/test_observer_design.py.
+The designs themselves are tested in tests/observer/test_lmi_design.py (decay, region, vertices,
+gain bound, solver outcomes), tests/observer/test_h2_hinf.py (H2, H-infinity) and the
+result type in tests/observer/test_design.py.
 """
 
 from __future__ import annotations

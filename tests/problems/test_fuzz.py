@@ -85,7 +85,7 @@ def toml_text(doc: dict[str, dict[str, Any]]) -> str:
 
 
 def explicit() -> dict[str, dict[str, Any]]:
-    return {"problem": {"name": "fuzz", "source": "tests/test_problem_fuzz.py"},
+    return {"problem": {"name": "fuzz", "source": "tests/problems/test_fuzz.py"},
             "system": {"A": [[-1.0, 0.0], [1.0, -2.0]], "C": [[1.0, 0.0]]},
             "certify": {"exact": False}, "expect": {"rank": 1, "verdict": "detectable"}}
 
