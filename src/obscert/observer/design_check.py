@@ -182,7 +182,7 @@ def check_design_data(
 
     ``"decay"``: :func:`obscert.verify.verify_lyapunov` at ``rate`` (``a`` or ``rho``);
     ``"region"``: :func:`verify_region`.  With ``max_gain_norm``, ``||L||_2`` is bounded
-    above rigorously (:func:`obscert.verify.definiteness.norm2_upper`).
+    above rigorously (:func:`obscert.verify.norms.norm2_upper`).
     """
     if objective not in ("decay", "region"):
         raise ModelError(f"check_design_data handles 'decay' and 'region', found {objective!r}")
