@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from ..system import LinearSystem
+from .sdp_plan import SdpPlan
 
 __all__ = ["CheckItem", "Disagreement", "CrossCheck", "Question", "Relation"]
 
@@ -52,6 +53,9 @@ class Relation(Enum):
     inconclusive bracket."""
     NO_VERDICT = "no verdict"
     """The item is inconclusive, a comparison, or there is no definite headline to compare."""
+    NOT_RUN = "not run"
+    """The item was skipped: an SDP whose size-based estimate is far above that of the
+    other tests (:class:`~obscert.crosscheck.sdp_plan.SdpPlan`); it has no verdict."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -65,7 +69,7 @@ class CheckItem:
         ``"exact"``, ``"h2_gain"``, ``"h2_bound"``.
     verdict : str or None
         ``"detectable"``, ``"not_detectable"`` or ``"inconclusive"``; ``None`` for a numeric
-        comparison.
+        comparison and for a skipped SDP item.
     value : float or None
         The key number: certified rate (certificates), rank (decomposition, exact), PBH
         distance, closed-loop margin (Riccati), relative difference (comparisons).
@@ -78,6 +82,9 @@ class CheckItem:
         others: the binary64 numbers as given, or a numeric comparison).
     relation : Relation
         How its verdict stands to the default verdict, set by :func:`cross_check`.
+    sdp : SdpPlan or None
+        An SDP item (``"lmi"``): the size-based estimate of its cost and whether it ran; a
+        skipped item has ``verdict`` ``None`` and relation :attr:`Relation.NOT_RUN`.
     """
 
     name: str
@@ -87,6 +94,12 @@ class CheckItem:
     limit: float | None = None
     question: Question = Question.AS_STORED
     relation: Relation = Relation.NO_VERDICT
+    sdp: SdpPlan | None = None
+
+    @property
+    def skipped(self) -> bool:
+        """An SDP item that was not run (:attr:`sdp` says why)."""
+        return self.sdp is not None and not self.sdp.run
 
     def relation_text(self, headline: str | None) -> str:
         """The table's column: the relation to the default verdict ``headline``, and for
@@ -100,7 +113,8 @@ class CheckItem:
     def to_dict(self) -> dict[str, Any]:
         return {"name": self.name, "verdict": self.verdict, "value": _plain(self.value),
                 "detail": self.detail, "limit": self.limit, "question": self.question.value,
-                "relation": self.relation.value}
+                "relation": self.relation.value,
+                "sdp": None if self.sdp is None else self.sdp.to_dict()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -196,7 +210,7 @@ class CrossCheck:
         rows = [f"  {'test':<14}{'verdict':<16}{'vs default':<40}{'value':<13}detail"]
         for it in self.items:
             value = "-" if it.value is None else f"{it.value:.4g}"
-            verdict = it.verdict if it.verdict is not None else (
+            verdict = it.verdict if it.verdict is not None else "skipped" if it.skipped else (
                 "-" if it.limit is None or it.value is None else
                 ("agrees" if it.value <= it.limit else "DIFFERS"))
             detail = it.detail if len(it.detail) <= 100 else it.detail[:97] + "..."

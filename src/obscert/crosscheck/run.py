@@ -10,7 +10,10 @@ Side by side, on the same ``(A, C)``:
   true: a pair that close is not detectable), or contradicts it (a stored
   ``not_detectable`` beside a default ``detectable``, which covers the stored pair);
 * ``lmi``: :func:`obscert.certify_detectability` with ``method="lmi"`` (LMI on balanced
-  data, verified; a refutation is a verified witness);
+  data, verified; a refutation is a verified witness).  It runs when its size-based cost
+  estimate is at most ``SDP_SKIP_FACTOR`` times that of the other items, or when asked
+  (``sdp="always"``); otherwise the item is skipped with both estimates stated
+  (:mod:`obscert.crosscheck.sdp_plan`, ``CheckItem.sdp``, relation ``NOT_RUN``);
 * ``lyapunov``: the same with ``method="lyapunov"`` (Riccati on the observable part, one
   Lyapunov equation, verified);
 * ``decomposition``, ``pbh``, ``riccati``: the Kalman decomposition and the spectrum of
@@ -84,6 +87,7 @@ from .result import (  # re-exported: the names importable from here before the 
     Question,
     Relation,
 )
+from .sdp_plan import SdpPlan, SdpPolicy, plan_sdp_item
 
 __all__ = ["CheckItem", "Disagreement", "CrossCheck", "Question", "Relation", "cross_check",
            "EXACT_MAX_N",
@@ -129,6 +133,8 @@ def _relate(item: CheckItem, headline: str | None) -> CheckItem:
     """The item's relation to the default verdict ``headline`` (see :class:`Relation`)."""
     if item.question is Question.DATA_PRECISION:
         return replace(item, relation=Relation.HEADLINE)
+    if item.skipped:
+        return replace(item, relation=Relation.NOT_RUN)
     if item.verdict not in _DEFINITE or headline not in _DEFINITE:
         other = item.verdict in _DEFINITE and headline == "inconclusive"
         return replace(item, relation=Relation.OTHER_QUESTION if other else Relation.NO_VERDICT)
@@ -160,6 +166,16 @@ def _certificate_item(name: str, sys: LinearSystem, method: str, tol: Tolerances
         val = abs(w.eigenvalue) if sys.discrete else w.eigenvalue.real
         return CheckItem(name, v, float(val), detail), cert
     return CheckItem(name, v, None, cert.reason), cert
+
+
+def _sdp_item(sys: LinearSystem, plan: SdpPlan, tol: Tolerances) -> tuple[CheckItem, Any]:
+    """The ``lmi`` item when ``plan`` runs it, else the skipped item stating the estimates."""
+    if plan.run:
+        item, cert = _certificate_item("lmi", sys, "lmi", tol)
+        return replace(item, sdp=plan), cert
+    detail = (f"not run (sdp='never'): {plan.describe()}" if plan.policy is SdpPolicy.NEVER
+              else f"not run: {plan.describe()}; sdp='always' runs it")
+    return CheckItem("lmi", None, None, detail, sdp=plan), None
 
 
 def _exact_item(sys: LinearSystem) -> tuple[CheckItem, Any]:
@@ -250,7 +266,8 @@ def _pbh_conflict(rep: Any, items: list[CheckItem], tol: Tolerances, cause: str
 @entry_point()
 def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike | None = None,
                 G: ArrayLike | None = None, N: ArrayLike | None = None,
-                tol: Tolerances | None = None, h2: bool = True) -> CrossCheck:
+                tol: Tolerances | None = None, h2: bool = True,
+                sdp: SdpPolicy | str = "auto") -> CrossCheck:
     """Run the independent detectability tests on ``sys`` and compare their answers.
 
     Parameters
@@ -265,6 +282,11 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
         Rank and stability thresholds for every test.
     h2 : bool
         Compare the H2-optimal observer with the Kalman filter (detectable systems only).
+    sdp : {"auto", "always", "never"} or SdpPolicy
+        When the ``lmi`` item (an SDP) runs: ``"auto"`` (default) unless its size-based cost
+        estimate exceeds ``SDP_SKIP_FACTOR`` (10) times that of the other items (about
+        ``n >= 50``; :mod:`obscert.crosscheck.sdp_plan`), ``"always"``, or ``"never"``.  A
+        skipped item has no verdict; ``item("lmi").sdp`` holds both estimates.
 
     Returns
     -------
@@ -273,7 +295,7 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
     Raises
     ------
     ModelError
-        For a non-LinearSystem or malformed noise matrices.
+        For a non-LinearSystem, malformed noise matrices or an unknown ``sdp``.
     """
     t0 = time.perf_counter()
     if not isinstance(sys, LinearSystem):
@@ -284,9 +306,10 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
     Q_ = np.eye(g) if Q is None else Q
     R_ = np.eye(sys.p) if R is None else R
 
+    plan = plan_sdp_item(sys, sdp)
     rep = observability(sys, tol)
     default = _default_item(sys, tol)
-    lmi, lmi_cert = _certificate_item("lmi", sys, "lmi", tol)
+    lmi, lmi_cert = _sdp_item(sys, plan, tol)
     lyap, lyap_cert = _certificate_item("lyapunov", sys, "lyapunov", tol)
     ric, kf, ric_err = riccati_item(sys, rep, Q_, R_, G_, N, tol)
     items = [lmi, lyap, decomposition_item(rep), pbh_item(rep), ric]
@@ -298,7 +321,10 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
     else:
         notes.append(f"exact structure skipped: n = {sys.n} > {EXACT_MAX_N}")
 
-    causes = likely_causes(sys, rep, ex, (lmi_cert, lyap_cert), ric_err, tol)
+    if lmi.skipped:
+        notes.append(f"lmi: {lmi.detail}")
+    certs = tuple(c for c in (lmi_cert, lyap_cert) if c is not None)
+    causes = likely_causes(sys, rep, ex, certs, ric_err, tol)
     disagreements: list[Disagreement] = []
     floats = {i.name: i.verdict for i in items
               if i.name in FLOAT_METHODS and i.verdict in _DEFINITE}

@@ -46,10 +46,12 @@ from numpy.typing import ArrayLike, NDArray
 from ..arrays import frozen_or_none
 from ..errors import ModelError
 from ..system import as_real_matrix
+from .sdp_cost import SdpCostEstimate, sdp_cost_estimate
 from .solver import ClarabelSettings, SolveOutcome, solve
 
 __all__ = ["LmiSolution", "DualSolution", "DecayStep", "MaxDecayRate", "detectability_lmi",
-           "detectability_dual", "max_decay_rate_lmi", "plain_detectability_sdp"]
+           "detectability_dual", "max_decay_rate_lmi", "plain_detectability_sdp",
+           "detectability_lmi_cost"]
 
 #: Relative cut-off of the pseudo-inverse in the discrete dual extraction (see LmiSolution).
 #: A heuristic for *extracting* a candidate W; the candidate is verified afterwards.
@@ -262,6 +264,27 @@ def detectability_lmi(A: ArrayLike, C: ArrayLike, *, decay_rate: float = 0.0,
     """
     a_, c_ = _pair(A, C)
     return _Primal(a_, c_, bool(discrete)).solve(_rate(decay_rate, bool(discrete)), settings)
+
+
+def detectability_lmi_cost(n: int, p: int, *, discrete: bool = False) -> SdpCostEstimate:
+    """The size-based cost of :func:`detectability_lmi` for ``n`` states and ``p`` outputs,
+    before anything is built.
+
+    The compiled problem has the ``n (n + 1) / 2`` entries of ``P`` and the ``n p`` of ``Y``
+    as variables and two PSD cones: of sizes ``n`` and ``n`` (continuous: ``P >= I`` and the
+    Lyapunov inequality) or ``n`` and ``2 n`` (discrete: the Schur-complement block); the
+    estimate is :func:`obscert.lmi.sdp_cost.sdp_cost_estimate` of those sizes, the one the
+    solver announces when the problem is compiled.
+
+    Raises
+    ------
+    ModelError
+        For ``n < 1`` or ``p < 0``.
+    """
+    if isinstance(n, bool) or isinstance(p, bool) or int(n) != n or int(p) != p or n < 1 or p < 0:
+        raise ModelError(f"n must be an integer >= 1 and p an integer >= 0, found n={n!r}, p={p!r}")
+    n, p = int(n), int(p)
+    return sdp_cost_estimate(n * (n + 1) // 2 + n * p, [n, 2 * n] if discrete else [n, n])
 
 
 def detectability_dual(A: ArrayLike, C: ArrayLike, *, decay_rate: float = 0.0,
