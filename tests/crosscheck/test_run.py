@@ -329,3 +329,46 @@ def test_relations_of_agreeing_and_inconclusive_items():
     for it in chk.items[1:]:
         expected = (cc.Relation.AGREES if it.verdict == "detectable" else cc.Relation.NO_VERDICT)
         assert it.relation is expected, it.name
+
+
+# ----------------------------------------------------------------------------- the SDP item
+def test_a_small_system_runs_the_sdp_item_and_states_its_estimate():
+    chk = cross_check(single_channel_augmented(-0.01, -0.01))
+    lmi = chk.item("lmi")
+    assert lmi.verdict == "detectable" and not lmi.skipped
+    assert lmi.sdp is not None and lmi.sdp.run and lmi.sdp.policy is oc.crosscheck.SdpPolicy.AUTO
+    assert chk.to_dict()["items"][1]["sdp"]["run"] is True
+
+
+def test_a_skipped_sdp_item_has_no_verdict_and_says_so_everywhere():
+    chk = cross_check(single_channel_augmented(-0.01, -0.01), sdp="never")
+    lmi = chk.item("lmi")
+    assert lmi.skipped and lmi.verdict is None and lmi.value is None
+    assert lmi.relation is oc.crosscheck.Relation.NOT_RUN
+    assert lmi.question is oc.crosscheck.Question.AS_STORED
+    assert "lmi" not in chk.verdicts
+    assert chk.consistent and chk.verdict == "detectable"
+    d = json.loads(json.dumps(chk.to_dict()))
+    item = next(i for i in d["items"] if i["name"] == "lmi")
+    assert item["verdict"] is None and item["relation"] == "not run"
+    assert item["sdp"]["run"] is False and item["sdp"]["policy"] == "never"
+    assert item["sdp"]["estimate"]["flops"] > 0
+    assert any(n.startswith("lmi: not run") for n in chk.notes)
+    row = next(line for line in str(chk).splitlines() if line.strip().startswith("lmi"))
+    assert "skipped" in row and "not run" in row
+
+
+def test_the_keyword_runs_an_sdp_item_the_size_would_skip(monkeypatch):
+    from obscert.crosscheck import sdp_plan
+
+    monkeypatch.setattr(sdp_plan, "SDP_SKIP_FACTOR", 0.0)   # every SDP is "too large"
+    sys = single_channel_augmented(-0.01, -0.01)
+    assert cross_check(sys).item("lmi").skipped
+    forced = cross_check(sys, sdp="always").item("lmi")
+    assert not forced.skipped and forced.verdict == "detectable"
+    assert forced.sdp is not None and forced.sdp.factor > forced.sdp.limit
+
+
+def test_an_unknown_sdp_policy_is_refused():
+    with pytest.raises(oc.ModelError, match="sdp must be one of"):
+        cross_check(single_channel_augmented(-0.01, -0.01), sdp="maybe")

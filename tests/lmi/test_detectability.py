@@ -282,3 +282,27 @@ def test_bad_input_raises_model_error():
         max_decay_rate_lmi(A, C, tol=0.0)
     with pytest.raises(ModelError, match="upper must exceed lower"):
         max_decay_rate_lmi(A, C, lower=1.0, upper=0.5)
+
+
+@pytest.mark.parametrize("discrete", [False, True])
+def test_size_based_cost_is_that_of_the_compiled_problem(discrete: bool) -> None:
+    """The estimate from ``n`` and ``p`` alone counts the compiled problem's variables and
+    PSD cones, which :func:`obscert.lmi.solver.solve` announces."""
+    from obscert.lmi.detectability import detectability_lmi_cost
+    from obscert.lmi.sdp_cost import sdp_cost_estimate
+
+    rng = np.random.default_rng(3)
+    for n, p in ((5, 2), (7, 3)):
+        primal = _Primal(rng.standard_normal((n, n)), rng.standard_normal((p, n)), discrete)
+        primal.rate.value = 0.5
+        data, _, _ = primal.problem.get_problem_data(cp.CLARABEL)
+        compiled = sdp_cost_estimate(int(data["c"].size), [int(k) for k in data["dims"].psd])
+        assert detectability_lmi_cost(n, p, discrete=discrete) == compiled
+
+
+def test_size_based_cost_rejects_bad_sizes() -> None:
+    from obscert.lmi.detectability import detectability_lmi_cost
+
+    for n, p in ((0, 1), (3, -1), (2.5, 1), (True, 1)):
+        with pytest.raises(ModelError, match="n must be an integer"):
+            detectability_lmi_cost(n, p)  # type: ignore[arg-type]

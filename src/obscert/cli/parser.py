@@ -9,6 +9,7 @@ from ..problems import OBJECTIVES
 from ..problems.imported_builder import IMPORT_WARNING
 from .certify_cmds import certify_command, synthesize_command
 from .check_cmd import check_command
+from .crosscheck_cmd import SDP_CHOICES, cross_check_command
 from .init_cmd import add_init_arguments, init_command
 from .parametric_cmd import parametric_command
 from .report_cmds import bench_command, report_command
@@ -93,6 +94,30 @@ def build_parser() -> argparse.ArgumentParser:
                    help="print one JSON document with one record per file")
     _data_rtol_option(p)
     p.set_defaults(func=check_command)
+
+    p = sub.add_parser("cross-check", parents=[common],
+                       help="run the independent detectability tests side by side",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="Run the independent detectability tests of one problem side "
+                                   "by side and report whether they agree.\n"
+                                   f"Note: {IMPORT_WARNING}.",
+                       epilog=_examples(
+                           "obscert cross-check problems/paper/c1-single-channel.toml",
+                           "obscert cross-check model.toml --json > check.json",
+                           "obscert cross-check big_model.toml --sdp always",
+                           "obscert cross-check model.toml --sdp never --data-rtol 1e-6",
+                           "obscert cross-check their_model.toml --no-import"))
+    p.add_argument("file", metavar="PROBLEM.toml")
+    _no_import_option(p)
+    p.add_argument("--json", action="store_true",
+                   help="print one JSON document (verdict, consistent, exit_code, problem, file, "
+                        "skipped, cross_check)")
+    p.add_argument("--sdp", choices=SDP_CHOICES, default="auto",
+                   help="when the LMI item (an SDP) runs: auto (default) unless its size-based "
+                        "cost estimate is over 10x that of the other tests (about n >= 50), "
+                        "always, or never")
+    _data_rtol_option(p)
+    p.set_defaults(func=cross_check_command)
 
     p = sub.add_parser("parametric", parents=[common],
                        help="generic rank and exact rank-drop locus over symbolic parameters",
