@@ -7,6 +7,7 @@ Subcommands (docs/reference/cli.md)::
                                     [--data-rtol X]
     obscert check [PATH ...] [--data-rtol X]   (default: problems/)
     obscert report [PATH ...] -o DIR
+    obscert cross-check PROBLEM.toml [--json] [--sdp auto|always|never] [--data-rtol X]
     obscert parametric PROBLEM.toml [--json]
     obscert init PROBLEM.toml --model BUILDER [--param NAME=VALUE ...] [--name NAME] [--force]
     obscert bench [--quick] [-o DIR]
