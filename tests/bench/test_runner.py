@@ -152,6 +152,31 @@ def test_targets_computed_from_the_same_run(tiny):
 
 
 @pytest.mark.slow
+def test_grid_target_is_the_largest_ratio_over_the_matching_systems(tiny):
+    res, _, _ = tiny
+    t = next(t for t in res.targets if t.system == "planted-*")
+    assert t.case == "certify_auto" and t.quantity == "ratio_sdp" and t.threshold == 1.0
+    # planted-n20 is above sdp_max_n (no plain SDP): only planted-n4 has a ratio
+    assert res.row("certify_auto", "planted-n20").ratio_sdp is None
+    assert "largest over 1 systems (planted-n4" in t.how and "paired" in t.how
+    assert t.measured is not None and t.met == (t.measured <= 1.0)
+
+
+@pytest.mark.slow
+def test_only_runs_the_named_systems_without_brackets_or_contention(tmp_path):
+    res = run_benchmarks(quick=True, out_dir=tmp_path, sizes=(4, 6), repeats=1,
+                         include_sins16=False, include_flight=False, include_parametric=False,
+                         only=["planted-n6"])
+    assert {r.system for r in res.rows} == {"planted-n6"}
+    assert res.config["only"] == ["planted-n6"] and res.config["bracket_ratios"] is None
+    assert res.config["contention"] == []
+    fast = res.row("certify_fast", "planted-n6")
+    assert fast.outcome.endswith("the robust route: detectable")
+    with pytest.raises(ModelError, match="no benchmark system matches"):
+        run_benchmarks(quick=True, out_dir=tmp_path, sizes=(4,), repeats=1, only=["nothing-*"])
+
+
+@pytest.mark.slow
 def test_flight_target_is_the_median_of_the_600_s_flight(tiny):
     res, _, _ = tiny
     row = res.row("flight", "ned15-flight600")

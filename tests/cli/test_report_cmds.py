@@ -38,6 +38,23 @@ def test_report_and_bench_call_their_modules(cli, monkeypatch, tmp_path: Path) -
     assert code == 0 and seen["bench"] == (False, "reports", None) and out == ""
 
 
+def test_bench_systems_are_passed_on_and_need_an_output_directory(cli, monkeypatch,
+                                                                  tmp_path: Path) -> None:
+    seen: dict = {}
+
+    def run_benchmarks(*, quick=False, out_dir="reports", progress=None, only=None):
+        seen["only"], seen["out"] = only, out_dir
+        return types.SimpleNamespace(markdown_path=Path(out_dir) / "benchmarks.md",
+                                     json_path=Path(out_dir) / "benchmarks.json", all_targets_met=False)
+
+    monkeypatch.setitem(sys.modules, "obscert.bench", types.SimpleNamespace(run_benchmarks=run_benchmarks))
+    code, out, _ = cli("bench", "--systems", "cdplayer, fewmodes-*", "-o", str(tmp_path))
+    assert code == 0 and seen == {"only": ["cdplayer", "fewmodes-*"], "out": tmp_path}
+    seen.clear()
+    code, _, err = cli("bench", "--systems", "cdplayer")
+    assert code == 2 and "-o" in err and seen == {}
+
+
 @pytest.mark.slow
 def test_report_writes_markdown_json_and_figures(cli, tmp_path: Path) -> None:
     pytest.importorskip("obscert.report")
@@ -58,6 +75,8 @@ def test_cli_keywords_match_the_real_report_and_bench_functions() -> None:
 
     bench = pytest.importorskip("obscert.bench")
     inspect.signature(bench.run_benchmarks).bind(quick=True, out_dir=Path("x"), progress=print)
+    inspect.signature(bench.run_benchmarks).bind(quick=True, out_dir=Path("x"), progress=print,
+                                                 only=["cdplayer"])
     report = pytest.importorskip("obscert.report")
     inspect.signature(report.write_reports).bind([], Path("x"), progress=print)
 

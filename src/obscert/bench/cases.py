@@ -163,12 +163,35 @@ def _certify(method: str) -> Callable[[BenchSystem], Timed]:
 
 
 def _certify_fast(bs: BenchSystem) -> Timed:
+    """``robust=False``, timed; the robust route's verdict (untimed, once) must be the same."""
     from ..certify.detectability import certify_detectability
+
+    robust = certify_detectability(bs.system)
+    _require_detectable(robust, f"{bs.key} certify_detectability() (the robust route)")
 
     def run() -> str:
         cert = certify_detectability(bs.system, robust=False)
         _require_detectable(cert, f"{bs.key} certify_detectability(robust=False)")
-        return f"{cert.verdict!s}, {cert.verification}, route {cert.solver.method}"
+        return (f"{cert.verdict!s}, {cert.verification}, route {cert.solver.method}; the "
+                f"robust route: {robust.verdict!s}")
+    return run
+
+
+def _cross_check(bs: BenchSystem) -> Timed:
+    """:func:`obscert.cross_check` with its defaults: the SDP item runs or is skipped by its
+    size-based estimate (:mod:`obscert.crosscheck.sdp_plan`)."""
+    from ..crosscheck import cross_check
+
+    def run() -> str:
+        chk = cross_check(bs.system)
+        if not chk.consistent or chk.verdict != "detectable":
+            raise BenchmarkError(f"{bs.key}: cross_check is {chk.verdict}, "
+                                 f"{len(chk.disagreements)} disagreement(s)")
+        lmi = chk.item("lmi")
+        sdp = ("LMI item not run (SDP estimated by size at "
+               f"{lmi.sdp.factor:.3g}x the other tests)" if lmi.skipped and lmi.sdp is not None
+               else f"LMI item {lmi.verdict}")
+        return f"{chk.verdict}, consistent, {len(chk.items)} items; {sdp}"
     return run
 
 
@@ -361,8 +384,8 @@ CASES: tuple[Case, ...] = (
          _plain_sdp, solver_heavy=True),
     Case("certify_auto", "certify_detectability(method='auto'): the default, robust "
          "certificate with its distance bracket", _certify("auto")),
-    Case("certify_fast", "certify_detectability(robust=False): feasibility only",
-         _certify_fast),
+    Case("certify_fast", "certify_detectability(robust=False): feasibility only (its verdict "
+         "checked against the robust route's)", _certify_fast),
     Case("certify_lmi", "certify_detectability(method='lmi')", _certify("lmi"),
          solver_heavy=True),
 )
@@ -431,13 +454,18 @@ PARAMETRIC_CASES: tuple[Case, ...] = (
 
 DESIGN_CASES: tuple[Case, ...] = (
     Case("scipy_care", "bare SciPy CARE, dual pair, identity weights", _care),
+    Case("certify_auto", "certify_detectability(method='auto'): the default, robust "
+         "certificate with its distance bracket", _certify("auto")),
+    Case("cross_check", "cross_check(sys): every test side by side, the LMI item run or "
+         "skipped by its size-based cost estimate", _cross_check, baseline="certify_auto"),
     Case("observer_decay", f"synthesize_observer(sys, 'decay', decay_rate={OBSERVER_DECAY_RATE})",
          _observer("decay")),
     Case("observer_h2", "synthesize_observer(sys, 'h2', Q = I, R = I)", _observer("h2")),
     Case("observer_hinf", "synthesize_observer(sys, 'hinf'): G = B, E = I", _observer("hinf")),
 )
 """Cases run on the CD player benchmark (observer designs at n = 120 against a bare CARE;
-the structured candidates, with the SDP only as their fallback)."""
+the structured candidates, with the SDP only as their fallback; the cross-check against the
+default certificate)."""
 
 FLIGHT_CASES: tuple[Case, ...] = (
     Case("flight", "interval_observability + degree_of_observability (P0 diagonal, R = 1) "

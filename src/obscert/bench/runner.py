@@ -17,12 +17,17 @@ the same system.  Shared machines are noisy, so the report gives
 Targets (pass/fail from the same run, :data:`~obscert.bench.timing_targets.TARGETS`): the 16-state
 model's robust certificate (the default ``certify_detectability``) in at most 50x the
 time of a bare CARE solve and ``robust=False`` in at most 3x (both paired); ``n = 100``
-robust certificate in at most 2 % of the plain SDP's time; exact verification of the
+robust certificate in at most 2 % of the plain SDP's time, and at every planted size no
+slower than the plain SDP (a target over the grid: the largest ratio); ``robust=False``
+on the few-modes models of 100, 200 and 300 states in at most 5x a bare CARE solve, with
+the robust route's verdict (checked by the case); exact verification of the
 16-state certificate under 50 ms and in at most 2x its rigorous-float verification
 (paired); exact structure + certificate of the 100-state exactly structured block model
 in at most 10x the float route (paired); decay and H2 designs of SLICOT's CD player
 benchmark (n = 120) in at most 20x a bare CARE solve and its H-infinity design in at most
-50x (:data:`~obscert.bench.cases.DESIGN_CASES`); a 600 s flight of ned15 analysed (interval
+50x, and its cross-check (the LMI item skipped by its size-based estimate) in at most 10x
+its default certificate (:data:`~obscert.bench.cases.DESIGN_CASES`); a 600 s flight of
+ned15 analysed (interval
 observability and degree of observability) in under 2 s (median).  Beside the timings,
 the run records ``lower / upper`` of the distance bracket over planted families
 (:func:`~obscert.bench.brackets.bracket_ratios`; targets: continuous time median >= 0.8
@@ -33,6 +38,7 @@ from __future__ import annotations
 
 import argparse
 import datetime as _dt
+import fnmatch
 import json
 import math
 import statistics
@@ -89,6 +95,8 @@ FULL_SIZES = (8, 16, 32, 64, 100)
 """Planted-system sizes of the full run."""
 EXACT_SIZES = (30, 60, 100)
 """Sizes of the exactly structured block models of the full run (none in a quick run)."""
+FEW_MODES_SIZES = (100, 200, 300)
+"""Sizes of the few-modes models (:func:`~obscert.bench.systems.few_modes_bench_system`)."""
 FULL_REPEATS, QUICK_REPEATS = 7, 3
 QUICK_SDP_MAX_N = 32
 """The quick run skips the SDP-sized cases (plain SDP, ``method='lmi'``) above this n."""
@@ -210,7 +218,9 @@ def _paired_targets(rows: list[BenchRow], systems: Sequence[BenchSystem], repeat
     by_name = {c.name: c for c in ALL_CASES}
     med = {(r.case, r.system): r.median_seconds for r in rows if r.available}
     out: dict[tuple[str, str], float] = {}
-    for case, system, quantity, _threshold, _text in TARGETS:
+    concrete = [(case, b.key, quantity) for case, pattern, quantity, _t, _d in TARGETS
+                for b in systems if fnmatch.fnmatchcase(b.key, pattern)]
+    for case, system, quantity in dict.fromkeys(concrete):
         base = _BASE_OF.get(quantity) or (by_name[case].baseline
                                           if quantity == "ratio_baseline" else None)
         bs = next((b for b in systems if b.key == system), None)
@@ -235,12 +245,11 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
     rows = list(rows)
     paired = paired or {}
     for case, system, quantity, threshold, text in TARGETS:
+        if "*" in system:
+            targets.append(_grid_target(rows, paired, case, system, quantity, threshold, text))
+            continue
         idx = next((i for i, r in enumerate(rows) if r.case == case and r.system == system), None)
-        value = None if idx is None else getattr(rows[idx], quantity)
-        how = "median" if quantity == "median_seconds" else "ratio of medians"
-        if idx is not None and value is not None and quantity != "median_seconds" \
-                and (case, system) in paired:
-            value, how = paired[(case, system)], "paired"
+        value, how = _target_value(rows, idx, paired, quantity)
         met = None if value is None else bool(value <= threshold)
         if met and idx is not None and case in ("certify_auto", "certify_fast") \
                 and "rigorous-float" not in rows[idx].outcome:
@@ -250,6 +259,40 @@ def _targets(rows: list[BenchRow], paired: dict[tuple[str, str], float] | None =
         if idx is not None and not rows[idx].target:   # a row shows its first target
             rows[idx] = replace(rows[idx], target=_target_text(quantity, threshold), met=met)
     return rows, tuple(targets)
+
+
+def _target_value(rows: list[BenchRow], idx: int | None, paired: dict[tuple[str, str], float],
+                  quantity: str) -> tuple[float | None, str]:
+    """The measured quantity of row ``idx`` (the paired ratio where there is one) and how."""
+    value = None if idx is None else getattr(rows[idx], quantity)
+    how = "median" if quantity == "median_seconds" else "ratio of medians"
+    if idx is not None and value is not None and quantity != "median_seconds":
+        key = (rows[idx].case, rows[idx].system)
+        if key in paired:
+            value, how = paired[key], "paired"
+    return value, how
+
+
+def _grid_target(rows: list[BenchRow], paired: dict[tuple[str, str], float], case: str,
+                 pattern: str, quantity: str, threshold: float, text: str) -> BenchTarget:
+    """A target over every system matching ``pattern``: the largest measured quantity.
+
+    Met when measured on at least one system and at most ``threshold`` on each; ``how``
+    names the systems, the worst one and how each value was measured."""
+    found: list[tuple[str, float, str]] = []
+    for i, r in enumerate(rows):
+        if r.case == case and fnmatch.fnmatchcase(r.system, pattern):
+            value, measured_how = _target_value(rows, i, paired, quantity)
+            if value is not None:
+                found.append((r.system, value, measured_how))
+    if not found:
+        return BenchTarget(text, case, pattern, quantity, threshold, None, None, "")
+    worst = max(found, key=lambda t: t[1])
+    hows = sorted({how for _, _, how in found})
+    how = (f"largest over {len(found)} systems ({worst[0]}; "
+           + ", ".join(f"{s_} {v:.3g}" for s_, v, _ in found) + f"; {' / '.join(hows)})")
+    return BenchTarget(text, case, pattern, quantity, threshold, worst[1],
+                       all(v <= threshold for _, v, _ in found), how)
 
 
 def _target_text(quantity: str, threshold: float) -> str:
@@ -268,11 +311,12 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
                    long_seconds: float = LONG_SECONDS,
                    seed: int = SEED, spread: float = 1.0,
                    exact_sizes: Sequence[int] | None = None, include_flight: bool = True,
-                   include_brackets: bool = True,
+                   include_brackets: bool | None = None,
                    include_integer: bool | None = None,
                    include_parametric: bool = True,
                    include_designs: bool | None = None,
-                   include_contention: bool | None = None) -> BenchResult:
+                   include_contention: bool | None = None,
+                   only: Sequence[str] | None = None) -> BenchResult:
     """Run the benchmark and write ``benchmarks.md`` and ``benchmarks.json`` to ``out_dir``.
 
     Parameters
@@ -301,12 +345,12 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
         Also time the 600 s ned15 flight (:func:`~obscert.bench.systems.flight_bench_system`).
     include_brackets
         Also measure ``lower / upper`` of the distance bracket over planted families
-        (:func:`~obscert.bench.brackets.bracket_ratios`).
+        (:func:`~obscert.bench.brackets.bracket_ratios`; default yes, unless ``only``).
     include_integer
         Also time the 100-state integer block model's robust certificate against a bare
         CARE (:func:`~obscert.bench.systems.integer_bench_system`) and both routes on the
-        100-state few-modes model (:func:`~obscert.bench.systems.few_modes_bench_system`);
-        default: not for quick.
+        few-modes models of :data:`FEW_MODES_SIZES` states
+        (:func:`~obscert.bench.systems.few_modes_bench_system`); default: not for quick.
     include_parametric
         Also time the exact parametric locus (:func:`obscert.parametric_observability`)
         of the single channel and, unless quick, of the 16-state model with three rates.
@@ -318,6 +362,12 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
         Also time the default certificate of the 60- and 100-state contention models quiet
         and beside a CPU-bound process (:mod:`obscert.bench.contention`; default: not for
         quick).
+    only
+        Run only the systems whose key matches one of these patterns
+        (:func:`fnmatch.fnmatch`, e.g. ``["cdplayer", "fewmodes-*"]``) among those the
+        other options select; the contention rows and the bracket ratios are then left out
+        unless ``include_contention`` / ``include_brackets`` ask for them.  Targets on
+        systems not run are "not measured".
 
     Returns
     -------
@@ -343,7 +393,7 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
     exact_sizes = (() if quick else EXACT_SIZES) if exact_sizes is None else tuple(exact_sizes)
     systems += [exact_block_bench_system(int(n), seed=seed) for n in exact_sizes]
     if (not quick) if include_integer is None else include_integer:
-        systems += [integer_bench_system(), few_modes_bench_system()]
+        systems += [integer_bench_system()] + [few_modes_bench_system(n) for n in FEW_MODES_SIZES]
     if (not quick) if include_designs is None else include_designs:
         systems.append(cd_player_bench_system())
     if include_flight:
@@ -351,6 +401,13 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
     if include_parametric:
         keys = ["parametric-single-channel"] + ([] if quick else ["parametric-sins16-rates3"])
         systems += [parametric_bench_system(k) for k in keys]
+    if only is not None:
+        patterns = [str(x) for x in only]
+        systems = [b for b in systems if any(fnmatch.fnmatchcase(b.key, pat) for pat in patterns)]
+        if not systems:
+            raise ModelError(f"no benchmark system matches {patterns!r}")
+        include_contention = bool(include_contention)
+        include_brackets = bool(include_brackets)
     # BLAS threads: the library sets them per call; nothing is pinned here
     blas_note = library_blas_note()
     machine = machine_info()
@@ -372,7 +429,7 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
     contention: tuple[ContentionRow, ...] = ()
     if (not quick) if include_contention is None else include_contention:
         contention = contention_rows(CONTENTION_SIZES, seed=seed, progress=say)
-    brackets = bracket_ratios(seed) if include_brackets else None
+    brackets = bracket_ratios(seed) if include_brackets is not False else None
     if brackets is not None:
         say(f"bracket lower/upper over planted families: median "
             f"{brackets['all']['median']:.2g}, worst {brackets['all']['worst']:.2g}")
@@ -392,6 +449,7 @@ def run_benchmarks(*, quick: bool = False, out_dir: str | Path = "reports",
               "bracket_ratios": brackets,
               "contention": [row.to_dict() for row in contention],
               "include_integer": any(bs.key.startswith("integer-") for bs in systems),
+              "only": None if only is None else [str(x) for x in only],
               "include_designs": any(bs.key == "cdplayer" for bs in systems),
               "systems": {bs.key: bs.description for bs in systems},
               "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")}

@@ -2,6 +2,8 @@
 
 Each entry is ``(case, system key, row quantity, threshold, description)``; a target is met
 when the row's quantity (a ratio against its baseline, or seconds) is at most the threshold.
+A system key with ``*`` (``"planted-*"``) is a target over the grid: its value is the
+largest quantity over the systems it matches (:func:`fnmatch.fnmatch`).
 The cases are in :mod:`obscert.bench.cases`, the runner pairs and checks them
 (:mod:`obscert.bench.runner`).
 """
@@ -26,6 +28,9 @@ TARGETS = (
      "bare CARE solve"),
     ("certify_auto", "planted-n100", "ratio_sdp", 0.02,
      "n = 100 robust certificate in <= 2% of the plain SDP's time"),
+    ("certify_auto", "planted-*", "ratio_sdp", 1.0,
+     "the default certificate no slower than the plain SDP at every planted size "
+     "(largest ratio over n = 8 .. 100)"),
     ("certify_auto", "integer-n100-p2", "ratio_care", 5.0,
      "100-state 2-output integer model (numerically close to unobservable) ends with a "
      "bracket in <= 5 bare CARE solves (\"a few\")"),
@@ -35,6 +40,12 @@ TARGETS = (
     ("certify_fast", "fewmodes-n100-p10", "ratio_care", 5.0,
      "n = 100, 10 outputs, 4 stable unobservable modes: robust=False (the closed-form and "
      "Riccati candidates, no SDP) in <= 5x a bare CARE solve"),
+    ("certify_fast", "fewmodes-n200-p20", "ratio_care", 5.0,
+     "n = 200, 20 outputs, 4 stable unobservable modes: robust=False in <= 5x a bare CARE "
+     "solve, with the robust route's verdict"),
+    ("certify_fast", "fewmodes-n300-p30", "ratio_care", 5.0,
+     "n = 300, 30 outputs, 4 stable unobservable modes: robust=False in <= 5x a bare CARE "
+     "solve, with the robust route's verdict"),
     ("verify_exact", "sins16", "median_seconds", 0.05,
      "exact verification of the 16-state certificate < 50 ms"),
     ("verify_exact", "sins16", "ratio_baseline", 2.0,
@@ -52,6 +63,9 @@ TARGETS = (
     ("observer_hinf", "cdplayer", "ratio_care", 50.0,
      "CD player (n = 120) H-infinity design, verified with its radius, in <= 50x a bare CARE "
      "solve"),
+    ("cross_check", "cdplayer", "ratio_baseline", 10.0,
+     "CD player (n = 120): cross_check (the LMI item skipped by its size-based estimate) in "
+     "<= 10x certify_detectability"),
     ("flight", "ned15-flight600", "median_seconds", 2.0,
      "600 s flight of ned15 (interval observability and degree of observability) "
      "analysed in < 2 s"),

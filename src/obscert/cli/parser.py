@@ -143,7 +143,8 @@ def build_parser() -> argparse.ArgumentParser:
                        epilog=_examples("obscert bench", "obscert bench --quick -o /tmp/bench",
                                         "obscert bench reliability --count 1000 --seed 7 --workers 2",
                                         "obscert bench sweep --points 400 --rounds 2 --no-dask",
-                                        "obscert bench sweep --quick --output /tmp/sweep-bench"))
+                                        "obscert bench sweep --quick --output /tmp/sweep-bench",
+                                        "obscert bench --systems cdplayer,fewmodes-* -o /tmp/bench"))
     p.add_argument("suite", nargs="?", choices=("timings", "reliability", "sweep"), default="timings",
                    help="timings (default), the reliability run on planted systems, or the sweep "
                         "benchmark (rates, overhead and scaling of obscert.sweep)")
@@ -158,6 +159,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=None,
                    help="reliability: seed (default: a new one, printed and recorded)")
     p.add_argument("--workers", type=int, default=1, help="reliability: worker processes")
+    p.add_argument("--systems", metavar="KEYS", default=None,
+                   help="timings: only the systems with these keys (comma-separated, * "
+                        "matches any text, e.g. cdplayer,fewmodes-*), without the contention "
+                        "and bracket runs; needs -o (a partial report)")
     p.add_argument("-o", "--output", metavar="DIR", default=None,
                    help="output directory (default: the benchmark's own, reports/)")
     p.set_defaults(func=bench_command)

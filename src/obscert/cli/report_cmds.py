@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ..problems import discover, load_problem
-from .console import EXIT_INVALID, EXIT_OK, EXIT_REFUTED, Console, Progress, progress_callback
+from .console import EXIT_INVALID, EXIT_OK, EXIT_REFUTED, EXIT_USAGE, Console, Progress, progress_callback
 
 
 def report_command(args: argparse.Namespace, console: Console) -> int:
@@ -48,6 +48,11 @@ def bench_command(args: argparse.Namespace, console: Console) -> int:
     kwargs: dict[str, Any] = {"quick": args.quick}
     if args.output is not None:
         kwargs["out_dir"] = Path(args.output)
+    if args.systems is not None:
+        if args.output is None:
+            console.error("--systems writes a partial report: give its directory with -o")
+            return EXIT_USAGE
+        kwargs["only"] = [k.strip() for k in args.systems.split(",") if k.strip()]
     progress = None if console.quiet else (lambda msg: print(msg, file=sys.stderr))
     result = run_benchmarks(progress=progress, **kwargs)
     for attr in ("markdown_path", "json_path"):
