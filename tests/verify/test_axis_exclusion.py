@@ -39,6 +39,31 @@ def test_frobenius_upper_bounds_the_norm():
     assert 0.0 <= frobenius_upper(np.zeros(3)) < 1e-140  # the underflow allowance only
 
 
+def test_scalar_sum_of_squares_is_the_matrix_products_bound_bit_for_bit():
+    from obscert.verify.floating import abs_matmul_upper, sum_squares_upper
+
+    rng = np.random.default_rng(4)
+    for k in (1, 7, 64, 300):
+        for scale in (1.0, 1e-160, 1e150):
+            x = np.abs(scale * rng.standard_normal(k))
+            want = float(abs_matmul_upper(x[None, :], x[:, None])[0, 0])
+            assert sum_squares_upper(x) == want
+            assert sum_squares_upper(x) >= math.fsum(float(v) * float(v) for v in x)
+    assert sum_squares_upper(np.zeros(0)) == 0.0
+
+
+def test_hamiltonian_blocks():
+    A, C = _pair(5, n=4)
+    gram = gram_enclosure(C)
+    H, err = hamiltonian(A, gram, 0.25, 0.5)
+    n = 4
+    assert np.array_equal(H[:n, :n], A - 0.25 * np.eye(n))
+    assert np.array_equal(H[:n, n:], -np.eye(n)) and np.array_equal(H[n:, n:], -H[:n, :n].T)
+    low = -gram.G.copy()
+    low[np.arange(n), np.arange(n)] += 0.5
+    assert np.array_equal(H[n:, :n], low) and err > 0
+
+
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("x", [0.0, 0.3])
 def test_exclusion_below_the_line_minimum_and_none_above(seed, x):

@@ -50,7 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ModelError
-from .floating import ETA, U, abs_matmul_upper, add_up, gamma, matmul_error, rounding_error, up
+from .floating import ETA, U, add_up, gamma, matmul_error, rounding_error, sum_squares_upper, up
 
 __all__ = ["AxisExclusion", "GramEnclosure", "gram_enclosure", "hamiltonian",
            "exclude_imaginary_axis", "frobenius_upper"]
@@ -98,8 +98,8 @@ def frobenius_upper(*parts: Array) -> float:
     for part in parts:
         x = np.abs(np.asarray(part, dtype=float)).ravel()
         if x.size:
-            total = float(add_up(total, float(abs_matmul_upper(x[None, :], x[:, None])[0, 0])))
-    return float(up(math.sqrt(total))) if total > 0 else 0.0
+            total = math.nextafter(total + sum_squares_upper(x), math.inf)
+    return math.nextafter(math.sqrt(total), math.inf) if total > 0 else 0.0
 
 
 def gram_enclosure(C: Array) -> GramEnclosure:
@@ -130,7 +130,11 @@ def hamiltonian(A: Array, gram: GramEnclosure, x: float, q: float) -> tuple[Arra
     low[idx, idx] = q - gram.G[idx, idx]
     e_low = gram.E.copy()
     e_low[idx, idx] = add_up(gram.E[idx, idx], rounding_error(low[idx, idx]))
-    H = np.block([[Ax, -np.eye(n)], [low, -Ax.T]])
+    H = np.zeros((2 * n, 2 * n))       # [[Ax, -I], [low, -Ax^T]], without np.block's checks
+    H[:n, :n] = Ax
+    H[idx, n + idx] = -1.0
+    H[n:, :n] = low
+    H[n:, n:] = -Ax.T
     return H, float(up(frobenius_upper(e_diag, e_diag, e_low) * (1.0 + 1e-12)))
 
 

@@ -34,6 +34,7 @@ __all__ = [
     "down",
     "add_up",
     "abs_matmul_upper",
+    "sum_squares_upper",
     "matmul_error",
     "rounding_error",
     "symmetrised",
@@ -117,6 +118,21 @@ def abs_matmul_upper(X: Array, Y: Array) -> Array:
         return np.zeros(X.shape[:-1] + Y.shape[1:])
     Z = X @ Y
     return up(add_up(Z, 2 * k * ETA) * recip_one_minus_gamma_up(k))
+
+
+def sum_squares_upper(x: Array) -> float:
+    """Upper bound of the exact ``x^T x`` of a nonnegative vector, as a Python float.
+
+    The bound of :func:`abs_matmul_upper` for the ``1 x k`` by ``k x 1`` product, the same
+    operations in the same order (hence the same bits), in scalar arithmetic: for a short
+    vector the array round trips cost more than the product.
+    """
+    k = x.size
+    if k == 0:
+        return 0.0
+    z = float((x[None, :] @ x[:, None])[0, 0])
+    return math.nextafter(math.nextafter(z + 2 * k * ETA, math.inf) * recip_one_minus_gamma_up(k),
+                          math.inf)
 
 
 def matmul_error(absX: Array, absY: Array, bound: Array | None = None) -> Array:
