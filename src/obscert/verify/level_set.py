@@ -179,13 +179,13 @@ def lipschitz_lower(xs: Sequence[float], levels: Sequence[float], radius: float,
     contributes ``(s_a + s_b - (b - a)) / 2`` (module docstring), rounded down, and the
     half-line beyond ``radius`` contributes ``end_level``; the result is at least 0.
     """
-    pts = list(zip(xs, levels)) + [(radius, end_level)]
-    best = math.inf
-    for (a, sa), (b, sb) in zip(pts[:-1], pts[1:]):
-        width = float(up(b - a))
-        val = float(down(down(down(sa + sb) - width) * 0.5))
-        best = min(best, val)
-    best = min(best, end_level)
+    x = np.array([*xs, radius], dtype=float)
+    s = np.array([*levels, end_level], dtype=float)
+    # per interval, elementwise: down(down(down(s_a + s_b) - up(b - a)) * 0.5)
+    width = up(x[1:] - x[:-1])
+    vals = down(down(down(s[:-1] + s[1:]) - width) * 0.5)
+    vals = vals[~np.isnan(vals)]
+    best = min(float(vals.min()) if vals.size else math.inf, end_level)
     return max(best, 0.0) if math.isfinite(best) else 0.0
 
 
