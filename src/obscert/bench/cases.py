@@ -386,8 +386,13 @@ CASES: tuple[Case, ...] = (
          "certificate with its distance bracket", _certify("auto")),
     Case("certify_fast", "certify_detectability(robust=False): feasibility only (its verdict "
          "checked against the robust route's)", _certify_fast),
-    Case("certify_lmi", "certify_detectability(method='lmi')", _certify("lmi"),
-         solver_heavy=True),
+    Case("certify_lmi", "certify_detectability(method='lmi'): the whole default certificate "
+         "(bracket and verdict) plus the detectability LMI on balanced, time-scaled data for "
+         "the Lyapunov (P, L), verified on the original data; the LMI has the plain SDP's "
+         "size but runs to obscert's full-accuracy tolerances (1e-8) from the normalisation "
+         "P >= I, He(PA - YC) <= -I (about 9 interior-point iterations against the plain "
+         "SDP's 6-7 at n = 16 and 32), hence about the default certificate plus 1.3-1.5 "
+         "plain SDPs", _certify("lmi"), solver_heavy=True),
 )
 """Cases run on every benchmark system."""
 
