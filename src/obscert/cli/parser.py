@@ -144,7 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
                                         "obscert bench reliability --count 1000 --seed 7 --workers 2",
                                         "obscert bench sweep --points 400 --rounds 2 --no-dask",
                                         "obscert bench sweep --quick --output /tmp/sweep-bench",
-                                        "obscert bench --systems cdplayer,fewmodes-* -o /tmp/bench"))
+                                        "obscert bench --systems 'cdplayer,fewmodes-*' -o /tmp/bench"))
     p.add_argument("suite", nargs="?", choices=("timings", "reliability", "sweep"), default="timings",
                    help="timings (default), the reliability run on planted systems, or the sweep "
                         "benchmark (rates, overhead and scaling of obscert.sweep)")
