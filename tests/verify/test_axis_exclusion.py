@@ -4,6 +4,7 @@ against singular values computed independently on a dense line."""
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -108,3 +109,18 @@ def test_bad_input_is_named():
         exclude_imaginary_axis(np.zeros((2, 3)), 0.0)
     with pytest.raises(ModelError, match="h_error"):
         exclude_imaginary_axis(np.eye(2), -1.0)
+
+
+def test_frobenius_from_squares_is_frobenius_upper_bit_for_bit():
+    from obscert.verify.axis_exclusion import frobenius_from_squares
+    from obscert.verify.floating import entry_squares_upper
+
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        parts = [10.0 ** rng.uniform(-200, 150) * rng.standard_normal(tuple(rng.integers(0, 6, 2)))
+                 for _ in range(int(rng.integers(1, 5)))]
+        got = frobenius_from_squares(*(entry_squares_upper(p) for p in parts))
+        assert got == frobenius_upper(*parts)
+        exact = sum((Fraction(float(v)) ** 2 for p in parts for v in p.ravel()), Fraction(0))
+        assert Fraction(got) ** 2 >= exact
+    assert frobenius_from_squares() == 0.0 == frobenius_upper(np.zeros((2, 0)))

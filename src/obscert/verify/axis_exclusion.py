@@ -50,10 +50,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ModelError
-from .floating import ETA, U, add_up, gamma, matmul_error, rounding_error, sum_squares_upper, up
+from .floating import ETA, U, add_up, entry_squares_upper, gamma, matmul_error, rounding_error, up
 
 __all__ = ["AxisExclusion", "GramEnclosure", "gram_enclosure", "hamiltonian",
-           "exclude_imaginary_axis", "frobenius_upper"]
+           "exclude_imaginary_axis", "frobenius_upper", "frobenius_from_squares"]
 
 Array = NDArray[np.float64]
 CArray = NDArray[np.complex128]
@@ -94,11 +94,21 @@ def frobenius_upper(*parts: Array) -> float:
     The sum of ``k`` squares is a dot product: ``x^T x <= (fl(x^T x) + 2 k ETA) / (1 -
     gamma_k)`` (Higham 2002, eq. 3.5; :func:`~obscert.verify.floating.abs_matmul_upper`).
     """
+    return frobenius_from_squares(*(entry_squares_upper(np.asarray(part, dtype=float))
+                                    for part in parts))
+
+
+def frobenius_from_squares(*squares: float) -> float:
+    """:func:`frobenius_upper` from the parts' bounds ``entry_squares_upper(part)``.
+
+    The parts' bounds are summed rounding up, in order, skipping empty parts (bound 0;
+    a nonempty part has a positive bound), and the square root is rounded up: the same
+    operations as :func:`frobenius_upper`, so a part's bound can serve several norms.
+    """
     total = 0.0
-    for part in parts:
-        x = np.abs(np.asarray(part, dtype=float)).ravel()
-        if x.size:
-            total = math.nextafter(total + sum_squares_upper(x), math.inf)
+    for sq in squares:
+        if sq != 0.0:
+            total = math.nextafter(total + sq, math.inf)
     return math.nextafter(math.sqrt(total), math.inf) if total > 0 else 0.0
 
 
@@ -135,7 +145,8 @@ def hamiltonian(A: Array, gram: GramEnclosure, x: float, q: float) -> tuple[Arra
     H[idx, n + idx] = -1.0
     H[n:, :n] = low
     H[n:, n:] = -Ax.T
-    return H, float(up(frobenius_upper(e_diag, e_diag, e_low) * (1.0 + 1e-12)))
+    q_diag = entry_squares_upper(e_diag)
+    return H, _up(frobenius_from_squares(q_diag, q_diag, entry_squares_upper(e_low)) * (1.0 + 1e-12))
 
 
 def exclude_imaginary_axis(H: Array, h_error: float) -> AxisExclusion:
@@ -178,35 +189,56 @@ def exclude_imaginary_axis(H: Array, h_error: float) -> AxisExclusion:
     g = gamma(m)
     # every ETA term: at most (4 m + 8) ETA per entry of an m x m pair (real, imaginary)
     under = float(up((4 * m + 8) * ETA * 2 * m))
-    f_v = frobenius_upper(Vr, Vi)
+    # each array's sum of squares is bounded once and serves every norm it enters
+    # (frobenius_from_squares: the same operations as frobenius_upper of the arrays)
+    sq = entry_squares_upper
+    q_vr, q_vi, q_xr, q_xi = sq(Vr), sq(Vi), sq(Xr), sq(Xi)
+    f_v = frobenius_from_squares(q_vr, q_vi)
     # residual H V - V Lambda
     HVr, HVi = H @ Vr, H @ Vi
     wr, wi = mu.real[None, :], mu.imag[None, :]
     t1, t2, t3, t4 = Vr * wr, Vi * wi, Vr * wi, Vi * wr
     VLr, VLi = t1 - t2, t3 + t4
     Rr, Ri = HVr - VLr, HVi - VLi
-    f_r = frobenius_upper(Rr, Ri)
-    e_prod = up(g * up(frobenius_upper(H) * f_v))
-    e_elem = up(U * float(add_up(frobenius_upper(t1, t3), frobenius_upper(t2, t4),
-                                 frobenius_upper(VLr, VLi), f_r)))
-    rho = float(add_up(f_r, e_prod, e_elem, under, up(h_error * f_v)))
+    f_r = frobenius_from_squares(sq(Rr), sq(Ri))
+    e_prod = _up(g * _up(frobenius_from_squares(sq(H)) * f_v))
+    e_elem = _up(U * _add_up(frobenius_from_squares(sq(t1), sq(t3)),
+                             frobenius_from_squares(sq(t2), sq(t4)),
+                             frobenius_from_squares(sq(VLr), sq(VLi)), f_r))
+    rho = _add_up(f_r, e_prod, e_elem, under, _up(h_error * f_v))
     # ||V^-1||_2 <= ||X||_F / (1 - ||I - X V||_F)
     Tr = Xr @ Vr - Xi @ Vi
     Ti = Xr @ Vi + Xi @ Vr
     Nr = np.eye(m) - Tr
-    f_x = frobenius_upper(Xr, Xi)
-    e_t = up(g * up(add_up(frobenius_upper(Xr), frobenius_upper(Xi))
-                    * add_up(frobenius_upper(Vr), frobenius_upper(Vi))))
-    theta = float(add_up(frobenius_upper(Nr, Ti), e_t,
-                         up(U * float(add_up(frobenius_upper(Tr, Ti), frobenius_upper(Nr)))),
-                         under))
+    q_ti, q_nr = sq(Ti), sq(Nr)
+    f_x = frobenius_from_squares(q_xr, q_xi)
+    e_t = _up(g * _up(_add_up(frobenius_from_squares(q_xr), frobenius_from_squares(q_xi))
+                      * _add_up(frobenius_from_squares(q_vr), frobenius_from_squares(q_vi))))
+    theta = _add_up(frobenius_from_squares(q_nr, q_ti), e_t,
+                    _up(U * _add_up(frobenius_from_squares(sq(Tr), q_ti),
+                                    frobenius_from_squares(q_nr))),
+                    under)
     if not theta < 0.5:
         return _failed(H, mu)
-    one_minus = float(np.nextafter(1.0 - theta, -np.inf))
-    inv_norm = float(up(f_x / one_minus))
-    radius = float(up(up(inv_norm * rho) * (1.0 + 1e-12) + ETA))
+    one_minus = math.nextafter(1.0 - theta, -math.inf)
+    inv_norm = _up(f_x / one_minus)
+    radius = _up(_up(inv_norm * rho) * (1.0 + 1e-12) + ETA)
     near = np.abs(mu.real) <= radius
     return AxisExclusion(bool(not np.any(near)), radius, np.asarray(mu.imag[near], dtype=float))
+
+
+def _up(x: float) -> float:
+    """The next float towards +inf of a Python float (:func:`~obscert.verify.floating.up`)."""
+    return math.nextafter(x, math.inf)
+
+
+def _add_up(*terms: float) -> float:
+    """:func:`~obscert.verify.floating.add_up` of Python floats: the same additions, each
+    rounded up."""
+    acc = terms[0]
+    for t in terms[1:]:
+        acc = math.nextafter(acc + t, math.inf)
+    return acc
 
 
 def _failed(H: Array, computed: CArray | None) -> AxisExclusion:

@@ -35,6 +35,7 @@ __all__ = [
     "add_up",
     "abs_matmul_upper",
     "sum_squares_upper",
+    "entry_squares_upper",
     "matmul_error",
     "rounding_error",
     "symmetrised",
@@ -131,6 +132,24 @@ def sum_squares_upper(x: Array) -> float:
     if k == 0:
         return 0.0
     z = float((x[None, :] @ x[:, None])[0, 0])
+    return math.nextafter(math.nextafter(z + 2 * k * ETA, math.inf) * recip_one_minus_gamma_up(k),
+                          math.inf)
+
+
+def entry_squares_upper(X: Array) -> float:
+    """Upper bound of the exact sum of squares of all entries of a real array, as a float.
+
+    The same bits as ``sum_squares_upper(np.abs(X).ravel())`` without the copy of ``|X|``:
+    ``x_i * x_i`` and ``|x_i| * |x_i|`` are the same exact product, hence the same rounded
+    dot product (in the same order, with or without fused multiply-add), and the bound
+    ``(fl(x^T x) + 2 k ETA) / (1 - gamma_k)`` of :func:`sum_squares_upper` follows with the
+    same operations.  An empty array gives 0; a nonempty one a positive bound.
+    """
+    v = X.ravel()
+    k = v.size
+    if k == 0:
+        return 0.0
+    z = float(v @ v)
     return math.nextafter(math.nextafter(z + 2 * k * ETA, math.inf) * recip_one_minus_gamma_up(k),
                           math.inf)
 
