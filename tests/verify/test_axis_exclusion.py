@@ -124,3 +124,8 @@ def test_frobenius_from_squares_is_frobenius_upper_bit_for_bit():
         exact = sum((Fraction(float(v)) ** 2 for p in parts for v in p.ravel()), Fraction(0))
         assert Fraction(got) ** 2 >= exact
     assert frobenius_from_squares() == 0.0 == frobenius_upper(np.zeros((2, 0)))
+
+
+def test_frobenius_upper_of_a_nan_entry_is_infinite():
+    assert frobenius_upper(np.ones(3), np.array([1.0, math.nan])) == math.inf
+    assert frobenius_upper(np.array([math.inf, 0.0])) == math.inf

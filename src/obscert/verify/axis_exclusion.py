@@ -103,12 +103,16 @@ def frobenius_from_squares(*squares: float) -> float:
 
     The parts' bounds are summed rounding up, in order, skipping empty parts (bound 0;
     a nonempty part has a positive bound), and the square root is rounded up: the same
-    operations as :func:`frobenius_upper`, so a part's bound can serve several norms.
+    operations as :func:`frobenius_upper`, so a part's bound can serve several norms.  A
+    part with a NaN entry (a product overflowed to ``inf - inf``) bounds nothing: the result
+    is then ``inf``, never a finite number that a proof could use.
     """
     total = 0.0
     for sq in squares:
         if sq != 0.0:
             total = math.nextafter(total + sq, math.inf)
+    if math.isnan(total):
+        return math.inf
     return math.nextafter(math.sqrt(total), math.inf) if total > 0 else 0.0
 
 
