@@ -129,3 +129,34 @@ def test_frobenius_from_squares_is_frobenius_upper_bit_for_bit():
 def test_frobenius_upper_of_a_nan_entry_is_infinite():
     assert frobenius_upper(np.ones(3), np.array([1.0, math.nan])) == math.inf
     assert frobenius_upper(np.array([math.inf, 0.0])) == math.inf
+
+
+def test_hamiltonian_template_is_the_matrix_assembled_from_scratch_bit_for_bit():
+    from obscert.verify.axis_exclusion import hamiltonian_template
+    from obscert.verify.floating import add_up, rounding_error
+
+    for seed in range(4):
+        A, C = _pair(seed, n=3 + seed, p=seed % 3)
+        gram = gram_enclosure(C)
+        tpl = hamiltonian_template(A, gram)
+        n = A.shape[0]
+        idx = np.arange(n)
+        for x, q in ((0.0, 1.0), (0.37, 1e-6), (2.5, 3.0)):
+            H, err = tpl.at(x, q)
+            Ax = A - x * np.eye(n)
+            Ax[idx, idx] = A[idx, idx] - x
+            low = -gram.G
+            low[idx, idx] = q - gram.G[idx, idx]
+            want = np.block([[Ax, -np.eye(n)], [low, -Ax.T]])
+            assert np.array_equal(H, want)
+            e_low = gram.E.copy()
+            e_low[idx, idx] = add_up(gram.E[idx, idx], rounding_error(low[idx, idx]))
+            e_diag = rounding_error(Ax[idx, idx])
+            bound = frobenius_upper(e_diag, e_diag, e_low)
+            assert err == math.nextafter(bound * (1.0 + 1e-12), math.inf)
+            H2, err2 = hamiltonian(A, gram, x, q)
+            assert np.array_equal(H, H2) and err == err2
+        # the template is not changed by use
+        H_a, _ = tpl.at(0.1, 0.2)
+        tpl.at(5.0, 7.0)
+        assert np.array_equal(tpl.at(0.1, 0.2)[0], H_a)

@@ -52,7 +52,8 @@ from numpy.typing import NDArray
 from ..errors import ModelError
 from .floating import ETA, U, add_up, entry_squares_upper, gamma, matmul_error, rounding_error, up
 
-__all__ = ["AxisExclusion", "GramEnclosure", "gram_enclosure", "hamiltonian",
+__all__ = ["AxisExclusion", "GramEnclosure", "HamiltonianTemplate", "gram_enclosure", "hamiltonian",
+           "hamiltonian_template",
            "exclude_imaginary_axis", "frobenius_upper", "frobenius_from_squares"]
 
 Array = NDArray[np.float64]
@@ -128,29 +129,68 @@ def gram_enclosure(C: Array) -> GramEnclosure:
     return GramEnclosure(G, E)
 
 
+@dataclass(frozen=True, eq=False)
+class HamiltonianTemplate:
+    """The parts of ``fl(H(x, q))`` and of its error bound that do not depend on ``(x, q)``.
+
+    ``H0`` is ``[[A, -I], [-G, -A^T]]`` whose diagonals of the three ``A``/``G`` blocks are
+    overwritten by :meth:`at`; ``E0`` is the Gram enclosure's ``E`` whose diagonal is
+    overwritten likewise.  One template serves every line of one pair: the same entries,
+    the same operations as a matrix assembled from scratch.
+    """
+
+    H0: Array
+    E0: Array
+    diag_a: Array
+    diag_g: Array
+    diag_e: Array
+    pos_a: NDArray[np.intp]
+    pos_at: NDArray[np.intp]
+    pos_g: NDArray[np.intp]
+    pos_e: NDArray[np.intp]
+
+    def at(self, x: float, q: float) -> tuple[Array, float]:
+        """``fl(H(x, q))`` and an upper bound of ``||H_e - fl(H)||_F`` (:func:`hamiltonian`)."""
+        d = self.diag_a - x
+        g = q - self.diag_g
+        H = self.H0.copy()
+        flat = H.reshape(-1)
+        flat[self.pos_a] = d
+        flat[self.pos_at] = -d
+        flat[self.pos_g] = g
+        e_diag = rounding_error(d)
+        e_low = self.E0.copy()
+        e_low.reshape(-1)[self.pos_e] = add_up(self.diag_e, rounding_error(g))
+        q_diag = entry_squares_upper(e_diag)
+        bound = frobenius_from_squares(q_diag, q_diag, entry_squares_upper(e_low))
+        return H, _up(bound * (1.0 + 1e-12))
+
+
+def hamiltonian_template(A: Array, gram: GramEnclosure) -> HamiltonianTemplate:
+    """The :class:`HamiltonianTemplate` of ``A`` and the Gram enclosure of ``C``."""
+    A = np.asarray(A, dtype=float)
+    n = A.shape[0]
+    idx = np.arange(n)
+    H0 = np.zeros((2 * n, 2 * n))      # [[A, -I], [-G, -A^T]], without np.block's checks
+    H0[:n, :n] = A
+    H0[idx, n + idx] = -1.0
+    H0[n:, :n] = -gram.G
+    H0[n:, n:] = -A.T
+    m = 2 * n
+    return HamiltonianTemplate(H0, np.array(gram.E, dtype=float, copy=True),
+                               A[idx, idx].copy(), gram.G[idx, idx].copy(),
+                               gram.E[idx, idx].copy(), idx * m + idx,
+                               (n + idx) * m + n + idx, (n + idx) * m + idx, idx * n + idx)
+
+
 def hamiltonian(A: Array, gram: GramEnclosure, x: float, q: float) -> tuple[Array, float]:
     """``fl(H(x, q))`` (module docstring) and an upper bound of ``||H_e - fl(H)||_F``.
 
     Rounded are the diagonal ``A_ii - x`` (twice: in ``A_x`` and in ``-A_x^T``), the
-    Gram matrix and the diagonal ``q - G_ii``.
+    Gram matrix and the diagonal ``q - G_ii``.  For many ``(x, q)`` of one pair,
+    :func:`hamiltonian_template` builds the fixed parts once.
     """
-    A = np.asarray(A, dtype=float)
-    n = A.shape[0]
-    idx = np.arange(n)
-    Ax = A.copy()
-    Ax[idx, idx] = A[idx, idx] - x
-    e_diag = rounding_error(Ax[idx, idx])
-    low = -gram.G
-    low[idx, idx] = q - gram.G[idx, idx]
-    e_low = gram.E.copy()
-    e_low[idx, idx] = add_up(gram.E[idx, idx], rounding_error(low[idx, idx]))
-    H = np.zeros((2 * n, 2 * n))       # [[Ax, -I], [low, -Ax^T]], without np.block's checks
-    H[:n, :n] = Ax
-    H[idx, n + idx] = -1.0
-    H[n:, :n] = low
-    H[n:, n:] = -Ax.T
-    q_diag = entry_squares_upper(e_diag)
-    return H, _up(frobenius_from_squares(q_diag, q_diag, entry_squares_upper(e_low)) * (1.0 + 1e-12))
+    return hamiltonian_template(A, gram).at(x, q)
 
 
 def exclude_imaginary_axis(H: Array, h_error: float) -> AxisExclusion:
@@ -186,7 +226,7 @@ def exclude_imaginary_axis(H: Array, h_error: float) -> AxisExclusion:
         X = np.linalg.inv(V)
     except np.linalg.LinAlgError:
         return _failed(H, None)
-    if not (np.all(np.isfinite(V)) and np.all(np.isfinite(X))):
+    if not (np.isfinite(V).all() and np.isfinite(X).all()):
         return _failed(H, mu)
     Vr, Vi = np.ascontiguousarray(V.real), np.ascontiguousarray(V.imag)
     Xr, Xi = np.ascontiguousarray(X.real), np.ascontiguousarray(X.imag)

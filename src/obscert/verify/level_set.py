@@ -67,7 +67,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..errors import ModelError
-from .axis_exclusion import GramEnclosure, exclude_imaginary_axis, gram_enclosure, hamiltonian
+from .axis_exclusion import GramEnclosure, exclude_imaginary_axis, gram_enclosure, hamiltonian_template
 from .floating import down, up
 from .norms import norm2_upper
 from .scaled_pair import ScaledPair
@@ -197,6 +197,7 @@ class _Lines:
         self.n = A.shape[0]
         self.stacked = np.vstack([A, C]).astype(complex)
         self.gram: GramEnclosure = gram_enclosure(C)
+        self.template = hamiltonian_template(A, self.gram)   # H(x, q) for every line
         self.svds = 0
         self.eigs = 0
 
@@ -208,7 +209,7 @@ class _Lines:
         return np.asarray(np.linalg.svd(M, compute_uv=False)[:, -1], dtype=float)
 
     def excluded(self, x: float, q: float) -> tuple[bool, Array]:
-        H, err = hamiltonian(self.A, self.gram, x, q)
+        H, err = self.template.at(x, q)
         self.eigs += 1
         exc = exclude_imaginary_axis(H, err)
         return exc.ok, exc.near_axis
