@@ -59,3 +59,21 @@ def test_deep_certificate_pass_when_the_covering_is_cut_short(monkeypatch):
     assert 1e-9 < out.bracket.lower < CERT_FLOOR * out.bracket.upper <= out.bracket.upper
     ok, _, lower = check_robust_evidence(ev, sys, 0.0)
     assert ok and lower >= ev.lower
+
+
+def test_phases_name_the_stages_and_count_the_work_done():
+    from obscert.bench.systems import few_modes_bench_system
+    from obscert.entry import phase_listener
+
+    sys = few_modes_bench_system(120).system
+    seen: list[str] = []
+    with phase_listener(seen.append):
+        out = robust_outcome(sys, 0.0, 1e-9)
+    runs = [s for s in seen if s.startswith("witness search: local run")]
+    solves = [s for s in seen if s.startswith("robust certificate: Riccati solve")]
+    assert runs and solves
+    assert len(solves) == out.riccati_solves  # one line per solve, numbered
+    assert solves[-1].startswith(f"robust certificate: Riccati solve {out.riccati_solves} ")
+    assert seen.index(runs[0]) < seen.index(solves[0])  # in the order the route runs them
+    if any(a.startswith("covering") for a in out.attempts):
+        assert any(s.startswith("covering (lower end), budget") for s in seen)

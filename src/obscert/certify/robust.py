@@ -78,6 +78,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._arrays import frozen, frozen_or_none
+from ..entry import announce_phase
 from ..errors import ModelError
 from ..system import as_real_matrix
 from ..verify.bounded_real import BoundedRealCheck, best_delta_estimate, verify_bounded_real
@@ -162,6 +163,7 @@ class _Solver:
     def __call__(self, gamma: float) -> tuple[Array, Array] | None:
         if gamma not in self.cache:
             self.solves += 1
+            announce_phase(f"robust certificate: Riccati solve {self.solves} (gamma {gamma:.3g})")
             self.cache[gamma] = consistent_riccati(self.A, self.C, gamma, self.discrete)
         return self.cache[gamma]
 

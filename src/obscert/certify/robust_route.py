@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen
+from ..entry import announce_phase
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, ROUNDING_LEVEL, fmt_lower, fmt_small, fmt_upper
 from ..verify.covering import covering_lower_bound
@@ -217,6 +218,7 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
     err_rel = float(up(err / nu_up)) if err else 0.0
     attempts: list[str] = []
 
+    announce_phase("witness search (upper end of the distance bracket)")
     witness = witness_upper_bound(pair)
     pert = _perturbation(sys, rate, witness, pair)
     attempts.append(f"witness-search: upper {_shown(pert.size, True)}")
@@ -232,6 +234,8 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
     # first pass: only a certificate within CERT_FLOOR of the witness is sought, without the
     # fixed-gain fallback (a weaker one would be replaced by the covering's bound anyway)
     floor = max(data_rtol, CERT_FLOOR * pert.size)
+    announce_phase(f"robust certificate (Riccati gamma-iteration), witness upper end "
+                   f"{_shown(pert.size, True)}")
     cert = robust_certificate(shifted, sys.C, dt=sys.dt, pair=pair, distance_hint=hint_arg,
                               min_radius=floor, fallback=floor <= data_rtol)
     solves = cert.riccati_solves
@@ -272,10 +276,13 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
                   min(DECIDE_TARGET_MAX, max(COVERING_TARGET, 1.25 * data_rtol / pert.size)))
         run = CoveringRun(float(witness.upper_abs), float(target),
                           refine_evaluations if decided else covering_evaluations)
+        announce_phase(f"covering (lower end), budget {run.max_evaluations} centres, target "
+                       f"lower >= {run.target_ratio:.2g} upper")
         covering = covering_lower_bound(pair, run.upper_abs, target_ratio=run.target_ratio,
                                         max_evaluations=run.max_evaluations)
         attempts.append(f"covering: lower {_shown(covering.lower, False)}, stopped by "
                         f"{covering.stopped}")
+        announce_phase("witness search from the covering's best centres")
         better = witness_after_covering(pair, witness, covering)
         if better is not witness:
             witness = better
@@ -283,6 +290,7 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
         cov_lower = max(float(down(covering.lower - err_rel)), 0.0)
     if max(cov_lower, ls_lower) <= data_rtol and cert_lower <= data_rtol and floor > data_rtol:
         # undecided: every certificate above data_rtol counts now
+        announce_phase("robust certificate, every radius above data_rtol")
         deep = robust_certificate(shifted, sys.C, dt=sys.dt, pair=pair,
                                   distance_hint=hint_arg, min_radius=data_rtol)
         solves += deep.riccati_solves

@@ -84,6 +84,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..entry import announce_phase
 from ..errors import ModelError
 from .covering_region import in_region, initial_cells, keep_cells
 from .floating import U, add_up, up
@@ -359,7 +360,12 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         ptag = np.tile(np.array([cell[6] for cell in popped]), 4)
         keep = keep_cells(x, y, h, discrete, radius)
         if np.any(keep):
+            done = evaluations
             push(x[keep], y[keep], h[keep], parent[keep], psig[keep], ptag[keep], est)
+            if evaluations * 10 // max_evaluations > done * 10 // max_evaluations:
+                announce_phase(f"covering: {min(evaluations, max_evaluations)} of "
+                               f"{max_evaluations} centres evaluated ({svds} SVDs, {tests} "
+                               f"threshold tests)")
     if finest:  # the finest failed cells lie where sigma is smallest: candidates
         cf = np.array([ck for _, ck in finest])
         note(evaluate(cf), cf)

@@ -37,6 +37,7 @@ from flint import fmpq
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
+from ..entry import announce_phase
 from .floating import up
 from .normal_threshold import NormalForm, normal_form
 from .normal_values import smallest_values
@@ -249,6 +250,8 @@ def descend(f: Sigma, starts: list[complex], bounds: list[tuple[float, float]], 
                        callback=joins if ends and f.n >= _TRIPLE_MIN_STATES else None,
                        options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
         ends.append(f.lam(run.x)[0])
+        announce_phase(f"witness search: local run {len(ends)} of at most {len(starts)} done, "
+                       f"{f.count} evaluations")
 
 
 def search_bounds(A: Array, norm_upper: float, discrete: bool
