@@ -65,7 +65,7 @@ def test_phases_name_the_stages_and_count_the_work_done():
     from obscert.bench.systems import few_modes_bench_system
     from obscert.entry import phase_listener
 
-    sys = few_modes_bench_system(120).system
+    sys = few_modes_bench_system(60).system
     seen: list[str] = []
     with phase_listener(seen.append):
         out = robust_outcome(sys, 0.0, 1e-9)

@@ -29,12 +29,13 @@ import warnings
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
+from scipy.linalg import lapack
 
 from ..errors import ModelError
 from ..system import as_real_matrix
 from ..verify.bounded_real import best_delta_estimate
 
-__all__ = ["hinf_riccati", "consistent_riccati", "brl_riccati", "stable_basis"]
+__all__ = ["hinf_riccati", "consistent_riccati", "brl_riccati", "stable_basis", "CAYLEY_RCOND"]
 
 Array = NDArray[np.float64]
 
@@ -82,8 +83,62 @@ def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
     return P, X @ C.T
 
 
+CAYLEY_RCOND = 1e-8
+"""The Cayley transform of the discrete Riccati pencil is used when the reciprocal condition
+number (1-norm estimate) of ``M + N`` is at least this; below, the pencil itself (QZ)."""
+
+
+def _dare_cayley(A: Array, C: Array, gamma: float) -> tuple[bool, Array | None]:
+    r"""``(usable, X)``: ``X`` of the discrete H-infinity DARE from the Cayley transform of
+    its pencil; ``usable`` is ``False`` when the transform is ill-conditioned (the pencil
+    then decides), and ``X`` is ``None`` when the stable subspace is not ``n``-dimensional
+    or not a graph (no stabilising solution at this ``gamma``).
+
+    The DARE ``X = F X F' - F X B (R + B'X B)^-1 B'X F' + I`` with ``F = A'``,
+    ``B = [I, C']``, ``R = diag(-gamma^2 I, I)`` is solved by the stable deflating subspace
+    of the symplectic pencil ``M - z N``, ``M = [[F, 0], [-I, I]]``,
+    ``N = [[I, G], [0, F']]``, ``G = B R^-1 B' = C'C - gamma^-2 I`` (Pappas, Laub and
+    Sandell, IEEE Trans. Automat. Control 25 (1980) 631-641): ``X = U2 U1^-1``.  With
+    ``z = (1 + s) / (1 - s)`` the pencil becomes ``(M - N) - s (M + N)``; when ``M + N`` is
+    well conditioned, ``H = (M + N)^-1 (M - N)`` is a Hamiltonian matrix whose stable
+    invariant subspace (``Re s < 0``, i.e. ``|z| < 1``) is that deflating subspace, found by
+    the ordered real Schur form of ``H`` (about a third of the work of the QZ algorithm on
+    the pencil; Laub, "Invariant subspace methods for the numerical solution of Riccati
+    equations", in "The Riccati Equation", Springer 1991).
+    """
+    n = A.shape[0]
+    G = C.T @ C - np.eye(n) / (gamma * gamma)
+    eye = np.eye(n)
+    plus = np.block([[A.T + eye, G], [-eye, eye + A]])
+    minus = np.block([[A.T - eye, -G], [-eye, eye - A]])
+    if not (np.all(np.isfinite(plus)) and np.all(np.isfinite(minus))):
+        return False, None
+    lu, piv, info = lapack.dgetrf(plus)
+    if info != 0:
+        return False, None
+    rcond, info = lapack.dgecon(lu, float(np.linalg.norm(plus, 1)), norm="1")
+    if info != 0 or not rcond >= CAYLEY_RCOND:
+        return False, None
+    H, info = lapack.dgetrs(lu, piv, minus)
+    if info != 0 or not np.all(np.isfinite(H)):
+        return False, None
+    basis = stable_basis(H, n)
+    if basis is None:
+        return True, None
+    U1, U2 = basis
+    s = np.linalg.svd(U1, compute_uv=False)
+    if not s[-1] > 1e-13 * s[0]:
+        return True, None
+    return True, np.asarray(np.linalg.solve(U1.T, U2.T).T, dtype=np.float64)
+
+
 def _dare_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
-    """Stabilising ``0 < X < gamma^2 I`` of the discrete H-infinity Riccati equation and ``L``."""
+    """Stabilising ``0 < X < gamma^2 I`` of the discrete H-infinity Riccati equation and ``L``:
+    from the Cayley-transformed pencil (:func:`_dare_cayley`) when that is well conditioned,
+    else from SciPy's ``solve_discrete_are`` (QZ on the pencil)."""
+    usable, X0 = _dare_cayley(A, C, gamma)
+    if usable:
+        return None if X0 is None else _dare_checked(A, C, gamma, X0)
     n, p = A.shape[0], C.shape[0]
     g2 = gamma * gamma
     Bt = np.hstack([np.eye(n), C.T])
@@ -94,6 +149,15 @@ def _dare_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
             X = sla.solve_discrete_are(A.T, Bt, np.eye(n), Rt)
     except (np.linalg.LinAlgError, ValueError):
         return None
+    return _dare_checked(A, C, gamma, X)
+
+
+def _dare_checked(A: Array, C: Array, gamma: float, X: Array) -> tuple[Array, Array] | None:
+    """``(X, L)`` when ``0 < X < gamma^2 I`` and the closed loop of the DARE is stable."""
+    n, p = A.shape[0], C.shape[0]
+    g2 = gamma * gamma
+    Bt = np.hstack([np.eye(n), C.T])
+    Rt = np.diag(np.concatenate([np.full(n, -g2), np.ones(p)]))
     X = 0.5 * (X + X.T)
     w = np.linalg.eigvalsh(X) if np.all(np.isfinite(X)) else np.array([math.nan])
     if not (np.all(np.isfinite(w)) and w[0] > 0.0 and w[-1] < g2):
