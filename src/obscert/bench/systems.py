@@ -40,7 +40,7 @@ __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "SINS16_PARAMS", "FLI
            "FLIGHT_MANOEUVRE", "FLIGHT_LATITUDE", "FLIGHT_P0", "planted_bench_system",
            "sins16_bench_system", "sins16_printed_bench_system", "exact_block_bench_system",
            "integer_bench_system", "cd_player_bench_system", "few_modes_bench_system",
-           "flight_bench_system"]
+           "flight_bench_system", "scale_bench_system"]
 
 SINS16_PARAMS: dict[str, Any] = {"alpha_gyro": (-0.001, -0.04, -0.025),
                                  "alpha_accel": (-0.001, -0.04, -0.025)}
@@ -207,3 +207,23 @@ def parametric_bench_system(key: str) -> BenchSystem:
     nominal = {"alpha_gyro": 0.001, "alpha_accel": 0.04} if builder == "single_channel_augmented" else {}
     return BenchSystem(key, BUILDERS[builder](**nominal, **fixed), text,
                        parametric=(builder, params, dict(fixed)))
+
+
+def scale_bench_system(n: int, p: int, modes: int, *, dt: float | None = None,
+                       spread: float = 1.0, seed: int = 1) -> BenchSystem:
+    """Planted detectable system for the scale benchmark (:mod:`obscert.bench.scale`):
+    ``n`` states, ``p`` outputs, ``modes`` stable unobservable eigenvalues (continuous time:
+    in ``[-1, -0.05]``; discrete time, sample time ``dt``: in ``[-0.9, 0.9]``), diagonal
+    ill-scaling ``spread`` (generator seeded with ``seed + n``)."""
+    rng = np.random.default_rng(seed + n)
+    eigs = -rng.uniform(0.05, 1.0, size=modes) if dt is None else rng.uniform(-0.9, 0.9, size=modes)
+    planted = planted_system(n, eigs, p=p, spread=spread, dt=dt, rng=rng)
+    if not planted.detectable:
+        raise BenchmarkError(f"planted system n = {n} is not detectable by construction")
+    time_text = "continuous time" if dt is None else f"discrete time (dt = {dt:g})"
+    text = (f"planted, n = {n}, p = {p}, {modes} unobservable eigenvalues in "
+            f"{'[-1, -0.05]' if dt is None else '[-0.9, 0.9]'}, {time_text}, spread {spread:g}, "
+            f"seed {seed + n}")
+    key = f"scale-n{n}-p{p}-m{modes}-{'ct' if dt is None else 'dt'}" + \
+        (f"-s{spread:g}" if spread > 1 else "")
+    return BenchSystem(key, planted.system, text)

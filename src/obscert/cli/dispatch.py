@@ -13,6 +13,7 @@ Subcommands (docs/reference/cli.md)::
     obscert bench [--quick] [-o DIR]
     obscert bench reliability [--count N] [--seed S] [--workers W] [-o DIR]
     obscert bench sweep [--points N] [--rounds R] [--no-dask] [-o DIR]
+    obscert bench scale [--case KEY ...] [-o DIR]
     obscert sweep SWEEP.toml -o DIR [--workers N | --scheduler ADDRESS | --dask-local N] [--csv]
     obscert sweep-report DIR [-x PARAM] [-y PARAM] [--fix PARAM=K] [-o DIR]
 

@@ -144,10 +144,16 @@ def build_parser() -> argparse.ArgumentParser:
                                         "obscert bench reliability --count 1000 --seed 7 --workers 2",
                                         "obscert bench sweep --points 400 --rounds 2 --no-dask",
                                         "obscert bench sweep --quick --output /tmp/sweep-bench",
-                                        "obscert bench --systems 'cdplayer,fewmodes-*' -o /tmp/bench"))
-    p.add_argument("suite", nargs="?", choices=("timings", "reliability", "sweep"), default="timings",
-                   help="timings (default), the reliability run on planted systems, or the sweep "
-                        "benchmark (rates, overhead and scaling of obscert.sweep)")
+                                        "obscert bench --systems 'cdplayer,fewmodes-*' -o /tmp/bench",
+                                        "obscert bench scale --case scale-n1000-p100-m4-ct"))
+    p.add_argument("suite", nargs="?", choices=("timings", "reliability", "sweep", "scale"),
+                   default="timings",
+                   help="timings (default), the reliability run on planted systems, the sweep "
+                        "benchmark (rates, overhead and scaling of obscert.sweep), or the scale "
+                        "benchmark (1,000 and 2,000 states, reports/scale.md)")
+    p.add_argument("--case", action="append", default=None, metavar="KEY",
+                   help="scale: run this case only (repeatable; its row replaces the same key "
+                        "in an existing scale.json)")
     p.add_argument("--quick", action="store_true",
                    help="small sizes only (sweep: 200 points in 2 rounds)")
     p.add_argument("--points", type=int, default=None,

@@ -43,6 +43,8 @@ def bench_command(args: argparse.Namespace, console: Console) -> int:
         return _cmd_reliability(args, console)
     if args.suite == "sweep":
         return _cmd_sweep_bench(args, console)
+    if args.suite == "scale":
+        return _cmd_scale_bench(args, console)
     from ..bench import run_benchmarks
 
     kwargs: dict[str, Any] = {"quick": args.quick}
@@ -62,6 +64,21 @@ def bench_command(args: argparse.Namespace, console: Console) -> int:
     met = getattr(result, "all_targets_met", None)
     if met is not None:
         console.info("performance targets: " + ("all met" if met else "NOT all met (see the report)"))
+    return EXIT_OK
+
+
+def _cmd_scale_bench(args: argparse.Namespace, console: Console) -> int:
+    from ..bench.scale import run_scale, select_cases
+
+    try:
+        cases = select_cases(args.case)
+    except ValueError as exc:
+        console.error(str(exc))
+        return EXIT_USAGE
+    progress = (lambda msg: None) if console.quiet else (lambda msg: print(msg, file=sys.stderr,
+                                                                            flush=True))
+    for path in run_scale(cases, Path(args.output or "reports"), progress=progress):
+        console.info(f"wrote {path}")
     return EXIT_OK
 
 
