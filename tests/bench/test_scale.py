@@ -32,6 +32,7 @@ def test_tiny_cases_run_in_children_and_merge_into_the_report(tmp_path):
     assert row.verdict == "detectable" and row.decided and row.met
     assert 0 < row.lower <= row.upper
     assert row.seconds > 0 and row.baseline_seconds > 0 and row.ratio is not None
+    assert row.commit  # the source commit it was measured on
     assert row.peak_mb >= row.start_mb > 0  # the child's own high-water mark
     assert any("witness search" in name for _, name in row.phases)
     assert any("certify:" in s and "Riccati solve" in s for s in seen)  # shown live

@@ -130,6 +130,7 @@ class ScaleRow:
     baseline_error: str
     baseline_peak_mb: float | None
     error: str = ""
+    commit: str = ""
     created: str = field(default_factory=lambda: _dt.datetime.now(_dt.UTC).isoformat(
         timespec="seconds"))
 
@@ -262,6 +263,21 @@ def _run_child(kind: str, case: ScaleCase, progress: Progress) -> dict[str, Any]
         return result
 
 
+def _commit() -> str:
+    """The source tree's git commit (with ``+changes`` when it differs from it), or ``""``."""
+    import obscert
+
+    root = Path(obscert.__file__).resolve().parents[2]
+    try:
+        head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain", "--", "src"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return ""
+    return head + ("+changes" if dirty else "")
+
+
 def run_case(case: ScaleCase, progress: Progress = lambda _: None) -> ScaleRow:
     """Measure one case (the certificate, then the baseline), each in a child process."""
     bs = case.bench_system()
@@ -278,7 +294,7 @@ def run_case(case: ScaleCase, progress: Progress = lambda _: None) -> ScaleRow:
                    tuple(cert.get("attempts", ())),
                    tuple((float(t), str(s)) for t, s in cert.get("phases", ())),
                    name, base.get("seconds"), base.get("error", ""), base.get("peak_mb"),
-                   cert.get("error", ""))
+                   cert.get("error", ""), _commit())
     progress(f"{bs.key}: {row.verdict}, {_num(row.seconds)} s, baseline "
              f"{_num(row.baseline_seconds)} s, peak {_num(row.peak_mb)} MB, met: {row.met}")
     return row
@@ -359,7 +375,9 @@ def render_scale_markdown(doc: dict[str, Any]) -> str:
             f"{_num(r.peak_mb, 4)} ({_num(r.start_mb, 3)}) | {r.verdict} | {bracket} | "
             f"{r.lower_method or '-'} | {', '.join(target) or 'time and memory stated'} | "
             f"{met} |")
-    lines += ["", "Systems:", ""] + [f"- `{r.key}`: {r.description}" for r in rows]
+    lines += ["", "Systems (and the source commit each was measured on):", ""]
+    lines += [f"- `{r.key}`: {r.description}" + (f" (commit {r.commit})" if r.commit else "")
+              for r in rows]
     failed = [r for r in rows if r.baseline_error]
     if failed:
         lines += ["", "Baselines that raised (their time is the time to the failure):", ""]

@@ -91,6 +91,7 @@ from .floating import U, add_up, up
 from .normal_threshold import normal_form, threshold_resolvable, threshold_test
 from .norms import norm2_upper
 from .scaled_pair import ScaledPair
+from .shifted_values import shifted_smallest_values
 
 __all__ = ["SVD_ERROR_FACTOR", "CoveringBound", "covering_lower_bound", "svd_error_bound"]
 
@@ -248,14 +249,10 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
     diag_max = float(np.max(np.abs(np.diag(A))))
     side = 2.0 ** math.ceil(math.log2(max(radius, 2.0**-1000)))
     stacked = np.vstack([A, C]).astype(complex)
-    idx = np.arange(n)
     batch = 256 if n <= 50 else 64
 
     def evaluate(c: NDArray[np.complex128]) -> Array:
-        M = np.broadcast_to(stacked, (c.size,) + stacked.shape).copy()
-        M[:, idx, idx] -= c[:, None]
-        s = np.linalg.svd(M, compute_uv=False)[:, -1]
-        return np.asarray(s, dtype=float)
+        return shifted_smallest_values(stacked, c)
 
     def bounds(sig: Array, c: NDArray[np.complex128], h: Array) -> Array:
         err = svd_error_bound(n, p, frob_up, diag_max, c)

@@ -71,6 +71,7 @@ from .axis_exclusion import GramEnclosure, exclude_imaginary_axis, gram_enclosur
 from .floating import down, up
 from .norms import norm2_upper
 from .scaled_pair import ScaledPair
+from .shifted_values import shifted_smallest_values
 
 __all__ = ["LevelSetStop", "LevelSetLine", "LevelSetBound", "level_set_lower_bound",
            "check_level_set", "lipschitz_lower", "lines_lower_bound", "line_level"]
@@ -202,11 +203,8 @@ class _Lines:
         self.eigs = 0
 
     def sigma(self, x: float, ys: Array) -> Array:
-        idx = np.arange(self.n)
-        M = np.broadcast_to(self.stacked, (ys.size,) + self.stacked.shape).copy()
-        M[:, idx, idx] -= (x + 1j * ys)[:, None]
         self.svds += ys.size
-        return np.asarray(np.linalg.svd(M, compute_uv=False)[:, -1], dtype=float)
+        return shifted_smallest_values(self.stacked, x + 1j * ys)
 
     def excluded(self, x: float, q: float) -> tuple[bool, Array]:
         H, err = self.template.at(x, q)

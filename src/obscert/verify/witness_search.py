@@ -41,6 +41,7 @@ from ..entry import announce_phase
 from .floating import up
 from .normal_threshold import NormalForm, normal_form
 from .normal_values import smallest_values
+from .shifted_values import shifted_smallest_values
 from .smallest_singular import smallest_triple
 
 __all__ = ["Sigma", "in_region", "into_region", "search_starts", "descend", "search_bounds"]
@@ -134,9 +135,7 @@ class Sigma:
     def values(self, lams: list[complex]) -> Array:
         """:meth:`value` at every point, by one stacked SVD (the same LAPACK routine per
         matrix, so the same numbers); the best point is the first minimum in order."""
-        M = np.broadcast_to(self.stacked, (len(lams),) + self.stacked.shape).copy()
-        M[:, self.idx, self.idx] -= np.asarray(lams, dtype=complex)[:, None]
-        s = np.asarray(np.linalg.svd(M, compute_uv=False)[:, -1], dtype=float)
+        s = shifted_smallest_values(self.stacked, lams)
         self.count += len(lams)
         self.known.update(zip(lams, (float(v) for v in s)))
         for lam, v in zip(lams, s):
