@@ -95,3 +95,19 @@ def test_rescale_rejects_inexact_or_non_power_of_two_scalings():
         rescale(A, C, [1.0, 1.0], [1.0], 3.0)
     with pytest.raises(ModelError, match="not exact"):
         rescale(np.array([[0.0, 1.2345e-300], [0.0, 1.0]]), C, [1.0, 2.0**-60], [1.0])
+
+
+def test_runs_into_a_known_minimum_stop_there():
+    from obscert.bench.systems import few_modes_bench_system
+    from obscert.certify.balanced_pair import scaled_pair
+    from obscert.verify.witness_bound import witness_from_starts, witness_upper_bound
+
+    s = few_modes_bench_system(60).system
+    pair = scaled_pair(s.A, s.C, discrete=False)
+    w = witness_upper_bound(pair)
+    lam = w.eigenvalue / pair.time_scale
+    starts = [lam + 0.05 * abs(lam) + 0.05j * abs(lam)]
+    free = witness_from_starts(pair, starts, method="m")
+    joined = witness_from_starts(pair, starts, method="m", known=[lam])
+    assert joined.evaluations < free.evaluations  # stopped on reaching the known minimum
+    assert free.upper <= 1.001 * w.upper  # the same minimum, found again without it

@@ -44,7 +44,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._arrays import frozen, json_safe, matrix_from_json, matrix_to_json
-from ..entry import entry_point
+from ..entry import announce_phase, entry_point
 from ..errors import ModelError
 from ..system import LinearSystem
 from ..tolerances import Tolerances
@@ -393,10 +393,13 @@ def _smaller_witness(pair: ScaledPair, witness: WitnessBound, starts: tuple[comp
     below its estimate and the new one is smaller (proven like any witness)."""
     if not (starts and best_value < witness.estimate):
         return witness
+    announce_phase(f"witness search from {where}")
+    tau = pair.time_scale  # the witness's lambda is the balanced pair's, tau times the scaled
     better = witness_from_starts(
         pair, list(starts),
         method=(f"witness perturbation -r v^H/||v||^2 after a local search (L-BFGS-B) "
-                f"from {where}, residual bounded rigorously"))
+                f"from {where}, residual bounded rigorously"),
+        known=[complex(witness.eigenvalue.real / tau, witness.eigenvalue.imag / tau)])
     return better if better.upper < witness.upper else witness
 
 

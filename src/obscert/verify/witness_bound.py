@@ -33,6 +33,7 @@ eigenvalue within rounding of the boundary) give an upper bound at rounding leve
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -166,7 +167,8 @@ def _verified(pair: ScaledPair, f: Sigma, method: str) -> WitnessBound:
                         f.count, method)
 
 
-def witness_from_starts(pair: ScaledPair, starts: list[complex], *, method: str) -> WitnessBound:
+def witness_from_starts(pair: ScaledPair, starts: list[complex], *, method: str,
+                        known: Sequence[complex] = ()) -> WitnessBound:
     """Verified witness after local searches (L-BFGS-B, as in :func:`witness_upper_bound`)
     from the given points of the *scaled* pair's ``lambda`` plane.
 
@@ -181,6 +183,10 @@ def witness_from_starts(pair: ScaledPair, starts: list[complex], *, method: str)
         Nonempty.
     method : str
         Description stored in the result.
+    known : sequence of complex
+        Minima already found (the scaled pair's ``lambda``, e.g. an earlier witness's): from
+        48 states on a run that comes within ``1e-3 R`` of one stops there (it would only
+        find that minimum again).
 
     Raises
     ------
@@ -193,5 +199,5 @@ def witness_from_starts(pair: ScaledPair, starts: list[complex], *, method: str)
     f = Sigma(A, C, discrete)
     radius, bounds, floor = search_bounds(A, pair.norm_upper, discrete)
     descend(f, [into_region(complex(z), discrete) for z in starts], bounds, floor, radius,
-            value_first=True)
+            value_first=True, known=known)
     return _verified(pair, f, method)

@@ -30,6 +30,7 @@ verified by :func:`obscert.verify.witness_bound.witness_residual_upper`.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -122,9 +123,12 @@ class Sigma:
         return M
 
     def value(self, lam: complex) -> float:
-        """Values-only ``sigma_min`` (remembered: a start ranked twice is evaluated once)."""
+        """Values-only ``sigma_min`` (remembered: a start ranked twice is evaluated once);
+        from 48 states on as :meth:`grid_values` estimates it (never below ``sigma_min``)."""
         if lam in self.known:
             return self.known[lam]
+        if self.n >= _TRIPLE_MIN_STATES:
+            return float(self.grid_values([lam])[0])
         self.count += 1
         s = float(np.linalg.svd(self.matrix(lam), compute_uv=False)[-1])
         self.known[lam] = s
@@ -225,15 +229,17 @@ def _grid(f: Sigma, radius: float, freqs: Array, keep: int) -> list[complex]:
 
 
 def descend(f: Sigma, starts: list[complex], bounds: list[tuple[float, float]], floor: float,
-            radius: float, *, value_first: bool = False) -> None:
+            radius: float, *, value_first: bool = False, known: Sequence[complex] = ()) -> None:
     """Local runs (L-BFGS-B) from ``starts`` in turn, until ``f.best`` reaches ``floor``.
 
     From 48 states on a run stops at an iterate within ``_JOIN radius`` of an earlier run's
-    end.  ``value_first``: evaluate each start before the floor test (starts handed in from
+    end, or of a ``known`` point (the end of an earlier search: a minimum already found).
+    ``value_first``: evaluate each start before the floor test (starts handed in from
     outside have no value yet).
     """
     join = _JOIN * radius
-    ends: list[complex] = []
+    ends: list[complex] = [complex(z) for z in known]
+    first = len(ends)
 
     def joins(intermediate_result: Any) -> None:
         lam = f.lam(intermediate_result.x)[0]
@@ -249,8 +255,8 @@ def descend(f: Sigma, starts: list[complex], bounds: list[tuple[float, float]], 
                        callback=joins if ends and f.n >= _TRIPLE_MIN_STATES else None,
                        options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
         ends.append(f.lam(run.x)[0])
-        announce_phase(f"witness search: local run {len(ends)} of at most {len(starts)} done, "
-                       f"{f.count} evaluations")
+        announce_phase(f"witness search: local run {len(ends) - first} of at most {len(starts)} "
+                       f"done, {f.count} evaluations")
 
 
 def search_bounds(A: Array, norm_upper: float, discrete: bool
@@ -268,7 +274,7 @@ def search_starts(f: Sigma, radius: float) -> list[complex]:
     """The starting points of the runs: the best projected eigenvalues and the best two
     local minima of the boundary grid, at most ``_LOCAL_RUNS``, best value first."""
     eig = _eigen_starts(f.A, f.C, f.discrete, _EIGEN_STARTS)
-    f.values(eig)  # one stacked SVD, remembered by f.value for the rankings
+    f.grid_values(eig)  # remembered by f.value for the rankings
     eig_vals = sorted(eig, key=f.value)
     freqs = np.array([abs(math.atan2(z.imag, z.real)) if f.discrete else abs(z.imag)
                       for z in eig])
