@@ -282,7 +282,6 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
                                         max_evaluations=run.max_evaluations)
         attempts.append(f"covering: lower {_shown(covering.lower, False)}, stopped by "
                         f"{covering.stopped}")
-        announce_phase("witness search from the covering's best centres")
         better = witness_after_covering(pair, witness, covering)
         if better is not witness:
             witness = better

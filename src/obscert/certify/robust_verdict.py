@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from .._arrays import frozen
+from ..entry import announce_phase
 from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
 from ..tolerances import Tolerances, fmt_lower, fmt_upper
@@ -124,9 +125,11 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
         tries.extend(["structure+riccati"] + (["robust"] if out.P is not None else [])
                      + ["structure-gain", "kalman"])
     structural = None
-    for route in tries:
+    for i, route in enumerate(tries):
         if found is not None and not (found.route == "robust" and route == "structure+riccati"):
             break
+        announce_phase(f"Lyapunov pair for the decay rate: candidate {route} ({i + 1} of at most "
+                       f"{len(tries)}) and its verification")
         if route == "robust":  # only tried when the bounded-real certificate gave (P, L)
             P, L, why0 = out.P, out.L, ""
         elif route == "kalman":
@@ -179,6 +182,7 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
         return result(Verdict.DETECTABLE, decay_rate=rate, verification="rigorous-float",
                       route=f"robust-{out.evidence.kind}", robust=out.evidence,
                       raw_status=raw_status, **common)
+    announce_phase("margins of the verified pair")
     margins = certificate_margins(sys, found, certified_rate)
     if found.route == "robust" and (out.evidence.kind == "bounded-real" or out.gain_lower > 0):
         margins.update(gain_radius_margins(out))
