@@ -390,7 +390,7 @@ def _sized_problem(tmp_path, n: int, robust: bool = True):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("n", "robust", "warned", "phases"), [
-    (300, True, True, True), (220, True, False, True), (220, False, False, True),
+    (700, True, True, True), (220, True, False, True), (220, False, False, True),
     (50, True, False, False)])
 def test_large_models_show_phases_and_warn_before_minutes(tmp_path, capsys, n, robust, warned,
                                                           phases):
@@ -413,6 +413,6 @@ def test_the_size_estimate_passes_through_its_measurements():
     from obscert.cli.certify_cmds import estimated_seconds
 
     assert estimated_seconds(100, True) == pytest.approx(0.23)
-    assert estimated_seconds(300, True) == pytest.approx(87, rel=0.1)
-    assert estimated_seconds(2000, True) > estimated_seconds(300, True) > 60
+    assert estimated_seconds(1000, True) == pytest.approx(329, rel=0.1)
+    assert estimated_seconds(2000, True) > estimated_seconds(1000, True) > 60
     assert estimated_seconds(2000, False) < estimated_seconds(2000, True)

@@ -48,10 +48,11 @@ PROGRESS_MIN_STATES = 200
 """States from which ``obscert certify`` shows its phases on standard error."""
 WARN_SECONDS = 60.0
 """Estimated seconds from which ``obscert certify`` warns before starting."""
-ROBUST_SECONDS_AT_100, ROBUST_EXPONENT = 0.23, 5.4
-"""Size model of the robust certificate: ``0.23 s * (n / 100) ** 5.4``, through two
-measurements on a 2-core machine with one BLAS thread (100 states: 0.23 s; 300 states:
-87 s).  An order of magnitude, for the warning only."""
+ROBUST_SECONDS_AT_100, ROBUST_EXPONENT = 0.23, 3.16
+"""Size model of the robust certificate: ``0.23 s * (n / 100) ** 3.16``, through two
+measurements on a shared 2-core machine with one BLAS thread (100 states: 0.23 s; 1,000
+states, 100 outputs: 329 s, ``reports/scale.md``).  An order of magnitude, for the warning
+only."""
 FAST_SECONDS_AT_100, FAST_EXPONENT = 0.05, 3.0
 """Size model of ``robust = false`` (dense cubic kernels)."""
 
