@@ -255,3 +255,21 @@ def test_threshold_route_settles_the_initial_grid_without_the_svd():
     assert chol.lower <= w.upper and chol.lower * float(pair.norm_upper) <= _sampled_min(pair)
     assert chol.threshold_proven > 0
     assert _svd_count(chol) < _svd_count(svd) / 4
+
+
+def test_covering_progress_counts_centres_against_its_budget():
+    from obscert.entry import phase_listener
+    from obscert.testing.planted import planted_system
+    from obscert.verify.covering import covering_lower_bound
+    from obscert.verify.witness_bound import witness_upper_bound
+
+    rng = np.random.default_rng(5)
+    sys = planted_system(12, [-0.3], p=1, rng=rng).system
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    w = witness_upper_bound(pair)
+    seen: list[str] = []
+    with phase_listener(seen.append):
+        cov = covering_lower_bound(pair, w.upper_abs, target_ratio=0.99, max_evaluations=400)
+    counts = [int(re.match(r"covering: (\d+) of 400 centres evaluated", s).group(1)) for s in seen]
+    assert counts and counts == sorted(counts) and counts[-1] <= 400
+    assert len(counts) <= 10 and cov.evaluations >= counts[-1]

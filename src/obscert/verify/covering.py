@@ -104,6 +104,8 @@ docstring)."""
 _SQRT2_UP = float(up(math.sqrt(2.0)))
 _RESOLUTION = 2.0**-40
 """Cells are not split below this fraction of the bounding box (binary64 resolution)."""
+_REPORT_EVERY = 500
+"""The covering announces its progress every 500 centres (or each tenth of a smaller budget)."""
 _KEEP_CANDIDATES = 4
 _LEVEL = 1.0 + 2.0**-20
 """A cell is tested at ``1 + 2**-20`` times the threshold (so its key provably reaches it)."""
@@ -263,6 +265,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
     use_test = n >= _CHOLESKY_MIN_STATES if cholesky is None else bool(cholesky)
     form = normal_form(A, C) if use_test else None
     evaluations = tests = proven = svds = 0
+    report_every = max(1, min(max_evaluations // 10, _REPORT_EVERY))  # progress lines only
     best_value = math.inf
     cands: list[tuple[float, complex]] = []
     # (key, seq, x, y, h, computed sigma_min at the centre or nan, what proved the key)
@@ -359,7 +362,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         if np.any(keep):
             done = evaluations
             push(x[keep], y[keep], h[keep], parent[keep], psig[keep], ptag[keep], est)
-            if evaluations * 10 // max_evaluations > done * 10 // max_evaluations:
+            if evaluations // report_every > done // report_every:
                 announce_phase(f"covering: {min(evaluations, max_evaluations)} of "
                                f"{max_evaluations} centres evaluated ({svds} SVDs, {tests} "
                                f"threshold tests)")
