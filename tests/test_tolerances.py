@@ -126,7 +126,6 @@ LITERALS_ALLOWED: dict[str, tuple[str, ...]] = {
     "obscert.certify.balanced_pair": ("1e-12",),
     "obscert.certify.evidence": ("1e-6",),
     "obscert.certify.max_rate": ("1e-9",),
-    "obscert.certify.riccati": ("1e-13",),
     "obscert.verify.axis_exclusion": ("1e-12", "1e-12", "1e-6"),
     "obscert.verify.covering": ("1e-12", "1e-12", "1e-12"),
     "obscert.verify.covering_region": ("1e-14",),

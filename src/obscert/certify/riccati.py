@@ -35,9 +35,18 @@ from ..errors import ModelError
 from ..system import as_real_matrix
 from ..verify.bounded_real import best_delta_estimate
 
-__all__ = ["hinf_riccati", "consistent_riccati", "brl_riccati", "stable_basis", "CAYLEY_RCOND"]
+__all__ = ["hinf_riccati", "consistent_riccati", "brl_riccati", "stable_basis", "CAYLEY_RCOND",
+           "GRAPH_RCOND"]
 
 Array = NDArray[np.float64]
+
+GRAPH_RCOND = 1e-13
+"""The stable subspace ``[U1; U2]`` is used only when ``sigma_min(U1) > 1e-13 sigma_max(U1)``:
+below, ``X = U2 U1^-1`` is not a meaningful solution (the subspace is not a graph in binary64)."""
+
+CAYLEY_RCOND = 1e-8
+"""The Cayley transform of the discrete Riccati pencil is used when the reciprocal condition
+number (1-norm estimate) of ``M + N`` is at least this; below, the pencil itself (QZ)."""
 
 
 def stable_basis(H: Array, n: int) -> tuple[Array, Array] | None:
@@ -66,7 +75,7 @@ def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
         return None
     U1, U2 = basis
     s = np.linalg.svd(U1, compute_uv=False)
-    if not s[-1] > 1e-13 * s[0]:
+    if not s[-1] > GRAPH_RCOND * s[0]:
         return None
     X = np.linalg.solve(U1.T, U2.T).T
     X = 0.5 * (X + X.T)
@@ -81,11 +90,6 @@ def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
     if not np.all(np.isfinite(P)):
         return None
     return P, X @ C.T
-
-
-CAYLEY_RCOND = 1e-8
-"""The Cayley transform of the discrete Riccati pencil is used when the reciprocal condition
-number (1-norm estimate) of ``M + N`` is at least this; below, the pencil itself (QZ)."""
 
 
 def _dare_cayley(A: Array, C: Array, gamma: float) -> tuple[bool, Array | None]:
@@ -127,7 +131,7 @@ def _dare_cayley(A: Array, C: Array, gamma: float) -> tuple[bool, Array | None]:
         return True, None
     U1, U2 = basis
     s = np.linalg.svd(U1, compute_uv=False)
-    if not s[-1] > 1e-13 * s[0]:
+    if not s[-1] > GRAPH_RCOND * s[0]:
         return True, None
     return True, np.asarray(np.linalg.solve(U1.T, U2.T).T, dtype=np.float64)
 
