@@ -44,6 +44,7 @@ def test_tiny_cases_run_in_children_and_merge_into_the_report(tmp_path):
     text = md.read_text()
     assert ct.key in text and dt.key in text and "not timed" in text
     assert "Progress shown while" in text
+    assert SCALE_CASES[0].key in text.split("not measured in this report")[1]  # listed as missing
 
 
 def test_a_row_outside_its_limits_is_not_met():

@@ -382,6 +382,11 @@ def render_scale_markdown(doc: dict[str, Any]) -> str:
     if failed:
         lines += ["", "Baselines that raised (their time is the time to the failure):", ""]
         lines += [f"- `{r.key}`: {r.baseline_error}" for r in failed]
+    missing = [_key(c) for c in SCALE_CASES if _key(c) not in {r.key for r in rows}]
+    if missing:
+        lines += ["", "Cases of the benchmark not measured in this report (run them with "
+                  "`obscert bench scale --case KEY`): " + ", ".join(f"`{k}`" for k in missing)
+                  + "."]
     errors = [r for r in rows if r.error]
     if errors:
         lines += ["", "Cases that did not finish:", ""] + [f"- `{r.key}`: {r.error}" for r in errors]
