@@ -281,6 +281,7 @@ def _commit() -> str:
 def run_case(case: ScaleCase, progress: Progress = lambda _: None) -> ScaleRow:
     """Measure one case (the certificate, then the baseline), each in a child process."""
     bs = case.bench_system()
+    commit = _commit()  # the tree the children import, as they start
     progress(f"{bs.key}: {bs.description}")
     cert = _run_child("certify", case, progress)
     base: dict[str, Any] = {}
@@ -294,7 +295,7 @@ def run_case(case: ScaleCase, progress: Progress = lambda _: None) -> ScaleRow:
                    tuple(cert.get("attempts", ())),
                    tuple((float(t), str(s)) for t, s in cert.get("phases", ())),
                    name, base.get("seconds"), base.get("error", ""), base.get("peak_mb"),
-                   cert.get("error", ""), _commit())
+                   cert.get("error", ""), commit)
     progress(f"{bs.key}: {row.verdict}, {_num(row.seconds)} s, baseline "
              f"{_num(row.baseline_seconds)} s, peak {_num(row.peak_mb)} MB, met: {row.met}")
     return row
