@@ -27,6 +27,7 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("parametric",),
     ("filters",),
     ("lmi",),
+    ("distance",),
     ("certify",),
     ("observer",),
     ("crosscheck",),
@@ -244,14 +245,6 @@ def test_checker_maps_modules_to_layers(module: str, package: str) -> None:
     assert package_of(module) == package
 
 
-#: Module names that occur twice until the other module moves with ``certify`` and takes a new
-#: name: each entry is one name and the two modules.  This set must shrink to empty.
-SHARED_NAMES_ALLOWED: dict[str, set[str]] = {
-    "detectability": {"obscert.lmi.detectability", "obscert.certify.detectability"},
-    "riccati": {"obscert.filters.riccati", "obscert.certify.riccati"},
-}
-
-
 def modules_by_name() -> dict[str, set[str]]:
     """Module file name (without ``.py``) -> the modules of that name; ``__init__`` left out."""
     out: dict[str, set[str]] = {}
@@ -263,8 +256,5 @@ def modules_by_name() -> dict[str, set[str]]:
 
 def test_every_module_name_occurs_once_in_the_package() -> None:
     shared = {name: mods for name, mods in modules_by_name().items() if len(mods) > 1}
-    bad = [f"{name}: {sorted(mods)}" for name, mods in sorted(shared.items())
-           if SHARED_NAMES_ALLOWED.get(name) != mods]
+    bad = [f"{name}: {sorted(mods)}" for name, mods in sorted(shared.items())]
     assert not bad, "module names used more than once:\n" + "\n".join(bad)
-    stale = sorted(set(SHARED_NAMES_ALLOWED) - set(shared))
-    assert not stale, f"remove from SHARED_NAMES_ALLOWED (now unique): {stale}"

@@ -24,8 +24,8 @@ import obscert as oc
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "obscert"
 #: Packages whose results are verdicts, bounds, gains or filters.
-ANALYSIS = ("certify", "verify", "observer", "filters", "structure", "lmi", "export", "crosscheck",
-            "models")
+ANALYSIS = ("certify", "distance", "verify", "observer", "filters", "structure", "lmi", "export",
+            "crosscheck", "models")
 CLOCKS = {"perf_counter", "perf_counter_ns", "time", "time_ns", "monotonic", "monotonic_ns",
           "process_time", "process_time_ns"}
 

@@ -42,7 +42,7 @@ def _spy(monkeypatch, module, name, seen, *, fail=False):
 
 
 def test_certify_runs_its_kernels_with_one_blas_thread_and_restores(two_threads, monkeypatch):
-    from obscert.certify import detectability
+    from obscert.certify import pipeline as detectability
 
     seen: list[list[int]] = []
     _spy(monkeypatch, detectability, "robust_verdict", seen)
@@ -53,7 +53,7 @@ def test_certify_runs_its_kernels_with_one_blas_thread_and_restores(two_threads,
 
 
 def test_the_previous_limit_is_restored_after_an_exception(two_threads, monkeypatch):
-    from obscert.certify import detectability
+    from obscert.certify import pipeline as detectability
 
     seen: list[list[int]] = []
     _spy(monkeypatch, detectability, "robust_verdict", seen, fail=True)
@@ -68,7 +68,7 @@ def test_the_previous_limit_is_restored_after_an_exception(two_threads, monkeypa
 
 
 def test_environment_variable_sets_the_threads(monkeypatch):
-    from obscert.certify import detectability
+    from obscert.certify import pipeline as detectability
 
     seen: list[list[int]] = []
     _spy(monkeypatch, detectability, "robust_verdict", seen)
@@ -82,7 +82,7 @@ def test_environment_variable_sets_the_threads(monkeypatch):
 def test_explicit_argument_wins_over_the_environment(monkeypatch):
     monkeypatch.setenv(entry.BLAS_THREADS_VARIABLE, "1")
     seen: list[list[int]] = []
-    from obscert.certify import detectability
+    from obscert.certify import pipeline as detectability
 
     _spy(monkeypatch, detectability, "robust_verdict", seen)
     with threadpool_limits(limits=1, user_api="blas"):
@@ -111,7 +111,7 @@ def test_a_bad_blas_threads_argument_is_refused(bad):
 
 
 def test_nested_calls_neither_limit_again_nor_restore_early(two_threads, monkeypatch):
-    from obscert.certify import detectability
+    from obscert.certify import pipeline as detectability
 
     after_inner: list[list[int]] = []
     original = detectability.robust_verdict
@@ -132,7 +132,7 @@ def test_nested_calls_neither_limit_again_nor_restore_early(two_threads, monkeyp
 def test_the_command_line_runs_with_one_thread_and_refuses_a_bad_variable(two_threads, monkeypatch,
                                                                          capsys, tmp_path):
     from obscert import cli
-    from obscert.certify import detectability
+    from obscert.certify import pipeline as detectability
 
     seen: list[list[int]] = []
     _spy(monkeypatch, detectability, "robust_verdict", seen)

@@ -33,24 +33,12 @@ def module_files() -> dict[str, Path]:
 
 MODULES = module_files()
 
-#: The modules of ``verify`` that measure the distance bracket and move with ``certify``.
-DISTANCE_MODULES = ("covering", "covering_region", "level_set", "axis_exclusion", "normal_threshold",
-                    "normal_values", "smallest_singular", "witness_search", "witness_bound",
-                    "scaled_pair", "bounded_real", "distance")
-
-#: Uses that remain until ``certify`` and the distance-measuring modules of ``verify`` move
-#: to their new package and take public names.  This set must shrink to empty; nothing may be
-#: added to it.  Entries are ``(importing module, module read from, name)``.
+#: Uses that remain until their modules take public names.  This set must shrink to empty;
+#: nothing may be added to it.  Entries are ``(importing module, module read from, name)``.
 ALLOWED: frozenset[tuple[str, str, str]] = frozenset({
-    ("obscert.certify.certificate", "obscert.certify.records", "_hex"),
-    ("obscert.certify.certificate", "obscert.certify.records", "_unhex"),
-    ("obscert.problems.options", "obscert.certify.detectability", "_requested_rate"),
-    ("obscert.sweep.spec", "obscert.certify.detectability", "_requested_rate"),
-    ("obscert.verify.normal_threshold", "obscert.verify.definiteness", "_cholesky_factor"),
-    *((f"obscert.certify.{m}", "obscert", "_arrays") for m in (
-        "balanced_pair", "bracket", "certificate", "detectability", "evidence", "records",
-        "robust", "robust_route", "robust_verdict", "stored", "witnesses")),
-    ("obscert.verify.witness_bound", "obscert", "_arrays"),
+    ("obscert.problems.options", "obscert.certify.pipeline", "_requested_rate"),
+    ("obscert.sweep.spec", "obscert.certify.pipeline", "_requested_rate"),
+    ("obscert.distance.singular", "obscert.verify.definiteness", "_cholesky_factor"),
 })
 
 
@@ -135,11 +123,6 @@ def test_the_allowlist_holds_only_uses_that_still_exist() -> None:
     stale = sorted(ALLOWED - set(USES))
     assert not stale, f"remove from ALLOWED (no longer used): {stale}"
 
-
-def test_the_allowlist_holds_only_certify_and_distance_cases() -> None:
-    moving = ("obscert.certify", *(f"obscert.verify.{m}" for m in DISTANCE_MODULES))
-    for importer, source, name in ALLOWED:
-        assert importer.startswith(moving) or source.startswith(moving), (importer, source, name)
 
 
 # ----------------------------------------------------------------- the checker itself

@@ -87,16 +87,16 @@ class Tolerances:
         Relative precision of the data in the balanced coordinates (module docstring);
         ``None`` (default) means ``rank_rtol``.  Must be < 1.
     covering_evaluations
-        Budget of the covering lower bound (:mod:`obscert.verify.covering`) when the robust
+        Budget of the covering lower bound (:mod:`obscert.distance.covering`) when the robust
         certificate alone does not decide: evaluated cell centres (a stacked SVD or a
         Cholesky threshold test each).  Default ``200_000`` (seconds at ``n = 100`` on one
         core; a decided bracket is usually reached after a few thousand).  A positive integer.
     refine_evaluations
         Budget of the covering that sharpens an already decided bracket whose lower end is
-        below a tenth of the upper (``REFINE_RATIO`` of :mod:`obscert.certify.robust_route`).
+        below a tenth of the upper (``REFINE_RATIO`` of :mod:`obscert.distance.bracket`).
         Default ``2000``.  A positive integer.
     level_set_evaluations, level_set_refine_evaluations
-        Budgets of the continuous-time level-set lower bound (:mod:`obscert.verify.level_set`;
+        Budgets of the continuous-time level-set lower bound (:mod:`obscert.distance.level_set`;
         eigenvalue solves plus SVDs) when nothing decided yet (default ``4000``) and when a
         decided bracket is sharpened (default ``600``; planted n <= 40 need 20 to 400).
 

@@ -51,6 +51,6 @@ def test_a_verdict_that_changes_with_load_is_an_error(monkeypatch):
         def __init__(self, v):
             self.verdict = v
 
-    monkeypatch.setattr("obscert.certify.detectability.certify_detectability", lambda s: Fake(next(verdicts)))
+    monkeypatch.setattr("obscert.certify.pipeline.certify_detectability", lambda s: Fake(next(verdicts)))
     with pytest.raises(RuntimeError, match="changed with the machine's load"):
         contention_rows((8,), rounds=1)

@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import obscert
-import obscert.certify.detectability
+import obscert.certify.pipeline
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parents[1] / "data" / "problems"

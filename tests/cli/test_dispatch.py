@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 import obscert
-import obscert.certify.detectability
+import obscert.certify.pipeline
 from obscert.cli import EXIT_CODES
 
 ROOT = Path(__file__).resolve().parents[2]

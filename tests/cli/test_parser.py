@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 import obscert
-import obscert.certify.detectability
+import obscert.certify.pipeline
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "problems" / "paper"

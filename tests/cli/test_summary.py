@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import obscert
-import obscert.certify.detectability
+import obscert.certify.pipeline
 from obscert.problems import load_problem
 
 ROOT = Path(__file__).resolve().parents[2]

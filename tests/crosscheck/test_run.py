@@ -182,7 +182,7 @@ def test_h2_difference_beyond_its_limit_is_a_disagreement(monkeypatch):
 
 @pytest.mark.slow
 def test_exact_item_up_to_the_automatic_exact_size(monkeypatch):
-    from obscert.certify.detectability import EXACT_AUTO_MAX_N
+    from obscert.certify.pipeline import EXACT_AUTO_MAX_N
 
     assert cc.EXACT_MAX_N == EXACT_AUTO_MAX_N == 100
     pl = planted_system(32, [-0.5] * 4, p=8, rng=np.random.default_rng(5))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import obscert as oc
-from obscert.certify.balanced_pair import scaled_pair
+from obscert.distance.pair import scaled_pair
 from obscert.errors import ModelError
 from obscert.filters.hinf import hinf_norm
 from obscert.observer import ObserverDesign, synthesize_observer

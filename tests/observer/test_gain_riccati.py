@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 
 from obscert.bench.design_radii import reference_radius
-from obscert.certify.balanced_pair import scaled_pair
+from obscert.distance.bounded_real import verify_bounded_real
+from obscert.distance.pair import scaled_pair
 from obscert.models import sins16
 from obscert.observer import synthesize_observer
 from obscert.observer.design_radius import gain_radius, scaled_gain
 from obscert.observer.gain_riccati import NORM_RTOL, radius_norm, riccati_candidates
 from obscert.testing.planted import planted_system
-from obscert.verify.bounded_real import verify_bounded_real
 
 
 @pytest.mark.parametrize("dt", [None, 0.1])

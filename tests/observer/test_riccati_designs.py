@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import obscert.certify.candidates as candidates
+import obscert.certify.lyapunov_pair as candidates
 import obscert.observer.riccati_designs as rd
 from obscert.filters.h2_norm import error_system
 from obscert.filters.hinf import verify_gamma

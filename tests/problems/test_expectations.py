@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from obscert.certify.detectability import certify_detectability
+from obscert.certify.pipeline import certify_detectability
 from obscert.problems import Problem, load_problem, parse_problem
 from obscert.problems.expectations import check_expectations, evaluate_problem
 from obscert.structure import observability

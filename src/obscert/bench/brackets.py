@@ -5,7 +5,7 @@ non-detectability of the balanced pair, ``lower <= d / ||[A_b; C_b]||_2 <= upper
 (R. Eising, Systems & Control Letters 4 (1984), for the distance).  ``upper`` is a verified
 witness perturbation (a pair at that distance is not detectable), an argument independent of
 the lower end's proof (a bounded-real certificate, the level sets of
-:mod:`obscert.verify.level_set` in continuous time, or the covering), so ``lower / upper`` in
+:mod:`obscert.distance.level_set` in continuous time, or the covering), so ``lower / upper`` in
 ``(0, 1]`` is a proven lower bound of ``lower / d``: how close the proven lower end is to the
 distance itself.  It is measured over detectable planted systems (n 3-40, 1-6 stable
 unobservable modes, ill-scaling up to 1e6), per time domain, together with the proof that
@@ -48,12 +48,12 @@ def bracket_ratios(seed: int, count: int = BRACKET_FAMILY_COUNT) -> dict[str, An
         Per time domain (``"continuous"``, ``"discrete"``) and over both (``"all"``):
         ``count``, ``median``, ``worst``, ``wrong`` (verdicts other than detectable),
         ``methods`` (how many lower ends each proof gave, by
-        :class:`~obscert.certify.lower_method.LowerBoundMethod` value) and ``met`` (the
+        :class:`~obscert.distance.bracket.LowerBoundMethod` value) and ``met`` (the
         :data:`BRACKET_TARGETS` of the domain, and no wrong verdict).
     """
-    from ..certify.bracket import distance_to_non_detectability
     from ..certify.certificate import Verdict
-    from ..certify.detectability import certify_detectability
+    from ..certify.pipeline import certify_detectability
+    from ..distance.bracket import distance_to_non_detectability
 
     out: dict[str, Any] = {}
     every: list[float] = []

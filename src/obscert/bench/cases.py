@@ -152,7 +152,7 @@ def _require_detectable(cert: DetectabilityCertificate, what: str) -> None:
 
 def _certify(method: str) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
-        from ..certify.detectability import certify_detectability
+        from ..certify.pipeline import certify_detectability
 
         def run() -> str:
             cert = certify_detectability(bs.system, method=method)
@@ -164,7 +164,7 @@ def _certify(method: str) -> Callable[[BenchSystem], Timed]:
 
 def _certify_fast(bs: BenchSystem) -> Timed:
     """``robust=False``, timed; the robust route's verdict (untimed, once) must be the same."""
-    from ..certify.detectability import certify_detectability
+    from ..certify.pipeline import certify_detectability
 
     robust = certify_detectability(bs.system)
     _require_detectable(robust, f"{bs.key} certify_detectability() (the robust route)")
@@ -218,7 +218,7 @@ def _flight(bs: BenchSystem) -> Timed:
 
 
 def _certify_exact(bs: BenchSystem) -> Timed:
-    from ..certify.detectability import certify_detectability
+    from ..certify.pipeline import certify_detectability
 
     def run() -> str:
         cert = certify_detectability(bs.system, exact=True)
@@ -229,7 +229,7 @@ def _certify_exact(bs: BenchSystem) -> Timed:
 
 def _residual_bound(kind: str) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
-        from ..certify.detectability import certify_detectability
+        from ..certify.pipeline import certify_detectability
         from ..verify.balls import residual_enclosure_arb
         from ..verify.inputs import certificate_data
         from ..verify.residual import continuous_residual, discrete_residual
@@ -253,7 +253,7 @@ def _residual_bound(kind: str) -> Callable[[BenchSystem], Timed]:
 
 def _verify(mode: Mode) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
-        from ..certify.detectability import certify_detectability
+        from ..certify.pipeline import certify_detectability
         from ..verify import verify_lyapunov
 
         cert = certify_detectability(bs.system)

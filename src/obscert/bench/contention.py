@@ -122,7 +122,7 @@ def contention_rows(sizes: tuple[int, ...] = CONTENTION_SIZES, *, rounds: int = 
     progress : callable, optional
         Called with one line per model.
     """
-    from ..certify.detectability import certify_detectability
+    from ..certify.pipeline import certify_detectability
 
     rows = []
     for n in sizes:

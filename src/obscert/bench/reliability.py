@@ -72,7 +72,7 @@ TRUTH_RTOL = 1e-12
 DEFAULT_COUNT = 10_000
 FAULT_TARGETS = (("obscert.lmi.detectability", "detectability_lmi"),)
 """``(module, function)`` of the LMI entry points certification calls (looked up at call
-time by :mod:`obscert.certify.detectability`, so replacing the module attribute reaches it)."""
+time by :mod:`obscert.certify.pipeline`, so replacing the module attribute reaches it)."""
 
 
 def _tolerances(data_rtol: float | None) -> Tolerances:
@@ -166,14 +166,14 @@ def _bracket(cert: Any, sys: Any, tol: Tolerances) -> tuple[Any, str]:
     dist = getattr(cert, "distance", None)
     if dist is not None and hasattr(dist, "lower"):
         return dist, "certificate"
-    from ..certify.bracket import distance_to_non_detectability
+    from ..distance.bracket import distance_to_non_detectability
     return distance_to_non_detectability(sys, tol), "distance_to_non_detectability"
 
 
 def _certify_record(case: ReliabilityCase, tol: Tolerances, method: str, seed: int
                     ) -> dict[str, Any]:
-    from ..certify.detectability import certify_detectability
-    from ..certify.stored import verify_certificate
+    from ..certify.certificate import verify_certificate
+    from ..certify.pipeline import certify_detectability
 
     rec: dict[str, Any] = {}
     t0 = time.perf_counter()

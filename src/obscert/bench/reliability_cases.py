@@ -5,7 +5,7 @@ index])``), so a single case can be reproduced without the rest of the run.
 
 The truth is a bracket ``truth_lower <= d / nu <= truth_upper`` of the relative distance
 to non-detectability in the coordinates of the yardstick (the exactly scaled pair of
-:func:`obscert.certify.balanced_pair.scaled_pair`: ``A_s``, ``C_s``, ``nu = ||[A_s; C_s]||_2``),
+:func:`obscert.distance.pair.scaled_pair`: ``A_s``, ``C_s``, ``nu = ||[A_s; C_s]||_2``),
 obtained *without* the certificate under test:
 
 ``truth_upper``
@@ -76,7 +76,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from ..certify.balanced_pair import scaled_pair
+from ..distance.pair import scaled_pair
 from ..system import LinearSystem
 from ..testing.planted import planted_system, random_orthogonal
 

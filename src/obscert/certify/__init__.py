@@ -8,8 +8,11 @@ May import: the core, verify, structure, models, filters, lmi.
 
 from __future__ import annotations
 
-from .balanced_pair import scaled_pair
-from .bracket import DistanceBracket, distance_to_non_detectability
+from ..distance import bracket  # noqa: F401  (obscert.certify.bracket, where the bracket lived)
+from ..distance.bounded_real import RobustCertificate, robust_certificate
+from ..distance.bracket import DistanceBracket, distance_to_non_detectability
+from ..distance.evidence import Perturbation, RobustEvidence
+from ..distance.pair import scaled_pair
 from .certificate import (
     CertificateCheck,
     DetectabilityCertificate,
@@ -17,12 +20,10 @@ from .certificate import (
     Verdict,
     Witness,
     check_certificate,
+    verify_certificate,
 )
-from .detectability import certify_detectability
-from .evidence import Perturbation, RobustEvidence
 from .max_rate import MaxDecayRate, max_decay_rate
-from .robust import RobustCertificate, robust_certificate
-from .stored import verify_certificate
+from .pipeline import certify_detectability
 
 __all__ = [
     "certify_detectability",

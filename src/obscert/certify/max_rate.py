@@ -22,9 +22,9 @@ from ..structure.balance import nearest_power_of_two
 from ..structure.observability import observability
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from .candidates import decay_headroom
 from .certificate import DetectabilityCertificate, Verdict
-from .detectability import certify_detectability
+from .lyapunov_pair import decay_headroom
+from .pipeline import certify_detectability
 
 __all__ = ["MaxDecayRate", "MaxRateShortfall", "max_decay_rate"]
 

@@ -19,15 +19,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .. import verify as _verify
-from .._arrays import frozen
+from ..arrays import frozen
+from ..distance.evidence import Perturbation, check_perturbation
+from ..distance.pair import ScaledPair, scaled_pair, shifted_matrix
 from ..structure.observability import ObservabilityReport
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
 from ..tolerances import Tolerances
-from ..verify.scaled_pair import ScaledPair
-from .balanced_pair import scaled_pair, shifted_matrix
 from .certificate import Witness
-from .evidence import Perturbation, check_perturbation
 
 __all__ = ["witness_margin", "shift_eig", "float_witness", "exact_witness",
            "witness_from_perturbation", "point_perturbation"]
@@ -102,7 +101,7 @@ def point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = N
     given mode of the scaled pair, else at ``lambda = 0`` (``1`` in discrete time).
 
     ``pair``: the scaled pair of the shifted data
-    (:func:`~obscert.certify.balanced_pair.scaled_pair` of ``shifted_matrix(sys.A, rate)``
+    (:func:`~obscert.distance.pair.scaled_pair` of ``shifted_matrix(sys.A, rate)``
     and ``sys.C``) when the caller has built it already; else ``balancing``, the
     :func:`~obscert.structure.balance.balance_pair` of those matrices, if known.
     ``upper=False``: the pair built here skips its proven norm upper bound (``inf``).

@@ -71,7 +71,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..certify.detectability import EXACT_AUTO_MAX_N, certify_detectability
+from ..certify.pipeline import EXACT_AUTO_MAX_N, certify_detectability
 from ..entry import entry_point
 from ..errors import ModelError
 from ..filters.riccati import KalmanFilter

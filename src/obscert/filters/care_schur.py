@@ -3,7 +3,7 @@
 ``A X + X A' - X C'C X + I = 0``: the stabilising solution from the stable invariant
 subspace of its Hamiltonian (A. J. Laub, "A Schur method for solving algebraic Riccati
 equations", IEEE TAC 24(6), 1979).  The closed-form detectability candidates
-(:mod:`obscert.certify.candidates`) build ``P1 = X^{-1}`` from it; nothing rests on it
+(:mod:`obscert.certify.lyapunov_pair`) build ``P1 = X^{-1}`` from it; nothing rests on it
 unverified.
 """
 

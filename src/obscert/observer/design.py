@@ -38,9 +38,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..arrays import frozen, matrix_from_json, matrix_to_json, parse_json_text
-from ..certify.bracket import DistanceBracket
 from ..certify.certificate import DetectabilityCertificate
-from ..certify.evidence import RobustEvidence
+from ..distance.bracket import DistanceBracket
+from ..distance.evidence import RobustEvidence
 from ..errors import ModelError, VerificationError
 from ..system import LinearSystem
 

@@ -6,7 +6,7 @@ A gain ``L`` of ``x_hat' = A x_hat + L (y - C x_hat)`` keeps the error dynamics
 of Hinrichsen and Pritchard, Systems & Control Letters 7 (1986) 1-10), since the perturbed
 error dynamics are ``F + [I, -L] [dA; dC]``.  A radius is *proven* for the gain by the
 bounded-real inequality of :func:`obscert.verify.verify_bounded_real` on the exactly scaled
-pair (:mod:`obscert.verify.scaled_pair`; ``L_s = D^-1 L E``, time scaling leaves it
+pair (:mod:`obscert.distance.pair`; ``L_s = D^-1 L E``, time scaling leaves it
 unchanged), continuous time
 
 .. math:: -\big(F_s^T P + P F_s + \delta^2 I + P B B^T P\big) > 0,\quad P > 0,\quad
@@ -23,7 +23,7 @@ given; the certificate matrix is a candidate tried in this order, until one prov
   fixed gain at ``gamma = kappa h`` for ``kappa`` slightly above 1, continuous and discrete
   time (:mod:`obscert.observer.gain_riccati`): the proven radius is then close to
   ``1 / (kappa h)``;
-* the fallbacks of :mod:`obscert.certify.fixed_gain` (the unrefined Riccati solution and
+* the fallbacks of :mod:`obscert.distance.bounded_real` (the unrefined Riccati solution and
   the scaled Lyapunov solution, continuous time; the Stein solution
   ``Y = F Y F' + B B' + I``, discrete time);
 * in continuous time, the design's own Lyapunov matrix in the scaled coordinates
@@ -50,14 +50,17 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..arrays import frozen
-from ..certify.balanced_pair import scaled_pair
-from ..certify.bracket import DistanceBracket, pair_scales
-from ..certify.evidence import RobustEvidence, check_robust_evidence
-from ..certify.fixed_gain import append_fixed_gain_candidates
+from ..distance.bounded_real import (
+    BoundedRealCheck,
+    append_fixed_gain_candidates,
+    best_delta_estimate,
+    verify_bounded_real,
+)
+from ..distance.bracket import DistanceBracket, pair_scales
+from ..distance.evidence import RobustEvidence, check_robust_evidence
+from ..distance.pair import ScaledPair, scaled_pair
 from ..errors import ModelError
 from ..system import LinearSystem, as_real_matrix
-from ..verify.bounded_real import BoundedRealCheck, best_delta_estimate, verify_bounded_real
-from ..verify.scaled_pair import ScaledPair
 from .gain_riccati import radius_norm, riccati_candidates
 
 __all__ = ["GainRadius", "gain_radius", "design_distance", "check_gain_evidence",
@@ -185,7 +188,7 @@ def gain_radius(sys: LinearSystem, L: ArrayLike, *, P: ArrayLike | None = None,
     Y : array_like, optional
         A certificate matrix of the scaled pair tried first (exactly symmetric).
     pair : ScaledPair, optional
-        The scaled pair of ``sys`` (:func:`obscert.certify.balanced_pair.scaled_pair`), if
+        The scaled pair of ``sys`` (:func:`obscert.distance.pair.scaled_pair`), if
         already computed.
 
     Returns
@@ -247,7 +250,7 @@ def _direct_evidence(sys: LinearSystem, pair: ScaledPair, Y: Array, L_s: Array
                      ) -> RobustEvidence | None:
     """Evidence at the level just inside the floating-point estimate of the best radius of
     ``(Y, L_s)``, proven by one re-check as stored
-    (:func:`obscert.certify.evidence.check_robust_evidence`); ``None`` when it fails (the
+    (:func:`obscert.distance.evidence.check_robust_evidence`); ``None`` when it fails (the
     caller then searches the level with :func:`obscert.verify.verify_bounded_real`)."""
     if not (np.array_equal(Y, Y.T) and np.all(np.isfinite(Y))):
         return None
@@ -292,7 +295,7 @@ def check_gain_evidence(ev: RobustEvidence, sys: LinearSystem, L: ArrayLike
     """Re-prove stored gain evidence: ``(ok, reason, radius)``.
 
     The evidence must be about this gain (``ev.L == D^-1 L E`` exactly) and re-verify at
-    its stored radius (:func:`obscert.certify.evidence.check_robust_evidence` at the plain
+    its stored radius (:func:`obscert.distance.evidence.check_robust_evidence` at the plain
     rate).
     """
     if ev.kind != "bounded-real" or ev.L is None:

@@ -39,7 +39,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from ..certify.riccati import stable_basis
+from ..distance.bounded_real import stable_basis
 from ..filters.hinf import hinf_norm
 from ..system import as_real_matrix
 from ..verify import certify_positive_definite

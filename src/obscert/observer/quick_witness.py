@@ -7,7 +7,7 @@ eigenpair (Eising 1984), so its size, bounded rigorously
 (:func:`obscert.certify.witnesses.point_perturbation`), is an upper bound of the distance to
 non-detectability.  A design needs the upper end only to show how close its gain comes to
 the best any gain can do (its verdict rests on the proven radius), so instead of the global
-search of :func:`obscert.verify.witness_bound.witness_upper_bound` the points are
+search of :func:`obscert.distance.witness_bound.witness_upper_bound` the points are
 ``lambda = 0`` (``1``) and the projections onto the boundary of the
 :data:`POINTS` eigenvalues of ``A_s`` nearest it; the point of the smallest computed
 ``sigma_min`` is verified (the next one if it does not verify).
@@ -20,8 +20,8 @@ import math
 import numpy as np
 
 from ..certify.witnesses import point_perturbation
+from ..distance.pair import ScaledPair
 from ..system import LinearSystem
-from ..verify.scaled_pair import ScaledPair
 
 __all__ = ["POINTS", "quick_upper"]
 

@@ -36,8 +36,8 @@ SDP (:mod:`obscert.observer.lmi_design`, :mod:`obscert.observer.h2_hinf`).
 * **Decay.**  A rate ``a`` (continuous) by the filter CARE of the shifted balanced pair
   ``(A + a I, C)``, a factor ``rho`` (discrete) by the DARE of ``(A / rho, C)``, in the
   observability staircase of the pair; the closed-form Lyapunov matrix of
-  :func:`obscert.certify.candidates.lyapunov_candidate` first, then the Lyapunov matrix of
-  that gain's closed loop (:func:`obscert.certify.candidates.closed_loop_candidate`)
+  :func:`obscert.certify.lyapunov_pair.lyapunov_candidate` first, then the Lyapunov matrix of
+  that gain's closed loop (:func:`obscert.certify.lyapunov_pair.closed_loop_candidate`)
   (:func:`decay_candidate`).
 
 Only single-system designs without a gain bound, pole region or rate maximisation have
@@ -113,7 +113,7 @@ class RiccatiCandidate:
         ``"kalman"`` (filter CARE/DARE), ``"hinf-hamiltonian"`` / ``"hinf-dare"`` (the
         H-infinity filter Riccati equation), ``"structure+riccati"`` /
         ``"structure-gain+lyapunov"`` (decay, see
-        :mod:`obscert.certify.candidates`).
+        :mod:`obscert.certify.lyapunov_pair`).
     L, P : ndarray or None
         Gain and (decay only) Lyapunov matrix in original coordinates; ``None`` with
         ``note`` saying why when no candidate was built.
@@ -421,11 +421,11 @@ def hinf_candidate(sys: LinearSystem, *, G: Array, E: Array) -> RiccatiCandidate
 def decay_candidate(sys: LinearSystem, report: Any, rate: float) -> tuple[RiccatiCandidate, Any]:
     """A verified decay design from the shifted Riccati route, or the last failure.
 
-    The closed-form candidate of :func:`obscert.certify.candidates.lyapunov_candidate`
+    The closed-form candidate of :func:`obscert.certify.lyapunov_pair.lyapunov_candidate`
     (CARE of ``(A11 + a I, C1)``, DARE of ``(A11 / rho, C1)`` in the balanced
     observability staircase, when the unobservable part leaves room for the rate), then
     the same gain with the Lyapunov matrix of its closed loop
-    (:func:`obscert.certify.candidates.closed_loop_candidate`); each is checked by
+    (:func:`obscert.certify.lyapunov_pair.closed_loop_candidate`); each is checked by
     :func:`obscert.observer.design_check.check_design_data`.
 
     Parameters
@@ -442,7 +442,7 @@ def decay_candidate(sys: LinearSystem, report: Any, rate: float) -> tuple[Riccat
         The first candidate whose check is ok, else the last one tried and its check
         (``None`` when no candidate could be built).
     """
-    from ..certify.candidates import closed_loop_candidate, decay_headroom, lyapunov_candidate
+    from ..certify.lyapunov_pair import closed_loop_candidate, decay_headroom, lyapunov_candidate
     from .design_check import check_design_data
 
     room = decay_headroom(report)

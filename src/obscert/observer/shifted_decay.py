@@ -99,7 +99,7 @@ def verified_decay_candidates(sys: LinearSystem, rate: float, tol: Any = None) -
     :func:`shifted_decay_candidates`, then the robust certificate's ``(P, L)`` (a gain chosen
     for its robustness radius).  Generated lazily."""
     from ..certify.certificate import Verdict
-    from ..certify.detectability import certify_detectability
+    from ..certify.pipeline import certify_detectability
     from .design_check import check_design_data
 
     def certified(robust: bool) -> list[tuple[Array, Array, str]]:

@@ -37,7 +37,7 @@ def refuting_certificate(design: ObserverDesign, tol: Tolerances
     """The first vertex (index, certificate) that :func:`obscert.certify_detectability`
     proves not detectable within the data's precision; ``(0, certificate of the nominal
     system)`` when none is, so that the caller can quote it."""
-    from ..certify.detectability import certify_detectability
+    from ..certify.pipeline import certify_detectability
 
     first: DetectabilityCertificate | None = None
     for i, sys in enumerate(design.systems):
@@ -131,7 +131,7 @@ def settle_verdict(design: ObserverDesign, tol: Tolerances, hint: str = "") -> O
 
 def _zero_bracket(design: ObserverDesign, cert: DetectabilityCertificate | None) -> Any:
     """A bracket with no proven radius for a designed gain whose radius could not be tried."""
-    from ..certify.bracket import DistanceBracket
+    from ..distance.bracket import DistanceBracket
 
     if cert is not None and cert.distance is not None:
         d = cert.distance

@@ -243,7 +243,7 @@ def check_certify(certify: Mapping[str, Any], system: LinearSystem) -> None:
     ModelError
         Naming the option.
     """
-    from ..certify.detectability import _requested_rate
+    from ..certify.pipeline import _requested_rate
 
     method = certify.get("method", "auto")
     if method not in CERTIFY_METHODS:

@@ -116,7 +116,7 @@ def assert_verdict(sys: LinearSystem, verdict: str, **kw: Any) -> Any:
 
 
 def _certify(sys: LinearSystem, **kw: Any) -> Any:
-    from ..certify.detectability import certify_detectability
+    from ..certify.pipeline import certify_detectability
 
     return certify_detectability(sys, **kw)
 

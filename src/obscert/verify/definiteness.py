@@ -86,7 +86,7 @@ def cholesky_error_factor(n: int) -> float:
     return fraction_up(num, den - num)
 
 
-#: The former private name, still imported by :mod:`obscert.verify.normal_threshold`; goes
+#: The former private name, still imported by :mod:`obscert.distance.singular`; goes
 #: when that module imports :func:`cholesky_error_factor`.
 _cholesky_factor = cholesky_error_factor
 

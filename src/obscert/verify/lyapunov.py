@@ -56,7 +56,7 @@ from .definiteness import (
     certify_validated,
     row_sum_norm_upper,
 )
-from .distance import DistanceEstimate, DualCheck, distance_estimate, verify_dual
+from .dual_certificate import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .exact_definiteness import integer_pd
 from .floating import down, up
 from .inputs import SYMMETRY_RTOL, certificate_data, time_domain

@@ -1,8 +1,8 @@
 r"""Smallest singular values of ``M(c) = [A - c I; C]`` at many points by LAPACK's SVD, in
 stacks of bounded size.
 
-The covering (:mod:`obscert.verify.covering`), the witness search
-(:mod:`obscert.verify.witness_search`) and the level sets (:mod:`obscert.verify.level_set`)
+The covering (:mod:`obscert.distance.covering`), the witness search
+(:mod:`obscert.distance.witness_bound`) and the level sets (:mod:`obscert.distance.level_set`)
 evaluate ``sigma_min(M(c_k))`` at batches of points by one stacked call of
 ``numpy.linalg.svd`` (values only).  A stack of ``k`` copies of the ``(n + p) x n`` complex
 matrix takes ``16 k (n + p) n`` bytes: 1.1 GB for 64 points at ``n = 1000``, 4.5 GB at

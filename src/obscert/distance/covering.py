@@ -1,12 +1,28 @@
-r"""Global lower bound of the distance to non-detectability by Lipschitz branch and bound.
+r"""The covering: a global lower bound of the distance by Lipschitz branch and bound over dyadic cells.
 
-For the scaled pair ``(A, C)`` (:mod:`obscert.verify.scaled_pair`) the distance is
+The region of the covering bound (:mod:`obscert.distance.covering`) and its dyadic cells.
+
+**Region.**  ``Omega`` is ``{Re lambda >= 0}`` (continuous time) or ``{|lambda| >= 1}``
+(discrete time).  For ``|lambda| > R = ||A||_2 + upper`` (``upper`` a proven upper bound
+of ``d``, ``||A||_2`` bounded above rigorously) ``sigma(lambda) >= sigma_min(A - lambda I)
+>= |lambda| - ||A||_2 > upper >= d``, so the minimum is attained in ``|lambda| <= R``.  ``A``
+and ``C`` are real, so ``M(conj(lambda)) = conj(M(lambda))`` has the same singular values
+and ``Im lambda >= 0`` suffices: the half disc ``{Re >= 0, Im >= 0, |lambda| <= R}``
+(continuous) or the half annulus ``{1 <= |lambda| <= R, Im >= 0}`` (discrete).  The
+bounding box (side a power of two, so every centre and half-width is an exact dyadic
+number) is split into squares; a cell is discarded only if it provably misses the region
+(distances to the origin of its corners and nearest point, compared with a relative
+safety margin that keeps doubtful cells).
+
+Global lower bound of the distance to non-detectability by Lipschitz branch and bound.
+
+For the scaled pair ``(A, C)`` (:mod:`obscert.distance.pair`) the distance is
 
 .. math:: d = \min_{\lambda\in\Omega}\sigma(\lambda),\qquad
           \sigma(\lambda) = \sigma_{\min}(M(\lambda)),\quad
           M(\lambda) = \begin{bmatrix} A - \lambda I \\ C \end{bmatrix}
 
-(:mod:`obscert.verify.witness_bound`).  This module proves ``d >= lower`` for the whole region
+(:mod:`obscert.distance.witness_bound`).  This module proves ``d >= lower`` for the whole region
 by covering it with squares, a global argument that needs no observer gain.
 
 **Lipschitz bound.**  ``M(lambda) - M(c) = -(lambda - c) [I; 0]`` has 2-norm
@@ -39,7 +55,7 @@ of the library's SVD; every other step rounds towards the safe side (``nextafter
 
 **Region.**  The half disc (continuous time) or half annulus (discrete time) of
 radius ``R = ||A||_2 + upper`` in ``Im lambda >= 0``, tiled by dyadic squares
-(:mod:`obscert.verify.covering_region`).
+(:mod:`obscert.distance.covering`).
 
 **Search.**  Best first: a heap keyed by the cell's lower bound; the cells with the
 smallest bounds are split into four in batches, the new centres evaluated together by
@@ -51,13 +67,13 @@ binary64; the result says which.  No clock is read for a decision: the bound is 
 function of the pair and the arguments alone, so a stored covering is re-run to the same
 bits.  Every centre evaluated by the SVD that lies in ``Omega`` is an upper-bound
 candidate: the best ones are returned so that a verified witness can be built there
-(:func:`obscert.verify.witness_bound.witness_from_starts`).
+(:func:`obscert.distance.witness_bound.witness_from_starts`).
 
 **Threshold test.**  Most evaluated cells are leaves: a cell of half-width ``h`` is
 settled at the threshold ``t`` once ``sigma(c) >= t + sqrt(2) h``, a yes/no question that
 does not need the value.  For ``n >= 32`` states (below, the stacked SVD is as cheap) each
 new cell is first given the rigorous test ``sigma(c) >= (1 + 2^-20) t + sqrt(2) h`` of
-:mod:`obscert.verify.normal_threshold` (a shifted complex Cholesky factorisation of the
+:mod:`obscert.distance.singular` (a shifted complex Cholesky factorisation of the
 normal matrix ``M(c)^H M(c)``, about a tenth of a values-only SVD at ``n = 100``, and
 rigorous under IEEE arithmetic alone); a cell that passes keeps that bound.  The SVD is
 used where the value is needed: where the test cannot resolve the level (``t`` near
@@ -86,16 +102,66 @@ from numpy.typing import NDArray
 
 from ..entry import announce_phase
 from ..errors import ModelError
-from .covering_region import in_region, initial_cells, keep_cells
-from .floating import U, add_up, up
-from .normal_threshold import normal_form, threshold_resolvable, threshold_test
-from .norms import norm2_upper
-from .scaled_pair import ScaledPair
-from .shifted_values import shifted_smallest_values
+from ..verify.floating import U, add_up, up
+from ..verify.norms import norm2_upper
+from ..verify.shifted_values import shifted_smallest_values
+from .pair import ScaledPair
+from .singular import normal_form, threshold_resolvable, threshold_test
 
-__all__ = ["SVD_ERROR_FACTOR", "CoveringBound", "covering_lower_bound", "svd_error_bound"]
+__all__ = [
+    "in_region", "initial_cells", "keep_cells", "SVD_ERROR_FACTOR", "CoveringBound",
+    "covering_lower_bound", "svd_error_bound",
+]
+
 
 Array = NDArray[np.float64]
+
+_MARGIN = 1e-12
+"""Relative safety margin of the region test: a cell is kept when in doubt."""
+_INITIAL = 8
+"""Initial cells per side of the bounding box (16 across in discrete time)."""
+
+
+def keep_cells(x: Array, y: Array, h: Array, discrete: bool, radius: float) -> NDArray[np.bool_]:
+    """Cells ``[x-h, x+h] x [y-h, y+h]`` that may meet the region (conservative)."""
+    x0, x1, y0, y1 = x - h, x + h, y - h, y + h  # exact: dyadic numbers
+    out = y1 >= 0.0
+    ylo = np.maximum(y0, 0.0)
+    if discrete:
+        dmax = np.hypot(np.maximum(np.abs(x0), np.abs(x1)), y1)
+        dmin = np.hypot(np.clip(0.0, x0, x1), ylo)
+        out &= dmax >= 1.0 - _MARGIN
+    else:
+        out &= x1 >= 0.0
+        dmin = np.hypot(np.maximum(x0, 0.0), ylo)
+    out &= dmin <= radius * (1.0 + _MARGIN)
+    return out
+
+
+def in_region(c: NDArray[np.complex128], discrete: bool) -> NDArray[np.bool_]:
+    """Centres safely inside ``Omega`` (the witness re-checks exactly)."""
+    if discrete:
+        return np.abs(c) >= 1.0 + 1e-14
+    return c.real >= 0.0
+
+
+def initial_cells(side: float, discrete: bool, radius: float) -> tuple[Array, Array, Array]:
+    """Centres ``x``, ``y`` and half-widths ``h`` of the initial grid of the bounding box.
+
+    The box is ``[0, side] x [0, side]`` (continuous time) or ``[-side, side] x [0, side]``
+    (discrete time), ``side`` a power of two, cut into ``8`` cells per ``side``; only the
+    cells that may meet the region (:func:`keep_cells`) are returned.
+    """
+    h0 = side / (2 * _INITIAL)
+    xs = (np.arange(-_INITIAL if discrete else 0, _INITIAL) * 2 + 1) * h0
+    ys = (np.arange(_INITIAL) * 2 + 1) * h0
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    x, y = X.ravel(), Y.ravel()
+    h = np.full(x.size, h0)
+    keep = keep_cells(x, y, h, discrete, radius)
+    return x[keep], y[keep], h[keep]
+
+
 
 SVD_ERROR_FACTOR = 8.0
 """``8`` in the backward-error constant ``8 (n + p) n u`` of the computed SVD (module
@@ -200,7 +266,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
     Parameters
     ----------
     pair : ScaledPair
-        From :func:`obscert.certify.balanced_pair.scaled_pair`.
+        From :func:`obscert.distance.pair.scaled_pair`.
     upper_abs : float
         A proven upper bound of the distance of the *balanced* pair (a witness's
         ``upper_abs``); it bounds the search region and sets the target.
@@ -212,7 +278,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         threshold test (or both).  The only budget: the search never reads the clock, so
         its result is a function of its arguments alone.
     cholesky : bool or None
-        Settle cells by the Cholesky threshold test (:mod:`obscert.verify.normal_threshold`)
+        Settle cells by the Cholesky threshold test (:mod:`obscert.distance.singular`)
         before any SVD; ``False`` evaluates every centre by the SVD alone; ``None`` (default)
         uses the test from 32 states on.
 

@@ -1,6 +1,12 @@
-"""Global covering lower bound: never above the witness upper bound or any sampled value of
+"""Tests of obscert.distance.covering: the region, its dyadic cells and the covering bound.
+
+Region of the covering: its initial cells cover the half disc / half annulus, and a cell
+is discarded only when it provably misses the region.
+
+Global covering lower bound: never above the witness upper bound or any sampled value of
 sigma_min, close to hand-computed distances, honest about budgets; the fixed-gain fallback
-certificate."""
+certificate.
+"""
 
 from __future__ import annotations
 
@@ -10,15 +16,46 @@ import re
 import numpy as np
 import pytest
 
-from obscert.certify.balanced_pair import scaled_pair
-from obscert.certify.bracket import distance_to_non_detectability
-from obscert.certify.robust import robust_certificate
+from obscert.distance.bounded_real import robust_certificate
+from obscert.distance.bracket import distance_to_non_detectability
+from obscert.distance.covering import covering_lower_bound, in_region, initial_cells, keep_cells
+from obscert.distance.pair import scaled_pair
+from obscert.distance.witness_bound import witness_upper_bound
 from obscert.errors import ModelError
 from obscert.system import LinearSystem
 from obscert.testing import planted_system
 from obscert.testing.planted import integer_block_system
-from obscert.verify.covering import covering_lower_bound
-from obscert.verify.witness_bound import witness_upper_bound
+
+__all__ = []
+
+
+@pytest.mark.parametrize("discrete", [False, True])
+def test_initial_cells_cover_the_region(discrete):
+    radius, side = 3.0, 4.0
+    x, y, h = initial_cells(side, discrete, radius)
+    rng = np.random.default_rng(1)
+    r = rng.uniform(1.0 if discrete else 0.0, radius, 2000)
+    t = rng.uniform(0.0, np.pi if discrete else np.pi / 2, 2000)
+    pts = r * np.exp(1j * t)
+    inside = ((np.abs(pts.real[:, None] - x[None, :]) <= h[None, :])
+              & (np.abs(pts.imag[:, None] - y[None, :]) <= h[None, :]))
+    assert np.all(inside.any(axis=1))
+    assert x.size < (16 if discrete else 8) * 8  # some cells were discarded
+
+
+def test_cells_missing_the_region_are_discarded():
+    h = np.array([0.25])
+    # continuous time: a cell in Re < 0 goes, one touching the imaginary axis stays
+    assert not keep_cells(np.array([-0.5]), np.array([1.0]), h, False, 2.0)[0]
+    assert keep_cells(np.array([-0.25]), np.array([1.0]), h, False, 2.0)[0]
+    # beyond the radius, or below the real axis
+    assert not keep_cells(np.array([3.0]), np.array([3.0]), h, False, 2.0)[0]
+    assert not keep_cells(np.array([1.0]), np.array([-0.5]), h, False, 2.0)[0]
+    # discrete time: a cell inside the unit disc goes, one across the circle stays
+    assert not keep_cells(np.array([0.25]), np.array([0.25]), h, True, 2.0)[0]
+    assert keep_cells(np.array([0.75]), np.array([0.25]), h, True, 2.0)[0]
+    assert list(in_region(np.array([0.5 + 0.1j, -0.1 + 1j]), False)) == [True, False]
+    assert list(in_region(np.array([0.5 + 0.1j, -0.1 + 1j]), True)) == [False, True]
 
 
 def _sampled_min(pair, count=4000, seed=0):
@@ -131,7 +168,7 @@ def test_covering_improves_the_witness_when_the_local_search_misses():
     """On this system the local witness search stops in a local minimum; the covering's best
     centres lead to a smaller verified upper bound (and the bracket, whose global search in
     continuous time starts from the level sets' lines, gets there too)."""
-    from obscert.certify.bracket import witness_after_covering
+    from obscert.distance.bracket import witness_after_covering
 
     sys = planted_system(40, [-0.3, -0.5, -0.7], p=2, spread=1e4,
                          rng=np.random.default_rng(7)).system
@@ -258,10 +295,10 @@ def test_threshold_route_settles_the_initial_grid_without_the_svd():
 
 
 def test_covering_progress_counts_centres_against_its_budget():
+    from obscert.distance.covering import covering_lower_bound
+    from obscert.distance.witness_bound import witness_upper_bound
     from obscert.entry import phase_listener
     from obscert.testing.planted import planted_system
-    from obscert.verify.covering import covering_lower_bound
-    from obscert.verify.witness_bound import witness_upper_bound
 
     rng = np.random.default_rng(5)
     sys = planted_system(12, [-0.3], p=1, rng=rng).system

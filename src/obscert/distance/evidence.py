@@ -2,23 +2,23 @@ r"""The evidence of robust verdicts, stored and re-checked without any solver.
 
 A robust verdict is a statement about every pair within relative distance ``data_rtol``
 of the balanced data (docs/guide/verdicts.md, the rules).  At a requested decay rate the pair is the
-shifted one (:func:`~obscert.certify.balanced_pair.shifted_matrix`), and the rounding of the
-shift (:func:`~obscert.certify.balanced_pair.shift_error_bound`) is subtracted from a
+shifted one (:func:`~obscert.distance.pair.shifted_matrix`), and the rounding of the
+shift (:func:`~obscert.distance.pair.shift_error_bound`) is subtracted from a
 lower bound and added to an upper bound.
 
 * :class:`Perturbation`: the upper-bound witness.  For ``lambda`` exactly in the unstable
   region ``Omega`` and ``v != 0`` of the scaled pair ``(A_s, C_s)``, the perturbation
   ``-r v^H / ||v||^2`` with ``r = [A_s - lambda I; C_s] v`` makes ``(lambda, v)`` an exactly
-  unobservable eigenpair (Eising 1984; :mod:`obscert.verify.witness_bound`); its size is
-  bounded rigorously by :func:`~obscert.verify.witness_bound.witness_residual_upper`.
+  unobservable eigenpair (Eising 1984; :mod:`obscert.distance.witness_bound`); its size is
+  bounded rigorously by :func:`~obscert.distance.witness_bound.witness_residual_upper`.
 * :class:`RobustEvidence`: the lower bound.  Either a bounded-real certificate
-  ``(Y, L)`` of the scaled pair with radius ``delta`` (:mod:`obscert.verify.bounded_real`:
+  ``(Y, L)`` of the scaled pair with radius ``delta`` (:mod:`obscert.distance.bounded_real`:
   every pair within ``delta`` is detectable, one gain for all), or the global covering bound
-  (:mod:`obscert.verify.covering`), which is re-run on re-checking, over the region bounded by
+  (:mod:`obscert.distance.covering`), which is re-run on re-checking, over the region bounded by
   a re-verified witness, or the continuous-time level-set bound
-  (:mod:`obscert.verify.level_set`): its lines ``x`` and squared levels ``q`` are stored, and
+  (:mod:`obscert.distance.level_set`): its lines ``x`` and squared levels ``q`` are stored, and
   re-checking re-proves each line (one eigenvalue solve and the rigorous Bauer-Fike
-  exclusion of :mod:`obscert.verify.axis_exclusion`, no search and no solver) and
+  exclusion of :mod:`obscert.distance.level_set`, no search and no solver) and
   recomputes the Lipschitz bound between them over the region of the re-verified witness.
 
 Malformed evidence (wrong shapes, scale factors that are not powers of two, a non-symmetric
@@ -36,17 +36,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json
+from ..arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json
 from ..errors import ModelError
 from ..system import LinearSystem
-from ..verify.bounded_real import verify_bounded_real
-from ..verify.covering import covering_lower_bound
 from ..verify.floating import down, up
-from ..verify.level_set import check_level_set
-from ..verify.scaled_pair import ScaledPair
-from ..verify.witness_bound import witness_residual_upper
-from ..verify.witness_search import in_region
-from .balanced_pair import pair_from_scales, shift_error_bound, shifted_matrix
+from .bounded_real import verify_bounded_real
+from .covering import covering_lower_bound
+from .level_set import check_level_set
+from .pair import ScaledPair, pair_from_scales, shift_error_bound, shifted_matrix
+from .witness_bound import in_region, witness_residual_upper
 
 __all__ = ["Perturbation", "RobustEvidence", "CoveringRun", "check_perturbation",
            "check_robust_evidence", "stored_pair", "claimed_lower", "CLAIM_DIGITS",
@@ -154,7 +152,7 @@ class Perturbation:
 class CoveringRun:
     """The arguments of the covering that proved a stored lower bound.
 
-    The covering (:func:`~obscert.verify.covering.covering_lower_bound`) is a function of the
+    The covering (:func:`~obscert.distance.covering.covering_lower_bound`) is a function of the
     scaled pair and these arguments alone (it reads no clock), so re-running it with them on
     the rebuilt pair reproduces the issued bound, on any machine.
 
@@ -285,7 +283,7 @@ def check_perturbation(p: Perturbation, sys: LinearSystem, rate: float,
     proven relative bound (``inf`` when not proven).
 
     ``pair``, when given, is the scaled shifted pair of ``sys`` at ``rate`` that the caller
-    has just built for exactly ``p``'s scales (:func:`~obscert.certify.balanced_pair.scaled_pair`
+    has just built for exactly ``p``'s scales (:func:`~obscert.distance.pair.scaled_pair`
     gives the same exact rescaling and norm bounds as :func:`stored_pair`); it is used only
     if its scales are those of ``p``, otherwise the pair is rebuilt.
     """

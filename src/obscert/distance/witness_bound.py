@@ -1,4 +1,6 @@
-r"""The local search behind the witness upper bound (:mod:`obscert.verify.witness_bound`).
+r"""The upper end of the bracket: the local witness search and the verified witness perturbation.
+
+The local search behind the witness upper bound (:mod:`obscert.distance.witness_bound`).
 
 For the scaled pair ``(A, C)`` and ``M(lambda) = [A - lambda I; C]`` the search looks for
 the smallest ``sigma(lambda) = sigma_min(M(lambda))`` over ``Omega = {Re lambda >= 0}``
@@ -21,16 +23,48 @@ local: it may miss the global minimiser, and then bounds ``d`` less tightly.  Th
 once a value reaches the rounding level of ``sigma_min`` (a marginal unobservable mode).
 
 From 48 states on the boundary grid is valued by inverse iteration on the normal matrix
-(:mod:`obscert.verify.normal_values`), the gradient steps take the smallest triple by QR and
-inverse iteration (:mod:`obscert.verify.smallest_singular`), and a local run stops where it
+(:mod:`obscert.distance.singular`), the gradient steps take the smallest triple by QR and
+inverse iteration (:mod:`obscert.distance.singular`), and a local run stops where it
 joins an earlier run's end.  Nothing here is a proof: the witness at the best point is
-verified by :func:`obscert.verify.witness_bound.witness_residual_upper`.
+verified by :func:`obscert.distance.witness_bound.witness_residual_upper`.
+
+Upper bound of the distance to non-detectability: a verified witness perturbation.
+
+For the (scaled, see :mod:`obscert.distance.pair`) pair ``(A, C)`` let
+
+.. math:: M(\lambda) = \begin{bmatrix} A - \lambda I \\ C \end{bmatrix},\qquad
+          d = \min_{\lambda\in\Omega} \sigma_{\min}(M(\lambda)),
+
+with ``Omega = {Re lambda >= 0}`` (continuous time) or ``{|lambda| >= 1}`` (discrete
+time): the distance, in ``||[dA; dC]||_2`` over complex perturbations, to the nearest pair
+that is not detectable (Eising's formula, R. Eising, "Between controllable and
+uncontrollable", Systems & Control Letters 4 (1984) 263-264, for the distance to
+uncontrollability; by duality, and restricting ``lambda`` to ``Omega``, for
+detectability).
+
+**Witness.**  For any ``lambda`` exactly in ``Omega`` and any nonzero ``v`` put
+``r = M(lambda) v`` and ``Delta = -r v^H / ||v||^2``.  Then ``(M(lambda) + Delta) v = 0``:
+the perturbed pair ``(A + dA, C + dC)``, ``[dA; dC] = Delta``, has the exactly unobservable
+eigenpair ``(lambda, v)`` in ``Omega``, and ``||Delta||_2 = ||r|| / ||v||``.  The bound
+``||r||`` is proven: ``r`` is evaluated in real arithmetic with the rounding-error model of
+:mod:`obscert.verify.floating` and the norm of the computed vector and of its error bound
+are bounded above through exact sums of squares.  ``lambda`` is checked to lie in
+``Omega`` exactly (in rational arithmetic in discrete time, pushed outward by ulps when
+needed).  Hence ``upper = ||r||_up / ||v||_low`` bounds ``d`` from above, and dividing by
+a proven lower bound of ``||[A; C]||_2`` bounds the relative distance.
+
+**Search.**  The best ``lambda`` comes from a local search over ``Omega``
+(:mod:`obscert.distance.witness_bound`: projected eigenvalues and a boundary grid as starts,
+L-BFGS-B with the exact gradient).  The search is local: the result is a proven *upper*
+bound, equal to ``d`` when the global minimiser was found.  Marginal unobservable modes (an
+eigenvalue within rounding of the boundary) give an upper bound at rounding level.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -38,14 +72,20 @@ from flint import fmpq
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
+from ..arrays import frozen
 from ..entry import announce_phase
-from .floating import up
-from .normal_threshold import NormalForm, normal_form
-from .normal_values import smallest_values
-from .shifted_values import shifted_smallest_values
-from .smallest_singular import smallest_triple
+from ..errors import ModelError
+from ..verify.floating import add_up, matmul_error, rounding_error, up
+from ..verify.norms import vector_norm_lower, vector_norm_upper
+from ..verify.shifted_values import shifted_smallest_values
+from .pair import ScaledPair
+from .singular import NormalForm, normal_form, smallest_triple, smallest_values
 
-__all__ = ["Sigma", "in_region", "into_region", "search_starts", "descend", "search_bounds"]
+__all__ = [
+    "Sigma", "in_region", "into_region", "search_starts", "descend", "search_bounds", "WitnessBound",
+    "witness_upper_bound", "witness_from_starts", "witness_residual_upper",
+]
+
 
 Array = NDArray[np.float64]
 
@@ -54,8 +94,8 @@ _GRID_STARTS = 3
 _LOCAL_RUNS = 6
 _TRIPLE_MIN_STATES = 48
 """From this many states on the search's gradient steps take the smallest triple by QR and
-inverse iteration (:mod:`obscert.verify.smallest_singular`), the boundary grid is valued by
-inverse iteration on the normal matrix (:mod:`obscert.verify.normal_values`), and a local
+inverse iteration (:mod:`obscert.distance.singular`), the boundary grid is valued by
+inverse iteration on the normal matrix (:mod:`obscert.distance.singular`), and a local
 run that comes near an earlier run's end stops there (``_JOIN``); below, the full SVD is
 cheaper and every run goes to convergence."""
 _JOIN = 1e-3
@@ -149,7 +189,7 @@ class Sigma:
 
     def grid_values(self, lams: list[complex]) -> Array:
         """:meth:`values` along a grid: from 48 states on estimated by inverse iteration on
-        the normal matrix (:func:`~obscert.verify.normal_values.smallest_values`, never below
+        the normal matrix (:func:`~obscert.distance.singular.smallest_values`, never below
         ``sigma_min``; the SVD where it does not settle), below by the stacked SVD."""
         if self.n < _TRIPLE_MIN_STATES:
             return self.values(lams)
@@ -170,7 +210,7 @@ class Sigma:
 
     def value_grad(self, t: Array) -> tuple[float, Array]:
         """Value and gradient from the smallest singular triple: from 48 states on by
-        :func:`~obscert.verify.smallest_singular.smallest_triple` (warm-started from the
+        :func:`~obscert.distance.singular.smallest_triple` (warm-started from the
         previous point's block; its value is never below ``sigma_min``), below by the SVD."""
         lam, d0, d1 = self.lam(t)
         self.count += 1
@@ -281,3 +321,157 @@ def search_starts(f: Sigma, radius: float) -> list[complex]:
     grid = _grid(f, radius, freqs[freqs <= (math.pi if f.discrete else radius)], _GRID_STARTS)
     starts = eig_vals[: _LOCAL_RUNS - len(grid[:2])] + grid[:2]
     return sorted(starts, key=f.value)[:_LOCAL_RUNS]
+
+
+
+
+@dataclass(frozen=True, eq=False)
+class WitnessBound:
+    """A verified witness perturbation and the upper bound of the distance it proves.
+
+    Attributes
+    ----------
+    eigenvalue : complex
+        ``lambda`` of the witness in the units of the balanced pair ``(A_b, C_b)``
+        (``tau`` times the scaled one); exactly in the unstable region.
+    vector : ndarray, shape (n,), complex
+        ``v`` in the balanced coordinates (unit norm up to rounding).
+    upper_abs : float
+        Proven upper bound of ``||Delta||_2 = ||M(lambda) v|| / ||v||`` for the balanced
+        pair: a perturbation of this size makes ``(lambda, v)`` an exactly unobservable
+        eigenpair.
+    upper : float
+        ``upper_abs`` divided by a proven lower bound of ``||[A_b; C_b]||_2``.
+    estimate : float
+        Floating-point ``sigma_min(M(lambda))`` of the scaled pair relative to its norm.
+    evaluations : int
+        Singular-value evaluations of the search.
+    method : str
+    """
+
+    eigenvalue: complex
+    vector: NDArray[np.complex128]
+    upper_abs: float
+    upper: float
+    estimate: float
+    evaluations: int
+    method: str
+
+
+# --------------------------------------------------------------------------- rigorous residual
+def witness_residual_upper(A: Array, C: Array, lam: complex, v: NDArray[np.complex128]
+                           ) -> float:
+    """Proven upper bound of ``||M(lambda) v||_2 / ||v||_2`` for real ``A``, ``C``.
+
+    With ``v = x + i y`` and ``lambda = a + i b`` the residual is evaluated as
+    ``[A x - (a x - b y); C x]`` and ``[A y - (b x + a y); C y]``.  Products ``A x`` err by
+    at most ``gamma_n |A||x| + 2 n ETA`` (:func:`~obscert.verify.floating.matmul_error`),
+    each scalar product, difference and sum by one rounding (``u |z| + ETA``).  The exact
+    norm is at most the norm of the computed vector plus the norm of the error bound.
+    """
+    a, b = float(lam.real), float(lam.imag)
+    x = np.ascontiguousarray(np.real(v), dtype=float)
+    y = np.ascontiguousarray(np.imag(v), dtype=float)
+    absA, absC = np.abs(A), np.abs(C)
+    parts, errors = [], []
+    for part, first, second, sign in ((x, x, y, -1.0), (y, x, y, 1.0)):
+        # lambda v: real part a x - b y, imaginary part b x + a y
+        if sign < 0:
+            t1, t2 = a * first, b * second
+            lv = t1 - t2
+        else:
+            t1, t2 = b * first, a * second
+            lv = t1 + t2
+        e_lv = add_up(rounding_error(t1), rounding_error(t2), rounding_error(lv))
+        av = A @ part
+        e_av = matmul_error(absA, np.abs(part)[:, None])[:, 0]
+        r_top = av - lv
+        e_top = add_up(e_av, e_lv, rounding_error(r_top))
+        cv = C @ part
+        e_cv = matmul_error(absC, np.abs(part)[:, None])[:, 0] if C.shape[0] else np.zeros(0)
+        parts += [r_top, cv]
+        errors += [e_top, e_cv]
+    r = np.concatenate(parts)
+    e = np.concatenate(errors)
+    num = float(add_up(vector_norm_upper(r), vector_norm_upper(e)))
+    den = vector_norm_lower(v)
+    if den <= 0.0:
+        raise ModelError("witness vector v must be nonzero")
+    return float(up(num / den))
+
+
+def witness_upper_bound(pair: ScaledPair) -> WitnessBound:
+    """Proven upper bound of the distance to non-detectability of a scaled pair.
+
+    Parameters
+    ----------
+    pair : ScaledPair
+        From :func:`obscert.distance.pair.scaled_pair`.
+
+    Returns
+    -------
+    WitnessBound
+        See the module docstring for the search and the proof.
+    """
+    A, C, discrete = np.asarray(pair.A), np.asarray(pair.C), pair.discrete
+    n = A.shape[0]
+    if n == 0:
+        raise ModelError("matrix A must have at least one state for a distance bound")
+    f = Sigma(A, C, discrete)
+    radius, bounds, floor = search_bounds(A, pair.norm_upper, discrete)
+    descend(f, search_starts(f, radius), bounds, floor, radius)
+    method = ("witness perturbation -r v^H/||v||^2 at the best lambda of a local search "
+              "(projected eigenvalues, boundary grid, L-BFGS-B), residual bounded rigorously")
+    return _verified(pair, f, method)
+
+
+def _verified(pair: ScaledPair, f: Sigma, method: str) -> WitnessBound:
+    """The verified witness at the best point ``f`` has seen (see the module docstring)."""
+    A, C, discrete = np.asarray(pair.A), np.asarray(pair.C), pair.discrete
+    lam = into_region(f.best_lam, discrete)
+    _, s, Vh = np.linalg.svd(f.matrix(lam), full_matrices=False)
+    v = Vh[-1].conj()
+    res = witness_residual_upper(A, C, lam, v)
+    upper = float(up(res / pair.norm_lower)) if pair.norm_lower > 0 else math.inf
+    tau = pair.time_scale
+    v_b = v / np.linalg.norm(v)
+    norm_est = float(np.linalg.norm(np.vstack([A, C]), 2))
+    return WitnessBound(complex(lam.real * tau, lam.imag * tau), frozen(v_b),
+                        float(up(res * tau)), upper, float(s[-1]) / norm_est if norm_est else 0.0,
+                        f.count, method)
+
+
+def witness_from_starts(pair: ScaledPair, starts: list[complex], *, method: str,
+                        known: Sequence[complex] = ()) -> WitnessBound:
+    """Verified witness after local searches (L-BFGS-B, as in :func:`witness_upper_bound`)
+    from the given points of the *scaled* pair's ``lambda`` plane.
+
+    Used by the global covering (:mod:`obscert.distance.covering`), whose best evaluated
+    centres are the starting points.  The points are projected onto ``Omega``; the
+    witness is proven as in the module docstring, whatever the search did.
+
+    Parameters
+    ----------
+    pair : ScaledPair
+    starts : list of complex
+        Nonempty.
+    method : str
+        Description stored in the result.
+    known : sequence of complex
+        Minima already found (the scaled pair's ``lambda``, e.g. an earlier witness's): from
+        48 states on a run that comes within ``1e-3 R`` of one stops there (it would only
+        find that minimum again).
+
+    Raises
+    ------
+    ModelError
+        If ``starts`` is empty or the pair has no state.
+    """
+    A, C, discrete = np.asarray(pair.A), np.asarray(pair.C), pair.discrete
+    if A.shape[0] == 0 or not starts:
+        raise ModelError("witness_from_starts needs a pair with a state and at least one start")
+    f = Sigma(A, C, discrete)
+    radius, bounds, floor = search_bounds(A, pair.norm_upper, discrete)
+    descend(f, [into_region(complex(z), discrete) for z in starts], bounds, floor, radius,
+            value_first=True, known=known)
+    return _verified(pair, f, method)

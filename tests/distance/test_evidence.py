@@ -12,17 +12,17 @@ import pytest
 
 import obscert as oc
 from obscert.bench.reliability_cases import make_case
-from obscert.certify import robust_route
-from obscert.certify.evidence import (
+from obscert.distance import bracket as robust_route
+from obscert.distance.bracket import robust_outcome
+from obscert.distance.covering import covering_lower_bound
+from obscert.distance.evidence import (
     CoveringRun,
     RobustEvidence,
     check_robust_evidence,
     claimed_lower,
     stored_pair,
 )
-from obscert.certify.robust_route import robust_outcome
 from obscert.errors import ModelError
-from obscert.verify.covering import covering_lower_bound
 
 
 @pytest.fixture(scope="module")

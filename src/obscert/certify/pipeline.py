@@ -3,7 +3,7 @@
 **Robust verdicts (default, ``robust=True``).**  The verdict is a statement about every
 pair within the data's precision ``Tolerances.data_rtol`` of the balanced data (docs/guide/verdicts.md,
 the rules), decided by the proven bracket ``lower <= d <= upper`` of the relative
-distance to non-detectability (:mod:`obscert.certify.robust_route`):
+distance to non-detectability (:mod:`obscert.distance.bracket`):
 
 * "detectable" when a verified robust certificate (bounded-real inequality, or the global
   covering bound) proves ``lower > data_rtol`` (the evidence is ``cert.robust``).
@@ -36,7 +36,7 @@ Decision procedure (docs/guide/verdicts.md, the rules before data precision):
    error is below ``Tolerances.rank_rtol``, the same relative size the rank decision
    treats as zero).  Where the data have exact structure, the exact procedure
    (:mod:`obscert.structure.exact`) gives a rational witness, which is a proof.
-3. Otherwise: candidates (P, L) in the order of :mod:`obscert.certify.candidate_finder`
+3. Otherwise: candidates (P, L) in the order of :mod:`obscert.certify.lyapunov_pair`
    (Riccati on the observable part with a block-diagonal ``P``, the same gain with a
    closed-loop Lyapunov matrix, the Kalman gain of the scaled pair, a bounded-real
    certificate's gain), each verified on the original data
@@ -62,7 +62,11 @@ from typing import Any
 
 import numpy as np
 
-from .._arrays import frozen
+from ..arrays import frozen
+from ..distance.bounded_real import bounded_real_candidate, robust_certificate
+from ..distance.bracket import DistanceBracket, LowerBoundMethod, pair_scales
+from ..distance.pair import ScaledPair, scaled_pair, shifted_matrix
+from ..distance.pair import plain_rate as _is_plain_rate
 from ..entry import announce_phase, entry_point
 from ..errors import ModelError
 from ..structure.observability import ObservabilityReport, observability
@@ -72,16 +76,9 @@ from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from ..verify.floating import down, up
 from ..verify.lyapunov import Mode
 from ..verify.norms import norm2_upper, spectral_norm
-from ..verify.scaled_pair import ScaledPair
-from .balanced_pair import plain_rate as _is_plain_rate
-from .balanced_pair import scaled_pair, shifted_matrix
-from .bracket import DistanceBracket, pair_scales
-from .candidate_finder import ROUTES, bounded_real_candidate, find_verified_pair
 from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
-from .lower_method import LowerBoundMethod
-from .lyapunov_pair import certificate_margins
-from .robust import robust_certificate
-from .robust_verdict import robust_verdict
+from .decision import robust_verdict
+from .lyapunov_pair import ROUTES, certificate_margins, find_verified_pair
 from .witnesses import exact_witness, float_witness, point_perturbation, shift_eig
 
 __all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]

@@ -10,8 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import obscert as oc
-from obscert.certify.certificate import DetectabilityCertificate, Verdict
-from obscert.certify.stored import verify_certificate
+from obscert.certify.certificate import DetectabilityCertificate, Verdict, verify_certificate
 from obscert.lmi.solver import SolveOutcome, SolveStatus
 from obscert.models import single_channel_augmented, sins16
 from obscert.testing.planted import planted_system
@@ -300,10 +299,9 @@ def _reference_fast(sys: oc.LinearSystem) -> dict:
     shares and skips."""
     import math
 
-    from obscert.certify.balanced_pair import scaled_pair
-    from obscert.certify.candidates import lyapunov_candidate
-    from obscert.certify.lyapunov_pair import rate_estimate
+    from obscert.certify.lyapunov_pair import lyapunov_candidate, rate_estimate
     from obscert.certify.witnesses import point_perturbation
+    from obscert.distance.pair import scaled_pair
     from obscert.structure.exact import exact_observability
     from obscert.structure.observability import observability
     from obscert.verify import robustness_radius, verify_lyapunov, verify_witness_exact
