@@ -24,7 +24,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ..system import LinearSystem
-from ..verify.lyapunov import Mode
+from ..verify.inputs import Verification
 from .machine import library_blas_note, machine_info
 from .systems import (
     FLIGHT_P0,
@@ -251,7 +251,7 @@ def _residual_bound(kind: str) -> Callable[[BenchSystem], Timed]:
     return prepare
 
 
-def _verify(mode: Mode) -> Callable[[BenchSystem], Timed]:
+def _verify(mode: Verification) -> Callable[[BenchSystem], Timed]:
     def prepare(bs: BenchSystem) -> Timed:
         from ..certify.pipeline import certify_detectability
         from ..verify import verify_lyapunov
@@ -398,8 +398,8 @@ CASES: tuple[Case, ...] = (
 
 SINS16_CASES: tuple[Case, ...] = (
     Case("verify_float", "verify_lyapunov(mode='rigorous-float') of the certificate",
-         _verify("rigorous-float")),
-    Case("verify_exact", "verify_lyapunov(mode='exact') of the certificate", _verify("exact"),
+         _verify(Verification.RIGOROUS_FLOAT)),
+    Case("verify_exact", "verify_lyapunov(mode='exact') of the certificate", _verify(Verification.EXACT),
          baseline="verify_float"),
     Case("residual_bound", "a-priori (hand-proven) enclosure of the certificate residual",
          _residual_bound("hand")),

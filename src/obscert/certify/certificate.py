@@ -66,7 +66,7 @@ from ..entry import entry_point
 from ..errors import ModelError, VerificationError
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from ..verify.lyapunov import Mode
+from ..verify.inputs import Verification, verification_mode
 from ..verify.rational import parse_rational
 
 __all__ = [
@@ -266,8 +266,9 @@ class DetectabilityCertificate:
         bracket's lower end).
     witness : Witness or None
         (not_detectable)
-    verification : str
-        "rigorous-float", "exact", or "none" (inconclusive).
+    verification : Verification
+        How ``(P, L)`` or the witness was checked: ``RIGOROUS_FLOAT``, ``EXACT``, or ``NONE``
+        (inconclusive); a ``str`` with those values ("rigorous-float", "exact", "none").
     solver : SolverRecord
     requested_rate : float
         The rate asked for (continuous: ``a``, default 0; discrete: ``rho``, default 1).
@@ -314,7 +315,7 @@ class DetectabilityCertificate:
     decay_rate: float | None = None
     margins: dict[str, float] = field(default_factory=dict)
     witness: Witness | None = None
-    verification: str = "none"
+    verification: Verification = Verification.NONE
     solver: SolverRecord = field(default_factory=lambda: SolverRecord("none"))
     requested_rate: float = 0.0
     notes: tuple[str, ...] = ()
@@ -338,28 +339,28 @@ class DetectabilityCertificate:
         return min(rates) if self.system.discrete else max(rates)
 
     @property
-    def proofs(self) -> tuple[tuple[str, str], ...]:
+    def proofs(self) -> tuple[tuple[str, Verification], ...]:
         """What was proven how: ``(claim, "exact" | "rigorous-float")`` pairs.
 
         ``verification`` names how ``(P, L)`` (or the witness) was checked; the robust
         evidence (bounded-real inequality, level sets, covering) is always checked in rigorous floating
         point, and the exact structure, when it ran, is exact.
         """
-        out: list[tuple[str, str]] = []
+        out: list[tuple[str, Verification]] = []
         if self.P is not None and self.L is not None:
             out.append(("Lyapunov pair (P, L) at the certified decay rate", self.verification))
         if self.witness is not None:
             out.append(("witness of an unobservable mode at or beyond the rate",
-                        "exact" if self.witness.exact else "rigorous-float"))
+                        Verification.EXACT if self.witness.exact else Verification.RIGOROUS_FLOAT))
         if self.robust is not None:
             what = {"bounded-real": "bounded-real inequality of one gain",
                     "level-set": "level sets over the closed right half-plane"}.get(
                         self.robust.kind, "covering of the unstable region")
             out.append((f"lower bound of the distance to non-detectability ({what})",
-                        "rigorous-float"))
+                        Verification.RIGOROUS_FLOAT))
         if self.exact is not None:
             out.append(("rank and stability of the exact structure of the binary64 data",
-                        "exact"))
+                        Verification.EXACT))
         return tuple(out)
 
     @property
@@ -491,7 +492,7 @@ class DetectabilityCertificate:
             decay_rate=field("decay_rate", hexfloat),
             margins=field("margins", numbers, {}),
             witness=field("witness", Witness.from_dict),
-            verification=field("verification", text, "none"),
+            verification=field("verification", lambda x: Verification(text(x)), Verification.NONE),
             solver=field("solver", SolverRecord.from_dict, SolverRecord("none")),
             requested_rate=field("requested_rate", hexfloat, 0.0) or 0.0,
             notes=field("notes", strings, ()),
@@ -518,7 +519,7 @@ class CertificateCheck:
     """Outcome of re-checking a certificate: ``ok`` and, when not ok, why."""
 
     ok: bool
-    mode: str
+    mode: Verification
     reason: str = ""
 
     def __bool__(self) -> bool:
@@ -532,29 +533,21 @@ def check_certificate(cert: DetectabilityCertificate, sys: LinearSystem, *,
     Malformed evidence (an asymmetric ``P``, a zero witness vector, matrices of the wrong
     shape) fails the check with the defect named in ``reason``; it is never passed.
     """
+    mode_ = None if mode is None else verification_mode(mode)
     try:
-        return _check(cert, sys, mode=mode, tol=tol)
+        return _check(cert, sys, mode=mode_, tol=tol)
     except ModelError as exc:
-        return CertificateCheck(False, mode or cert.verification, f"malformed evidence: {exc}")
+        return CertificateCheck(False, mode_ or cert.verification, f"malformed evidence: {exc}")
 
-
-def _lyapunov_mode(mode: str) -> Mode:
-    """``mode`` as a mode of :func:`~obscert.verify.verify_lyapunov`, which rejects any other
-    with the same error."""
-    if mode == "exact":
-        return "exact"
-    if mode == "rigorous-float":
-        return "rigorous-float"
-    raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
 
 
 def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
-           mode: str | None, tol: Tolerances | None) -> CertificateCheck:
+           mode: Verification | None, tol: Tolerances | None) -> CertificateCheck:
     tol = DEFAULT_TOLERANCES if tol is None else tol
     if sys.fingerprint() != cert.system.fingerprint():
-        return CertificateCheck(False, "none", "the certificate is about a different system")
-    mode = mode or (cert.verification if cert.verification in ("exact", "rigorous-float")
-                    else "rigorous-float")
+        return CertificateCheck(False, Verification.NONE, "the certificate is about a different system")
+    mode = mode or (cert.verification if cert.verification is not Verification.NONE else
+                    Verification.RIGOROUS_FLOAT)
     if cert.verdict is Verdict.DETECTABLE:
         robust = cert.data_rtol is not None
         if robust and cert.robust is None:
@@ -569,13 +562,13 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
                 return CertificateCheck(False, mode, "detectable certificate with only one of P, L")
             chk = _verify.verify_lyapunov(sys.A, sys.C, cert.P, cert.L,
                                           decay_rate=cert.decay_rate, dt=sys.dt,
-                                          mode=_lyapunov_mode(mode))
+                                          mode=mode)
             if not chk.ok:
                 return CertificateCheck(False, mode, chk.reason)
         alt = cert.alternative
         if alt is not None:
             chk = _verify.verify_lyapunov(sys.A, sys.C, alt.P, alt.L, decay_rate=alt.decay_rate,
-                                          dt=sys.dt, mode=_lyapunov_mode(mode))
+                                          dt=sys.dt, mode=mode)
             if not chk.ok:
                 return CertificateCheck(False, mode, f"alternative pair ({alt.route}): {chk.reason}")
         if not robust:
@@ -583,9 +576,9 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
         assert cert.robust is not None and cert.data_rtol is not None
         ok, why, lower = check_robust_evidence(cert.robust, sys, cert.requested_rate)
         if not ok:
-            return CertificateCheck(False, "rigorous-float", f"robust evidence: {why}")
+            return CertificateCheck(False, Verification.RIGOROUS_FLOAT, f"robust evidence: {why}")
         if not lower > cert.data_rtol:
-            return CertificateCheck(False, "rigorous-float",
+            return CertificateCheck(False, Verification.RIGOROUS_FLOAT,
                                     f"robust evidence proves a relative radius {lower:.3e}, not "
                                     f"above data_rtol {cert.data_rtol:.3e}")
         # (P, L) were checked in ``mode``; the bounded-real and covering checks run in
@@ -601,9 +594,10 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
             vec_q = np.array([parse_rational(x) for x in w.rational[1]], dtype=object)
             plain = rate == (1.0 if sys.discrete else 0.0)
             if not plain:
-                return CertificateCheck(False, "exact", "exact witnesses are stored for the plain rate only")
+                return CertificateCheck(False, Verification.EXACT,
+                                        "exact witnesses are stored for the plain rate only")
             exact_ok = _verify.verify_witness_exact(sys.A, sys.C, lam_q, vec_q, dt=sys.dt)
-            return CertificateCheck(bool(exact_ok), "exact",
+            return CertificateCheck(bool(exact_ok), Verification.EXACT,
                                     "" if exact_ok else "exact witness identities fail")
         if w.perturbation is not None:
             limit = cert.data_rtol if cert.data_rtol is not None else tol.data_rtol
@@ -622,17 +616,17 @@ def _check(cert: DetectabilityCertificate, sys: LinearSystem, *,
                 ok, why, _ = check_perturbation(shown_pt, sys, rate)
                 why = f"the shown witness (eigenvalue {lam}, vector): {why}" if not ok else ""
             if not ok:
-                return CertificateCheck(False, "rigorous-float", why)
+                return CertificateCheck(False, Verification.RIGOROUS_FLOAT, why)
             if not size <= limit:
-                return CertificateCheck(False, "rigorous-float",
+                return CertificateCheck(False, Verification.RIGOROUS_FLOAT,
                                         f"witness perturbation of relative size {size:.3e} "
                                         f"exceeds data_rtol {limit:.3e}")
-            return CertificateCheck(True, "rigorous-float", "")
+            return CertificateCheck(True, Verification.RIGOROUS_FLOAT, "")
         margin = 1.0 - rate if sys.discrete else rate
         wchk = _verify.verify_witness(sys.A, sys.C, w.eigenvalue, w.vector, dt=sys.dt,
                                       margin=margin, tolerances=tol)
-        return CertificateCheck(wchk.ok, "rigorous-float", wchk.reason)
-    return CertificateCheck(False, "none", "an inconclusive certificate carries nothing to verify")
+        return CertificateCheck(wchk.ok, Verification.RIGOROUS_FLOAT, wchk.reason)
+    return CertificateCheck(False, Verification.NONE, "an inconclusive certificate carries nothing to verify")
 
 
 @entry_point()

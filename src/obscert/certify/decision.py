@@ -41,7 +41,7 @@ from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
 from ..tolerances import Tolerances, fmt_lower, fmt_upper
 from ..verify.floating import down
-from ..verify.lyapunov import Mode
+from ..verify.inputs import Verification
 from .certificate import AlternativePair, DetectabilityCertificate, Verdict, Witness
 from .lyapunov_pair import (
     VerifiedPair,
@@ -120,7 +120,7 @@ def gain_radius_margins(out: RobustOutcome) -> dict[str, float]:
 
 
 def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol: Tolerances,
-                    method: str, mode: Mode, ex: Any, plain_rate: bool, attempts: list[str],
+                    method: str, mode: Verification, ex: Any, plain_rate: bool, attempts: list[str],
                     notes: list[str], result: Any, lmi_settings: Any, clearly_bad: bool = False
                     ) -> DetectabilityCertificate:
     """The robust decision of the module docstring (``robust=True``)."""
@@ -138,7 +138,7 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
         attempts.append("exact-witness: " + ("verified" if wit else
                                              "none found (irrational boundary eigenvalue)"))
         if wit is not None:
-            return result(Verdict.NOT_DETECTABLE, witness=wit, verification="exact",
+            return result(Verdict.NOT_DETECTABLE, witness=wit, verification=Verification.EXACT,
                           route="exact-witness", **common)
     decision = decide_bracket(b.lower, b.upper, data_rtol)
     if decision is BracketDecision.REFUTED:
@@ -151,7 +151,7 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
                 wit = Witness(mode_wit.eigenvalue, mode_wit.vector, mode_wit.residual_eig,
                               mode_wit.residual_output, out.perturbation.size, False,
                               mode_wit.dual, None, out.perturbation)
-        return result(Verdict.NOT_DETECTABLE, witness=wit, verification="rigorous-float",
+        return result(Verdict.NOT_DETECTABLE, witness=wit, verification=Verification.RIGOROUS_FLOAT,
                       route="witness-perturbation", **common)
     if decision is BracketDecision.STRADDLES:
         return result(Verdict.INCONCLUSIVE, straddle_reason(b, data_rtol), **common)
@@ -233,7 +233,7 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
     if found is None:
         notes.append("no Lyapunov (P, L) verified for the decay rate; the verdict rests on the "
                      "robust evidence alone")
-        return result(Verdict.DETECTABLE, decay_rate=rate, verification="rigorous-float",
+        return result(Verdict.DETECTABLE, decay_rate=rate, verification=Verification.RIGOROUS_FLOAT,
                       route=f"robust-{out.evidence.kind}", robust=out.evidence,
                       raw_status=raw_status, **common)
     announce_phase("margins of the verified pair")
@@ -244,7 +244,7 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
     # evidence is rigorous floating point)
     return result(Verdict.DETECTABLE, P=frozen(found.P), L=frozen(found.L),
                   decay_rate=certified_rate, margins=margins,
-                  verification="exact" if mode == "exact" else "rigorous-float",
+                  verification=mode,
                   route=f"robust-{out.evidence.kind}, P and L by {found.route}",
                   robust=out.evidence, raw_status=raw_status, alternative=alternative,
                   **common)

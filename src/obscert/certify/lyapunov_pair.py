@@ -87,8 +87,8 @@ from ..structure.balance import nearest_power_of_two
 from ..structure.decomposition import orthonormal_completion
 from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
-from ..verify.inputs import certificate_data, time_domain
-from ..verify.lyapunov import Mode, robustness_radius_data, verify_lyapunov_data
+from ..verify.inputs import Verification, certificate_data, time_domain
+from ..verify.lyapunov import robustness_radius_data, verify_lyapunov_data
 from ..verify.norms import spectral_norm
 
 __all__ = [
@@ -352,7 +352,7 @@ def rate_estimate(sys: LinearSystem, P: NDArray, L: NDArray, rate: float) -> flo
 
 
 def verify_best(sys: LinearSystem, P: NDArray | None, L: NDArray | None, rate: float,
-                 mode: Mode, push: bool = True) -> tuple[Any, str, float]:
+                 mode: Verification, push: bool = True) -> tuple[Any, str, float]:
     """Verify ``(P, L)`` at the best rate it seems to prove, else at the requested one.
 
     A certificate at a faster rate is one at every slower rate (the residual grows by
@@ -468,7 +468,7 @@ def kalman_candidate(pair: ScaledPair, rate: float) -> tuple[Array | None, Array
 
 
 
-def find_verified_pair(sys: LinearSystem, rep: ObservabilityReport, rate: float, mode: Mode,
+def find_verified_pair(sys: LinearSystem, rep: ObservabilityReport, rate: float, mode: Verification,
                        routes: Sequence[str], attempts: list[str], *, prefix: str = "",
                        scaled: Callable[[], ScaledPair] | None = None,
                        robust: Callable[[], tuple[Array | None, Array | None]] | None = None,

@@ -74,7 +74,7 @@ from ..structure.pbh import stability_of
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from ..verify.floating import down, up
-from ..verify.lyapunov import Mode
+from ..verify.inputs import Verification
 from ..verify.norms import norm2_upper, spectral_norm
 from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
 from .decision import robust_verdict
@@ -238,7 +238,7 @@ def certify_detectability(
         raise ModelError(f"tol must be a Tolerances, found {type(tol).__name__}")
     tol = DEFAULT_TOLERANCES if tol is None else tol
     rate = _requested_rate(decay_rate, sys.discrete)
-    mode: Mode = "exact" if exact else "rigorous-float"
+    mode = Verification.EXACT if exact else Verification.RIGOROUS_FLOAT
     announce_phase("observability structure")
     rep = observability(sys, tol)
     attempts: list[str] = []
@@ -309,14 +309,16 @@ def certify_detectability(
         attempts.append("witness: " + ("verified" if wit else why))
         if wit is not None:
             return result(Verdict.NOT_DETECTABLE, witness=wit,
-                          verification="exact" if wit.exact else "rigorous-float", route="witness")
+                          verification=Verification.EXACT if wit.exact else Verification.RIGOROUS_FLOAT,
+                          route="witness")
         return result(Verdict.INCONCLUSIVE, "an unobservable mode looks unstable but " + why)
     if ex is not None and plain_rate and ex.verdict == "not_detectable":
         wit = exact_witness(sys, ex)
         attempts.append("exact-witness: "
                         + ("verified" if wit else "none found (irrational boundary eigenvalue)"))
         if wit is not None:
-            return result(Verdict.NOT_DETECTABLE, witness=wit, verification="exact", route="exact-witness")
+            return result(Verdict.NOT_DETECTABLE, witness=wit, verification=Verification.EXACT,
+                          route="exact-witness")
 
     # ---- certificate (P, L): the closed-form and Riccati candidates, the SDP last
     announce_phase("certificate (P, L) and its verification")

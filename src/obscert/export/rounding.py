@@ -45,7 +45,7 @@ from ..certify.certificate import DetectabilityCertificate, Verdict
 from ..entry import entry_point
 from ..errors import ObscertError
 from ..system import LinearSystem
-from ..verify.lyapunov import Mode
+from ..verify.inputs import Verification, verification_mode
 
 __all__ = ["ExportError", "RoundingCheck", "check_rounding", "radius_refusal", "DTYPES"]
 
@@ -153,7 +153,7 @@ class GainSource:
     system: LinearSystem
     objective: str
     rate: float | None
-    mode: Mode
+    mode: Verification
     obj: Any
 
 
@@ -167,7 +167,7 @@ def gain_source(obj: Any) -> GainSource:
         if obj.verdict is not Verdict.DETECTABLE or obj.L is None or obj.P is None:
             raise ExportError(f"the certificate is {obj.verdict.value!r}, not 'detectable': "
                               "it holds no verified gain to export")
-        mode: Mode = "exact" if obj.verification == "exact" else "rigorous-float"
+        mode = Verification.EXACT if obj.verification == "exact" else Verification.RIGOROUS_FLOAT
         return GainSource(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
                           "detectability certificate", obj.decay_rate, mode, obj)
     from ..observer.design import ObserverDesign
@@ -176,7 +176,7 @@ def gain_source(obj: Any) -> GainSource:
         if not obj.designed or obj.L is None or obj.P is None:
             raise ExportError(f"the observer design is {obj.verdict.value!r}, not 'designed': "
                               "it holds no verified gain to export")
-        mode = obj.verification.get("mode", "rigorous-float")
+        mode = verification_mode(obj.verification.get("mode", Verification.RIGOROUS_FLOAT))
         rate = obj.bound if obj.objective == "decay" else None
         return GainSource(np.asarray(obj.L, float), np.asarray(obj.P, float), obj.system,
                           obj.objective, rate, mode, obj)

@@ -47,8 +47,8 @@ from ..system import LinearSystem
 if TYPE_CHECKING:  # obscert.lmi loads cvxpy: imported where needed, so `import obscert` stays light
     from ..lmi.regions import Region
     from ..lmi.solver import SolveOutcome
+    from ..verify.inputs import Verification
     from .design_check import InfeasibilityWitness
-    from .region_check import Mode
 
 __all__ = ["DesignVerdict", "ObserverDesign", "DESIGN_FORMAT", "DESIGN_VERSION"]
 
@@ -169,7 +169,7 @@ class ObserverDesign:
         """The first (nominal) system."""
         return self.systems[0]
 
-    def verify(self, mode: Mode | None = None) -> bool:
+    def verify(self, mode: Verification | str | None = None) -> bool:
         """Re-check the evidence on the stored systems, without any solver.
 
         ``"designed"``: the certificate at every vertex (and the gain bound); ``"infeasible"``:

@@ -42,11 +42,11 @@ from ..lmi.regions import Region, decay_region
 from ..system import LinearSystem
 from ..tolerances import Tolerances
 from ..verify import verify_lyapunov
+from ..verify.inputs import Verification, verification_mode
 from ..verify.norms import norm2_upper
 from .region_check import (  # re-exported: the names importable from here before the split
     EIGENVALUE_CONSISTENCY_RTOL,
     Array,
-    Mode,
     RegionCheck,
     eigenvalue_depth,
     region_residual,
@@ -154,7 +154,8 @@ class DesignCheck:
                 "gain_norm_upper": self.gain_norm_upper, "reason": self.reason}
 
 
-def _decay_check(sys: LinearSystem, P: Array, L: Array, rate: float, mode: Mode) -> tuple[bool, dict, str]:
+def _decay_check(sys: LinearSystem, P: Array, L: Array, rate: float,
+                 mode: Verification | str) -> tuple[bool, dict, str]:
     chk = verify_lyapunov(sys.A, sys.C, P, L, decay_rate=rate, dt=sys.dt, mode=mode)
     depth, _ = eigenvalue_depth(sys.A, sys.C, L, decay_region(rate, sys.discrete))
     ok, reason = chk.ok, chk.reason
@@ -176,7 +177,7 @@ def check_design_data(
     rate: float | None = None,
     region: Region | None = None,
     max_gain_norm: float | None = None,
-    mode: Mode = "rigorous-float",
+    mode: Verification | str = Verification.RIGOROUS_FLOAT,
 ) -> DesignCheck:
     """Verify a decay or region design ``(P, L)`` at every system, and the gain bound.
 
@@ -219,7 +220,7 @@ def check_design_data(
 H2_BOUND_RTOL = 1e-8
 
 
-def check_design(design: Any, mode: Mode | None = None) -> DesignCheck:
+def check_design(design: Any, mode: Verification | str | None = None) -> DesignCheck:
     """Re-check an :class:`obscert.observer.ObserverDesign` without any solver.
 
     ``"designed"``: decay/region certificates at every vertex (:func:`check_design_data`);
@@ -230,7 +231,7 @@ def check_design(design: Any, mode: Mode | None = None) -> DesignCheck:
     ``"infeasible"``: the witness (backward error at most ``rank_rtol``, eigenvalue outside
     the region) or the Farkas check of the breaking vertex subset.  ``"inconclusive"``: not ok.
     """
-    mode_: Mode = mode or design.verification.get("mode", "rigorous-float")
+    mode_ = verification_mode(mode or design.verification.get("mode", Verification.RIGOROUS_FLOAT))
     verdict = str(design.verdict)
     if verdict == "inconclusive":
         return DesignCheck(False, mode_, (), None, "an inconclusive design has no evidence to check")
@@ -283,7 +284,7 @@ def _with_radius(design: Any, out: DesignCheck) -> DesignCheck:
     return DesignCheck(False, out.mode, out.vertices, out.gain_norm_upper, reason)
 
 
-def _check_h2(design: Any, mode: Mode) -> DesignCheck:
+def _check_h2(design: Any, mode: Verification) -> DesignCheck:
     from ..filters.h2_norm import h2_norm_observer
 
     sys = design.system
@@ -302,7 +303,7 @@ def _check_h2(design: Any, mode: Mode) -> DesignCheck:
     return DesignCheck(not problems, mode, (info,), None, "; ".join(problems))
 
 
-def _check_hinf(design: Any, mode: Mode) -> DesignCheck:
+def _check_hinf(design: Any, mode: Verification) -> DesignCheck:
     from .gamma_certificate import verify_gamma_certificate
 
     sys = design.system
@@ -320,7 +321,7 @@ def _check_hinf(design: Any, mode: Mode) -> DesignCheck:
     return DesignCheck(not problems, mode, (info,), None, "; ".join(problems))
 
 
-def _check_not_detectable(design: Any, mode: Mode) -> DesignCheck:
+def _check_not_detectable(design: Any, mode: Verification) -> DesignCheck:
     """The detectability certificate behind a ``"not_detectable"`` design: about one of the
     design's systems, itself ``"not_detectable"``, and re-verified."""
     cert = getattr(design, "detectability", None)
@@ -338,7 +339,7 @@ def _check_not_detectable(design: Any, mode: Mode) -> DesignCheck:
                        None, "" if ok else "the detectability certificate does not re-verify")
 
 
-def _check_infeasible(design: Any, mode: Mode) -> DesignCheck:
+def _check_infeasible(design: Any, mode: Verification) -> DesignCheck:
     from ..tolerances import DEFAULT_TOLERANCES
     from ..verify import verify_witness
 

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -43,7 +42,7 @@ from ..verify.floating import (
     symmetrised,
     up,
 )
-from ..verify.inputs import certificate_data
+from ..verify.inputs import Verification, certificate_data, verification_mode
 from ..verify.norms import norm2_upper
 from ..verify.residual import closed_loop, closed_loop_dyadic, dyadic_object_array
 
@@ -57,7 +56,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-Mode = Literal["rigorous-float", "exact"]
 
 #: A verified region design whose computed closed-loop eigenvalue lies outside the region
 #: by more than this fraction of ``max(1, ||A - LC||_2)`` is reported as inconsistent.
@@ -185,7 +183,7 @@ def verify_region(
     L: ArrayLike,
     region: Region,
     *,
-    mode: Mode = "rigorous-float",
+    mode: Verification | str = Verification.RIGOROUS_FLOAT,
 ) -> RegionCheck:
     """Verify that ``(P, L)`` places every eigenvalue of ``A - L C`` in ``region``.
 
@@ -203,8 +201,7 @@ def verify_region(
     -------
     RegionCheck
     """
-    if mode not in ("rigorous-float", "exact"):
-        raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
+    mode = verification_mode(mode)
     if not isinstance(region, Region):
         raise ModelError(f"region must be a Region, found {type(region).__name__}")
     a, c, p, l_ = certificate_data(A, C, P, L)

@@ -1,12 +1,15 @@
-"""Validation of the data handed to the verifiers (:mod:`obscert.verify.lyapunov`).
+"""Validation of the data handed to the verifiers (:mod:`obscert.verify.lyapunov`), and their mode.
 
-Bad input raises :class:`~obscert.errors.ModelError` naming the matrix and what was
-expected; nothing here decides a verdict.
+:class:`Verification` names how a claim was checked; the verifiers accept
+:attr:`~Verification.RIGOROUS_FLOAT` and :attr:`~Verification.EXACT` (:func:`verification_mode`).
+Bad input raises :class:`~obscert.errors.ModelError` naming the matrix and what was expected;
+nothing here decides a verdict.
 """
 
 from __future__ import annotations
 
 import math
+from enum import StrEnum
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -14,9 +17,44 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import ModelError
 from ..system import as_real_matrix
 
-__all__ = ["SYMMETRY_RTOL", "symmetric_matrix", "time_domain", "state_space", "certificate_data"]
+__all__ = ["SYMMETRY_RTOL", "Verification", "verification_mode", "symmetric_matrix", "time_domain",
+           "state_space", "certificate_data"]
 
 Array = NDArray[np.float64]
+
+
+class Verification(StrEnum):
+    """How a claim was checked (a ``str``: compares, prints and stores as its value).
+
+    * ``RIGOROUS_FLOAT``: binary64 with a proven bound on every rounding error
+      (:mod:`obscert.verify.floating`);
+    * ``EXACT``: exact rational arithmetic on the binary64 numbers as given
+      (:mod:`obscert.verify.rational`);
+    * ``NONE``: nothing was verified (an inconclusive verdict).
+    """
+
+    RIGOROUS_FLOAT = "rigorous-float"
+    EXACT = "exact"
+    NONE = "none"
+
+    def __repr__(self) -> str:
+        """As the string it stands for: results print as they did with plain strings."""
+        return repr(self.value)
+
+
+def verification_mode(mode: object) -> Verification:
+    """``mode`` as the mode of a check: ``"rigorous-float"`` or ``"exact"``.
+
+    Raises
+    ------
+    ModelError
+        For any other value (also ``"none"``: a check is made in one of the two modes).
+    """
+    if mode == Verification.EXACT:
+        return Verification.EXACT
+    if mode == Verification.RIGOROUS_FLOAT:
+        return Verification.RIGOROUS_FLOAT
+    raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
 
 SYMMETRY_RTOL = 1e-8
 """A matrix that must be symmetric (``P``, a dual ``W``) may deviate from symmetry by at

@@ -59,7 +59,7 @@ from .definiteness import (
 from .dual_certificate import DistanceEstimate, DualCheck, distance_estimate, verify_dual
 from .exact_definiteness import integer_pd
 from .floating import down, up
-from .inputs import SYMMETRY_RTOL, certificate_data, time_domain
+from .inputs import SYMMETRY_RTOL, Verification, certificate_data, time_domain, verification_mode
 from .norms import norm2_upper
 from .residual import (
     closed_loop,
@@ -89,7 +89,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-Mode = Literal["rigorous-float", "exact"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -114,7 +113,7 @@ class LyapunovCheck:
     ----------
     ok : bool
         ``P > 0`` and ``R > 0`` proven in the given ``mode``.
-    mode : str
+    mode : Verification
         ``"rigorous-float"`` or ``"exact"``.
     discrete : bool
     decay_rate : float
@@ -143,7 +142,7 @@ class LyapunovCheck:
     """
 
     ok: bool
-    mode: str
+    mode: Verification
     discrete: bool
     decay_rate: float
     reason: str
@@ -222,7 +221,7 @@ def verify_lyapunov(
     *,
     decay_rate: float | None = None,
     dt: float | None = None,
-    mode: Mode = "rigorous-float",
+    mode: Verification | str = Verification.RIGOROUS_FLOAT,
 ) -> LyapunovCheck:
     """Verify a detectability certificate ``(P, L)`` on the original data.
 
@@ -239,7 +238,7 @@ def verify_lyapunov(
         ``rho`` in ``(0, 1]`` (default 1).
     dt : float, optional
         ``None`` for continuous time, a positive sample time for discrete time.
-    mode : {"rigorous-float", "exact"}
+    mode : Verification or {"rigorous-float", "exact"}
         See the module docstring.  In exact mode the verdict is the exact one; the float
         analysis supplies the numeric bounds of the result, on first access (at once when
         the exact test fails, for the reason).
@@ -254,23 +253,21 @@ def verify_lyapunov(
         For malformed matrices, an asymmetric ``P``, a bad ``dt``, ``decay_rate`` or
         ``mode``.
     """
-    if mode not in ("rigorous-float", "exact"):
-        raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
+    mode = verification_mode(mode)
     a, c, p, l_ = certificate_data(A, C, P, L)
     discrete, rate = time_domain(dt, decay_rate)
     return verify_lyapunov_data(a, c, p, l_, discrete, rate, mode)
 
 
 def verify_lyapunov_data(a: Array, c: Array, p: Array, l_: Array, discrete: bool, rate: float,
-                         mode: Mode = "rigorous-float") -> LyapunovCheck:
+                         mode: Verification | str = Verification.RIGOROUS_FLOAT) -> LyapunovCheck:
     """:func:`verify_lyapunov` on data validated already (as
     :func:`~obscert.verify.inputs.certificate_data` and
     :func:`~obscert.verify.inputs.time_domain` return it: finite float arrays of matching
     shapes, ``p`` exactly symmetric, a valid ``rate``), for callers that hold such data
     (the fast route verifies the validated system's ``A``, ``C`` with its own candidate)."""
-    if mode not in ("rigorous-float", "exact"):
-        raise ModelError(f"mode must be 'rigorous-float' or 'exact', found {mode!r}")
-    if mode == "rigorous-float":
+    mode = verification_mode(mode)
+    if mode is Verification.RIGOROUS_FLOAT:
         analysis = _float_analysis(a, c, p, l_, discrete, rate)
         return LyapunovCheck(analysis.ok, mode, discrete, rate, analysis.reason, analysis)
     z, zp = exact_residual_and_p(a, c, p, l_, rate, discrete)
