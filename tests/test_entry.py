@@ -117,7 +117,7 @@ def test_nested_calls_neither_limit_again_nor_restore_early(two_threads, monkeyp
     original = detectability.robust_verdict
 
     def kernel(*args, **kwargs):
-        oc.observability(args[0], blas_threads=2)   # nested: runs under the outer limit
+        oc.observability(args[0].system, blas_threads=2)   # nested: runs under the outer limit
         after_inner.append(blas_threads())
         return original(*args, **kwargs)
 

@@ -152,13 +152,12 @@ def test_fast_lmi_route_is_inconclusive_with_the_reason(failing_backend: list[in
 def test_auto_route_falls_back_to_the_lmi_and_survives(failing_backend: list[int],
                                                         monkeypatch: pytest.MonkeyPatch) -> None:
     import obscert.certify.lyapunov_pair as finder
-    import obscert.certify.pipeline as det
 
     # no structural, Kalman or bounded-real candidate: the fast route must reach the LMI,
     # whose backend fails
     monkeypatch.setattr(finder, "lyapunov_candidate", lambda rep, rate: None)
     monkeypatch.setattr(finder, "kalman_candidate", lambda pair, rate: (None, None))
-    monkeypatch.setattr(det, "bounded_real_candidate", lambda cert, rate, discrete: (None, None))
+    monkeypatch.setattr(finder, "bounded_real_candidate", lambda cert, rate, discrete: (None, None))
     cert = oc.certify_detectability(_pair(), robust=False)
     assert failing_backend[0] == 1
     assert [a.split(":")[0] for a in cert.solver.attempts] == list(finder.ROUTES)
@@ -192,25 +191,26 @@ def test_fast_route_at_n100_needs_no_sdp(monkeypatch):
 def test_the_sdp_comes_last(monkeypatch):
     sys = planted_system(8, [-0.5], p=2, rng=np.random.default_rng(3)).system
     rep = observability(sys)
-    attempts: list[str] = []
     _no_sdp(monkeypatch)
-    got = find_verified_pair(sys, rep, 0.0, "rigorous-float", ROUTES, attempts)
+    got = find_verified_pair(sys, rep, 0.0, "rigorous-float", ROUTES)
     assert got.pair is not None and got.pair.route == "structure+riccati"
-    assert attempts == ["structure+riccati: verified"]
+    assert [str(a) for a in got.attempts] == ["structure+riccati: verified"]
 
 
 def test_each_route_is_tried_in_order_until_one_verifies(monkeypatch):
     sys = planted_system(8, [-0.5], p=2, rng=np.random.default_rng(3)).system
     rep = observability(sys)
-    attempts: list[str] = []
-    # without a scaled pair or a bounded-real callback those routes give no candidate
-    got = find_verified_pair(sys, rep, 0.0, "rigorous-float", ("kalman", "robust", "lmi"),
-                             attempts)
-    assert [a.split(":")[0] for a in attempts] == ["kalman", "robust", "lmi"]
+    import obscert.certify.lyapunov_pair as finder
+
+    # no Kalman or bounded-real candidate: those routes are tried and the LMI verifies
+    monkeypatch.setattr(finder, "kalman_candidate", lambda pair, rate: (None, None))
+    monkeypatch.setattr(finder, "bounded_real_candidate", lambda cert, rate, discrete: (None, None))
+    got = find_verified_pair(sys, rep, 0.0, "rigorous-float", ("kalman", "robust", "lmi"))
+    assert [str(a.route) for a in got.attempts] == ["kalman", "robust", "lmi"]
     assert got.pair is not None and got.pair.route == "lmi" and got.raw_status
 
 
 def test_unknown_route_is_named():
     sys = planted_system(5, [-0.5], p=1, rng=np.random.default_rng(1)).system
     with pytest.raises(ModelError, match="unknown candidate route 'sdp'"):
-        find_verified_pair(sys, observability(sys), 0.0, "rigorous-float", ("sdp",), [])
+        find_verified_pair(sys, observability(sys), 0.0, "rigorous-float", ("sdp",))

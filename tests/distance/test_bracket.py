@@ -23,10 +23,11 @@ from obscert.distance.bounded_real import hinf_riccati
 from obscert.distance.bracket import (
     CERT_FLOOR,
     LEVEL_SET_TARGET,
+    BracketBudget,
     DistanceBracket,
     LowerBoundMethod,
     distance_to_non_detectability,
-    robust_outcome,
+    measure_bracket,
     witness_after_covering,
 )
 from obscert.distance.evidence import check_robust_evidence
@@ -263,7 +264,7 @@ def _single_output_case():
 
 def test_level_sets_decide_when_the_first_pass_finds_no_certificate():
     sys = _single_output_case()
-    out = robust_outcome(sys, 0.0, 1e-9)
+    out = measure_bracket(sys, 0.0, 1e-9)
     assert out.evidence is not None and out.evidence.kind == "level-set"
     assert out.bracket.lower_kind is LowerBoundMethod.LEVEL_SET
     assert not any(a.startswith("covering") for a in out.attempts)  # the target was reached
@@ -286,7 +287,7 @@ def test_level_sets_decide_when_the_first_pass_finds_no_certificate():
 def test_covering_decides_without_level_sets(monkeypatch):
     sys = _single_output_case()
     monkeypatch.setattr(robust_route, "LEVEL_SET_MAX_STATES", 0)
-    out = robust_outcome(sys, 0.0, 1e-9)
+    out = measure_bracket(sys, 0.0, 1e-9)
     assert out.evidence is not None and out.evidence.kind == "covering"
     assert out.bracket.lower_kind is LowerBoundMethod.COVERING
     assert 0.1 * out.bracket.upper <= out.bracket.lower <= out.bracket.upper
@@ -295,7 +296,7 @@ def test_covering_decides_without_level_sets(monkeypatch):
 def test_deep_certificate_pass_when_the_covering_is_cut_short(monkeypatch):
     sys = _single_output_case()
     monkeypatch.setattr(robust_route, "LEVEL_SET_MAX_STATES", 0)
-    out = robust_outcome(sys, 0.0, 1e-9, covering_evaluations=1)  # covering stops at once
+    out = measure_bracket(sys, 0.0, 1e-9, BracketBudget(covering_evaluations=1))  # covering stops at once
     tries = [a for a in out.attempts if a.startswith("robust-certificate")]
     assert len(tries) == 2 and "radius" in tries[1]  # the full search (with the fallback)
     ev = out.evidence

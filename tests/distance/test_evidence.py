@@ -13,7 +13,7 @@ import pytest
 import obscert as oc
 from obscert.bench.reliability_cases import make_case
 from obscert.distance import bracket as robust_route
-from obscert.distance.bracket import robust_outcome
+from obscert.distance.bracket import measure_bracket
 from obscert.distance.covering import covering_lower_bound
 from obscert.distance.evidence import (
     CoveringRun,
@@ -31,7 +31,7 @@ def covered():
     sys = make_case(2949191466, 4993, 1e-9).system
     with pytest.MonkeyPatch.context() as mp:  # without the level sets, which decide it first
         mp.setattr(robust_route, "LEVEL_SET_MAX_STATES", 0)
-        out = robust_outcome(sys, 0.0, 1e-9)
+        out = measure_bracket(sys, 0.0, 1e-9)
     assert out.evidence is not None and out.evidence.kind == "covering"
     return sys, out
 

@@ -52,7 +52,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import Enum, StrEnum
 from typing import Any
 
 import numpy as np
@@ -60,7 +60,7 @@ from numpy.typing import NDArray
 
 from .. import verify as _verify
 from ..arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json, parse_json_text
-from ..distance.bracket import DistanceBracket
+from ..distance.bracket import DistanceBracket, LowerBoundMethod, Measurement, MeasureStep
 from ..distance.evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
 from ..entry import entry_point
 from ..errors import ModelError, VerificationError
@@ -70,7 +70,7 @@ from ..verify.inputs import Verification, verification_mode
 from ..verify.rational import parse_rational
 
 __all__ = [
-    "Verdict", "Witness", "SolverRecord", "AlternativePair", "Verdict", "Witness", "SolverRecord",
+    "Verdict", "CandidateRoute", "Step", "Route", "Attempt", "Witness", "SolverRecord", "AlternativePair",
     "DetectabilityCertificate", "CERTIFICATE_FORMAT", "CERTIFICATE_VERSION", "CertificateCheck",
     "check_certificate", "verify_certificate",
 ]
@@ -85,6 +85,90 @@ class Verdict(str, Enum):
 
     def __str__(self) -> str:
         return self.value
+
+
+class CandidateRoute(StrEnum):
+    """How a Lyapunov candidate ``(P, L)`` was found (:mod:`obscert.certify.lyapunov_pair`)."""
+
+    STRUCTURE_RICCATI = "structure+riccati"
+    STRUCTURE_GAIN = "structure-gain"
+    KALMAN = "kalman"
+    ROBUST = "robust"
+    LMI = "lmi"
+
+
+class Step(StrEnum):
+    """A step of :func:`~obscert.certify.certify_detectability` (the bracket's own steps
+    are :class:`~obscert.distance.bracket.Measurement`)."""
+
+    STRUCTURE = "structure"
+    EXACT_STRUCTURE = "exact-structure"
+    WITNESS = "witness"
+    EXACT_WITNESS = "exact-witness"
+    WITNESS_PERTURBATION = "witness-perturbation"
+    CANDIDATE = "candidate"
+    """A candidate ``(P, L)`` of the fast route, named by its :class:`CandidateRoute`."""
+    LYAPUNOV = "lyapunov"
+    """A Lyapunov ``(P, L)`` after a robust verdict: ``"lyapunov-<route>"``."""
+    ROBUST = "robust"
+    """A robust verdict: ``"robust-<lower-bound proof>[, P and L by <route>]"``."""
+
+
+@dataclass(frozen=True)
+class Route:
+    """What ran, typed; ``str(route)`` is its name in ``SolverRecord`` (module docstring).
+
+    Attributes
+    ----------
+    step : Step or Measurement
+    pair : CandidateRoute or None
+        The route of ``(P, L)`` (steps ``CANDIDATE``, ``LYAPUNOV``, ``ROBUST``).
+    evidence : LowerBoundMethod or None
+        The proof of the bracket's lower end (step ``ROBUST``).
+
+    Examples
+    --------
+    >>> str(Route(Step.ROBUST, CandidateRoute.ROBUST, LowerBoundMethod.BOUNDED_REAL))
+    'robust-bounded-real, P and L by robust'
+    >>> str(Route(Step.LYAPUNOV, CandidateRoute.KALMAN))
+    'lyapunov-kalman'
+    """
+
+    step: Step | Measurement
+    pair: CandidateRoute | None = None
+    evidence: LowerBoundMethod | None = None
+
+    def __str__(self) -> str:
+        if self.step is Step.CANDIDATE:
+            return str(self.pair)
+        if self.step is Step.LYAPUNOV:
+            return f"lyapunov-{self.pair}"
+        if self.step is Step.ROBUST:
+            text = f"robust-{self.evidence}"
+            return text if self.pair is None else f"{text}, P and L by {self.pair}"
+        return str(self.step)
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One route tried and its outcome; ``str()`` is the entry of ``SolverRecord.attempts``.
+
+    Examples
+    --------
+    >>> str(Attempt(Route(Step.CANDIDATE, CandidateRoute.KALMAN), "verified"))
+    'kalman: verified'
+    """
+
+    route: Route
+    outcome: str
+
+    @classmethod
+    def of(cls, step: MeasureStep) -> Attempt:
+        """The attempt of one step of the bracket driver."""
+        return cls(Route(step.what), step.outcome)
+
+    def __str__(self) -> str:
+        return f"{self.route}: {self.outcome}"
 
 
 def _hex(x: float | None) -> str | None:

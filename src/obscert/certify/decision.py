@@ -1,7 +1,4 @@
-"""The decision: a proven bracket against the data's precision, shared by certificates and designs.
-
-The decision of a proven bracket against the data's precision, shared by certificates and
-designs.
+"""The decision: facts and a proven bracket against the data's precision (shared with designs).
 
 A proven bracket ``lower <= d <= upper`` of a relative distance decides a statement about
 every pair within the data's precision ``data_rtol`` (the verdict rules of the project):
@@ -11,51 +8,51 @@ every pair within the data's precision ``data_rtol`` (the verdict rules of the p
 * ``lower > data_rtol``: every pair within it is covered by the certificate: **proven**;
 * otherwise the bracket **straddles** ``data_rtol`` and the data do not decide.
 
-:func:`obscert.certify_detectability` applies it to the distance to non-detectability,
-:func:`obscert.observer.synthesize_observer` to the radius proven for a design's own gain
-(``lower``) and the pair's witness bound (``upper``).  The refutation is tested first: a
-flawed bracket with ``lower > upper`` cannot turn it into a proof.
+:func:`decide_bracket` is that rule; :func:`obscert.observer.synthesize_observer` applies it
+to the radius proven for a design's own gain (``lower``) and the pair's witness bound
+(``upper``).  The refutation is tested first: a flawed bracket with ``lower > upper``
+cannot turn it into a proof.
 
-The robust decision of :func:`~obscert.certify.certify_detectability` (``robust=True``).
-
-With the proven bracket ``lower <= d <= upper`` of the relative distance to
-non-detectability (:func:`~obscert.distance.bracket.robust_outcome`) and the data's
-precision ``data_rtol`` (docs/guide/verdicts.md, the rules): "not_detectable" when an exact witness
-or a verified witness perturbation proves ``upper <= data_rtol``; "detectable" when the
-robust evidence proves ``lower > data_rtol`` (then a Lyapunov ``(P, L)`` is verified for
-the decay rate and the margins, :mod:`obscert.certify.lyapunov_pair`); "inconclusive" when
-the bracket straddles ``data_rtol``, with the ``data_rtol`` that would decide it.
+:func:`decide` is the robust verdict of :func:`~obscert.certify.certify_detectability`, a
+pure function of the :class:`Facts` (an exact rational witness refutes whatever the
+bracket says), the bracket of :func:`~obscert.distance.bracket.measure_bracket` and
+``data_rtol``.  :func:`robust_verdict` then shows the evidence of that verdict: the exact
+witness or the witness perturbation for "not_detectable", the straddled bracket for
+"inconclusive", and for "detectable" a Lyapunov ``(P, L)`` verified for the decay rate and
+the margins (:func:`~obscert.certify.lyapunov_pair.find_verified_pair`) beside the robust
+evidence.  Every step hands back typed values (:class:`Outcome`); nothing is appended to a
+caller's list.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..arrays import frozen
-from ..distance.bracket import DistanceBracket, RobustOutcome, robust_outcome
+from ..distance.bracket import DistanceBracket, LowerBoundMethod, RobustOutcome
+from ..distance.evidence import RobustEvidence
 from ..entry import announce_phase
 from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
 from ..tolerances import Tolerances, fmt_lower, fmt_upper
 from ..verify.floating import down
 from ..verify.inputs import Verification
-from .certificate import AlternativePair, DetectabilityCertificate, Verdict, Witness
-from .lyapunov_pair import (
-    VerifiedPair,
-    certificate_margins,
-    closed_loop_candidate,
-    decay_headroom,
-    kalman_candidate,
-    lmi_candidate,
-    lyapunov_candidate,
-    verify_best,
-)
-from .witnesses import exact_witness, float_witness, witness_from_perturbation
+from .certificate import AlternativePair, Attempt, CandidateRoute, Route, Step, Verdict, Witness
+from .lyapunov_pair import certificate_margins, find_verified_pair
+from .witnesses import float_witness, witness_from_perturbation
 
-__all__ = ['BracketDecision', 'decide_bracket', 'robust_verdict', 'straddle_reason']
+if TYPE_CHECKING:  # the exact structure (FLINT) is imported where it runs
+    from ..structure.exact import ExactObservability
+
+__all__ = ["BracketDecision", "decide_bracket", "Request", "Facts", "Outcome", "decide",
+           "robust_verdict", "straddle_reason", "gain_radius_margins"]
+
+Array = NDArray[np.float64]
 
 
 class BracketDecision(str, Enum):
@@ -119,50 +116,151 @@ def gain_radius_margins(out: RobustOutcome) -> dict[str, float]:
     return {"gain_radius_relative": lower, "gain_radius": max(radius, 0.0)}
 
 
-def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol: Tolerances,
-                    method: str, mode: Verification, ex: Any, plain_rate: bool, attempts: list[str],
-                    notes: list[str], result: Any, lmi_settings: Any, clearly_bad: bool = False
-                    ) -> DetectabilityCertificate:
-    """The robust decision of the module docstring (``robust=True``)."""
-    data_rtol = tol.data_rtol
-    out: RobustOutcome = robust_outcome(sys, rate, data_rtol,
-                                        covering_evaluations=tol.covering_evaluations,
-                                        refine_evaluations=tol.refine_evaluations,
-                                        level_set_evaluations=tol.level_set_evaluations,
-                                        level_set_refine_evaluations=tol.level_set_refine_evaluations)
-    attempts.extend(out.attempts)
-    b = out.bracket
-    common = dict(distance=b, data_rtol=data_rtol)
-    if ex is not None and plain_rate and ex.verdict == "not_detectable":
-        wit = exact_witness(sys, ex)
-        attempts.append("exact-witness: " + ("verified" if wit else
-                                             "none found (irrational boundary eigenvalue)"))
-        if wit is not None:
-            return result(Verdict.NOT_DETECTABLE, witness=wit, verification=Verification.EXACT,
-                          route="exact-witness", **common)
-    decision = decide_bracket(b.lower, b.upper, data_rtol)
-    if decision is BracketDecision.REFUTED:
-        wit = witness_from_perturbation(sys, rate, out.perturbation)
-        if clearly_bad:
+@dataclass(frozen=True, eq=False)
+class Request:
+    """What :func:`~obscert.certify.certify_detectability` was asked, validated.
+
+    Attributes
+    ----------
+    system : LinearSystem
+    rate : float
+        The requested rate (continuous ``a >= 0``, discrete ``0 < rho <= 1``).
+    method : {"auto", "lyapunov", "lmi"}
+    mode : Verification
+        How ``(P, L)`` and witnesses are verified.
+    robust : bool
+    tol : Tolerances
+    """
+
+    system: LinearSystem
+    rate: float
+    method: str
+    mode: Verification
+    robust: bool
+    tol: Tolerances
+
+    @property
+    def plain_rate(self) -> bool:
+        """Plain detectability: the rate 0 (continuous) or 1 (discrete)."""
+        return self.rate == (1.0 if self.system.discrete else 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Facts:
+    """The facts of the structure step, before any bracket.
+
+    Attributes
+    ----------
+    report : ObservabilityReport
+        The floating-point structure (rank, unobservable spectrum, balancing).
+    exact : ExactObservability or None
+        The exact structure of the binary64 numbers, when it ran.
+    clearly_bad : bool
+        An unobservable mode is clearly on the unstable side of the rate.
+    near : bool
+        The structure is near the boundary (a mode within the stability margin, weak or
+        fragile rank evidence).
+    fragile : str
+        The rank decision's fragility, for the reason of an inconclusive verdict (``""``).
+    exact_witness : Witness or None
+        The exact rational witness, where the exact structure refutes at the plain rate.
+    attempts : tuple of Attempt
+        The exact structure's attempt, when it ran.
+    exact_attempt : Attempt or None
+        The exact witness's attempt, when one was sought (shown after the route's own steps).
+    notes : tuple of str
+    """
+
+    report: ObservabilityReport
+    exact: ExactObservability | None
+    clearly_bad: bool
+    near: bool
+    fragile: str
+    exact_witness: Witness | None
+    attempts: tuple[Attempt, ...]
+    exact_attempt: Attempt | None
+    notes: tuple[str, ...]
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """A decided verdict and its evidence, before the certificate is assembled.
+
+    ``route`` ``None`` means the route of the last attempt (an inconclusive verdict names
+    what it tried last).  The other fields are those of the certificate.
+    """
+
+    verdict: Verdict
+    route: Route | None
+    attempts: tuple[Attempt, ...] = ()
+    reason: str = ""
+    notes: tuple[str, ...] = ()
+    witness: Witness | None = None
+    P: Array | None = None
+    L: Array | None = None
+    decay_rate: float | None = None
+    margins: dict[str, float] = field(default_factory=dict)
+    verification: Verification = Verification.NONE
+    robust: RobustEvidence | None = None
+    alternative: AlternativePair | None = None
+    distance: DistanceBracket | None = None
+    data_rtol: float | None = None
+    raw_status: str = ""
+
+
+def decide(facts: Facts, bracket: DistanceBracket, data_rtol: float) -> Verdict:
+    """The robust verdict (module docstring): a pure function of its arguments.
+
+    Examples
+    --------
+    >>> from obscert.distance import DistanceBracket
+    >>> b = DistanceBracket(1e-3, 2e-3, 1.0, np.ones(1), 0j, "", "")
+    >>> facts = Facts(None, None, False, False, "", None, (), None, ())
+    >>> decide(facts, b, 1e-9).value, decide(facts, b, 1e-2).value
+    ('detectable', 'not_detectable')
+    """
+    if facts.exact_witness is not None:
+        return Verdict.NOT_DETECTABLE
+    return _VERDICT_OF[decide_bracket(bracket.lower, bracket.upper, data_rtol)]
+
+
+_VERDICT_OF = {BracketDecision.REFUTED: Verdict.NOT_DETECTABLE,
+               BracketDecision.PROVEN: Verdict.DETECTABLE,
+               BracketDecision.STRADDLES: Verdict.INCONCLUSIVE}
+
+
+def robust_verdict(request: Request, facts: Facts, measured: RobustOutcome,
+                   lmi_settings: Any = None) -> Outcome:
+    """The verdict of :func:`decide` with its evidence (module docstring; ``robust=True``)."""
+    sys, rate, data_rtol = request.system, request.rate, request.tol.data_rtol
+    b = measured.bracket
+    attempts = [Attempt.of(s) for s in measured.steps]
+    if facts.exact_attempt is not None:
+        attempts.append(facts.exact_attempt)
+    common: dict[str, Any] = dict(distance=b, data_rtol=data_rtol)
+    verdict = decide(facts, b, data_rtol)
+    if verdict is Verdict.NOT_DETECTABLE:
+        if facts.exact_witness is not None:
+            return Outcome(verdict, Route(Step.EXACT_WITNESS), tuple(attempts),
+                           witness=facts.exact_witness, verification=Verification.EXACT, **common)
+        wit = witness_from_perturbation(sys, rate, measured.perturbation)
+        if facts.clearly_bad:
             # the structure's mode is shown (as on the fast route: its residuals do not move
             # with rounding-level changes of the data); the perturbation proves the bound
-            mode_wit, _ = float_witness(sys, rep, rate, tol)
+            mode_wit, _ = float_witness(sys, facts.report, rate, request.tol)
             if mode_wit is not None:
                 wit = Witness(mode_wit.eigenvalue, mode_wit.vector, mode_wit.residual_eig,
-                              mode_wit.residual_output, out.perturbation.size, False,
-                              mode_wit.dual, None, out.perturbation)
-        return result(Verdict.NOT_DETECTABLE, witness=wit, verification=Verification.RIGOROUS_FLOAT,
-                      route="witness-perturbation", **common)
-    if decision is BracketDecision.STRADDLES:
-        return result(Verdict.INCONCLUSIVE, straddle_reason(b, data_rtol), **common)
-    assert out.evidence is not None
-    # ---- detectable: a verified Lyapunov (P, L) for the decay rate and the margins
-    found: VerifiedPair | None = None
-    alternative: AlternativePair | None = None
-    certified_rate = rate
-    raw_status = ""
-    tries: list[str] = []
-    # the pair the guarantee is about first: when the bracket's lower end is a bounded-real
+                              mode_wit.residual_output, measured.perturbation.size, False,
+                              mode_wit.dual, None, measured.perturbation)
+        return Outcome(verdict, Route(Step.WITNESS_PERTURBATION), tuple(attempts), witness=wit,
+                       verification=Verification.RIGOROUS_FLOAT, **common)
+    if verdict is Verdict.INCONCLUSIVE:
+        return Outcome(verdict, None, tuple(attempts), straddle_reason(b, data_rtol), **common)
+    evidence = measured.evidence
+    assert evidence is not None
+    kind = LowerBoundMethod(evidence.kind)
+    # ---- detectable: a verified Lyapunov (P, L) for the decay rate and the margins.  The pair
+    # the guarantee is about first: when the bracket's lower end is a bounded-real
     # certificate, its gain (mapped to the original coordinates) is cert.L, and the
     # structural pair is kept as the named alternative if it certifies a higher rate; the
     # same when the level sets sharpen the lower end beyond a verified bounded-real gain (the
@@ -170,81 +268,41 @@ def robust_verdict(sys: LinearSystem, rep: ObservabilityReport, rate: float, tol
     # the structural pair, the structural gain with a Lyapunov matrix of the whole closed
     # loop (when the block-diagonal P is definite only on paper), then the Kalman gain of
     # the scaled pair
-    by_gain = out.evidence.kind in ("bounded-real", "level-set") and out.P is not None
-    if method == "lmi":
-        tries.append("lmi")
-    elif by_gain:
-        tries.extend(["robust", "structure+riccati", "structure-gain", "kalman"])
+    has_gain = measured.P is not None
+    if request.method == "lmi":
+        routes = [CandidateRoute.LMI]
+    elif kind in (LowerBoundMethod.BOUNDED_REAL, LowerBoundMethod.LEVEL_SET) and has_gain:
+        routes = [CandidateRoute.ROBUST, CandidateRoute.STRUCTURE_RICCATI,
+                  CandidateRoute.STRUCTURE_GAIN, CandidateRoute.KALMAN]
     else:
-        tries.extend(["structure+riccati"] + (["robust"] if out.P is not None else [])
-                     + ["structure-gain", "kalman"])
-    structural = None
-    for i, route in enumerate(tries):
-        if found is not None and not (found.route == "robust" and route == "structure+riccati"):
-            break
-        announce_phase(f"Lyapunov pair for the decay rate: candidate {route} ({i + 1} of at most "
-                       f"{len(tries)}) and its verification")
-        if route == "robust":  # only tried when the bounded-real certificate gave (P, L)
-            P, L, why0 = out.P, out.L, ""
-        elif route == "kalman":
-            P, L = kalman_candidate(out.pair, out.rate)
-            why0 = "no stabilising Kalman gain of the scaled pair"
-        elif route == "lmi":
-            P, L, raw_status, status = lmi_candidate(rep, rate, lmi_settings)
-            why0 = status
-        elif route == "structure-gain":
-            cand = (closed_loop_candidate(rep, rate, structural.L)
-                    if structural is not None and structural.L is not None else None)
-            P, L = (cand.P, cand.L) if cand is not None else (None, None)
-            why0 = cand.note if cand is not None else "no structural gain"
-        else:
-            room = decay_headroom(rep)
-            has_room = room < rate if sys.discrete else room > rate
-            structural = lyapunov_candidate(rep, rate) if has_room else None
-            P, L = (structural.P, structural.L) if structural is not None else (None, None)
-            why0 = (structural.note if structural is not None else
-                    "no headroom above the requested rate")
-        if P is None or L is None:
-            attempts.append(f"lyapunov-{route}: {why0}")
-            continue
-        # the bounded-real gain is verified at the requested rate, the rate its radius is
-        # about (the faster rate a gain seems to prove moves with the candidate the
-        # gamma-iteration picks, which can flip at rounding level); a structural pair's best
-        # rate is continuous in the data
-        chk, why, got = verify_best(sys, P, L, rate, mode, push=route != "robust")
-        ok = chk is not None and chk.ok
-        if ok and found is not None:  # the structural pair beside the bounded-real gain
-            faster = got < certified_rate if sys.discrete else got > certified_rate
-            attempts.append(f"lyapunov-{route}: verified" + (
-                ", kept as the alternative (a higher certified rate)" if faster else
-                ", not kept (no higher certified rate than the bounded-real gain)"))
-            if faster:
-                alternative = AlternativePair(route, frozen(P), frozen(L), got)
-            continue
-        attempts.append(f"lyapunov-{route}: " + ("verified" if ok else why))
-        if ok:
-            found, certified_rate = VerifiedPair(P, L, chk, route), got
-    if out.evidence.kind in ("covering", "level-set"):
-        how = ("the covering of the unstable region" if out.evidence.kind == "covering" else
+        routes = ([CandidateRoute.STRUCTURE_RICCATI] + ([CandidateRoute.ROBUST] if has_gain else [])
+                  + [CandidateRoute.STRUCTURE_GAIN, CandidateRoute.KALMAN])
+    got = find_verified_pair(sys, facts.report, rate, request.mode, routes, step=Step.LYAPUNOV,
+                             pair=measured.pair, robust_pair=(measured.P, measured.L),
+                             lmi_settings=lmi_settings)
+    attempts.extend(got.attempts)
+    notes: list[str] = []
+    if kind in (LowerBoundMethod.COVERING, LowerBoundMethod.LEVEL_SET):
+        how = ("the covering of the unstable region" if kind is LowerBoundMethod.COVERING else
                "the level sets over the closed right half-plane")
         notes.append(f"the bracket's lower end is proven by {how}, which no single gain "
                      "carries: (P, L) is a verified Lyapunov pair of the stored numbers, with "
                      "its own robustness radius in margins")
+    found = got.pair
     if found is None:
         notes.append("no Lyapunov (P, L) verified for the decay rate; the verdict rests on the "
                      "robust evidence alone")
-        return result(Verdict.DETECTABLE, decay_rate=rate, verification=Verification.RIGOROUS_FLOAT,
-                      route=f"robust-{out.evidence.kind}", robust=out.evidence,
-                      raw_status=raw_status, **common)
+        return Outcome(verdict, Route(Step.ROBUST, None, kind), tuple(attempts), notes=tuple(notes),
+                       decay_rate=rate, verification=Verification.RIGOROUS_FLOAT, robust=evidence,
+                       raw_status=got.raw_status, **common)
     announce_phase("margins of the verified pair")
-    margins = certificate_margins(sys, found, certified_rate)
-    if found.route == "robust" and (out.evidence.kind == "bounded-real" or out.gain_lower > 0):
-        margins.update(gain_radius_margins(out))
+    margins = certificate_margins(sys, found, got.rate)
+    if found.route is CandidateRoute.ROBUST and (kind is LowerBoundMethod.BOUNDED_REAL
+                                                 or measured.gain_lower > 0):
+        margins.update(gain_radius_margins(measured))
     # exact=True: (P, L) were verified in exact rational arithmetic (cert.proofs: the robust
     # evidence is rigorous floating point)
-    return result(Verdict.DETECTABLE, P=frozen(found.P), L=frozen(found.L),
-                  decay_rate=certified_rate, margins=margins,
-                  verification=mode,
-                  route=f"robust-{out.evidence.kind}, P and L by {found.route}",
-                  robust=out.evidence, raw_status=raw_status, alternative=alternative,
-                  **common)
+    return Outcome(verdict, Route(Step.ROBUST, found.route, kind), tuple(attempts),
+                   notes=tuple(notes), P=frozen(found.P), L=frozen(found.L), decay_rate=got.rate,
+                   margins=margins, verification=request.mode, robust=evidence,
+                   alternative=got.alternative, raw_status=got.raw_status, **common)

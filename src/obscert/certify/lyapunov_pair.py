@@ -64,14 +64,14 @@ stopping at the first that passes:
 
 The fast route (``robust=False``) tries all five in this order, so the SDP runs only when
 every Riccati and closed-loop candidate failed verification; the robust route uses the
-same finder with its own bounded-real ``(P, L)``.
+same finder (``step=Step.LYAPUNOV``) with its own bounded-real ``(P, L)`` and order.
 """
 
 from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -79,8 +79,10 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from ..distance.bounded_real import kalman_gain
-from ..distance.pair import ScaledPair
+from .._arrays import frozen
+from ..distance.bounded_real import bounded_real_candidate, kalman_gain, robust_certificate
+from ..distance.pair import ScaledPair, scaled_pair, shifted_matrix
+from ..entry import announce_phase
 from ..errors import ModelError, SolverError
 from ..filters.care_schur import filter_care_schur_factor
 from ..structure.balance import nearest_power_of_two
@@ -90,11 +92,12 @@ from ..system import LinearSystem
 from ..verify.inputs import Verification, certificate_data, time_domain
 from ..verify.lyapunov import robustness_radius_data, verify_lyapunov_data
 from ..verify.norms import spectral_norm
+from .certificate import AlternativePair, Attempt, CandidateRoute, Route, Step
 
 __all__ = [
     "Candidate", "lyapunov_candidate", "closed_loop_candidate", "closed_loop_lyapunov",
     "decay_headroom", "VerifiedPair", "lmi_candidate", "rate_estimate", "verify_best", "spd_condition",
-    "certificate_margins", "ROUTES", "FoundPair", "find_verified_pair", "kalman_candidate",
+    "certificate_margins", "ROUTES", "NO_HEADROOM", "FoundPair", "find_verified_pair", "kalman_candidate",
 ]
 
 
@@ -293,7 +296,7 @@ class VerifiedPair:
     P: NDArray
     L: NDArray
     check: Any
-    route: str
+    route: CandidateRoute
 
 
 def lmi_candidate(rep: ObservabilityReport, rate: float, settings: Any
@@ -420,7 +423,7 @@ def _certificate_arrays(sys: LinearSystem, P: Any, L: Any) -> tuple[NDArray, NDA
 
 Array = NDArray[np.float64]
 
-ROUTES = ("structure+riccati", "structure-gain", "kalman", "robust", "lmi")
+ROUTES: tuple[CandidateRoute, ...] = tuple(CandidateRoute)
 """Every route, in the order of the fast route."""
 
 
@@ -431,16 +434,23 @@ class FoundPair:
     Attributes
     ----------
     pair : VerifiedPair or None
-        The first candidate that verified.
+        The pair found (the first that verified).
     rate : float
         The rate it proves (the requested one when none verified).
     raw_status : str
         The LMI solver's status when the LMI ran, else ``""``.
+    attempts : tuple of Attempt
+        Every route tried, in order, with its outcome.
+    alternative : AlternativePair or None
+        After a robust verdict: the structural pair, verified beside a bounded-real gain
+        when it certifies a higher rate.
     """
 
     pair: VerifiedPair | None
     rate: float
     raw_status: str
+    attempts: tuple[Attempt, ...] = ()
+    alternative: AlternativePair | None = None
 
 
 def kalman_candidate(pair: ScaledPair, rate: float) -> tuple[Array | None, Array | None]:
@@ -469,9 +479,9 @@ def kalman_candidate(pair: ScaledPair, rate: float) -> tuple[Array | None, Array
 
 
 def find_verified_pair(sys: LinearSystem, rep: ObservabilityReport, rate: float, mode: Verification,
-                       routes: Sequence[str], attempts: list[str], *, prefix: str = "",
-                       scaled: Callable[[], ScaledPair] | None = None,
-                       robust: Callable[[], tuple[Array | None, Array | None]] | None = None,
+                       routes: Sequence[CandidateRoute | str], *, step: Step = Step.CANDIDATE,
+                       pair: ScaledPair | None = None,
+                       robust_pair: tuple[Array | None, Array | None] | None = None,
                        lmi_settings: Any = None) -> FoundPair:
     """Try ``routes`` in order (module docstring) and return the first verified pair.
 
@@ -479,14 +489,23 @@ def find_verified_pair(sys: LinearSystem, rep: ObservabilityReport, rate: float,
     ----------
     sys, rep, rate, mode
         The system, its structure report, the requested rate and the verification mode.
-    routes : sequence of str
-        Names from :data:`ROUTES`.
-    attempts : list of str
-        Each route's outcome is appended as ``f"{prefix}{route}: ..."``.
-    scaled : callable, optional
-        Gives the scaled (shifted) pair for ``"kalman"``; the route is skipped without it.
-    robust : callable, optional
-        Gives the bounded-real ``(P, L)`` for ``"robust"``; skipped without it.
+    routes : sequence of CandidateRoute
+        Routes from :data:`ROUTES`, in the order to try.
+    step : {Step.CANDIDATE, Step.LYAPUNOV}
+        ``CANDIDATE``: the fast route, whose pair decides the verdict.  ``LYAPUNOV``: the
+        pair shown beside a robust verdict (the bracket decided): the bounded-real gain is
+        verified at the requested rate (the rate its radius is about; the faster rate a
+        gain seems to prove moves with the candidate the gamma-iteration picks, which can
+        flip at rounding level), and after it the structural pair, when it is the next
+        route, is verified too and kept as :attr:`FoundPair.alternative` if it certifies
+        a higher rate.  Each step names its attempts as in ``SolverRecord`` (the texts of
+        the two steps differ where the stored certificates do).
+    pair : ScaledPair, optional
+        The scaled (shifted) pair of the Kalman route; built here (with the structure's
+        balancing at the plain rate) when not given.
+    robust_pair : (P, L), optional
+        The bounded-real ``(P, L)`` of the robust route; computed here (one Riccati
+        gamma-iteration on the scaled pair) when not given.
     lmi_settings : optional
         Solver settings of the LMI.
 
@@ -495,41 +514,88 @@ def find_verified_pair(sys: LinearSystem, rep: ObservabilityReport, rate: float,
     ModelError
         For a route name not in :data:`ROUTES`.
     """
+    shown = step is Step.LYAPUNOV
     structural: Candidate | None = None
     raw_status = ""
-    for route in routes:
+    found: VerifiedPair | None = None
+    certified = rate
+    alternative: AlternativePair | None = None
+    attempts: list[Attempt] = []
+    scaled = pair
+    for i, name in enumerate(routes):
+        try:
+            route = CandidateRoute(name)
+        except ValueError:
+            raise ModelError(f"unknown candidate route {name!r}; expected one of "
+                             f"{tuple(str(r) for r in ROUTES)}") from None
+        if found is not None and not (found.route is CandidateRoute.ROBUST
+                                      and route is CandidateRoute.STRUCTURE_RICCATI):
+            break
+        if shown:
+            announce_phase(f"Lyapunov pair for the decay rate: candidate {route} ({i + 1} of at "
+                           f"most {len(routes)}) and its verification")
         P: Array | None
         L: Array | None
-        if route == "structure+riccati":
+        if route is CandidateRoute.STRUCTURE_RICCATI:
             room = decay_headroom(rep)
             has_room = room < rate if sys.discrete else room > rate
             structural = lyapunov_candidate(rep, rate) if has_room else None
             P, L = (structural.P, structural.L) if structural is not None else (None, None)
             why0 = (structural.note if structural is not None else
-                    "skipped (no headroom above the requested rate)")
-        elif route == "structure-gain":
+                    NO_HEADROOM if shown else f"skipped ({NO_HEADROOM})")
+        elif route is CandidateRoute.STRUCTURE_GAIN:
             cand = (closed_loop_candidate(rep, rate, structural.L)
                     if structural is not None and structural.L is not None else None)
             P, L = (cand.P, cand.L) if cand is not None else (None, None)
             why0 = cand.note if cand is not None else "no structural gain"
-        elif route == "kalman":
-            P, L = kalman_candidate(scaled(), rate) if scaled is not None else (None, None)
+        elif route is CandidateRoute.KALMAN:
+            scaled = scaled or _scaled_pair(sys, rep, rate)
+            P, L = kalman_candidate(scaled, rate)
             why0 = "no stabilising Kalman gain of the scaled pair"
-        elif route == "robust":
-            P, L = robust() if robust is not None else (None, None)
-            why0 = "no bounded-real certificate gave a candidate"
-        elif route == "lmi":
+        elif route is CandidateRoute.ROBUST:
+            if robust_pair is None:
+                scaled = scaled or _scaled_pair(sys, rep, rate)
+                cert = robust_certificate(shifted_matrix(sys.A, rate, sys.discrete), sys.C,
+                                          dt=sys.dt, pair=scaled)
+                robust_pair = bounded_real_candidate(cert, rate, sys.discrete)
+            P, L = robust_pair
+            why0 = "" if shown else "no bounded-real certificate gave a candidate"
+        else:
             P, L, raw_status, status = lmi_candidate(rep, rate, lmi_settings)
             why0 = status
-        else:
-            raise ModelError(f"unknown candidate route {route!r}; expected one of {ROUTES}")
+        here = Route(step, route)
         if P is None or L is None:
-            attempts.append(f"{prefix}{route}: {why0}")
+            attempts.append(Attempt(here, why0))
             continue
-        chk, why, got = verify_best(sys, P, L, rate, mode)
+        chk, why, got = verify_best(sys, P, L, rate, mode,
+                                    push=not (shown and route is CandidateRoute.ROBUST))
         ok = chk is not None and chk.ok
+        if ok and found is not None:  # the structural pair beside the bounded-real gain
+            faster = got < certified if sys.discrete else got > certified
+            attempts.append(Attempt(here, "verified" + (
+                ", kept as the alternative (a higher certified rate)" if faster else
+                ", not kept (no higher certified rate than the bounded-real gain)")))
+            if faster:
+                alternative = AlternativePair(str(route), frozen(P), frozen(L), got)
+            continue
         msg = "verified" if ok else why
-        attempts.append(f"{prefix}{route}: " + (f"{why0}, {msg}" if route == "lmi" else msg))
+        attempts.append(Attempt(here, f"{why0}, {msg}" if route is CandidateRoute.LMI and not shown
+                                else msg))
         if ok and chk is not None:
-            return FoundPair(VerifiedPair(P, L, chk, route), got, raw_status)
-    return FoundPair(None, rate, raw_status)
+            found, certified = VerifiedPair(P, L, chk, route), got
+            if not shown:
+                break
+    return FoundPair(found, certified, raw_status, tuple(attempts), alternative)
+
+
+NO_HEADROOM = "no headroom above the requested rate"
+"""Why the structural route builds no candidate: the unobservable part decays no faster
+than the requested rate (``decay_headroom``), so no gain can."""
+
+
+def _scaled_pair(sys: LinearSystem, rep: ObservabilityReport, rate: float) -> ScaledPair:
+    """The scaled pair of the shifted data; at the plain rate the structure step's balancing
+    of ``(A, C)`` is that of the shifted pair."""
+    plain = rate == (1.0 if sys.discrete else 0.0)
+    return scaled_pair(shifted_matrix(sys.A, rate, sys.discrete), sys.C, discrete=sys.discrete,
+                       balancing=rep.balancing if plain else None)

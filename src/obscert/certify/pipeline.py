@@ -63,25 +63,20 @@ from typing import Any
 import numpy as np
 
 from ..arrays import frozen
-from ..distance.bounded_real import bounded_real_candidate, robust_certificate
-from ..distance.bracket import DistanceBracket, LowerBoundMethod, pair_scales
-from ..distance.pair import ScaledPair, scaled_pair, shifted_matrix
-from ..distance.pair import plain_rate as _is_plain_rate
+from ..distance.bracket import BracketBudget, measure_bracket, plain_bracket
 from ..entry import announce_phase, entry_point
 from ..errors import ModelError
-from ..structure.observability import ObservabilityReport, observability
+from ..structure.observability import observability
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
-from ..verify.floating import down, up
 from ..verify.inputs import Verification
-from ..verify.norms import norm2_upper, spectral_norm
-from .certificate import DetectabilityCertificate, SolverRecord, Verdict, Witness
-from .decision import robust_verdict
+from .certificate import Attempt, DetectabilityCertificate, Route, SolverRecord, Step, Verdict
+from .decision import Facts, Outcome, Request, robust_verdict
 from .lyapunov_pair import ROUTES, certificate_margins, find_verified_pair
-from .witnesses import exact_witness, float_witness, point_perturbation, shift_eig
+from .witnesses import exact_witness, float_witness, shift_eig
 
-__all__ = ["certify_detectability", "EXACT_AUTO_MAX_N"]
+__all__ = ["certify_detectability", "requested_rate", "EXACT_AUTO_MAX_N"]
 
 #: Largest n for which the exact procedure runs automatically (near the boundary).
 EXACT_AUTO_MAX_N = 100
@@ -89,7 +84,15 @@ EXACT_AUTO_MAX_N = 100
 _METHODS = ("auto", "lyapunov", "lmi")
 
 
-def _requested_rate(decay_rate: float | None, discrete: bool) -> float:
+def requested_rate(decay_rate: float | None, discrete: bool) -> float:
+    """The rate asked for, validated: ``decay_rate`` (default 0, resp. 1 in discrete time).
+
+    Raises
+    ------
+    ModelError
+        If it is not a number, or out of range (continuous: finite and ``>= 0``; discrete:
+        in ``(0, 1]``).
+    """
     if decay_rate is None:
         return 1.0 if discrete else 0.0
     if isinstance(decay_rate, bool) or not isinstance(decay_rate, (int, float, np.floating)):
@@ -101,74 +104,6 @@ def _requested_rate(decay_rate: float | None, discrete: bool) -> float:
     elif not (math.isfinite(r) and r >= 0.0):
         raise ModelError(f"decay_rate of a continuous-time system must be finite and >= 0, found {r!r}")
     return r
-
-
-def _plain_distance(sys: LinearSystem, rate: float, margins: dict[str, float],
-                    witness: Witness | None, rep: ObservabilityReport,
-                    detectable: bool) -> DistanceBracket:
-    """The bracket of a ``robust=False`` certificate (cheap bounds only).
-
-    ``lower``: the plain certificate's own proven radius ``r`` (``margins["robustness_radius"]``,
-    original coordinates) in balanced units: ``||[D dA_b D^-1; E dC_b D^-1]|| <=
-    max(d, e) / min(d) ||[dA_b; dC_b]||``, so ``r_b = r min(d) / max(d, e)``, divided by a
-    proven upper bound of ``||[A_b; C_b]||``.  ``upper``: a witness perturbation at the
-    refuting mode, or at ``lambda = 0`` (``1``), verified; for a detectable verdict it is
-    not computed (``inf``), which keeps the fast route fast: the balancing of the structure
-    step gives the scales of ``lower`` (and, at the plain rate, of the witness's pair).
-    """
-    if detectable and rep.balancing is not None:
-        bal = rep.balancing
-        d, e = np.asarray(bal.state_scale), np.asarray(bal.output_scale)
-        shifted = shifted_matrix(np.asarray(bal.A), rate, sys.discrete)
-        nu_up = float(norm2_upper(np.vstack([shifted, np.asarray(bal.C)])))
-        r = margins.get("robustness_radius", 0.0)
-        lower, how = 0.0, "robust=False: no lower bound proven"
-        if r > 0 and nu_up > 0:
-            big = max(float(np.max(d)), float(np.max(e)) if e.size else 0.0)
-            lower = float(down(down(down(r * float(np.min(d))) / big) / nu_up))
-            how = ("robust=False: the plain certificate's proven robustness radius (original "
-                   "coordinates) mapped to the balanced ones")
-        return DistanceBracket(lower, math.inf, spectral_norm(
-            np.vstack([np.asarray(bal.A), np.asarray(bal.C)])), frozen(d), 0j, how,
-            "robust=False: not computed (a detectable verdict needs no witness)",
-            output_scale=frozen(e), rate=float(rate), lower_kind=_plain_kind(lower))
-    lam_s = v_s = None
-    pair = None
-    # the structure step balanced (A, C) itself: the shifted pair's balancing at the plain rate
-    known = rep.balancing if _is_plain_rate(rate, sys.discrete) else None
-    r = margins.get("robustness_radius", 0.0)
-    need_upper = r > 0                  # the pair's norm upper bound serves ``lower`` only
-    if witness is not None and not witness.exact:
-        pair = scaled_pair(shifted_matrix(sys.A, rate, sys.discrete), sys.C,
-                           discrete=sys.discrete, balancing=known, upper=need_upper)
-        lam = complex(witness.eigenvalue)
-        lam_b = lam / rate if sys.discrete else lam + rate
-        lam_s = complex(lam_b.real / pair.time_scale, lam_b.imag / pair.time_scale)
-        v_s = np.asarray(witness.vector) / np.asarray(pair.state_scale)
-    pert, pair = point_perturbation(sys, rate, lam_s, v_s, pair, known, upper=need_upper)
-    if pert is None and lam_s is not None:
-        pert, pair = point_perturbation(sys, rate, pair=pair)
-    upper = pert.size if pert is not None else math.inf
-    d, e = np.asarray(pair.state_scale), np.asarray(pair.output_scale)
-    lower, how = 0.0, "robust=False: no lower bound (not detectable or not certified)"
-    nu_up = float(up(pair.time_scale * pair.norm_upper)) if need_upper else math.inf
-    if r > 0 and nu_up > 0:
-        big = max(float(np.max(d)), float(np.max(e)) if e.size else 0.0)
-        lower = float(down(down(down(r * float(np.min(d))) / big) / nu_up))
-        how = ("robust=False: the plain certificate's proven robustness radius (original "
-               "coordinates) mapped to the balanced ones")
-    lower = min(lower, upper)
-    lam = pert.eigenvalue * pert.time_scale if pert is not None else 0j
-    return DistanceBracket(lower, upper, pair.norm, frozen(pair.state_scale), complex(lam), how,
-                           "robust=False: witness perturbation at one point, residual bounded "
-                           "rigorously" if pert is not None else "not computed",
-                           **pair_scales(pair), rate=float(rate), lower_kind=_plain_kind(lower))
-
-
-def _plain_kind(lower: float) -> LowerBoundMethod:
-    """The proof of a ``robust=False`` bracket's lower end: the plain radius, or none."""
-    return LowerBoundMethod.PLAIN_RADIUS if lower > 0 else LowerBoundMethod.NONE
-
 
 
 # --------------------------------------------------------------------------- main entry
@@ -228,6 +163,23 @@ def certify_detectability(
     <Verdict.DETECTABLE: 'detectable'>
     """
     t0 = time.perf_counter()
+    request = _request(sys, decay_rate, method, exact, robust, tol)
+    announce_phase("observability structure")
+    facts = structure_facts(request, exact)
+    if robust:
+        # an exact witness is preferred where the structure is near the boundary, as on the
+        # fast route (a clearly unstable mode gets the floating-point perturbation witness)
+        announce_phase("distance bracket and robust certificate")
+        measured = measure_bracket(sys, request.rate, request.tol.data_rtol,
+                                   BracketBudget.from_tolerances(request.tol))
+        outcome = robust_verdict(request, facts, measured, lmi_settings)
+    else:
+        outcome = fast_verdict(request, facts, lmi_settings)
+    return assemble(request, facts, outcome, time.perf_counter() - t0)
+
+
+def _request(sys: Any, decay_rate: Any, method: Any, exact: bool, robust: Any, tol: Any) -> Request:
+    """The arguments of :func:`certify_detectability`, validated."""
     if not isinstance(sys, LinearSystem):
         raise TypeError(f"certify_detectability expects a LinearSystem, found {type(sys).__name__}")
     if method not in _METHODS:
@@ -237,29 +189,19 @@ def certify_detectability(
     if tol is not None and not isinstance(tol, Tolerances):
         raise ModelError(f"tol must be a Tolerances, found {type(tol).__name__}")
     tol = DEFAULT_TOLERANCES if tol is None else tol
-    rate = _requested_rate(decay_rate, sys.discrete)
+    rate = requested_rate(decay_rate, sys.discrete)
     mode = Verification.EXACT if exact else Verification.RIGOROUS_FLOAT
-    announce_phase("observability structure")
+    return Request(sys, rate, method, mode, robust, tol)
+
+
+def structure_facts(request: Request, exact: bool) -> Facts:
+    """The structure step: the floating-point structure, where its unobservable spectrum
+    lies relative to the rate, and the exact structure when asked for (``exact``) or, for
+    small ``n``, when the structure is near the boundary."""
+    sys, rate, tol = request.system, request.rate, request.tol
     rep = observability(sys, tol)
-    attempts: list[str] = []
+    attempts: list[Attempt] = []
     notes: list[str] = []
-
-    def result(verdict: Verdict, reason: str = "", **kw: Any) -> DetectabilityCertificate:
-        if fragile and verdict is Verdict.INCONCLUSIVE:
-            reason = f"{reason}; {fragile}"
-        route = kw.pop("route", attempts[-1].split(":")[0] if attempts else "structure")
-        if not robust and "distance" not in kw:
-            kw["distance"] = _plain_distance(sys, rate, kw.get("margins", {}), kw.get("witness"),
-                                             rep, verdict is Verdict.DETECTABLE)
-            if not any(n.startswith("robust=False") for n in notes):
-                notes.append("robust=False: the verdict is about the binary64 numbers as given, "
-                             "not about the data within its precision")
-        solver = SolverRecord(route, tuple(attempts), kw.pop("raw_status", ""),
-                              time.perf_counter() - t0)
-        return DetectabilityCertificate(verdict=verdict, reason=reason, system=sys,
-                                        solver=solver, requested_rate=rate, notes=tuple(notes),
-                                        structure=rep, exact=ex, **kw)
-
     # structural position of the unobservable spectrum relative to the requested rate
     shifted = [stability_of(shift_eig(complex(z), rate, sys.discrete), rep.stability_margin, sys.discrete)
                for z in rep.unobservable_eigenvalues]
@@ -275,77 +217,96 @@ def certify_detectability(
         alt = [stability_of(shift_eig(complex(z), rate, sys.discrete), rep.stability_margin,
                             sys.discrete) for z in rep.rank_evidence.alternative_eigenvalues]
         near = near or any(c is not True for c in alt)
-
-    # exact structure: when asked for, or automatically near the boundary (small n)
     ex = None
-    plain_rate = rate == (1.0 if sys.discrete else 0.0)
     if exact or (near and not clearly_bad and sys.n <= EXACT_AUTO_MAX_N):
         from ..structure.exact import exact_observability
 
         announce_phase("exact structure (rational arithmetic)")
         ex = exact_observability(sys.A, sys.C, sys.dt)
-        attempts.append(f"exact-structure: rank {ex.rank}, {ex.verdict}")
+        attempts.append(Attempt(Route(Step.EXACT_STRUCTURE), f"rank {ex.rank}, {ex.verdict}"))
         if ex.rank != rep.rank:
             notes.append(
                 f"exact rank {ex.rank} of the binary64 data differs from the tolerance-based "
                 f"rank {rep.rank}: rounding has removed (or tolerance has added) structure")
-
-    if ex is not None:
         notes.append(f"exact procedure (the binary64 numbers as given): rank {ex.rank}, "
                      f"{ex.verdict.replace('_', ' ')}")
-    if robust:
-        # an exact witness is preferred where the structure is near the boundary, as on the
-        # fast route (a clearly unstable mode gets the floating-point perturbation witness)
-        announce_phase("distance bracket and robust certificate")
-        return robust_verdict(sys, rep, rate, tol, method, mode,
-                               None if clearly_bad else ex, plain_rate, attempts, notes,
-                               result, lmi_settings, clearly_bad)
-
-    # ---- refutation
-    if clearly_bad:
-        wit, why = float_witness(sys, rep, rate, tol)
-        if wit is None and ex is not None and plain_rate:
-            wit = exact_witness(sys, ex)
-        attempts.append("witness: " + ("verified" if wit else why))
-        if wit is not None:
-            return result(Verdict.NOT_DETECTABLE, witness=wit,
-                          verification=Verification.EXACT if wit.exact else Verification.RIGOROUS_FLOAT,
-                          route="witness")
-        return result(Verdict.INCONCLUSIVE, "an unobservable mode looks unstable but " + why)
-    if ex is not None and plain_rate and ex.verdict == "not_detectable":
+    wit, tried = None, None
+    if ex is not None and not clearly_bad and request.plain_rate and ex.verdict == "not_detectable":
         wit = exact_witness(sys, ex)
-        attempts.append("exact-witness: "
-                        + ("verified" if wit else "none found (irrational boundary eigenvalue)"))
-        if wit is not None:
-            return result(Verdict.NOT_DETECTABLE, witness=wit, verification=Verification.EXACT,
-                          route="exact-witness")
+        tried = Attempt(Route(Step.EXACT_WITNESS), "verified" if wit else
+                        "none found (irrational boundary eigenvalue)")
+    return Facts(rep, ex, clearly_bad, near, fragile, wit, tuple(attempts), tried, tuple(notes))
 
+
+def fast_verdict(request: Request, facts: Facts, lmi_settings: Any = None) -> Outcome:
+    """The fast route (``robust=False``, module docstring): a verdict about the binary64
+    numbers, decided by a verified witness or a verified Lyapunov ``(P, L)``."""
+    sys, rate, rep, ex = request.system, request.rate, facts.report, facts.exact
+    attempts: list[Attempt] = []
+    # ---- refutation
+    if facts.clearly_bad:
+        wit, why = float_witness(sys, rep, rate, request.tol)
+        if wit is None and ex is not None and request.plain_rate:
+            wit = exact_witness(sys, ex)
+        attempts.append(Attempt(Route(Step.WITNESS), "verified" if wit else why))
+        if wit is not None:
+            return Outcome(Verdict.NOT_DETECTABLE, Route(Step.WITNESS), tuple(attempts), witness=wit,
+                           verification=Verification.EXACT if wit.exact else Verification.RIGOROUS_FLOAT)
+        return Outcome(Verdict.INCONCLUSIVE, None, tuple(attempts),
+                       "an unobservable mode looks unstable but " + why)
+    if facts.exact_attempt is not None:
+        attempts.append(facts.exact_attempt)
+        if facts.exact_witness is not None:
+            return Outcome(Verdict.NOT_DETECTABLE, Route(Step.EXACT_WITNESS), tuple(attempts),
+                           witness=facts.exact_witness, verification=Verification.EXACT)
     # ---- certificate (P, L): the closed-form and Riccati candidates, the SDP last
     announce_phase("certificate (P, L) and its verification")
-    routes = {"auto": ROUTES, "lyapunov": ROUTES[:-1], "lmi": ("lmi",)}[method]
-    shifted_a = shifted_matrix(sys.A, rate, sys.discrete)
-    cache: dict[str, ScaledPair] = {}
-
-    def scaled() -> ScaledPair:
-        if "pair" not in cache:
-            cache["pair"] = scaled_pair(shifted_a, sys.C, discrete=sys.discrete,
-                                        balancing=rep.balancing if plain_rate else None)
-        return cache["pair"]
-
-    def bounded_real() -> tuple[Any, Any]:
-        cert = robust_certificate(shifted_a, sys.C, dt=sys.dt, pair=scaled())
-        return bounded_real_candidate(cert, rate, sys.discrete)
-
-    got = find_verified_pair(sys, rep, rate, mode, routes, attempts, scaled=scaled,
-                             robust=bounded_real, lmi_settings=lmi_settings)
-    found, certified_rate, raw_status = got.pair, got.rate, got.raw_status
+    routes = {"auto": ROUTES, "lyapunov": ROUTES[:-1], "lmi": ROUTES[-1:]}[request.method]
+    got = find_verified_pair(sys, rep, rate, request.mode, routes, lmi_settings=lmi_settings)
+    attempts.extend(got.attempts)
+    found = got.pair
     if found is None:
         hint = ("the structure puts an unobservable mode within the stability margin; "
-                if near else "")
-        return result(Verdict.INCONCLUSIVE,
-                      hint + "no candidate passed verification (" + "; ".join(attempts) +
-                      "); try method='lmi', exact=True, or check the model's scaling",
-                      raw_status=raw_status, route=attempts[-1].split(":")[0])
-    return result(Verdict.DETECTABLE, P=frozen(found.P), L=frozen(found.L),
-                  decay_rate=certified_rate, margins=certificate_margins(sys, found, certified_rate),
-                  verification=found.check.mode, route=found.route, raw_status=raw_status)
+                if facts.near else "")
+        return Outcome(Verdict.INCONCLUSIVE, None, tuple(attempts),
+                       hint + "no candidate passed verification ("
+                       + "; ".join(map(str, facts.attempts + tuple(attempts)))
+                       + "); try method='lmi', exact=True, or check the model's scaling",
+                       raw_status=got.raw_status)
+    return Outcome(Verdict.DETECTABLE, Route(Step.CANDIDATE, found.route), tuple(attempts),
+                   P=frozen(found.P), L=frozen(found.L), decay_rate=got.rate,
+                   margins=certificate_margins(sys, found, got.rate),
+                   verification=found.check.mode, raw_status=got.raw_status)
+
+
+ROBUST_FALSE_NOTE = ("robust=False: the verdict is about the binary64 numbers as given, not "
+                     "about the data within its precision")
+
+
+def assemble(request: Request, facts: Facts, outcome: Outcome, seconds: float
+             ) -> DetectabilityCertificate:
+    """The certificate of a decided verdict: its record of what ran (the typed route and
+    attempts as text), the notes, and on the fast route the cheap bracket."""
+    sys = request.system
+    reason = outcome.reason
+    if facts.fragile and outcome.verdict is Verdict.INCONCLUSIVE:
+        reason = f"{reason}; {facts.fragile}"
+    attempts = facts.attempts + outcome.attempts
+    route = outcome.route or (attempts[-1].route if attempts else Route(Step.STRUCTURE))
+    notes = facts.notes + outcome.notes
+    distance = outcome.distance
+    if not request.robust and distance is None:
+        mode = (None if outcome.witness is None or outcome.witness.exact else
+                (complex(outcome.witness.eigenvalue), np.asarray(outcome.witness.vector)))
+        distance = plain_bracket(sys, request.rate, outcome.margins.get("robustness_radius", 0.0),
+                                 mode, facts.report.balancing,
+                                 outcome.verdict is Verdict.DETECTABLE)
+        if not any(n.startswith("robust=False") for n in notes):
+            notes = notes + (ROBUST_FALSE_NOTE,)
+    solver = SolverRecord(str(route), tuple(str(a) for a in attempts), outcome.raw_status, seconds)
+    return DetectabilityCertificate(
+        verdict=outcome.verdict, reason=reason, system=sys, P=outcome.P, L=outcome.L,
+        decay_rate=outcome.decay_rate, margins=outcome.margins, witness=outcome.witness,
+        verification=outcome.verification, solver=solver, requested_rate=request.rate,
+        notes=notes, structure=facts.report, distance=distance, robust=outcome.robust,
+        data_rtol=outcome.data_rtol, exact=facts.exact, alternative=outcome.alternative)

@@ -12,16 +12,13 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from .. import verify as _verify
 from ..arrays import frozen
-from ..distance.evidence import Perturbation, check_perturbation
-from ..distance.pair import ScaledPair, scaled_pair, shifted_matrix
+from ..distance.evidence import Perturbation
 from ..structure.observability import ObservabilityReport
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
@@ -29,7 +26,7 @@ from ..tolerances import Tolerances
 from .certificate import Witness
 
 __all__ = ["witness_margin", "shift_eig", "float_witness", "exact_witness",
-           "witness_from_perturbation", "point_perturbation"]
+           "witness_from_perturbation"]
 
 
 def witness_margin(rate: float, discrete: bool) -> float:
@@ -93,31 +90,3 @@ def witness_from_perturbation(sys: LinearSystem, rate: float, p: Perturbation) -
     return Witness(lam, frozen(v), res_eig, res_out, p.size, False, frozen(W), None, p)
 
 
-def point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = None,
-                        v_s: NDArray | None = None, pair: ScaledPair | None = None,
-                        balancing: Any = None, upper: bool = True
-                        ) -> tuple[Perturbation | None, Any]:
-    """A verified perturbation at one point (cheap: one SVD), for ``robust=False``: at the
-    given mode of the scaled pair, else at ``lambda = 0`` (``1`` in discrete time).
-
-    ``pair``: the scaled pair of the shifted data
-    (:func:`~obscert.distance.pair.scaled_pair` of ``shifted_matrix(sys.A, rate)``
-    and ``sys.C``) when the caller has built it already; else ``balancing``, the
-    :func:`~obscert.structure.balance.balance_pair` of those matrices, if known.
-    ``upper=False``: the pair built here skips its proven norm upper bound (``inf``).
-    """
-    if pair is None:
-        shifted = shifted_matrix(sys.A, rate, sys.discrete)
-        pair = scaled_pair(shifted, sys.C, discrete=sys.discrete, balancing=balancing,
-                           upper=upper)
-    if lam_s is None or v_s is None:
-        lam_s = 1.0 + 0j if sys.discrete else 0j
-        M = np.vstack([np.asarray(pair.A) - lam_s * np.eye(sys.n), np.asarray(pair.C)])
-        v_s = np.linalg.svd(M)[2][-1].conj()
-    p = Perturbation(complex(lam_s), frozen(np.asarray(v_s, dtype=complex)), pair.state_scale,
-                     pair.output_scale, pair.time_scale, math.inf)
-    ok, _, size = check_perturbation(p, sys, rate, pair)
-    if not ok:
-        return None, pair
-    return Perturbation(p.eigenvalue, p.vector, p.state_scale, p.output_scale, p.time_scale,
-                        size), pair

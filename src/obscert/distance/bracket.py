@@ -78,7 +78,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from enum import Enum
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -87,9 +87,11 @@ from numpy.typing import NDArray
 from ..arrays import frozen, json_safe, matrix_from_json, matrix_to_json
 from ..entry import announce_phase, entry_point
 from ..errors import ModelError
+from ..structure.balance import Balancing
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, ROUNDING_LEVEL, Tolerances, fmt_lower, fmt_small, fmt_upper
 from ..verify.floating import down, up
+from ..verify.norms import norm2_upper, spectral_norm
 from .bounded_real import RobustCertificate, bounded_real_candidate, robust_certificate
 from .covering import CoveringBound, covering_lower_bound
 from .evidence import (
@@ -107,12 +109,13 @@ from .witness_bound import WitnessBound, witness_from_starts, witness_upper_boun
 __all__ = [
     "LowerBoundMethod", "lower_method_from_text", "DistanceBracket", "distance_to_non_detectability",
     "bracket_from_parts", "witness_after_covering", "witness_after_level_set", "pair_scales",
-    "steady_level_set_lower", "RobustOutcome", "robust_outcome", "COVERING_TARGET", "REFINE_RATIO",
+    "steady_level_set_lower", "RobustOutcome", "measure_bracket", "BracketBudget", "Measurement",
+    "MeasureStep", "plain_bracket", "plain_kind", "point_perturbation", "COVERING_TARGET", "REFINE_RATIO",
     "CERT_FLOOR", "DECIDE_TARGET_MAX", "LEVEL_SET_TARGET", "LEVEL_SET_MAX_STATES",
 ]
 
 
-class LowerBoundMethod(Enum):
+class LowerBoundMethod(StrEnum):
     """The proof of a bracket's lower end (module docstring)."""
 
     NONE = "none"
@@ -539,7 +542,8 @@ class RobustOutcome:
         certificate (``L`` for ``A``, already multiplied back by ``rho`` in discrete time);
         ``None`` when no bounded-real certificate was proven (then the Kalman gain of the
         scaled pair gives one, :func:`~obscert.certify.lyapunov_pair.kalman_candidate`).
-    attempts : tuple of str
+    steps : tuple of MeasureStep
+        What ran, in order (:attr:`attempts` as text).
     riccati_solves : int
     pair : ScaledPair
         The scaled (at a requested rate: shifted) pair of the computations.
@@ -556,11 +560,16 @@ class RobustOutcome:
     perturbation: Perturbation
     P: Array | None
     L: Array | None
-    attempts: tuple[str, ...]
+    steps: tuple[MeasureStep, ...]
     riccati_solves: int
     pair: ScaledPair
     rate: float
     gain_lower: float = 0.0
+
+    @property
+    def attempts(self) -> tuple[str, ...]:
+        """:attr:`steps` as the text of the certificate's ``solver.attempts``."""
+        return tuple(str(s) for s in self.steps)
 
 
 
@@ -609,13 +618,55 @@ def _storable(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: Sca
     return None
 
 
-def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
-                   covering_evaluations: int = DEFAULT_TOLERANCES.covering_evaluations,
-                   refine_evaluations: int = DEFAULT_TOLERANCES.refine_evaluations,
-                   level_set_evaluations: int = DEFAULT_TOLERANCES.level_set_evaluations,
-                   level_set_refine_evaluations: int = DEFAULT_TOLERANCES.level_set_refine_evaluations
-                   ) -> RobustOutcome:
-    """Run the steps of the module docstring.
+class Measurement(StrEnum):
+    """A step of :func:`measure_bracket`, as its record names it."""
+
+    WITNESS_SEARCH = "witness-search"
+    ROBUST_CERTIFICATE = "robust-certificate"
+    LEVEL_SET = "level-set"
+    COVERING = "covering"
+
+
+@dataclass(frozen=True)
+class MeasureStep:
+    """One step of :func:`measure_bracket` and what it proved; ``str()`` is its record
+    ``"<step>: <outcome>"`` (an entry of the certificate's ``solver.attempts``)."""
+
+    what: Measurement
+    outcome: str
+
+    def __str__(self) -> str:
+        return f"{self.what}: {self.outcome}"
+
+
+@dataclass(frozen=True)
+class BracketBudget:
+    """The one evaluation budget of :func:`measure_bracket` (no clock is read).
+
+    Attributes
+    ----------
+    covering_evaluations, refine_evaluations : int
+        Evaluated centres of the covering when the certificate does not decide, and when
+        it decides but the bracket is loose.
+    level_set_evaluations, level_set_refine_evaluations : int
+        Eigenvalue solves plus SVDs of the continuous-time level sets, likewise.
+    """
+
+    covering_evaluations: int = DEFAULT_TOLERANCES.covering_evaluations
+    refine_evaluations: int = DEFAULT_TOLERANCES.refine_evaluations
+    level_set_evaluations: int = DEFAULT_TOLERANCES.level_set_evaluations
+    level_set_refine_evaluations: int = DEFAULT_TOLERANCES.level_set_refine_evaluations
+
+    @classmethod
+    def from_tolerances(cls, tol: Tolerances) -> BracketBudget:
+        """The budget a :class:`~obscert.tolerances.Tolerances` states."""
+        return cls(tol.covering_evaluations, tol.refine_evaluations, tol.level_set_evaluations,
+                   tol.level_set_refine_evaluations)
+
+
+def measure_bracket(sys: LinearSystem, rate: float, data_rtol: float,
+                    budget: BracketBudget = BracketBudget()) -> RobustOutcome:
+    """The bracket driver: run the steps of the module docstring within ``budget``.
 
     Parameters
     ----------
@@ -623,25 +674,26 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
     rate : float
         Requested rate (continuous ``a >= 0``, discrete ``0 < rho <= 1``).
     data_rtol : float
-        The data's relative precision: the level that decides.
-    covering_evaluations, refine_evaluations : int
-        Budgets of the covering step (evaluated centres, :class:`~obscert.tolerances.Tolerances`)
-        when the certificate does not decide, and when it decides but the bracket is loose.
-    level_set_evaluations, level_set_refine_evaluations : int
-        Budgets of the continuous-time level sets (eigenvalue solves plus SVDs), likewise.
+        The data's relative precision: the level that decides (the steps stop once the
+        bracket is on one side of it).
+    budget : BracketBudget
+        The evaluations the covering and the level sets may spend.
     """
+    covering_evaluations, refine_evaluations = budget.covering_evaluations, budget.refine_evaluations
+    level_set_evaluations = budget.level_set_evaluations
+    level_set_refine_evaluations = budget.level_set_refine_evaluations
     discrete = sys.discrete
     shifted = shifted_matrix(sys.A, rate, discrete)
     pair = scaled_pair(shifted, sys.C, discrete=discrete)
     err = shift_error_bound(sys.A, shifted, rate, pair)
     nu_up = float(up(pair.time_scale * pair.norm_upper))
     err_rel = float(up(err / nu_up)) if err else 0.0
-    attempts: list[str] = []
+    attempts: list[MeasureStep] = []
 
     announce_phase("witness search (upper end of the distance bracket)")
     witness = witness_upper_bound(pair)
     pert = _perturbation(sys, rate, witness, pair)
-    attempts.append(f"witness-search: upper {_shown(pert.size, True)}")
+    attempts.append(MeasureStep(Measurement.WITNESS_SEARCH, f"upper {_shown(pert.size, True)}"))
     if pert.size <= data_rtol:
         bracket = DistanceBracket(0.0, pert.size, pair.norm, frozen(pair.state_scale),
                                   complex(witness.eigenvalue), "not computed: the witness "
@@ -685,8 +737,8 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
         ls_lower = steady_level_set_lower(ls_lower, target, pert.size)
         level_set = replace(level_set, lower=steady_level_set_lower(level_set.lower, target,
                                                                     pert.size))
-        attempts.append(f"level-set: lower {_shown(ls_lower, False)}, stopped by "
-                        f"{level_set.stopped.value}")
+        attempts.append(MeasureStep(Measurement.LEVEL_SET, f"lower {_shown(ls_lower, False)}, "
+                                    f"stopped by {level_set.stopped.value}"))
         decided = decided or ls_lower > data_rtol
     level_done = level_set is not None and level_set.stopped is LevelSetStop.TARGET
     best_lower = max(cert_lower, ls_lower)
@@ -700,8 +752,8 @@ def robust_outcome(sys: LinearSystem, rate: float, data_rtol: float, *,
                        f"lower >= {run.target_ratio:.2g} upper")
         covering = covering_lower_bound(pair, run.upper_abs, target_ratio=run.target_ratio,
                                         max_evaluations=run.max_evaluations)
-        attempts.append(f"covering: lower {_shown(covering.lower, False)}, stopped by "
-                        f"{covering.stopped}")
+        attempts.append(MeasureStep(Measurement.COVERING, f"lower {_shown(covering.lower, False)}, "
+                                    f"stopped by {covering.stopped}"))
         better = witness_after_covering(pair, witness, covering)
         if better is not witness:
             witness = better
@@ -751,8 +803,108 @@ def _cert_evidence(sys: LinearSystem, rate: float, cert: RobustCertificate, pair
     return None, 0.0
 
 
-def _cert_attempt(lower: float, evidence: RobustEvidence | None, floored: bool) -> str:
+def _cert_attempt(lower: float, evidence: RobustEvidence | None, floored: bool) -> MeasureStep:
     if evidence is not None:
-        return f"robust-certificate: radius {_shown(lower, False)} proven"
-    return ("robust-certificate: none proven" + (" near the witness" if floored else "")
-            + " (the details are in distance.lower_method)")
+        return MeasureStep(Measurement.ROBUST_CERTIFICATE, f"radius {_shown(lower, False)} proven")
+    return MeasureStep(Measurement.ROBUST_CERTIFICATE,
+                       "none proven" + (" near the witness" if floored else "")
+                       + " (the details are in distance.lower_method)")
+
+def plain_bracket(sys: LinearSystem, rate: float, radius: float,
+                  mode: tuple[complex, NDArray[np.complex128]] | None, balancing: Balancing | None,
+                  detectable: bool) -> DistanceBracket:
+    """The bracket of a ``robust=False`` certificate (cheap bounds only).
+
+    ``radius`` is the plain certificate's own proven robustness radius (original
+    coordinates; 0 without one), ``mode`` the eigenpair ``(lambda, v)`` of a floating-point
+    witness (units and coordinates of ``A``) or ``None``, ``balancing`` the structure
+    step's balancing of ``(A, C)``.
+
+    ``lower``: that radius ``r`` in balanced units: ``||[D dA_b D^-1; E dC_b D^-1]|| <=
+    max(d, e) / min(d) ||[dA_b; dC_b]||``, so ``r_b = r min(d) / max(d, e)``, divided by a
+    proven upper bound of ``||[A_b; C_b]||``.  ``upper``: a witness perturbation at the
+    refuting mode, or at ``lambda = 0`` (``1``), verified; for a detectable verdict it is
+    not computed (``inf``), which keeps the fast route fast: the balancing of the structure
+    step gives the scales of ``lower`` (and, at the plain rate, of the witness's pair).
+    """
+    if detectable and balancing is not None:
+        bal = balancing
+        d, e = np.asarray(bal.state_scale), np.asarray(bal.output_scale)
+        shifted = shifted_matrix(np.asarray(bal.A), rate, sys.discrete)
+        nu_up = float(norm2_upper(np.vstack([shifted, np.asarray(bal.C)])))
+        r = radius
+        lower, how = 0.0, "robust=False: no lower bound proven"
+        if r > 0 and nu_up > 0:
+            big = max(float(np.max(d)), float(np.max(e)) if e.size else 0.0)
+            lower = float(down(down(down(r * float(np.min(d))) / big) / nu_up))
+            how = ("robust=False: the plain certificate's proven robustness radius (original "
+                   "coordinates) mapped to the balanced ones")
+        return DistanceBracket(lower, math.inf, spectral_norm(
+            np.vstack([np.asarray(bal.A), np.asarray(bal.C)])), frozen(d), 0j, how,
+            "robust=False: not computed (a detectable verdict needs no witness)",
+            output_scale=frozen(e), rate=float(rate), lower_kind=plain_kind(lower))
+    lam_s = v_s = None
+    pair = None
+    # the structure step balanced (A, C) itself: the shifted pair's balancing at the plain rate
+    known = balancing if plain_rate(rate, sys.discrete) else None
+    r = radius
+    need_upper = r > 0                  # the pair's norm upper bound serves ``lower`` only
+    if mode is not None:
+        pair = scaled_pair(shifted_matrix(sys.A, rate, sys.discrete), sys.C,
+                           discrete=sys.discrete, balancing=known, upper=need_upper)
+        lam = complex(mode[0])
+        lam_b = lam / rate if sys.discrete else lam + rate
+        lam_s = complex(lam_b.real / pair.time_scale, lam_b.imag / pair.time_scale)
+        v_s = np.asarray(mode[1]) / np.asarray(pair.state_scale)
+    pert, pair = point_perturbation(sys, rate, lam_s, v_s, pair, known, upper=need_upper)
+    if pert is None and lam_s is not None:
+        pert, pair = point_perturbation(sys, rate, pair=pair)
+    upper = pert.size if pert is not None else math.inf
+    d, e = np.asarray(pair.state_scale), np.asarray(pair.output_scale)
+    lower, how = 0.0, "robust=False: no lower bound (not detectable or not certified)"
+    nu_up = float(up(pair.time_scale * pair.norm_upper)) if need_upper else math.inf
+    if r > 0 and nu_up > 0:
+        big = max(float(np.max(d)), float(np.max(e)) if e.size else 0.0)
+        lower = float(down(down(down(r * float(np.min(d))) / big) / nu_up))
+        how = ("robust=False: the plain certificate's proven robustness radius (original "
+               "coordinates) mapped to the balanced ones")
+    lower = min(lower, upper)
+    lam = pert.eigenvalue * pert.time_scale if pert is not None else 0j
+    return DistanceBracket(lower, upper, pair.norm, frozen(pair.state_scale), complex(lam), how,
+                           "robust=False: witness perturbation at one point, residual bounded "
+                           "rigorously" if pert is not None else "not computed",
+                           **pair_scales(pair), rate=float(rate), lower_kind=plain_kind(lower))
+
+
+def plain_kind(lower: float) -> LowerBoundMethod:
+    """The proof of a ``robust=False`` bracket's lower end: the plain radius, or none."""
+    return LowerBoundMethod.PLAIN_RADIUS if lower > 0 else LowerBoundMethod.NONE
+
+def point_perturbation(sys: LinearSystem, rate: float, lam_s: complex | None = None,
+                        v_s: NDArray | None = None, pair: ScaledPair | None = None,
+                        balancing: Any = None, upper: bool = True
+                        ) -> tuple[Perturbation | None, Any]:
+    """A verified perturbation at one point (cheap: one SVD), for ``robust=False``: at the
+    given mode of the scaled pair, else at ``lambda = 0`` (``1`` in discrete time).
+
+    ``pair``: the scaled pair of the shifted data
+    (:func:`~obscert.distance.pair.scaled_pair` of ``shifted_matrix(sys.A, rate)``
+    and ``sys.C``) when the caller has built it already; else ``balancing``, the
+    :func:`~obscert.structure.balance.balance_pair` of those matrices, if known.
+    ``upper=False``: the pair built here skips its proven norm upper bound (``inf``).
+    """
+    if pair is None:
+        shifted = shifted_matrix(sys.A, rate, sys.discrete)
+        pair = scaled_pair(shifted, sys.C, discrete=sys.discrete, balancing=balancing,
+                           upper=upper)
+    if lam_s is None or v_s is None:
+        lam_s = 1.0 + 0j if sys.discrete else 0j
+        M = np.vstack([np.asarray(pair.A) - lam_s * np.eye(sys.n), np.asarray(pair.C)])
+        v_s = np.linalg.svd(M)[2][-1].conj()
+    p = Perturbation(complex(lam_s), frozen(np.asarray(v_s, dtype=complex)), pair.state_scale,
+                     pair.output_scale, pair.time_scale, math.inf)
+    ok, _, size = check_perturbation(p, sys, rate, pair)
+    if not ok:
+        return None, pair
+    return Perturbation(p.eigenvalue, p.vector, p.state_scale, p.output_scale, p.time_scale,
+                        size), pair

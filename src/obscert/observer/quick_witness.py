@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from ..certify.witnesses import point_perturbation
+from ..distance.bracket import point_perturbation
 from ..distance.pair import ScaledPair
 from ..system import LinearSystem
 

@@ -96,13 +96,13 @@ def _check_region(parts: Mapping[str, float | tuple[float, float]], fail: Fail) 
 def parse_certify(doc: Mapping[str, Any], system: LinearSystem, fail: Fail) -> CertifyOptions:
     """``[certify]`` (type-checked), with ``decay_rate`` checked by the rule of
     :func:`obscert.certify_detectability` for the system's time domain."""
-    from ..certify.pipeline import _requested_rate  # the rule certify_detectability applies
+    from ..certify.pipeline import requested_rate  # the rule certify_detectability applies
 
     table = dict(doc.get("certify", {}))
     if "decay_rate" in table:
         table["decay_rate"] = float(table["decay_rate"])
         try:
-            _requested_rate(table["decay_rate"], system.discrete)
+            requested_rate(table["decay_rate"], system.discrete)
         except ModelError as exc:
             raise fail("certify.decay_rate", str(exc)) from None
     return CertifyOptions(**table)

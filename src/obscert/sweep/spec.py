@@ -243,7 +243,7 @@ def check_certify(certify: Mapping[str, Any], system: LinearSystem) -> None:
     ModelError
         Naming the option.
     """
-    from ..certify.pipeline import _requested_rate
+    from ..certify.pipeline import requested_rate
 
     method = certify.get("method", "auto")
     if method not in CERTIFY_METHODS:
@@ -253,7 +253,7 @@ def check_certify(certify: Mapping[str, Any], system: LinearSystem) -> None:
             raise ModelError(f"certify {key} must be a boolean, found {certify[key]!r}")
     if "decay_rate" in certify:
         try:
-            _requested_rate(certify["decay_rate"], system.discrete)
+            requested_rate(certify["decay_rate"], system.discrete)
         except ModelError as exc:
             raise ModelError(f"certify {exc}") from None
 
