@@ -97,8 +97,17 @@ from .certificate import AlternativePair, Attempt, CandidateRoute, Route, Step
 __all__ = [
     "Candidate", "lyapunov_candidate", "closed_loop_candidate", "closed_loop_lyapunov",
     "decay_headroom", "VerifiedPair", "lmi_candidate", "rate_estimate", "verify_best", "spd_condition",
-    "certificate_margins", "ROUTES", "NO_HEADROOM", "FoundPair", "find_verified_pair", "kalman_candidate",
+    "certificate_margins", "RATE_ESTIMATE_REACH", "RATE_ESTIMATE_SLACK", "ROUTES", "NO_HEADROOM",
+    "FoundPair", "find_verified_pair", "kalman_candidate",
 ]
+
+RATE_ESTIMATE_REACH = 0.9
+"""The rate a ``(P, L)`` is pushed to covers 90 % of the way from the requested rate to its
+floating-point estimate (:func:`rate_estimate`): the estimate's own rounding is left as room
+for the rigorous verification to pass."""
+RATE_ESTIMATE_SLACK = 0.1
+"""Discrete time, the same: ``rho`` stays 10 % of the way from the estimate to the requested
+factor."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -346,11 +355,11 @@ def rate_estimate(sys: LinearSystem, P: NDArray, L: NDArray, rate: float) -> flo
     if sys.discrete:
         M = Li @ F.T @ P @ F @ Li.T
         est = math.sqrt(max(float(np.max(np.linalg.eigvalsh(0.5 * (M + M.T)))), 0.0))
-        better = est + 0.1 * (rate - est)
+        better = est + RATE_ESTIMATE_SLACK * (rate - est)
         return better if better < rate else None
     M = Li @ (F.T @ P + P @ F) @ Li.T
     est = -0.5 * float(np.max(np.linalg.eigvalsh(0.5 * (M + M.T))))
-    better = rate + 0.9 * (est - rate)
+    better = rate + RATE_ESTIMATE_REACH * (est - rate)
     return better if better > rate else None
 
 
@@ -422,6 +431,7 @@ def _certificate_arrays(sys: LinearSystem, P: Any, L: Any) -> tuple[NDArray, NDA
 
 
 Array = NDArray[np.float64]
+
 
 ROUTES: tuple[CandidateRoute, ...] = tuple(CandidateRoute)
 """Every route, in the order of the fast route."""

@@ -28,6 +28,19 @@ from .pipeline import certify_detectability
 
 __all__ = ["MaxDecayRate", "MaxRateShortfall", "max_decay_rate"]
 
+FURTHER_INSIDE = (0.1, 0.5)
+"""After ``rtol`` and ``10 rtol`` inside the supremum, the ladder of rates sought steps 10 %
+and 50 % of the way inside (a weakly observable mode makes the rates near the supremum need
+gains too large to verify)."""
+OBSERVABLE_FACTORS = (0.5, 0.9, 0.99, 0.999, 0.9999)
+"""Discrete time, an observable pair (supremum 0): the factors ``rho`` sought, best first."""
+OBSERVABLE_RATES = (10.0, 1.0, 0.1, 0.01, 0.001)
+"""Continuous time, an observable pair (no supremum): the rates sought, as multiples of
+``||A||_2``, best first."""
+CONSISTENCY_RTOL = 1e-9
+"""The LMI's bracket of the supremum is consistent with the structural one within its own
+width plus this (relative): floating-point agreement, reported, never a verdict."""
+
 
 class MaxRateShortfall(str, Enum):
     """Why :func:`max_decay_rate` certified no rate (``MaxDecayRate.shortfall``)."""
@@ -123,7 +136,7 @@ def max_decay_rate(sys: LinearSystem, *, rtol: float = 1e-3, lmi_check: bool = T
         if len(ends) == 2:
             lo, hi = min(ends), max(ends)
             bracket = (lo, hi)
-            slack = (hi - lo) + 1e-9 * max(1.0, abs(sup))
+            slack = (hi - lo) + CONSISTENCY_RTOL * max(1.0, abs(sup))
             consistent = lo - slack <= sup <= hi + slack
         else:
             consistent = False
@@ -158,11 +171,11 @@ def _targets(sys: LinearSystem, sup: float, rtol: float) -> list[float]:
         if sup >= 1.0:
             return []
         if sup > 0:
-            return [sup + f * (1.0 - sup) for f in (rtol, 10 * rtol, 0.1, 0.5)]
-        return [0.5, 0.9, 0.99, 0.999, 0.9999]
+            return [sup + f * (1.0 - sup) for f in (rtol, 10 * rtol, *FURTHER_INSIDE)]
+        return list(OBSERVABLE_FACTORS)
     if math.isfinite(sup):
         if sup <= 0:
             return []
-        return [(1.0 - f) * sup for f in (rtol, 10 * rtol, 0.1, 0.5)]
+        return [(1.0 - f) * sup for f in (rtol, 10 * rtol, *FURTHER_INSIDE)]
     big = float(np.linalg.norm(sys.A, 2))
-    return [f * big for f in (10.0, 1.0, 0.1, 0.01, 0.001)] if big > 0 else [1.0]
+    return [f * big for f in OBSERVABLE_RATES] if big > 0 else [1.0]

@@ -111,7 +111,8 @@ __all__ = [
     "bracket_from_parts", "witness_after_covering", "witness_after_level_set", "pair_scales",
     "steady_level_set_lower", "RobustOutcome", "measure_bracket", "BracketBudget", "Measurement",
     "MeasureStep", "plain_bracket", "plain_kind", "point_perturbation", "COVERING_TARGET", "REFINE_RATIO",
-    "CERT_FLOOR", "DECIDE_TARGET_MAX", "LEVEL_SET_TARGET", "LEVEL_SET_MAX_STATES",
+    "CERT_FLOOR", "DECIDE_TARGET_MAX", "DECIDE_MARGIN", "LEVEL_SET_TARGET", "LEVEL_SET_TARGET_MAX",
+    "LEVEL_SET_MAX_STATES", "STORED_LEVEL_SHRINK",
 ]
 
 
@@ -509,15 +510,26 @@ COVERING_TARGET = 0.25
 did not decide, raised up to ``DECIDE_TARGET_MAX`` where ``upper`` is within a factor 5 of
 ``data_rtol`` (deciding needs ``lower > data_rtol``, a fraction ``data_rtol / upper``)."""
 DECIDE_TARGET_MAX = 0.9
+DECIDE_MARGIN = 1.25
+"""When the bracket is undecided, the global bounds aim at a lower end 25 % above
+``data_rtol`` (a bound that reaches its target then decides with room to spare)."""
 
 LEVEL_SET_TARGET = 0.9
 """Continuous time: the level sets run while ``lower < 0.9 upper``."""
+LEVEL_SET_TARGET_MAX = 0.99
+"""The level sets' target is never raised above ``0.99 upper`` (they converge to ``d``; a
+target at ``upper`` itself could not be met)."""
 LEVEL_SET_MAX_STATES = 40
 """The level sets run up to 40 states (each line is an eigenvalue problem of size 2n,
 about the cost of a Riccati solve); beyond, the covering (whose Cholesky threshold tests
 are cheaper per point at large n) decides and sharpens as before."""
 
 REFINE_RATIO = 0.1
+
+STORED_LEVEL_SHRINK = (2.0**-16, 2.0**-10, 2.0**-6, 2.0**-2)
+"""The stored bounded-real radius: besides the proven one, the levels ``estimate sqrt(1 - s)``
+just inside the estimate, for these ``s``, at which an explicit check passes (a check at the
+proven radius itself can fail by rounding)."""
 """A decided bracket with ``lower < 0.1 upper`` is sharpened by the covering, within
 ``Tolerances.refine_evaluations`` (default 2000 centres, each a small SVD below 32 states
 and mostly a Cholesky threshold test above: a fraction of a second for n <= 30, about a
@@ -606,7 +618,7 @@ def _storable(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: Sca
     chk = cert.check
     assert chk is not None and cert.Y is not None and cert.L is not None
     levels = [float(chk.delta_scaled)] + [chk.estimate * math.sqrt(1.0 - s)
-                                          for s in (2.0**-16, 2.0**-10, 2.0**-6, 2.0**-2)]
+                                          for s in STORED_LEVEL_SHRINK]
     for delta in levels:
         if not (delta > 0 and math.isfinite(delta)) or delta > chk.delta_scaled:
             continue
@@ -718,7 +730,7 @@ def measure_bracket(sys: LinearSystem, rate: float, data_rtol: float,
     ls_lower = 0.0
     nu_s = float(pair.norm_upper)
     if not discrete and sys.n <= LEVEL_SET_MAX_STATES and cert_lower < LEVEL_SET_TARGET * pert.size:
-        target = max(LEVEL_SET_TARGET, min(0.99, 1.25 * data_rtol / pert.size))
+        target = max(LEVEL_SET_TARGET, min(LEVEL_SET_TARGET_MAX, DECIDE_MARGIN * data_rtol / pert.size))
         level_set = level_set_lower_bound(
             pair, witness.upper_abs, target_ratio=target,
             max_evaluations=level_set_refine_evaluations if decided else level_set_evaluations,
@@ -745,7 +757,7 @@ def measure_bracket(sys: LinearSystem, rate: float, data_rtol: float,
     cov_lower = 0.0
     if not level_done and (not decided or best_lower < REFINE_RATIO * pert.size):
         target = (COVERING_TARGET if decided else
-                  min(DECIDE_TARGET_MAX, max(COVERING_TARGET, 1.25 * data_rtol / pert.size)))
+                  min(DECIDE_TARGET_MAX, max(COVERING_TARGET, DECIDE_MARGIN * data_rtol / pert.size)))
         run = CoveringRun(float(witness.upper_abs), float(target),
                           refine_evaluations if decided else covering_evaluations)
         announce_phase(f"covering (lower end), budget {run.max_evaluations} centres, target "

@@ -116,6 +116,13 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
+REGION_MARGIN = 1e-14
+"""Discrete time: centres with ``|c| >= 1 + 1e-14`` count as inside ``Omega`` (the witness
+built from one is re-checked exactly there)."""
+BATCH_SMALL, BATCH_LARGE, BATCH_SPLIT_STATES = 256, 64, 50
+"""Cells evaluated per batch: 256 up to 50 states, 64 beyond (memory of the stacked
+factorisations); the budget counts cells, not batches."""
+
 _MARGIN = 1e-12
 """Relative safety margin of the region test: a cell is kept when in doubt."""
 _INITIAL = 8
@@ -141,7 +148,7 @@ def keep_cells(x: Array, y: Array, h: Array, discrete: bool, radius: float) -> N
 def in_region(c: NDArray[np.complex128], discrete: bool) -> NDArray[np.bool_]:
     """Centres safely inside ``Omega`` (the witness re-checks exactly)."""
     if discrete:
-        return np.abs(c) >= 1.0 + 1e-14
+        return np.abs(c) >= 1.0 + REGION_MARGIN
     return c.real >= 0.0
 
 
@@ -317,7 +324,7 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
     diag_max = float(np.max(np.abs(np.diag(A))))
     side = 2.0 ** math.ceil(math.log2(max(radius, 2.0**-1000)))
     stacked = np.vstack([A, C]).astype(complex)
-    batch = 256 if n <= 50 else 64
+    batch = BATCH_SMALL if n <= BATCH_SPLIT_STATES else BATCH_LARGE
 
     def evaluate(c: NDArray[np.complex128]) -> Array:
         return shifted_smallest_values(stacked, c)

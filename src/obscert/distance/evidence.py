@@ -59,6 +59,11 @@ STORED_COVERING_EVALUATIONS = 200_000
 """Budget of the covering re-run for evidence stored without its :class:`CoveringRun`
 (files written before the arguments were stored): the default
 ``Tolerances.covering_evaluations``."""
+STORED_TARGET_MARGIN = 1.01
+STORED_TARGET_MIN = 1e-6
+STORED_TARGET_MAX = 0.99
+"""The covering re-run's target for such evidence: 1 % above the stored claim (relative to
+the re-verified witness), kept inside ``(0, 1)`` as the covering requires."""
 
 
 def claimed_lower(x: float, digits: int = CLAIM_DIGITS) -> float:
@@ -356,7 +361,9 @@ def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float
         run = ev.covering_run
         if run is None:  # evidence stored before the covering's arguments were
             upper_abs = float(up(size * nu_up))
-            ratio = min(0.99, max(1e-6, 1.01 * (ev.lower + err_rel) / size)) if size > 0 else 0.5
+            ratio = (min(STORED_TARGET_MAX, max(STORED_TARGET_MIN, STORED_TARGET_MARGIN
+                                                 * (ev.lower + err_rel) / size))
+                     if size > 0 else 0.5)
             run = CoveringRun(upper_abs, ratio, STORED_COVERING_EVALUATIONS)
         # the same pair and arguments give the same covering (it reads no clock), so the
         # issued bound comes back; the covering caps its bound at the region's upper_abs,

@@ -135,6 +135,11 @@ __all__ = [
 
 
 Array = NDArray[np.float64]
+
+AXIS_NEAR_RTOL = 1e-6
+"""Where the axis is not excluded, the eigenvalues within ``1e-6`` (relative to the
+spectrum's size) of it are reported as the level's crossings (floating-point positions
+only: the level set is then not proven on that line)."""
 CArray = NDArray[np.complex128]
 
 
@@ -370,7 +375,7 @@ def _failed(H: Array, computed: CArray | None) -> AxisExclusion:
     except np.linalg.LinAlgError:
         return AxisExclusion(False, math.inf, np.zeros(0))
     scale = float(np.max(np.abs(mu))) if mu.size else 0.0
-    near = np.abs(mu.real) <= 1e-6 * max(scale, 1.0)
+    near = np.abs(mu.real) <= AXIS_NEAR_RTOL * max(scale, 1.0)
     return AxisExclusion(False, math.inf, np.asarray(mu.imag[near], dtype=float))
 
 

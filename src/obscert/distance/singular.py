@@ -144,7 +144,7 @@ from numpy.typing import NDArray
 from scipy.linalg import lapack
 
 from ..errors import ModelError
-from ..verify.definiteness import _cholesky_factor
+from ..verify.definiteness import cholesky_error_factor
 from ..verify.floating import ETA, U, matmul_error, symmetrised, up
 
 __all__ = [
@@ -348,7 +348,7 @@ def threshold_margins(form: NormalForm, c: NDArray[np.complex128]) -> tuple[Arra
     d = (np.diag(form.G)[None, :] + (-x)[:, None] * np.diag(form.S)[None, :]) + q[:, None]
     dmax = np.max(np.abs(d), axis=1) * (1.0 + 4.0 * U)
     trace_up = np.sum(np.abs(d), axis=1) * (1.0 + 4.0 * m * U)
-    loss = (_SQRT2_UP * _cholesky_factor(m) * trace_up + 2 * m * (m + 3) * ETA * (1.0 + dmax)
+    loss = (_SQRT2_UP * cholesky_error_factor(m) * trace_up + 2 * m * (m + 3) * ETA * (1.0 + dmax)
             + U * dmax + ETA)
     ax, ay = np.abs(x), np.abs(y)
     q_up = q * (1.0 + 4.0 * U) + 4.0 * ETA

@@ -89,6 +89,18 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
+LBFGS_OPTIONS = {"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13}
+"""The local search's L-BFGS-B stops: 60 iterations or no progress at rounding level (the
+witness it ends at is proven whatever it is; a better minimum only sharpens ``upper``)."""
+DISTINCT_RTOL = 1e-12
+"""Projected eigenvalues closer than this (relative) start one run, not two."""
+GRID_CIRCLE = 49
+"""Discrete time: the boundary grid's points on the upper unit half-circle."""
+GRID_AXIS_LINEAR, GRID_AXIS_GEOMETRIC, GRID_AXIS_LOW = 41, 24, 1e-8
+"""Continuous time: the boundary grid on the imaginary axis, 41 evenly spaced points up to
+the radius and 24 geometrically spaced from ``1e-8`` times it (low frequencies); the grid
+only chooses where local searches start."""
+
 _EIGEN_STARTS = 6
 _GRID_STARTS = 3
 _LOCAL_RUNS = 6
@@ -244,7 +256,7 @@ def _eigen_starts(A: Array, C: Array, discrete: bool, keep: int) -> list[complex
     seen: list[complex] = []
     for i in order:
         z = proj[int(i)]
-        if all(abs(z - s) > 1e-12 * (1.0 + abs(z)) for s in seen):
+        if all(abs(z - s) > DISTINCT_RTOL * (1.0 + abs(z)) for s in seen):
             seen.append(z)
         if len(seen) >= keep:
             break
@@ -254,12 +266,13 @@ def _eigen_starts(A: Array, C: Array, discrete: bool, keep: int) -> list[complex
 def _grid(f: Sigma, radius: float, freqs: Array, keep: int) -> list[complex]:
     """Boundary points of the grid that are local minima, best ``keep`` first."""
     if f.discrete:
-        ts = np.unique(np.concatenate([np.linspace(0.0, math.pi, 49), freqs]))
+        ts = np.unique(np.concatenate([np.linspace(0.0, math.pi, GRID_CIRCLE), freqs]))
         lams = [complex(math.cos(t), math.sin(t)) for t in ts]
         lams = [into_region(z, True) for z in lams]
     else:
-        ts = np.unique(np.concatenate([np.linspace(0.0, radius, 41),
-                                       np.geomspace(1e-8 * radius, radius, 24), freqs]))
+        ts = np.unique(np.concatenate([np.linspace(0.0, radius, GRID_AXIS_LINEAR),
+                                       np.geomspace(GRID_AXIS_LOW * radius, radius, GRID_AXIS_GEOMETRIC),
+                                       freqs]))
         lams = [complex(0.0, t) for t in ts]
     vals = f.grid_values(lams)
     m = len(vals)
@@ -293,7 +306,7 @@ def descend(f: Sigma, starts: list[complex], bounds: list[tuple[float, float]], 
             break
         run = minimize(f.value_grad, f.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
                        callback=joins if ends and f.n >= _TRIPLE_MIN_STATES else None,
-                       options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
+                       options=dict(LBFGS_OPTIONS))
         ends.append(f.lam(run.x)[0])
         announce_phase(f"witness search: local run {len(ends) - first} of at most {len(starts)} "
                        f"done, {f.count} evaluations")

@@ -86,11 +86,6 @@ def cholesky_error_factor(n: int) -> float:
     return fraction_up(num, den - num)
 
 
-#: The former private name, still imported by :mod:`obscert.distance.singular`; goes
-#: when that module imports :func:`cholesky_error_factor`.
-_cholesky_factor = cholesky_error_factor
-
-
 def cholesky_lower_bound(S: Array, s: float, *, finite: bool = False) -> float | None:
     """Proven lower bound on ``lambda_min(S)`` from a Cholesky of ``fl(S - s I)``, or None.
 
