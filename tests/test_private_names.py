@@ -33,15 +33,6 @@ def module_files() -> dict[str, Path]:
 
 MODULES = module_files()
 
-#: Uses that remain until their modules take public names.  This set must shrink to empty;
-#: nothing may be added to it.  Entries are ``(importing module, module read from, name)``.
-ALLOWED: frozenset[tuple[str, str, str]] = frozenset({
-    ("obscert.problems.options", "obscert.certify.pipeline", "_requested_rate"),
-    ("obscert.sweep.spec", "obscert.certify.pipeline", "_requested_rate"),
-    ("obscert.distance.singular", "obscert.verify.definiteness", "_cholesky_factor"),
-})
-
-
 def resolve(module: str, path: Path, node: ast.ImportFrom) -> str:
     """Absolute name of the module a ``from ... import`` statement reads from."""
     if not node.level:
@@ -115,13 +106,9 @@ USES = all_uses()
 
 def test_no_module_uses_another_modules_private_name() -> None:
     bad = [f"{m} uses {name} of {src} (line {line})"
-           for (m, src, name), line in sorted(USES.items()) if (m, src, name) not in ALLOWED]
+           for (m, src, name), line in sorted(USES.items())]
     assert not bad, "private names used across modules:\n" + "\n".join(bad)
 
-
-def test_the_allowlist_holds_only_uses_that_still_exist() -> None:
-    stale = sorted(ALLOWED - set(USES))
-    assert not stale, f"remove from ALLOWED (no longer used): {stale}"
 
 
 

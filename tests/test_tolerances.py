@@ -119,22 +119,6 @@ def test_fmt_bracket_rounds_outward_and_hides_rounding_level_digits() -> None:
 # ------------------------------------------------------------ no bare threshold in a function
 SRC = Path(__file__).resolve().parents[1] / "src"
 
-#: Small literals that remain in functions of ``certify`` and of the modules of ``verify`` that
-#: move with it, until they are named there.  This must shrink to empty; nothing may be added.
-#: Module -> its small literals as written, in source order.
-LITERALS_ALLOWED: dict[str, tuple[str, ...]] = {
-    "obscert.certify.balanced_pair": ("1e-12",),
-    "obscert.certify.evidence": ("1e-6",),
-    "obscert.certify.max_rate": ("1e-9",),
-    "obscert.verify.axis_exclusion": ("1e-12", "1e-12", "1e-6"),
-    "obscert.verify.covering": ("1e-12", "1e-12", "1e-12"),
-    "obscert.verify.covering_region": ("1e-14",),
-    "obscert.verify.distance": ("1e-12", "1e-8", "1e-300", "1e-300", "1e-3", "1e-12", "1e-15"),
-    "obscert.verify.level_set": ("1e-12",),
-    "obscert.verify.witness_search": ("1e-300", "1e-12", "1e-8", "1e-15", "1e-13"),
-}
-
-
 def small_literals(text: str) -> list[tuple[int, str]]:
     """``(line, literal as written)`` of every float literal in a function body that is below
     ``1e-3`` in magnitude (zero excepted) or written with an exponent (``1e-8``, ``1e3``)."""
@@ -153,19 +137,14 @@ def small_literals(text: str) -> list[tuple[int, str]]:
 
 
 def test_no_small_literal_inside_a_function_outside_tolerances() -> None:
-    bad, seen = [], {}
+    bad = []
     for path in sorted((SRC / "obscert").rglob("*.py")):
         if path.name == "tolerances.py":
             continue
         module = ".".join(path.relative_to(SRC).with_suffix("").parts).removesuffix(".__init__")
-        found = small_literals(path.read_text())
-        seen[module] = tuple(written for _, written in found)
-        if found and seen[module] != LITERALS_ALLOWED.get(module):
-            bad += [f"{module}:{line}: {written}" for line, written in found]
+        bad += [f"{module}:{line}: {written}" for line, written in small_literals(path.read_text())]
     assert not bad, ("numbers inside functions: name them at the top of the module with the "
                      "reason, or make them Tolerances fields:\n" + "\n".join(bad))
-    stale = sorted(m for m, lits in LITERALS_ALLOWED.items() if seen.get(m) != lits)
-    assert not stale, f"update LITERALS_ALLOWED (fewer literals left): {stale}"
 
 
 def test_the_literal_checker_sees_bodies_only() -> None:

@@ -79,7 +79,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from .._arrays import frozen
+from ..arrays import frozen
 from ..distance.bounded_real import bounded_real_candidate, kalman_gain, robust_certificate
 from ..distance.pair import ScaledPair, scaled_pair, shifted_matrix
 from ..entry import announce_phase

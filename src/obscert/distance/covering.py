@@ -116,6 +116,10 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
+BOUND_SLACK = 1e-12
+"""A rounded-up bound is enlarged by this relative amount more: room for the rounding of the
+few operations that combine it (far above the unit roundoff, far below any decision)."""
+
 REGION_MARGIN = 1e-14
 """Discrete time: centres with ``|c| >= 1 + 1e-14`` count as inside ``Omega`` (the witness
 built from one is re-checked exactly there)."""
@@ -262,7 +266,7 @@ def svd_error_bound(n: int, p: int, frob_up: float, diag_max: float,
     frob = frob_up + math.sqrt(n) * 1.0000001 * mod
     svd = SVD_ERROR_FACTOR * (n + p) * n * U * frob
     form = U * math.sqrt(n) * 1.0000001 * (diag_max + mod)
-    return up(up(svd + form) * (1.0 + 1e-12))
+    return up(up(svd + form) * (1.0 + BOUND_SLACK))
 
 
 
@@ -318,9 +322,9 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
     tau = pair.time_scale
     upper_s = float(up(upper_abs / tau))
     norm_up = float(pair.norm_upper)
-    radius = float(up(up(norm2_upper(A) + upper_s) * (1.0 + 1e-12)))
+    radius = float(up(up(norm2_upper(A) + upper_s) * (1.0 + BOUND_SLACK)))
     frob_up = float(up(math.sqrt(float(add_up(float(np.sum(A * A) + np.sum(C * C)), 0.0)))
-                       * (1.0 + 1e-12)))
+                       * (1.0 + BOUND_SLACK)))
     diag_max = float(np.max(np.abs(np.diag(A))))
     side = 2.0 ** math.ceil(math.log2(max(radius, 2.0**-1000)))
     stacked = np.vstack([A, C]).astype(complex)

@@ -136,6 +136,10 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
+BOUND_SLACK = 1e-12
+"""A rounded-up bound is enlarged by this relative amount more: room for the rounding of the
+few operations that combine it (far above the unit roundoff, far below any decision)."""
+
 AXIS_NEAR_RTOL = 1e-6
 """Where the axis is not excluded, the eigenvalues within ``1e-6`` (relative to the
 spectrum's size) of it are reported as the level's crossings (floating-point positions
@@ -246,7 +250,7 @@ class HamiltonianTemplate:
         e_low.reshape(-1)[self.pos_e] = add_up(self.diag_e, rounding_error(g))
         q_diag = entry_squares_upper(e_diag)
         bound = frobenius_from_squares(q_diag, q_diag, entry_squares_upper(e_low))
-        return H, _up(bound * (1.0 + 1e-12))
+        return H, _up(bound * (1.0 + BOUND_SLACK))
 
 
 def hamiltonian_template(A: Array, gram: GramEnclosure) -> HamiltonianTemplate:
@@ -349,7 +353,7 @@ def exclude_imaginary_axis(H: Array, h_error: float) -> AxisExclusion:
         return _failed(H, mu)
     one_minus = math.nextafter(1.0 - theta, -math.inf)
     inv_norm = _up(f_x / one_minus)
-    radius = _up(_up(inv_norm * rho) * (1.0 + 1e-12) + ETA)
+    radius = _up(_up(inv_norm * rho) * (1.0 + BOUND_SLACK) + ETA)
     near = np.abs(mu.real) <= radius
     return AxisExclusion(bool(not np.any(near)), radius, np.asarray(mu.imag[near], dtype=float))
 
@@ -549,7 +553,7 @@ def _region(pair: ScaledPair, upper_abs: float) -> tuple[float, float]:
     """``R = ||A||_2 + upper`` (rounded up) and an upper bound of ``||A||_2``."""
     a_up = float(norm2_upper(np.asarray(pair.A)))
     upper_s = float(up(upper_abs / pair.time_scale))
-    return float(up(up(a_up + upper_s) * (1.0 + 1e-12))), a_up
+    return float(up(up(a_up + upper_s) * (1.0 + BOUND_SLACK))), a_up
 
 
 def lines_lower_bound(pair: ScaledPair, upper_abs: float, xs: Sequence[float],

@@ -56,6 +56,10 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
+BOUND_SLACK = 1e-12
+"""A rounded-up bound is enlarged by this relative amount more: room for the rounding of the
+few operations that combine it (far above the unit roundoff, far below any decision)."""
+
 
 @dataclass(frozen=True, eq=False)
 class ScaledPair:
@@ -193,7 +197,7 @@ def shift_error_bound(A: ArrayLike, shifted: ArrayLike, rate: float, pair: Scale
     d = np.asarray(pair.state_scale, dtype=float)
     frob = float(up(math.sqrt(float(up(np.sum(np.asarray(pair.A) ** 2))))))
     ratio = float(np.max(d) / np.min(d))
-    return float(up(up(U * frob * (1.0 + 1e-12)) + up(a.shape[0] * ETA * ratio)))
+    return float(up(up(U * frob * (1.0 + BOUND_SLACK)) + up(a.shape[0] * ETA * ratio)))
 
 
 def pair_from_scales(A: ArrayLike, C: ArrayLike, state_scale: ArrayLike,

@@ -89,6 +89,10 @@ __all__ = [
 
 Array = NDArray[np.float64]
 
+TINY = 1e-300
+"""Eigenvectors are normalised by ``max(||w||, 1e-300)`` (no division by zero; the ranking
+they feed only chooses where searches start)."""
+
 LBFGS_OPTIONS = {"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13}
 """The local search's L-BFGS-B stops: 60 iterations or no progress at rounding level (the
 witness it ends at is proven whatever it is; a better minimum only sharpens ``upper``)."""
@@ -248,7 +252,7 @@ class Sigma:
 def _eigen_starts(A: Array, C: Array, discrete: bool, keep: int) -> list[complex]:
     """Projected eigenvalues ranked by ``||C w|| + dist(lambda, Omega)`` (unit ``w``)."""
     vals, vecs = np.linalg.eig(A)
-    vecs = vecs / np.maximum(np.linalg.norm(vecs, axis=0), 1e-300)[None, :]
+    vecs = vecs / np.maximum(np.linalg.norm(vecs, axis=0), TINY)[None, :]
     out = np.linalg.norm(C @ vecs, axis=0) if C.shape[0] else np.zeros(vals.size)
     proj = [into_region(complex(z), discrete) for z in vals]
     dist = np.array([abs(z - complex(v.real, abs(v.imag))) for z, v in zip(proj, vals)])

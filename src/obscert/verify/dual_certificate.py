@@ -24,6 +24,16 @@ __all__ = ["DualCheck", "verify_dual", "DistanceEstimate", "distance_estimate"]
 
 Array = NDArray[np.float64]
 
+SEARCH_XTOL = 1e-12
+"""The estimate's Brent and Nelder-Mead searches stop at this relative step in ``lambda``."""
+SEARCH_FTOL = 1e-15
+"""... and at this change of ``sigma_min`` relative to ``1 + ||[A; C]||_2``."""
+SIMPLEX_STEP = 1e-3
+"""The Nelder-Mead simplex's first step, relative to ``1 + |lambda|``."""
+LOW_FREQUENCY = 1e-8
+"""Continuous time: the logarithmic part of the grid starts at ``1e-8`` times its top."""
+TINY = 1e-300
+"""The grid's top is at least this (an all-zero pair has ``||A|| + ||[A; C]|| = 0``)."""
 _GRID = 129
 _INTERIOR_STARTS = 3
 
@@ -237,7 +247,7 @@ def _refine_boundary(f: _Objective, grid: Array, to_lambda: Any, keep: int = 4) 
         lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
         if hi > lo:
             res = minimize_scalar(lambda t: f(to_lambda(t)), bounds=(lo, hi), method="bounded",
-                                  options={"xatol": 1e-12 * max(1.0, abs(hi))})
+                                  options={"xatol": SEARCH_XTOL * max(1.0, abs(hi))})
             found.append(to_lambda(float(res.x)))
         else:
             found.append(to_lambda(float(grid[i])))
@@ -285,17 +295,17 @@ def distance_estimate(A: ArrayLike, C: ArrayLike, dt: float | None = None) -> Di
     else:
         top = float(np.linalg.norm(a, 2)) + norm_ac
         freqs = np.concatenate([np.linspace(0.0, top, _GRID), np.abs(eig.imag),
-                                np.geomspace(1e-8 * max(top, 1e-300), max(top, 1e-300), 32)])
+                                np.geomspace(LOW_FREQUENCY * max(top, TINY), max(top, TINY), 32)])
         starts = _refine_boundary(f, freqs[freqs <= top], lambda t: complex(0.0, t))
         starts += [complex(z) for z in eig if z.real >= 0.0]
     starts = sorted(starts, key=f)[:_INTERIOR_STARTS]
     for z in starts:
         z = f.project(z)
-        h = 1e-3 * (1.0 + abs(z))
+        h = SIMPLEX_STEP * (1.0 + abs(z))
         x0 = np.array([z.real, z.imag])
         simplex = np.array([x0, x0 + [h, 0.0], x0 + [0.0, h]])
         minimize(lambda x: f(complex(x[0], x[1])), x0, method="Nelder-Mead",
-                 options={"initial_simplex": simplex, "xatol": 1e-12 * (1.0 + abs(z)),
-                          "fatol": 1e-15 * (1.0 + norm_ac), "maxiter": 150})
+                 options={"initial_simplex": simplex, "xatol": SEARCH_XTOL * (1.0 + abs(z)),
+                          "fatol": SEARCH_FTOL * (1.0 + norm_ac), "maxiter": 150})
     rel = f.best / norm_ac if norm_ac > 0 else 0.0
     return DistanceEstimate(f.best, rel, f.arg, f.count, False)
