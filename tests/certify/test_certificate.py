@@ -470,3 +470,51 @@ def test_tampered_witness_fails():
     bad = DetectabilityCertificate(cert.verdict, "", cert.system, witness=forged,
                                    requested_rate=cert.requested_rate)
     assert not bad.verify()
+
+
+# ----------------------------------------------------------------- typed route and attempts
+def test_routes_render_the_stored_names() -> None:
+    from obscert.certify.certificate import Attempt, CandidateRoute, Route, Step
+    from obscert.distance.bracket import LowerBoundMethod, Measurement, MeasureStep
+
+    cases = [
+        (Route(Step.STRUCTURE), "structure"),
+        (Route(Step.EXACT_WITNESS), "exact-witness"),
+        (Route(Step.WITNESS_PERTURBATION), "witness-perturbation"),
+        (Route(Step.CANDIDATE, CandidateRoute.STRUCTURE_RICCATI), "structure+riccati"),
+        (Route(Step.LYAPUNOV, CandidateRoute.KALMAN), "lyapunov-kalman"),
+        (Route(Step.ROBUST, None, LowerBoundMethod.COVERING), "robust-covering"),
+        (Route(Step.ROBUST, CandidateRoute.ROBUST, LowerBoundMethod.BOUNDED_REAL),
+         "robust-bounded-real, P and L by robust"),
+        (Route(Measurement.LEVEL_SET), "level-set"),
+    ]
+    for route, text in cases:
+        assert str(route) == text
+        assert str(Attempt(route, "verified")) == f"{text}: verified"
+    step = MeasureStep(Measurement.COVERING, "lower 1.2e-03, stopped by target")
+    assert str(Attempt.of(step)) == str(step) == "covering: lower 1.2e-03, stopped by target"
+
+
+@pytest.mark.parametrize("robust", [True, False])
+def test_the_record_is_the_text_of_the_typed_attempts(robust: bool) -> None:
+    """Each stored attempt names its route as the route field does (no text to parse)."""
+    sys = oc.models.sins16()
+    cert = oc.certify_detectability(sys, robust=robust)
+    names = [a.split(": ", 1)[0] for a in cert.solver.attempts]
+    assert cert.solver.method.split(",")[0] in {*names, "robust-bounded-real", "robust-covering",
+                                                "robust-level-set"}
+    assert all(isinstance(a, str) and type(a) is str for a in cert.solver.attempts)
+    assert type(cert.solver.method) is str
+
+
+def test_verification_is_a_string_enum() -> None:
+    from obscert.verify import Verification
+
+    cert = oc.certify_detectability(oc.models.sins16(), exact=True)
+    assert cert.verification is Verification.EXACT and cert.verification == "exact"
+    assert json.loads(cert.to_json())["verification"] == "exact"
+    assert repr(Verification.RIGOROUS_FLOAT) == "'rigorous-float'"  # results print as before
+    back = DetectabilityCertificate.from_json(cert.to_json())
+    assert back.verification is Verification.EXACT
+    with pytest.raises(oc.ModelError, match="mode must be"):
+        cert.verify(mode="none")

@@ -436,3 +436,79 @@ def test_exact_true_names_the_exact_verification():
     assert claims["Lyapunov pair (P, L) at the certified decay rate"] == "exact"
     assert claims["rank and stability of the exact structure of the binary64 data"] == "exact"
     assert verify_certificate(cert.to_json()).mode == "exact"
+
+
+# ----------------------------------------------------------------- the pure decision
+def _facts(exact_witness=None):
+    from obscert.certify.decision import Facts
+
+    return Facts(None, None, False, False, "", exact_witness, (), None, ())
+
+
+def _bracket(lower: float, upper: float):
+    from obscert.distance.bracket import DistanceBracket
+
+    return DistanceBracket(lower, upper, 1.0, np.ones(2), 0j, "test", "test")
+
+
+@pytest.mark.parametrize(("lower", "upper", "verdict"), [
+    (1e-3, 2e-3, "detectable"),
+    (0.0, 1e-9, "not_detectable"),
+    (1e-12, 1e-3, "inconclusive"),
+    (2e-9, 1e-12, "not_detectable"),   # a flawed bracket never becomes a proof
+])
+def test_decide_is_the_bracket_rule(lower: float, upper: float, verdict: str) -> None:
+    from obscert.certify.decision import decide
+
+    assert decide(_facts(), _bracket(lower, upper), 1e-9) == verdict
+
+
+def test_an_exact_witness_refutes_whatever_the_bracket_says() -> None:
+    from obscert.certify.decision import decide
+
+    sys = oc.LinearSystem([[0.0, 0.0], [0.0, -1.0]], [[0.0, 1.0]])  # lambda = 0 unobservable
+    cert = oc.certify_detectability(sys, exact=True)
+    assert cert.verdict == "not_detectable" and cert.witness is not None and cert.witness.exact
+    assert decide(_facts(cert.witness), _bracket(1e-3, 2e-3), 1e-9) == "not_detectable"
+
+
+@pytest.mark.parametrize("robust", [True, False])
+def test_one_bracket_driver_call_per_certificate_with_the_stated_budget(monkeypatch, robust):
+    import obscert.certify.pipeline as pipeline
+    from obscert.distance.bracket import BracketBudget
+
+    calls = []
+    original = pipeline.measure_bracket
+
+    def spy(sys, rate, data_rtol, budget):
+        calls.append((rate, data_rtol, budget))
+        return original(sys, rate, data_rtol, budget)
+
+    monkeypatch.setattr(pipeline, "measure_bracket", spy)
+    tol = oc.Tolerances(covering_evaluations=1234, refine_evaluations=56,
+                        level_set_evaluations=78, level_set_refine_evaluations=9)
+    oc.certify_detectability(oc.models.sins16(), tol=tol, robust=robust)
+    if not robust:
+        assert calls == []   # the fast route measures its cheap bracket only
+        return
+    assert calls == [(0.0, tol.data_rtol, BracketBudget(1234, 56, 78, 9))]
+
+
+def test_both_routes_use_the_one_candidate_finder(monkeypatch):
+    import obscert.certify.decision as decision
+    import obscert.certify.pipeline as pipeline
+    from obscert.certify.certificate import Step
+
+    steps = []
+    for module in (decision, pipeline):
+        original = module.find_verified_pair
+
+        def spy(*args, _original=original, **kwargs):
+            steps.append(kwargs.get("step", Step.CANDIDATE))
+            return _original(*args, **kwargs)
+
+        monkeypatch.setattr(module, "find_verified_pair", spy)
+    sys = oc.models.sins16()
+    oc.certify_detectability(sys, robust=False)
+    oc.certify_detectability(sys)
+    assert steps == [Step.CANDIDATE, Step.LYAPUNOV]
