@@ -1,9 +1,9 @@
-"""Detectability certificates: certify_detectability, candidates, the certificate object, max rate.
+"""What decides detectability: certify_detectability as one pipeline, the certificate, max rate.
 
 Public: certify_detectability, DetectabilityCertificate, Verdict, Witness, SolverRecord, CertificateCheck,
 check_certificate, verify_certificate, max_decay_rate, MaxDecayRate, robust_certificate, RobustCertificate,
 scaled_pair, Perturbation, RobustEvidence, distance_to_non_detectability (the proven DistanceBracket).
-May import: the core, verify, structure, models, filters, lmi.
+May import: the core, verify, structure, models, filters, lmi, distance.
 """
 
 from __future__ import annotations

@@ -1,4 +1,12 @@
-"""``certify_detectability``: a verdict that stands only on verified evidence.
+"""``certify_detectability`` as one pipeline: request, facts, bracket, decision, certificate.
+
+A verdict stands only on verified evidence.  The stages hand typed values on, each once:
+the validated :class:`~obscert.certify.decision.Request`, the structure
+:class:`~obscert.certify.decision.Facts` (:func:`structure_facts`), on the robust route the
+bracket of the one driver :func:`~obscert.distance.bracket.measure_bracket` with the
+tolerances' :class:`~obscert.distance.bracket.BracketBudget`, the verdict and its evidence
+(:class:`~obscert.certify.decision.Outcome`: :func:`~obscert.certify.decision.robust_verdict`,
+or :func:`fast_verdict` for ``robust=False``), and the certificate (:func:`assemble`).
 
 **Robust verdicts (default, ``robust=True``).**  The verdict is a statement about every
 pair within the data's precision ``Tolerances.data_rtol`` of the balanced data (docs/guide/verdicts.md,
