@@ -110,3 +110,16 @@ def test_malformed_covering_run_is_named():
         with pytest.raises(ModelError, match=name):
             CoveringRun.from_dict(bad)  # type: ignore[arg-type]
     assert np.isfinite(CoveringRun(1.0, 0.5, 3).to_dict()["max_evaluations"])
+
+
+def test_the_evidence_kind_is_a_string_enum() -> None:
+    from obscert.distance.evidence import EvidenceKind
+
+    cert = oc.certify_detectability(oc.models.sins16())
+    ev = cert.robust
+    assert ev is not None and isinstance(ev.kind, EvidenceKind) and ev.kind in ("bounded-real",
+                                                                                "covering", "level-set")
+    assert ev.to_dict()["kind"] == str(ev.kind) and repr(ev.kind) == repr(str(ev.kind))
+    assert RobustEvidence.from_dict(ev.to_dict()).kind is ev.kind
+    with pytest.raises(ModelError, match="'kind' must be"):
+        RobustEvidence("ellipsoid", None, None, ev.state_scale, ev.output_scale, 1.0, 0.0, 0.0)

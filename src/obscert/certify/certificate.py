@@ -61,7 +61,13 @@ from numpy.typing import NDArray
 from .. import verify as _verify
 from ..arrays import frozen, frozen_or_none, matrix_from_json, matrix_to_json, parse_json_text
 from ..distance.bracket import DistanceBracket, LowerBoundMethod, Measurement, MeasureStep
-from ..distance.evidence import Perturbation, RobustEvidence, check_perturbation, check_robust_evidence
+from ..distance.evidence import (
+    EvidenceKind,
+    Perturbation,
+    RobustEvidence,
+    check_perturbation,
+    check_robust_evidence,
+)
 from ..entry import entry_point
 from ..errors import ModelError, VerificationError
 from ..system import LinearSystem
@@ -437,9 +443,9 @@ class DetectabilityCertificate:
             out.append(("witness of an unobservable mode at or beyond the rate",
                         Verification.EXACT if self.witness.exact else Verification.RIGOROUS_FLOAT))
         if self.robust is not None:
-            what = {"bounded-real": "bounded-real inequality of one gain",
-                    "level-set": "level sets over the closed right half-plane"}.get(
-                        self.robust.kind, "covering of the unstable region")
+            what = {EvidenceKind.BOUNDED_REAL: "bounded-real inequality of one gain",
+                    EvidenceKind.LEVEL_SET: "level sets over the closed right half-plane",
+                    EvidenceKind.COVERING: "covering of the unstable region"}[self.robust.kind]
             out.append((f"lower bound of the distance to non-detectability ({what})",
                         Verification.RIGOROUS_FLOAT))
         if self.exact is not None:

@@ -35,7 +35,7 @@ from numpy.typing import NDArray
 
 from ..arrays import frozen
 from ..distance.bracket import DistanceBracket, LowerBoundMethod, RobustOutcome
-from ..distance.evidence import RobustEvidence
+from ..distance.evidence import EvidenceKind, RobustEvidence
 from ..entry import announce_phase
 from ..structure.observability import ObservabilityReport
 from ..system import LinearSystem
@@ -108,7 +108,7 @@ def gain_radius_margins(out: RobustOutcome) -> dict[str, float]:
     """
     ev, pair = out.evidence, out.pair
     assert ev is not None
-    lower = float(ev.lower) if ev.kind == "bounded-real" else float(out.gain_lower)
+    lower = float(ev.lower) if ev.kind is EvidenceKind.BOUNDED_REAL else float(out.gain_lower)
     d, e = np.asarray(pair.state_scale), np.asarray(pair.output_scale)
     small = min(float(np.min(d)), float(np.min(e))) if e.size else float(np.min(d))
     delta_b = float(down(down(lower * pair.time_scale) * float(pair.norm_lower)))

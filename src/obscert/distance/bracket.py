@@ -96,6 +96,7 @@ from .bounded_real import RobustCertificate, bounded_real_candidate, robust_cert
 from .covering import CoveringBound, covering_lower_bound
 from .evidence import (
     CoveringRun,
+    EvidenceKind,
     Perturbation,
     RobustEvidence,
     check_perturbation,
@@ -622,7 +623,7 @@ def _storable(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: Sca
     for delta in levels:
         if not (delta > 0 and math.isfinite(delta)) or delta > chk.delta_scaled:
             continue
-        ev = RobustEvidence("bounded-real", cert.Y, cert.L, pair.state_scale,
+        ev = RobustEvidence(EvidenceKind.BOUNDED_REAL, cert.Y, cert.L, pair.state_scale,
                             pair.output_scale, pair.time_scale, float(delta), 0.0)
         ok, _, lower = check_robust_evidence(ev, sys, rate)
         if ok and lower > 0:
@@ -784,12 +785,12 @@ def measure_bracket(sys: LinearSystem, rate: float, data_rtol: float,
     kind = LowerBoundMethod.BOUNDED_REAL if evidence is not None else LowerBoundMethod.NONE
     if covering is not None and cov_lower > cert_lower and cov_lower >= ls_lower:
         kind = LowerBoundMethod.COVERING
-        evidence = RobustEvidence("covering", None, None, pair.state_scale,
+        evidence = RobustEvidence(EvidenceKind.COVERING, None, None, pair.state_scale,
                                   pair.output_scale, pair.time_scale, 0.0,
                                   claimed_lower(cov_lower), pert, run)
     elif level_set is not None and ls_lower > cert_lower and ls_lower > cov_lower:
         kind = LowerBoundMethod.LEVEL_SET
-        evidence = RobustEvidence("level-set", None, None, pair.state_scale,
+        evidence = RobustEvidence(EvidenceKind.LEVEL_SET, None, None, pair.state_scale,
                                   pair.output_scale, pair.time_scale, 0.0,
                                   claimed_lower(ls_lower), pert, None,
                                   frozen(np.array([ln.x for ln in level_set.lines])),

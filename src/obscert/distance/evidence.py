@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from decimal import ROUND_FLOOR, Decimal
+from enum import StrEnum
 from typing import Any
 
 import numpy as np
@@ -46,7 +47,8 @@ from .level_set import check_level_set
 from .pair import ScaledPair, pair_from_scales, shift_error_bound, shifted_matrix
 from .witness_bound import in_region, witness_residual_upper
 
-__all__ = ["Perturbation", "RobustEvidence", "CoveringRun", "check_perturbation",
+__all__ = [
+    "EvidenceKind","Perturbation", "RobustEvidence", "CoveringRun", "check_perturbation",
            "check_robust_evidence", "stored_pair", "claimed_lower", "CLAIM_DIGITS",
            "STORED_COVERING_EVALUATIONS"]
 
@@ -195,13 +197,25 @@ class CoveringRun:
         return cls(_float(d, "upper_abs"), ratio, budget)
 
 
+class EvidenceKind(StrEnum):
+    """Which proof a :class:`RobustEvidence` stores (a ``str``: compares, stores and prints
+    as its value)."""
+
+    BOUNDED_REAL = "bounded-real"
+    COVERING = "covering"
+    LEVEL_SET = "level-set"
+
+    def __repr__(self) -> str:
+        return repr(self.value)
+
+
 @dataclass(frozen=True, eq=False)
 class RobustEvidence:
     """The proof of a lower bound of the distance to non-detectability.
 
     Attributes
     ----------
-    kind : str
+    kind : EvidenceKind
         ``"bounded-real"`` (``Y``, ``L``, ``delta`` below), ``"covering"`` (the global
         bound, re-run when re-checked, over the region bounded by ``upper_witness``) or
         ``"level-set"`` (``lines``, ``levels`` below, over the region bounded by
@@ -224,7 +238,7 @@ class RobustEvidence:
         0) and the squared levels ``q`` proven on them (0: none).
     """
 
-    kind: str
+    kind: EvidenceKind
     Y: Array | None
     L: Array | None
     state_scale: Array
@@ -236,6 +250,13 @@ class RobustEvidence:
     covering_run: CoveringRun | None = None
     lines: Array | None = None
     levels: Array | None = None
+
+    def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "kind", EvidenceKind(self.kind))
+        except ValueError:
+            raise ModelError(f"robust evidence: 'kind' must be one of "
+                             f"{', '.join(repr(k) for k in EvidenceKind)}, found {self.kind!r}") from None
 
     def to_dict(self) -> dict[str, Any]:
         return {"kind": self.kind, "Y": matrix_to_json(self.Y), "L": matrix_to_json(self.L),
@@ -254,7 +275,7 @@ class RobustEvidence:
         if not isinstance(d, dict):
             raise ModelError(f"robust evidence must be a table, found {d!r}")
         kind = d.get("kind")
-        if kind not in ("bounded-real", "covering", "level-set"):
+        if kind not in tuple(EvidenceKind):
             raise ModelError(f"robust evidence: 'kind' must be 'bounded-real', 'covering' or "
                              f"'level-set', found {kind!r}")
         uw, run = d.get("upper_witness"), d.get("covering_run")
@@ -325,7 +346,7 @@ def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float
     pair, err = stored_pair(sys, rate, ev.state_scale, ev.output_scale, ev.time_scale)
     nu_up = float(up(pair.time_scale * pair.norm_upper))
     err_rel = float(up(err / nu_up)) if err else 0.0
-    if ev.kind == "bounded-real":
+    if ev.kind is EvidenceKind.BOUNDED_REAL:
         if ev.Y is None or ev.L is None:
             raise ModelError("robust evidence: a bounded-real certificate needs Y and L")
         if not (math.isfinite(ev.delta) and ev.delta > 0):
@@ -338,7 +359,7 @@ def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float
         if not chk.ok:
             return False, f"bounded-real inequality: {chk.reason}", 0.0
         lower = float(down(chk.delta_rel - err_rel))
-    elif ev.kind == "level-set":
+    elif ev.kind is EvidenceKind.LEVEL_SET:
         if ev.upper_witness is None or ev.lines is None or ev.levels is None:
             raise ModelError("robust evidence: a level-set bound needs its upper witness, "
                              "lines and levels")

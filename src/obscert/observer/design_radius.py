@@ -57,7 +57,7 @@ from ..distance.bounded_real import (
     verify_bounded_real,
 )
 from ..distance.bracket import DistanceBracket, pair_scales
-from ..distance.evidence import RobustEvidence, check_robust_evidence
+from ..distance.evidence import EvidenceKind, RobustEvidence, check_robust_evidence
 from ..distance.pair import ScaledPair, scaled_pair
 from ..errors import ModelError
 from ..system import LinearSystem, as_real_matrix
@@ -258,7 +258,7 @@ def _direct_evidence(sys: LinearSystem, pair: ScaledPair, Y: Array, L_s: Array
     delta = est * math.sqrt(1.0 - 2.0**-16)
     if not (delta > 0 and math.isfinite(delta)):
         return None
-    ev = RobustEvidence("bounded-real", frozen(np.array(Y)), frozen(np.array(L_s)),
+    ev = RobustEvidence(EvidenceKind.BOUNDED_REAL, frozen(np.array(Y)), frozen(np.array(L_s)),
                         pair.state_scale, pair.output_scale, pair.time_scale, float(delta), 0.0)
     try:
         ok, _, lower = check_robust_evidence(ev, sys, plain_rate_of(sys))
@@ -280,7 +280,7 @@ def _storable(sys: LinearSystem, pair: ScaledPair, Y: Array, L_s: Array,
     for delta in levels:
         if not (delta > 0 and math.isfinite(delta)) or delta > chk.delta_scaled:
             continue
-        ev = RobustEvidence("bounded-real", frozen(np.array(Y)), frozen(np.array(L_s)),
+        ev = RobustEvidence(EvidenceKind.BOUNDED_REAL, frozen(np.array(Y)), frozen(np.array(L_s)),
                             pair.state_scale, pair.output_scale, pair.time_scale, float(delta),
                             0.0)
         ok, _, lower = check_robust_evidence(ev, sys, plain_rate_of(sys))
