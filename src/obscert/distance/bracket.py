@@ -1,6 +1,7 @@
 r"""The distance bracket: its value type, which proof gave its lower end, and the one driver that measures it.
 
-Which proof gave the lower end of a distance bracket (:class:`~obscert.distance.bracket.DistanceBracket`).
+**The bracket.**  :class:`DistanceBracket` holds the proven bounds; :class:`LowerBoundMethod`
+names the proof of its lower end:
 
 * ``BOUNDED_REAL``: one gain's bounded-real certificate, radius ``r(L) <= d``
   (:mod:`obscert.distance.bounded_real`);
@@ -9,9 +10,8 @@ Which proof gave the lower end of a distance bracket (:class:`~obscert.distance.
 * ``PLAIN_RADIUS``: the ``robust=False`` certificate's own robustness radius;
 * ``NONE``: no lower bound above 0 was proven (or none was computed).
 
-A proven bracket of the distance to non-detectability.
-
-For the balanced pair ``(A_b, C_b)`` (:func:`obscert.structure.balance.balance_pair`) the
+**What is bracketed.**  For the balanced pair ``(A_b, C_b)``
+(:func:`obscert.structure.balance.balance_pair`) the
 distance to the nearest pair that is not detectable, under complex perturbations measured
 by ``||[dA; dC]||_2``, is
 
@@ -44,10 +44,10 @@ search).
 from below); a violation would mean a flaw in one of the proofs and raises
 ``RuntimeError``.
 
-The robust route of :func:`~obscert.certify.certify_detectability`: a proven bracket of
-the distance to non-detectability and the evidence that decides the verdict.
-
-With ``data_rtol`` the relative precision of the data (:class:`~obscert.tolerances.Tolerances`)
+**The driver.**  :func:`measure_bracket` measures the bracket of a robust certificate
+(:func:`~obscert.certify.certify_detectability`) and its stored evidence, within one
+:class:`BracketBudget` of evaluations.  With ``data_rtol`` the relative precision of the data
+(:class:`~obscert.tolerances.Tolerances`)
 and ``[lower, upper]`` the proven bracket of the relative distance ``d / ||[A_b; C_b]||_2``
 of the balanced (at a requested rate: shifted, :func:`~obscert.distance.pair.shifted_matrix`)
 pair, the steps stop as soon as the verdict is decided:
@@ -65,13 +65,19 @@ pair, the steps stop as soon as the verdict is decided:
    ``LEVEL_SET_MAX_STATES`` states;
 4. the global covering (:func:`~obscert.distance.covering.covering_lower_bound`), whose best
    centres also restart the witness search, where the level sets did not reach their
-   target (and always in discrete time): with a budget of seconds when nothing decided,
-   and, after a decided verdict whose bracket is loose (``lower < REFINE_RATIO upper``),
-   with a small budget of evaluations that only sharpens the bracket.
+   target (and always in discrete time): with the budget ``covering_evaluations`` when
+   nothing decided, and, after a decided verdict whose bracket is loose
+   (``lower < REFINE_RATIO upper``), with the small ``refine_evaluations`` that only sharpens
+   the bracket.
 
 The rounding of the shift is subtracted from ``lower`` and added to ``upper``
 (:func:`~obscert.distance.pair.shift_error_bound`), so the bracket is one of the
-exact shifted pair, relative to the norm of the computed one.
+exact shifted pair, relative to the norm of the computed one.  The driver's steps are typed
+(:class:`MeasureStep`), their text the certificate's attempts.
+
+:func:`distance_to_non_detectability` is the public bracket of the plain pair with its own,
+documented arguments (a target ratio and the budgets of the covering and of the level sets);
+:func:`plain_bracket` is the cheap bracket of a ``robust=False`` certificate.
 """
 
 from __future__ import annotations
