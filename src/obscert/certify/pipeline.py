@@ -173,7 +173,7 @@ def certify_detectability(
     t0 = time.perf_counter()
     request = _request(sys, decay_rate, method, exact, robust, tol)
     announce_phase("observability structure")
-    facts = structure_facts(request, exact)
+    facts = structure_facts(request)
     if robust:
         # an exact witness is preferred where the structure is near the boundary, as on the
         # fast route (a clearly unstable mode gets the floating-point perturbation witness)
@@ -202,10 +202,11 @@ def _request(sys: Any, decay_rate: Any, method: Any, exact: bool, robust: Any, t
     return Request(sys, rate, method, mode, robust, tol)
 
 
-def structure_facts(request: Request, exact: bool) -> Facts:
+def structure_facts(request: Request) -> Facts:
     """The structure step: the floating-point structure, where its unobservable spectrum
-    lies relative to the rate, and the exact structure when asked for (``exact``) or, for
+    lies relative to the rate, and the exact structure when asked for (``exact=True``) or, for
     small ``n``, when the structure is near the boundary."""
+    exact = request.mode is Verification.EXACT
     sys, rate, tol = request.system, request.rate, request.tol
     rep = observability(sys, tol)
     attempts: list[Attempt] = []
