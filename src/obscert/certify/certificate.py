@@ -1,14 +1,15 @@
 """The detectability certificate: its parts, its lossless JSON form and its re-check without any solver.
 
-The parts of a detectability certificate: the :class:`Verdict`, the :class:`Witness` of a
-not_detectable verdict and the :class:`SolverRecord` of what ran, with their JSON forms.
+**The parts.**  The :class:`Verdict`, the :class:`Witness` of a not_detectable verdict and
+the :class:`SolverRecord` of what ran (rendered from the typed :class:`Route` and
+:class:`Attempt`), with their JSON forms.
 
 A witness is an unobservable mode on the unstable side, ``A v = lambda v``, ``C v = 0``
 (the Popov-Belevitch-Hautus test; Hautus, "Stabilization, controllability and
 observability of linear autonomous systems", Proc. KNAW A 73, 1970); floats are stored
 as ``float.hex`` (bit-exact), as in :class:`~obscert.certify.certificate.DetectabilityCertificate`.
 
-Result types of detectability certification and their lossless JSON form.
+**The certificate and its lossless JSON form.**
 
 A :class:`DetectabilityCertificate` carries a tri-state :class:`Verdict` and the evidence
 that makes it checkable by anyone:
@@ -34,7 +35,7 @@ The verdict is then about every pair within ``data_rtol`` (docs/guide/verdicts.m
 The JSON form stores every matrix as ``float.hex`` (bit-exact), the system itself and its
 SHA-256 fingerprint, and a format version.
 
-Re-check a stored detectability certificate against a system, without any solver.
+**Re-checking a stored certificate against a system, without any solver.**
 
 ``verify_certificate(cert_or_json, sys)`` accepts a :class:`DetectabilityCertificate`, its
 dictionary or its JSON text, and re-derives the verdict's evidence from the raw numbers

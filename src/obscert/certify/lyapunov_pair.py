@@ -1,6 +1,6 @@
 """The Lyapunov (P, L) of a detectable verdict: candidates, one finder for both routes, margins.
 
-Fast candidate certificates (P, L) from the Kalman decomposition, in closed form.
+**Candidates in closed form from the Kalman decomposition.**
 
 How a candidate is found does not matter for the verdict (only the verified inequality
 does), so the fast route comes first.  In the orthogonal observability form of the
@@ -33,7 +33,7 @@ with a Lyapunov matrix of the whole closed loop (:func:`closed_loop_candidate`):
 L_b C_b`` in the balanced coordinates, ``(F + a I)' P_b + P_b (F + a I) = -I`` (discrete:
 ``(F/rho)' P_b (F/rho) - P_b = -I``), one Lyapunov solve of the full size.
 
-The Lyapunov ``(P, L)`` of a detectable verdict: candidates, verification, margins.
+**Verification and margins.**
 
 A pair ``(P, L)`` proves detectability at the rate ``a`` (continuous) when ``P > 0`` and
 ``(A - LC)'P + P(A - LC) + 2aP < 0``, and at the factor ``rho`` (discrete) when
@@ -43,7 +43,7 @@ A pair ``(P, L)`` proves detectability at the rate ``a`` (continuous) when ``P >
 A backend failure of the LMI (:class:`~obscert.errors.SolverError`) is never trusted or
 passed on: :func:`lmi_candidate` returns no candidate with the reason.
 
-One candidate finder for the Lyapunov ``(P, L)`` of both routes of ``certify_detectability``.
+**One candidate finder for both routes of certify_detectability.**
 
 How a candidate is found does not matter for the verdict (only the verified inequality
 does), so the cheap closed-form candidates come first and a semidefinite program last.

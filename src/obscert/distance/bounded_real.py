@@ -1,6 +1,6 @@
 r"""Bounded-real certificates: found by Riccati gamma-iteration, verified rigorously, one gain's radius.
 
-Rigorous verification of a robust detectability certificate (bounded-real inequality).
+**Rigorous verification (the bounded-real inequality).**
 
 Let ``(A, C)`` be the scaled pair (:mod:`obscert.distance.pair`), ``L`` an observer
 gain, ``F = A - L C`` and ``B = [I, -L]``: a perturbation ``[dA; dC] = Delta`` of the pair
@@ -50,7 +50,7 @@ exact (:func:`~obscert.distance.pair.rescale`).  The largest ``delta`` for the g
 verified just inside it; the proven lower bound of ``lambda_min(R)`` extends it further
 (``R`` is monotone in ``delta^2``, resp. ``g``).
 
-Riccati solutions behind the robust certificate (:mod:`obscert.distance.bounded_real`).
+**The Riccati solutions behind the gamma-iteration.**
 
 * :func:`hinf_riccati`: the H-infinity Riccati equation of the filtering problem at a level
   ``gamma``.  Continuous time: the stabilising ``X > 0`` of
@@ -72,7 +72,7 @@ Riccati solutions behind the robust certificate (:mod:`obscert.distance.bounded_
 Every solution is a candidate only; the certificate is what
 :func:`~obscert.distance.bounded_real.verify_bounded_real` proves.
 
-Bounded-real candidates for one fixed gain: the fallback of the robust certificate.
+**The fallback: bounded-real candidates for one fixed gain.**
 
 For a detectable pair every stabilising gain ``L`` has a positive complex stability radius
 ``r(L) = 1 / ||(sI - F)^{-1} B||_inf`` with ``F = A - L C``, ``B = [I, -L]`` (Hinrichsen
@@ -94,7 +94,7 @@ F)^{-1} B)`` at every real ``w``; it is evaluated at ``w = 0`` and at the imagin
 the eigenvalues of ``F`` nearest the axis.  It only decides whether the fallback is worth
 its cost (the H-infinity norm); it proves nothing.
 
-A robust observer certificate (``P`` or ``Y``, ``L``) by Riccati gamma-iteration.
+**The robust certificate (P or Y, L) by Riccati gamma-iteration.**
 
 Goal: the gain ``L`` that maximises the complex stability radius
 ``r(L) = 1 / ||(sI - F)^{-1} B||_inf`` of ``F = A - L C`` under the perturbation

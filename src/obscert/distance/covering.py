@@ -1,6 +1,6 @@
 r"""The covering: a global lower bound of the distance by Lipschitz branch and bound over dyadic cells.
 
-The region of the covering bound (:mod:`obscert.distance.covering`) and its dyadic cells.
+**The region and its dyadic cells.**
 
 **Region.**  ``Omega`` is ``{Re lambda >= 0}`` (continuous time) or ``{|lambda| >= 1}``
 (discrete time).  For ``|lambda| > R = ||A||_2 + upper`` (``upper`` a proven upper bound
@@ -14,7 +14,7 @@ number) is split into squares; a cell is discarded only if it provably misses th
 (distances to the origin of its corners and nearest point, compared with a relative
 safety margin that keeps doubtful cells).
 
-Global lower bound of the distance to non-detectability by Lipschitz branch and bound.
+**The bound, by Lipschitz branch and bound.**
 
 For the scaled pair ``(A, C)`` (:mod:`obscert.distance.pair`) the distance is
 

@@ -1,6 +1,6 @@
 r"""The level sets: a continuous-time lower bound of the distance, each line proven by axis exclusion.
 
-Proof that a Hamiltonian matrix has no eigenvalue on the imaginary axis.
+**Axis exclusion: proof that a Hamiltonian matrix has no eigenvalue on the imaginary axis.**
 
 The level-set test of :mod:`obscert.distance.level_set` asks, for a line ``Re lambda = x``
 and a level ``s > 0``, whether ``s`` is a singular value of
@@ -42,7 +42,7 @@ and ``s`` is a singular value of no ``M(x + i y)``.  The proof fails (it never e
 ``min_y sigma_min(M(x + i y))``, where two eigenvalues meet on the axis; the caller then
 lowers the level.
 
-Proven lower bound of the continuous-time distance to non-detectability by level sets.
+**The level-set bound.**
 
 For the scaled pair ``(A, C)`` (:mod:`obscert.distance.pair`, continuous time) the
 distance is

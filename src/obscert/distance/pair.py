@@ -1,6 +1,6 @@
 """The exactly scaled (balanced, at a rate shifted) pair on which the distance is measured.
 
-The exactly scaled pair on which distances and robust certificates are computed.
+**The scaled pair.**
 
 The yardstick of the distance to non-detectability is the balanced pair
 ``A_b = D^-1 A D``, ``C_b = E^-1 C D`` of :func:`obscert.structure.balance.balance_pair`
@@ -18,11 +18,9 @@ by ``tau`` maps the imaginary axis and the right half-plane onto themselves, so 
 continuous-time unstable region is unchanged; the unit circle is not, which is why
 discrete time keeps ``tau = 1``.
 
-Build the exactly scaled pair of :mod:`obscert.distance.pair` from a model.
-
-Balancing (:func:`obscert.structure.balance.balance_pair`) lives in ``structure/``, above
-``verify/``; this module joins the two: it balances, chooses the time scale and hands the
-exact rescaling to :func:`obscert.distance.pair.rescale`.
+**Building it from a model.**  :func:`scaled_pair` balances
+(:func:`obscert.structure.balance.balance_pair`), chooses the time scale and hands the exact
+rescaling to :func:`rescale`.
 
 At a requested decay rate the robust problem is posed for the shifted pair
 (:func:`shifted_matrix`): ``(A + a I, C)`` in continuous time (``a``-detectability of

@@ -1,6 +1,6 @@
 r"""sigma_min of M(lambda) = [A - lambda I; C]: smallest triples, values along points, threshold tests.
 
-The smallest singular triple of a tall complex matrix by one QR and inverse subspace iteration.
+**The smallest singular triple, by one QR and inverse subspace iteration.**
 
 Used by the witness search (:mod:`obscert.distance.witness_bound`), which needs, at many
 nearby points ``lambda``, the smallest singular value of ``M = M(lambda)`` (``m x n``,
@@ -36,7 +36,7 @@ decides, as before; the caller sees a smooth, accurate function either way.
 Nothing here is a proof: the witness built at the best point is verified rigorously by
 :func:`obscert.distance.witness_bound.witness_residual_upper`.
 
-Rigorous threshold test ``sigma_min([A - c I; C]) >= s`` by a shifted complex Cholesky factorisation.
+**The rigorous threshold test, by a shifted complex Cholesky factorisation.**
 
 For a real pair ``(A, C)`` (``n`` states, ``p`` outputs) and a complex centre ``c = x + i y``
 the normal matrix of ``M(c) = [A - c I; C]`` is
@@ -101,8 +101,7 @@ is ``sqrt 2`` times smaller.
 succeed when ``s`` is well above ``sqrt(3 n u) ||M(c)||_F``; below that the squaring loses
 the information, and :func:`threshold_resolvable` says so (the caller then uses an SVD).
 
-Smallest singular values of ``M(lambda) = [A - lambda I; C]`` along a list of points, from
-the normal matrix.
+**Smallest singular values along a list of points, from the normal matrix.**
 
 The witness search (:mod:`obscert.distance.witness_bound`) ranks the points of a grid on the
 boundary of the unstable region by ``sigma(lambda) = sigma_min(M(lambda))``; it needs the

@@ -1,6 +1,6 @@
 r"""The upper end of the bracket: the local witness search and the verified witness perturbation.
 
-The local search behind the witness upper bound (:mod:`obscert.distance.witness_bound`).
+**The local search.**
 
 For the scaled pair ``(A, C)`` and ``M(lambda) = [A - lambda I; C]`` the search looks for
 the smallest ``sigma(lambda) = sigma_min(M(lambda))`` over ``Omega = {Re lambda >= 0}``
@@ -28,7 +28,7 @@ inverse iteration (:mod:`obscert.distance.singular`), and a local run stops wher
 joins an earlier run's end.  Nothing here is a proof: the witness at the best point is
 verified by :func:`obscert.distance.witness_bound.witness_residual_upper`.
 
-Upper bound of the distance to non-detectability: a verified witness perturbation.
+**The upper bound: a verified witness perturbation.**
 
 For the (scaled, see :mod:`obscert.distance.pair`) pair ``(A, C)`` let
 
