@@ -313,7 +313,7 @@ def test_phases_name_the_stages_and_count_the_work_done():
     sys = few_modes_bench_system(60).system
     seen: list[str] = []
     with phase_listener(seen.append):
-        out = robust_outcome(sys, 0.0, 1e-9)
+        out = measure_bracket(sys, 0.0, 1e-9)
     runs = [s for s in seen if s.startswith("witness search: local run")]
     solves = [s for s in seen if s.startswith("robust certificate: Riccati solve")]
     assert runs and solves

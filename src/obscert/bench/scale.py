@@ -183,7 +183,7 @@ def _peak_mb() -> float:
 
 
 def _child_certify(case: ScaleCase) -> dict[str, Any]:
-    from .. import certify_detectability
+    from ..certify import certify_detectability
     from ..entry import phase_listener
 
     bs = case.bench_system()
