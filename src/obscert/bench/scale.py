@@ -239,9 +239,7 @@ def child_main(kind: str, spec: str, out: str) -> int:
 # --------------------------------------------------------------------------- parent side
 def _run_child(kind: str, case: ScaleCase, progress: Progress) -> dict[str, Any]:
     """Run one child process; its standard error (the phases) is passed to ``progress``."""
-    import obscert
-
-    src = str(Path(obscert.__file__).resolve().parents[1])
+    src = str(Path(__file__).resolve().parents[2])   # the directory that holds obscert/
     env = dict(os.environ)
     env["PYTHONPATH"] = src + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     with tempfile.TemporaryDirectory() as tmp:
@@ -265,9 +263,7 @@ def _run_child(kind: str, case: ScaleCase, progress: Progress) -> dict[str, Any]
 
 def _commit() -> str:
     """The source tree's git commit (with ``+changes`` when it differs from it), or ``""``."""
-    import obscert
-
-    root = Path(obscert.__file__).resolve().parents[2]
+    root = Path(__file__).resolve().parents[3]   # the repository (above src/obscert/bench)
     try:
         head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
                               capture_output=True, text=True, check=True).stdout.strip()
