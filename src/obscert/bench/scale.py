@@ -11,7 +11,8 @@ discrete time, ill-scaled or not):
   standard error) and its peak resident memory ``ru_maxrss``, the kernel's high-water mark
   of the whole process (the interpreter and its imports included; the mark after the imports
   and the model is stated beside it);
-* another child times the baseline a user would write, with one BLAS thread: SciPy's
+* another child times the baseline a user would write, with the BLAS threads SciPy starts
+  in a fresh process (as in :mod:`obscert.bench.runner`: nothing is pinned): SciPy's
   ``solve_continuous_are(A', C', I, I)`` in continuous time, ``solve_discrete_are`` in
   discrete time; a baseline that raises is reported with the time it took to fail.
 
@@ -210,20 +211,18 @@ def _child_certify(case: ScaleCase) -> dict[str, Any]:
 def _child_baseline(case: ScaleCase) -> dict[str, Any]:
     import numpy as np
     import scipy.linalg as sla
-    from threadpoolctl import threadpool_limits
 
     s = case.bench_system().system
     A, C = np.asarray(s.A), np.asarray(s.C)
     n, p = A.shape[0], C.shape[0]
     solve = sla.solve_continuous_are if case.dt is None else sla.solve_discrete_are
     error = ""
-    with threadpool_limits(1):
-        t0 = time.perf_counter()
-        try:
-            solve(A.T, C.T, np.eye(n), np.eye(p))
-        except (np.linalg.LinAlgError, ValueError) as exc:
-            error = f"{type(exc).__name__}: {exc}"
-        seconds = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    try:
+        solve(A.T, C.T, np.eye(n), np.eye(p))
+    except (np.linalg.LinAlgError, ValueError) as exc:
+        error = f"{type(exc).__name__}: {exc}"
+    seconds = time.perf_counter() - t0
     return {"seconds": seconds, "error": error, "peak_mb": _peak_mb()}
 
 
@@ -340,8 +339,9 @@ def render_scale_markdown(doc: dict[str, Any]) -> str:
     rows = [ScaleRow.from_dict(r) for r in doc["rows"]]
     lines = ["# obscert scale benchmark", "",
              "The default `certify_detectability` (robust route) on large planted models, each "
-             "in a child process of its own, against a bare SciPy Riccati solve with one BLAS "
-             "thread (`solve_continuous_are(A', C', I, I)`; `solve_discrete_are` in discrete "
+             "in a child process of its own, against a bare SciPy Riccati solve in a fresh "
+             "process with the BLAS threads SciPy starts there, nothing pinned "
+             "(`solve_continuous_are(A', C', I, I)`; `solve_discrete_are` in discrete "
              "time). Peak memory is the child's `ru_maxrss` (the whole process: interpreter "
              "and imports included; the mark after the imports and the model is in "
              "parentheses). One case runs at a time.", "",
