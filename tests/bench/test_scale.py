@@ -4,9 +4,12 @@ report."""
 from __future__ import annotations
 
 import json
+import subprocess
+from pathlib import Path
 
 import pytest
 
+from obscert.bench import scale as scale_module
 from obscert.bench.scale import SCALE_CASES, ScaleCase, ScaleRow, run_scale, select_cases
 
 
@@ -32,7 +35,15 @@ def test_tiny_cases_run_in_children_and_merge_into_the_report(tmp_path):
     assert row.verdict == "detectable" and row.decided and row.met
     assert 0 < row.lower <= row.upper
     assert row.seconds > 0 and row.baseline_seconds > 0 and row.ratio is not None
-    assert row.commit  # the source commit it was measured on
+    # the source commit it was measured on, when imported from a checkout's src/
+    package = Path(scale_module.__file__).resolve().parents[1]
+    checkout = package.parents[1]
+    if (checkout / ".git").exists() and (checkout / "src" / "obscert").resolve() == package:
+        head = subprocess.run(["git", "-C", str(checkout), "rev-parse", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        assert row.commit and head.startswith(row.commit.removesuffix("+changes"))
+    else:
+        assert row.commit == ""  # an installed copy: its commit is not known
     assert row.peak_mb >= row.start_mb > 0  # the child's own high-water mark
     assert any("witness search" in name for _, name in row.phases)
     assert any("certify:" in s and "Riccati solve" in s for s in seen)  # shown live

@@ -261,8 +261,13 @@ def _run_child(kind: str, case: ScaleCase, progress: Progress) -> dict[str, Any]
 
 
 def _commit() -> str:
-    """The source tree's git commit (with ``+changes`` when it differs from it), or ``""``."""
-    root = Path(__file__).resolve().parents[3]   # the repository (above src/obscert/bench)
+    """The source tree's git commit (with ``+changes`` when it differs from it), or ``""``
+    when the package is not imported from a repository's ``src/`` (an installed copy: its
+    source commit is not known, and a repository around the environment is not it)."""
+    package = Path(__file__).resolve().parents[1]
+    root = package.parents[1]   # the repository, if the package is its src/obscert
+    if not (root / ".git").exists() or (root / "src" / "obscert").resolve() != package:
+        return ""
     try:
         head = subprocess.run(["git", "-C", str(root), "rev-parse", "--short", "HEAD"],
                               capture_output=True, text=True, check=True).stdout.strip()
