@@ -300,7 +300,7 @@ def _reference_fast(sys: oc.LinearSystem) -> dict:
     import math
 
     from obscert.certify.lyapunov_pair import lyapunov_candidate, rate_estimate
-    from obscert.certify.witnesses import point_perturbation
+    from obscert.distance.bracket import point_perturbation
     from obscert.distance.pair import scaled_pair
     from obscert.structure.exact import exact_observability
     from obscert.structure.observability import observability
