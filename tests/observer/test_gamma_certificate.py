@@ -55,3 +55,20 @@ def test_continuous_hinf_design_with_a_large_gain_proves_its_level():
     nz = des.noise
     h = hinf_norm(*error_system(sys.A, sys.C, des.L, nz["B_w"], nz["D_w"], nz["E"])).value
     assert h < des.bound <= 1.01 * h
+
+
+@pytest.mark.parametrize(("bad", "name"), [("A", "A"), ("L", "L"), ("D_w", "D_w")])
+def test_gamma_residual_validates_the_error_system_like_the_norms(bad, name) -> None:
+    """The level's residual takes its data through the error system's own validation: a
+    non-square A (accepted before), a gain or feedthrough of the wrong shape is refused,
+    naming the matrix."""
+    from obscert.errors import ModelError
+    from obscert.observer.gamma_certificate import gamma_residual
+
+    data = {"A": np.eye(3), "C": np.ones((1, 3)), "L": np.ones((3, 1)), "B_w": np.eye(3),
+            "D_w": np.zeros((1, 3)), "E": np.eye(3)}
+    data[bad] = {"A": np.ones((3, 4)), "L": np.ones((3, 2)), "D_w": np.zeros((2, 3))}[bad]
+    with pytest.raises(ModelError, match=name):
+        gamma_residual(**data, P=np.eye(3), gamma=2.0, discrete=False)
+    with pytest.raises(ModelError, match=name):
+        error_system(data["A"], data["C"], data["L"], data["B_w"], data["D_w"], data["E"])

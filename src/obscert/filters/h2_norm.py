@@ -185,6 +185,23 @@ def error_system(A: ArrayLike, C: ArrayLike, L: ArrayLike, B_w: ArrayLike, D_w: 
     ``x' = A x + B_w d``, ``y = C x + D_w d``, ``e = x - x_hat`` gives
     ``e' = (A - L C) e + (B_w - L D_w) d``; the same matrices hold in discrete time.
     """
+    a, c, l_, bw, dw, e = error_system_data(A, C, L, B_w, D_w, E)
+    return a - l_ @ c, bw - l_ @ dw, e, np.zeros((e.shape[0], bw.shape[1]))
+
+
+def error_system_data(A: ArrayLike, C: ArrayLike, L: ArrayLike, B_w: ArrayLike,
+                      D_w: ArrayLike, E: ArrayLike
+                      ) -> tuple[Array, Array, Array, Array, Array, Array]:
+    """``A, C, L, B_w, D_w, E`` of an observer error system, validated against each other.
+
+    ``A`` is square ``n x n``, ``C`` is ``p x n``, ``L`` is ``n x p``, ``B_w`` is
+    ``n x m``, ``D_w`` is ``p x m`` and ``E`` has ``n`` columns; real and finite.
+
+    Raises
+    ------
+    ModelError
+        Naming the first matrix whose shape or entries do not fit.
+    """
     a = square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
@@ -192,4 +209,4 @@ def error_system(A: ArrayLike, C: ArrayLike, L: ArrayLike, B_w: ArrayLike, D_w: 
     bw = as_real_matrix("B_w", B_w, (n, None))
     dw = as_real_matrix("D_w", D_w, (c.shape[0], bw.shape[1]))
     e = as_real_matrix("E", E, (None, n))
-    return a - l_ @ c, bw - l_ @ dw, e, np.zeros((e.shape[0], bw.shape[1]))
+    return a, c, l_, bw, dw, e

@@ -40,6 +40,7 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from ..distance.bounded_real import stable_basis
+from ..filters.h2_norm import error_system_data
 from ..filters.hinf import hinf_norm
 from ..system import as_real_matrix
 from ..verify import certify_positive_definite
@@ -81,13 +82,7 @@ class GammaCertificate:
 def _data(A: ArrayLike, C: ArrayLike, L: ArrayLike, B_w: ArrayLike, D_w: ArrayLike,
           E: ArrayLike) -> tuple[Array, Array, Array, Array, Array]:
     """``K = fl(A - L C)``, ``E_K``, ``B = fl(B_w - L D_w)``, ``E_B`` and ``E`` (validated)."""
-    a = as_real_matrix("A", A)
-    n = a.shape[0]
-    c = as_real_matrix("C", C, (None, n))
-    l_ = as_real_matrix("L", L, (n, c.shape[0]))
-    bw = as_real_matrix("B_w", B_w, (n, None))
-    dw = as_real_matrix("D_w", D_w, (c.shape[0], bw.shape[1]))
-    e = as_real_matrix("E", E, (None, n))
+    a, c, l_, bw, dw, e = error_system_data(A, C, L, B_w, D_w, E)
     K, EK = closed_loop(a, c, l_)
     B, EB = closed_loop(bw, dw, l_)  # B_w - L D_w, bounded the same way as A - L C
     return K, EK, B, EB, e
