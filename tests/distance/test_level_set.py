@@ -127,6 +127,23 @@ def test_axis_exclusion_bad_input_is_named():
         exclude_imaginary_axis(np.eye(2), -1.0)
 
 
+def test_exclusion_radius_covers_the_eigenvalues_of_a_nearby_matrix():
+    # every eigenvalue of any matrix within h_error of H lies within the proven radius of
+    # a computed one (Bauer-Fike): checked on random perturbations of that size
+    A, C = _random_pair(7, n=6, p=2)
+    H, err = hamiltonian(A, gram_enclosure(C), 0.3, 0.2)
+    h_error = 1e-6
+    exc = exclude_imaginary_axis(H, h_error)
+    mu = np.linalg.eigvals(H)
+    rng = np.random.default_rng(8)
+    for _ in range(20):
+        E = rng.standard_normal(H.shape)
+        E *= h_error / np.linalg.norm(E)
+        lam = np.linalg.eigvals(H + E)
+        assert np.max(np.min(np.abs(lam[:, None] - mu[None, :]), axis=1)) <= exc.radius
+    assert exc.radius < 1e-3
+
+
 def test_frobenius_from_squares_is_frobenius_upper_bit_for_bit():
     from obscert.distance.level_set import frobenius_from_squares
     from obscert.verify.floating import entry_squares_upper
