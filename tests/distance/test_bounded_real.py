@@ -163,12 +163,15 @@ def test_kalman_gain_is_the_filter_riccati_gain(seed, monkeypatch):
     pair = scaled_pair(sys.A, sys.C, discrete=False)
     A, C = np.asarray(pair.A), np.asarray(pair.C)
     X = sla.solve_continuous_are(A.T, C.T, np.eye(n), np.eye(2))
-    assert fixed_gain.filter_care_schur(A, C) is not None
+    assert fixed_gain.schur_care(A, C).X is not None
     kal = kalman_gain(A, C, False)             # Laub's Schur method
     assert kal is not None
     assert np.allclose(kal[0], X @ C.T, rtol=1e-8, atol=1e-10 * np.abs(X @ C.T).max())
     # when the Schur method declines, SciPy's QZ gives the same gain
-    monkeypatch.setattr(fixed_gain, "filter_care_schur", lambda A, C: None)
+    from obscert.filters.care_schur import SchurCare, SchurRefusal
+
+    monkeypatch.setattr(fixed_gain, "schur_care", lambda A, C: SchurCare(
+        None, None, SchurRefusal.ILL_CONDITIONED, 2 * 1e10))
     qz = kalman_gain(A, C, False)
     assert qz is not None and np.allclose(qz[0], kal[0], rtol=1e-8,
                                           atol=1e-10 * np.abs(kal[0]).max())

@@ -8,8 +8,8 @@ does), so the fast route comes first.  In the orthogonal observability form of t
 
 1. Observable part.  Continuous time: the stabilising solution ``X`` of the filter CARE
    of the shifted pair ``(A11 + a I, C1)`` with unit weights (Laub's Schur method,
-   :func:`obscert.filters.care_schur.filter_care_schur`, with SciPy's solver as the
-   fallback),
+   :func:`obscert.filters.care_schur.schur_care`, with SciPy's solver as the
+   fallback unless the Schur basis is singular to the candidate's needs),
        (A11 + a I) X + X (A11 + a I)' - X C1' C1 X + I = 0,    L1 = X C1',
    gives ``(F11 + a I) X + X (F11 + a I)' = -(I + L1 L1')`` for ``F11 = A11 - L1 C1``, so
    ``P1 = X^{-1}`` satisfies ``(F11 + a I)' P1 + P1 (F11 + a I) = -Q1`` with
@@ -84,7 +84,7 @@ from ..distance.bounded_real import bounded_real_candidate, kalman_gain, robust_
 from ..distance.pair import ScaledPair, scaled_pair, shifted_matrix
 from ..entry import announce_phase
 from ..errors import ModelError, SolverError
-from ..filters.care_schur import filter_care_schur_factor
+from ..filters.care_schur import schur_care
 from ..structure.balance import nearest_power_of_two
 from ..structure.decomposition import orthonormal_completion
 from ..structure.observability import ObservabilityReport
@@ -238,14 +238,17 @@ def _observable_part(A11: NDArray, C1: NDArray, rate: float, discrete: bool
         Q1 = P1 - F.T @ P1 @ F
         return rate * K, P1, 0.5 * (Q1 + Q1.T)
     Ar = A11 + rate * eye_r
-    found = filter_care_schur_factor(Ar, C1)
-    if found is None:
+    found = schur_care(Ar, C1)
+    if found.X is not None and found.G is not None:
+        X = found.X
+        P1 = _spd_inverse(X, found.G)
+    elif found.other_solver_useful:
         X = sla.solve_continuous_are(Ar.T, C1.T, eye_r, np.eye(p))
         X = 0.5 * (X + X.T)
         P1 = _spd_inverse(X)
     else:
-        X, G = found
-        P1 = _spd_inverse(X, G)
+        raise ValueError(f"{found.refusal} (cond {found.basis_cond:.1e}); no other Riccati "
+                         "solver is tried")
     return X @ C1.T, P1, P1 @ P1 + C1.T @ C1
 
 

@@ -179,7 +179,7 @@ from scipy.linalg import lapack
 from ..arrays import frozen, frozen_or_none
 from ..entry import announce_phase
 from ..errors import ModelError
-from ..filters.care_schur import filter_care_schur
+from ..filters.care_schur import schur_care
 from ..filters.hinf import hinf_norm
 from ..system import as_real_matrix
 from ..verify.definiteness import DefinitenessCheck, certify_positive_definite
@@ -722,10 +722,15 @@ def kalman_gain(A: Array, C: Array, discrete: bool) -> tuple[Array, Array] | Non
                 X = sla.solve_discrete_are(A.T, C.T, np.eye(n), np.eye(p))
                 L = np.linalg.solve(np.eye(p) + C @ X @ C.T, C @ X @ A.T).T
             else:
-                # Laub's Schur method first (about half a QZ's cost at n = 100)
-                X = filter_care_schur(A, C)
-                if X is None:
+                # Laub's Schur method first (about half a QZ's cost at n = 100); SciPy's
+                # QZ only where it may give a candidate that can be verified
+                found = schur_care(A, C)
+                if found.X is not None:
+                    X = found.X
+                elif found.other_solver_useful:
                     X = sla.solve_continuous_are(A.T, C.T, np.eye(n), np.eye(p))
+                else:
+                    return None
                 L = X @ C.T
     except (np.linalg.LinAlgError, ValueError):
         return None
