@@ -90,7 +90,12 @@ def schur_care(A: NDArray, C: NDArray) -> SchurCare:
     balanced data.  Refused (:class:`SchurRefusal`) when the split is not ``r`` / ``r`` or
     not clear of the imaginary axis, ``U1`` is ill-conditioned, or ``X`` is not symmetric
     positive definite; the callers then use SciPy's solver where
-    :attr:`SchurCare.other_solver_useful`.  Nothing rests on the result: the certificate
+    :attr:`SchurCare.other_solver_useful`.  An ill-conditioned ``U1`` is tried once more on
+    the symplectically balanced Hamiltonian ``T^-1 H T``, ``T = diag(D, D^-1)``
+    (:func:`scipy.linalg.matrix_balance` of ``|H|``, its halves combined as in P. Benner,
+    SIAM J. Sci. Comput. 22 (2001) 1885-1904): the Riccati equation of the scaled pair
+    ``(D A D^-1, C D^-1)`` with weight ``D^2``, whose solution is ``D X D``; the outcome,
+    and ``basis_cond``, are then those of the balanced problem.  Nothing rests on the result: the certificate
     built from it is verified.
     """
     r = A.shape[0]
