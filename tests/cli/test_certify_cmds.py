@@ -39,7 +39,8 @@ def test_an_observable_system_shows_no_rank_noise_unless_verbose(cli) -> None:
     assert code == 0 and "rank:         5 of 5 (observable)\n" in out
     assert "dropped singular values" not in out
     _, verbose, _ = cli("certify", str(PAPER / "c2-distinct-alphas.toml"), "-v")
-    assert "dropped singular values" in verbose
+    # the evidence of the rank decision: every step kept all it saw, and by how much
+    assert "observable; no singular value dropped, smallest kept " in verbose
 
 
 def test_certify_not_detectable_exit_1_names_the_unobservable_part(cli) -> None:

@@ -52,3 +52,25 @@ def test_certify_text_shows_the_bracket_and_data_rtol_overrides(cli) -> None:
     code, out, _ = cli("certify", str(path), "--data-rtol", "1e-3")
     assert code == 1 and "verdict:      not_detectable" in out
     assert "relative (data precision 0.001)" in out
+
+
+SCALED = """
+[problem]
+name = "scaled-rank"
+source = "tests: hand-built, modes at -1000 and -500 along the diagonals, the second unseen"
+[system]
+A = [[-750.0, -250.0], [-250.0, -750.0]]
+C = [[1.0, 1.0]]
+"""
+
+
+def test_rank_text_shows_the_evidence_relative_to_its_scale_once(cli, tmp_path: Path) -> None:
+    # the rank evidence holds values relative to max(||A||, ||C||) = 1000 here; the text
+    # shows them as they are, not divided by the scale a second time
+    path = tmp_path / "scaled.toml"
+    path.write_text(SCALED, encoding="utf-8")
+    _, verbose, _ = cli("certify", str(path), "-v")
+    ev = obscert.observability(load_problem(path).system).rank_evidence
+    assert 0.1 < ev.smallest_kept <= 1.0
+    line = next(ln for ln in verbose.splitlines() if ln.startswith("rank:"))
+    assert f"smallest kept {ev.smallest_kept:.2g}" in line or f"gap {ev.gap:.2g}" in line

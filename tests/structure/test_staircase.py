@@ -138,3 +138,21 @@ def test_rank_of_planted_dual_pair_matches_observability_matrix(n, k, seed):
         Q, _ = np.linalg.qr(np.asarray(pl.unobservable_basis))
         cosines = np.linalg.svd(Q.T @ sc.Z[:, pl.rank:], compute_uv=False)
         assert cosines.min() > 1 - 1e-8
+
+
+@pytest.mark.parametrize(("n", "p", "k"), [(150, 2, 4), (120, 6, 4), (80, 4, 3), (90, 3, 0)])
+def test_long_staircases_of_few_outputs_keep_the_form(n, p, k):
+    # n / p steps, each rotating the unreached coordinates by Householder reflectors in
+    # factored form: the transformation stays orthogonal and the form exact to rounding
+    rng = np.random.default_rng(n + p)
+    pl = planted_system(n, -rng.uniform(0.2, 1.0, k), p=p, rng=rng)
+    A, C = np.array(pl.system.A), np.array(pl.system.C)
+    scale = max(np.linalg.norm(A, 2), np.linalg.norm(C, 2))
+    sc = controllability_staircase(A.T, C.T, 1e-9 * scale)
+    assert sc.rank == pl.rank
+    assert len(sc.block_sizes) == -(-pl.rank // p)      # ceil(rank / p) blocks of p or fewer
+    _check_form(A.T, C.T, sc, 1e-12 * n * scale)
+    if k:
+        Q, _ = np.linalg.qr(np.asarray(pl.unobservable_basis))
+        cosines = np.linalg.svd(Q.T @ sc.Z[:, pl.rank:], compute_uv=False)
+        assert cosines.min() > 1 - 1e-8

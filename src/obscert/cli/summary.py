@@ -136,12 +136,18 @@ def _rank_text(rep: Any, verbose: bool = False) -> str:
     """
     ev = rep.rank_evidence
     state = "observable" if rep.observable else "not observable"
-    if math.isinf(ev.gap) or (rep.observable and not verbose):
+    if rep.observable and not verbose:
+        return state
+    if math.isinf(ev.gap):
+        if verbose and math.isfinite(ev.smallest_kept) and ev.largest_dropped == 0.0:
+            return (f"{state}; no singular value dropped, smallest kept {ev.smallest_kept:.2g} of "
+                    "the scale")
         return state
     weak = " (weak)" if ev.weak else ""
-    if ev.largest_dropped <= ROUNDING_LEVEL * ev.scale:
-        return (f"{state}; dropped singular values {fmt_small(ev.largest_dropped / ev.scale)} of the "
-                f"scale, smallest kept {ev.smallest_kept / ev.scale:.2g}{weak}")
+    # the evidence's kept and dropped values are relative to its scale already
+    if ev.largest_dropped <= ROUNDING_LEVEL:
+        return (f"{state}; dropped singular values {fmt_small(ev.largest_dropped)} of the "
+                f"scale, smallest kept {ev.smallest_kept:.2g}{weak}")
     return f"{state}; singular-value gap {ev.gap:.2g}{weak}"
 
 

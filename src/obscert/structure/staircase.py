@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import lapack
 
 from ..arrays import frozen
 
@@ -118,39 +119,74 @@ def controllability_staircase(F: NDArray, G: NDArray, threshold: float) -> Stair
 
     Notes
     -----
-    Step k takes the SVD ``G_k = U S W'`` of the current input block (the coupling of the
-    reached coordinates into the not-yet-reached ones), keeps the ``r_k`` singular values
-    above the threshold, and rotates the remaining coordinates by ``U``.  The new input block
-    is the sub-block of the rotated ``F`` coupling the newly reached coordinates into the
-    rest.  Stops when a step keeps nothing (the rest is uncontrollable) or nothing is left.
-    Cost O(n^3) per step, at most n steps, in practice a few.
+    Step k takes the SVD ``G_k = U S W'`` of the current input block, keeps the ``r_k``
+    singular values above the threshold, and rotates the not-yet-reached coordinates by an
+    orthogonal ``Q`` whose first ``r_k`` columns are those of ``U`` (up to signs): the
+    Householder reflectors of the QR factorisation of ``U[:, :r_k]`` (LAPACK ``dgeqrf``),
+    applied in factored form (``dormqr``).  The next input block is the coupling of the
+    newly reached coordinates into the rest; the older reached coordinates couple into the
+    rest only by what earlier steps neglected and by rounding.  Before the staircase stops
+    on a step that reaches nothing, the whole coupling of the reached coordinates into the
+    rest is examined, so that nothing the earlier steps neglected is lost: the last step's
+    evidence is that of the whole block.  A step costs ``O(n m_k r_k)`` for ``m_k``
+    unreached coordinates, the whole reduction ``O(n^3)`` (a full ``U`` applied at every
+    step would cost ``O(n^4 / m)`` with ``m`` inputs).
     """
     n = F.shape[0]
-    Fw = np.array(F, dtype=float, copy=True)
-    Z = np.eye(n)
+    Fw = np.array(F, dtype=float, copy=True, order="F")
+    Z = np.eye(n, order="F")
     steps: list[StaircaseStep] = []
     sizes: list[int] = []
     neglected_sq = 0.0
     done = 0  # coordinates [0, done) are reached
     block = np.array(G, dtype=float, copy=True)  # rows: coordinates [done, n)
+    newest = 0  # how many coordinates the last step reached (0: the block is G or whole)
     while done < n:
         if block.size == 0:
             break
-        U, s, _ = np.linalg.svd(block, full_matrices=True)
+        U, s, _ = np.linalg.svd(block, full_matrices=False)
         r = int(np.count_nonzero(s > threshold))
+        if r == 0 and 0 < newest < done:
+            # the newest coupling reaches nothing: examine all of it before stopping
+            block = Fw[done:, :done]
+            U, s, _ = np.linalg.svd(block, full_matrices=False)
+            r = int(np.count_nonzero(s > threshold))
         steps.append(StaircaseStep(frozen(s), r, float(threshold), _gap(s, r)))
         if r < s.size:                          # nothing is neglected when all is kept
             neglected_sq += float((s[r:] ** 2).sum())
         if r == 0:
             break
-        # rotate the unreached coordinates [done, n) by U
-        idx = slice(done, n)
-        Fw[idx, :] = U.T @ Fw[idx, :]
-        Fw[:, idx] = Fw[:, idx] @ U
-        Z[:, idx] = Z[:, idx] @ U
+        _rotate_unreached(Fw, Z, done, U[:, :r])
         sizes.append(r)
         done += r
-        # coupling of every reached coordinate into the unreached ones (in exact arithmetic
-        # only the newest block is nonzero; keeping all of it loses no small coupling)
-        block = Fw[done:, :done]
-    return Staircase(frozen(Z), done, tuple(steps), tuple(sizes), float(np.sqrt(neglected_sq)))
+        newest = r
+        block = Fw[done:, done - r:done]
+    return Staircase(frozen(np.ascontiguousarray(Z)), done, tuple(steps), tuple(sizes),
+                     float(np.sqrt(neglected_sq)))
+
+
+def _rotate_unreached(Fw: NDArray, Z: NDArray, done: int, Ur: NDArray) -> None:
+    """Rotate the coordinates ``[done, n)`` in place by the orthogonal ``Q`` of the
+    Householder QR factorisation of ``Ur`` (orthonormal columns): ``Fw <- T' Fw T``,
+    ``Z <- Z T`` with ``T = diag(I, Q)``; ``Q[:, :r] = Ur diag(+-1)`` (``Q' Ur`` is upper
+    triangular and orthogonal)."""
+    m, r = Ur.shape
+    if m == 0:
+        return
+    qr, tau, _, info = lapack.dgeqrf(np.asfortranarray(Ur))
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dgeqrf failed with info {info}")
+    idx = slice(done, None)
+    for side, trans, target in (("L", "T", (idx, slice(None))),
+                                ("R", "N", (slice(None), idx))):
+        c = np.asfortranarray(Fw[target])
+        out, _, info = lapack.dormqr(side, trans, qr, tau, c, max(1, c.shape[0] if side == "R"
+                                                                 else c.shape[1]) * 64)
+        if info != 0:
+            raise np.linalg.LinAlgError(f"dormqr failed with info {info}")
+        Fw[target] = out
+    c = np.asfortranarray(Z[:, idx])
+    out, _, info = lapack.dormqr("R", "N", qr, tau, c, max(1, c.shape[0]) * 64)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"dormqr failed with info {info}")
+    Z[:, idx] = out
