@@ -456,3 +456,27 @@ def test_every_case_shows_its_bracket_and_the_verdict_at_the_printed_precision(p
     c4 = paper.rows["c4-spatial-manoeuvre"]
     assert c4["verdict"] == "detectable" and c4["coarse_verdict"] == "not_detectable"
     assert c4["distance_upper"] < 1e-3
+
+
+SCALED = """\
+[problem]
+name = "scaled-rank"
+source = "test: modes at -1000 and -500 along the diagonals, the second unseen"
+
+[system]
+A = [[-750.0, -250.0], [-250.0, -750.0]]
+C = [[1.0, 1.0]]
+"""
+
+
+def test_rank_evidence_is_shown_relative_to_its_scale_once(tmp_path: Path) -> None:
+    # the evidence holds values relative to max(||A||, ||C||) = 1000: the report shows them
+    # as they are (they were once divided by the scale a second time)
+    path = tmp_path / "scaled.toml"
+    path.write_text(SCALED, encoding="utf-8")
+    written = write_reports([load_problem(path)], tmp_path / "out")
+    md = next(p for p in written if p.suffix == ".md").read_text(encoding="utf-8")
+    ev = oc.observability(load_problem(path).system).rank_evidence
+    line = next(ln for ln in md.splitlines() if ln.startswith("- **Rank:**"))
+    assert f"smallest kept {ev.smallest_kept:.1e}" in line
+    assert "largest dropped below 1e-12 (rounding level)" in line

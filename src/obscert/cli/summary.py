@@ -138,16 +138,15 @@ def _rank_text(rep: Any, verbose: bool = False) -> str:
     state = "observable" if rep.observable else "not observable"
     if rep.observable and not verbose:
         return state
-    if math.isinf(ev.gap):
-        if verbose and math.isfinite(ev.smallest_kept) and ev.largest_dropped == 0.0:
-            return (f"{state}; no singular value dropped, smallest kept {ev.smallest_kept:.2g} of "
-                    "the scale")
-        return state
-    weak = " (weak)" if ev.weak else ""
     # the evidence's kept and dropped values are relative to its scale already
-    if ev.largest_dropped <= ROUNDING_LEVEL:
-        return (f"{state}; dropped singular values {fmt_small(ev.largest_dropped)} of the "
-                f"scale, smallest kept {ev.smallest_kept:.2g}{weak}")
+    kept = (f"smallest kept {ev.smallest_kept:.2g}" if math.isfinite(ev.smallest_kept)
+            else "nothing kept")
+    if rep.observable and ev.largest_dropped == 0.0:
+        return f"{state}; no singular value dropped, {kept} of the scale"
+    weak = " (weak)" if ev.weak else ""
+    if ev.largest_dropped <= ROUNDING_LEVEL:     # an exact zero reads as rounding level does
+        return (f"{state}; dropped singular values below {ROUNDING_LEVEL:g} of the scale, "
+                f"{kept}{weak}")
     return f"{state}; singular-value gap {ev.gap:.2g}{weak}"
 
 

@@ -250,17 +250,19 @@ def case_md(c: Case, level: str = "####") -> list[str]:
            f"File `{row.file}`; {p.source}." if p.source else f"File `{row.file}`.", ""]
     if p.description:
         out += [p.description, ""]
-    if ev.largest_dropped == 0:
+    # the evidence's kept and dropped values are relative to its scale already; an exact
+    # zero and a value at rounding level read the same (the difference is rounding)
+    if rep.rank == rep.n and ev.largest_dropped == 0:
         gap = "no singular value dropped"
-    elif ev.largest_dropped <= ROUNDING_LEVEL * ev.scale:  # the gap would be a ratio to noise
+    elif ev.largest_dropped <= ROUNDING_LEVEL:  # the gap would be a ratio to noise
         gap = "largest dropped below 1e-12 (rounding level)" + (" (weak)" if ev.weak else "")
     else:
-        gap = f"largest dropped {ev.largest_dropped / ev.scale:.1e}, gap {ev.gap:.1e}" + (
+        gap = f"largest dropped {ev.largest_dropped:.1e}, gap {ev.gap:.1e}" + (
             " (weak)" if ev.weak else "")
     out += [f"- **Model:** {model}; {rep.n} states, {p.system.p} outputs, {kind}.",
             f"- **{'Paper says' if c.claim else 'File expects'}:** {c.ref.text}",
             f"- **Rank:** {rep.rank} of {rep.n} (orthogonal staircase on balanced data; singular "
-            f"values relative to the scale {fmt(ev.scale)}: smallest kept {ev.smallest_kept / ev.scale:.1e}, "
+            f"values relative to the scale {fmt(ev.scale)}: smallest kept {ev.smallest_kept:.1e}, "
             f"{gap}; threshold {fmt(ev.threshold / ev.scale if ev.scale else 0.0)}); "
             f"rank [A; C] = {rank_AC(rep)}."
             + (f" Fragile: decided within a factor {fmt(ev.deciding_ratio, 2)} of the threshold; the "
