@@ -83,8 +83,10 @@ class Staircase:
     block_sizes : tuple of int
         The staircase block sizes (ranks of the steps that kept something).
     neglected : float
-        Frobenius norm of everything set to zero by the rank decisions (relative
-        to nothing: compare with the norm of the data).
+        An upper bound of the Frobenius norm of everything set to zero by the rank
+        decisions (absolute: compare with the norm of the data); a coupling dropped at an
+        intermediate step and again when the last step examines the whole block counts
+        twice.
     """
 
     Z: NDArray[np.float64]
