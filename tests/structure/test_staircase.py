@@ -156,3 +156,19 @@ def test_long_staircases_of_few_outputs_keep_the_form(n, p, k):
         Q, _ = np.linalg.qr(np.asarray(pl.unobservable_basis))
         cosines = np.linalg.svd(Q.T @ sc.Z[:, pl.rank:], compute_uv=False)
         assert cosines.min() > 1 - 1e-8
+
+
+def test_couplings_dropped_at_separate_steps_are_examined_together_before_stopping():
+    # step 2 keeps 1 of its 2 values and drops 0.9 thr (coordinate 1 into 3); the newest
+    # coupling of step 3 is 0.9 thr alone (2 into 3), below the threshold; together they are
+    # sqrt(2) 0.9 thr above it: the staircase examines the whole coupling and reaches 3
+    thr = 1e-6
+    F = np.zeros((4, 4))
+    F[2, 0], F[3, 1], F[3, 2] = 1.0, 0.9 * thr, 0.9 * thr
+    G = np.zeros((4, 2))
+    G[0, 0] = G[1, 1] = 1.0
+    sc = controllability_staircase(F, G, thr)
+    assert sc.rank == 4 and sc.block_sizes == (2, 1, 1)
+    last = sc.steps[-1].singular_values
+    assert last.size == 1 and abs(last[0] - np.sqrt(2.0) * 0.9 * thr) < 1e-15
+    assert sc.steps[1].rank == 1 and abs(sc.steps[1].largest_dropped - 0.9 * thr) < 1e-15
