@@ -172,23 +172,20 @@ def _rotate_unreached(Fw: NDArray, Z: NDArray, done: int, Ur: NDArray) -> None:
     Householder QR factorisation of ``Ur`` (orthonormal columns): ``Fw <- T' Fw T``,
     ``Z <- Z T`` with ``T = diag(I, Q)``; ``Q[:, :r] = Ur diag(+-1)`` (``Q' Ur`` is upper
     triangular and orthogonal)."""
-    m, r = Ur.shape
-    if m == 0:
+    if Ur.shape[0] == 0:
         return
     qr, tau, _, info = lapack.dgeqrf(np.asfortranarray(Ur))
     if info != 0:
         raise np.linalg.LinAlgError(f"dgeqrf failed with info {info}")
     idx = slice(done, None)
-    for side, trans, target in (("L", "T", (idx, slice(None))),
-                                ("R", "N", (slice(None), idx))):
-        c = np.asfortranarray(Fw[target])
-        out, _, info = lapack.dormqr(side, trans, qr, tau, c, max(1, c.shape[0] if side == "R"
-                                                                 else c.shape[1]) * 64)
+    # Q' from the left on the unreached rows of Fw, Q from the right on its unreached
+    # columns and on those of Z; dormqr's work size is at least the other dimension
+    for M, side, trans, part in ((Fw, "L", "T", (idx, slice(None))),
+                                 (Fw, "R", "N", (slice(None), idx)),
+                                 (Z, "R", "N", (slice(None), idx))):
+        c = np.asfortranarray(M[part])
+        lwork = max(1, c.shape[1] if side == "L" else c.shape[0]) * 64
+        out, _, info = lapack.dormqr(side, trans, qr, tau, c, lwork)
         if info != 0:
             raise np.linalg.LinAlgError(f"dormqr failed with info {info}")
-        Fw[target] = out
-    c = np.asfortranarray(Z[:, idx])
-    out, _, info = lapack.dormqr("R", "N", qr, tau, c, max(1, c.shape[0]) * 64)
-    if info != 0:
-        raise np.linalg.LinAlgError(f"dormqr failed with info {info}")
-    Z[:, idx] = out
+        M[part] = out
