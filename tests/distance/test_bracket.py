@@ -306,6 +306,28 @@ def test_deep_certificate_pass_when_the_covering_is_cut_short(monkeypatch):
     assert ok and lower >= ev.lower
 
 
+def test_undecided_covering_budget_is_counted_in_work(monkeypatch):
+    """The undecided covering's centres are the budget converted at the pair's size (here the
+    size at which the conversion starts is lowered to 2 states, so that a 24-state pair gets
+    (2/24)^3 of the centres), never fewer than the refining budget nor more than its own."""
+    from obscert.distance import covering as cover_module
+    from obscert.entry import phase_listener
+
+    sys = _single_output_case()
+    monkeypatch.setattr(robust_route, "LEVEL_SET_MAX_STATES", 0)
+    monkeypatch.setattr(robust_route, "CERT_FLOOR", 1.0)  # no first-pass certificate: undecided
+    monkeypatch.setattr(cover_module, "COVERING_FULL_STATES", 2)
+    for total, refine, expected in ((200_000, 10, 200_000 * 8 // 24**3), (200_000, 500, 500),
+                                    (30, 500, 30)):
+        seen: list[str] = []
+        with phase_listener(seen.append):
+            out = measure_bracket(sys, 0.0, 1e-9, BracketBudget(covering_evaluations=total,
+                                                               refine_evaluations=refine))
+        assert any(s.startswith(f"covering (lower end), budget {expected} centres")
+                   for s in seen), seen
+        assert any(a.startswith("covering") for a in out.attempts)
+
+
 def test_phases_name_the_stages_and_count_the_work_done():
     from obscert.bench.systems import few_modes_bench_system
     from obscert.entry import phase_listener

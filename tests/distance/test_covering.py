@@ -18,7 +18,14 @@ import pytest
 
 from obscert.distance.bounded_real import robust_certificate
 from obscert.distance.bracket import distance_to_non_detectability
-from obscert.distance.covering import covering_lower_bound, in_region, initial_cells, keep_cells
+from obscert.distance.covering import (
+    COVERING_FULL_STATES,
+    centres_within_budget,
+    covering_lower_bound,
+    in_region,
+    initial_cells,
+    keep_cells,
+)
 from obscert.distance.pair import scaled_pair
 from obscert.distance.witness_bound import witness_upper_bound
 from obscert.errors import ModelError
@@ -161,6 +168,28 @@ def test_budget_exhaustion_is_reported():
     # covering runs and its own budget ends it
     b = distance_to_non_detectability(sys, max_evaluations=60, level_set_evaluations=1)
     assert b.covering_stopped == "evaluations" and "stopped by evaluations" in b.lower_method
+
+
+def test_budget_buys_the_same_work_at_any_size():
+    assert COVERING_FULL_STATES == 256
+    for n in (1, 40, 255, 256):
+        assert centres_within_budget(200_000, n) == 200_000   # small pairs: the count itself
+    assert centres_within_budget(200_000, 512) == 25_000      # (256 / 512)^3 = 1/8
+    assert centres_within_budget(200_000, 1000) == 3355       # floor(200000 * 0.2560^3 ... )
+    assert centres_within_budget(200_000, 2000) == 419
+    assert centres_within_budget(1, 10_000) == 1              # never below one centre
+    sizes = [256, 300, 500, 1000, 1500, 2000, 4000]
+    got = [centres_within_budget(200_000, n) for n in sizes]
+    assert got == sorted(got, reverse=True)
+    for n, k in zip(sizes, got):   # the work k n^3 stays within that of the whole budget at 256
+        assert k * n**3 <= 200_000 * 256**3 < (k + 1) * n**3
+
+
+@pytest.mark.parametrize("budget, n", [(0, 10), (-3, 10), (True, 10), (2.0, 10), (10, 0),
+                                       (10, 1.5), (10, None)])
+def test_budget_conversion_rejects_what_is_not_a_positive_count(budget, n):
+    with pytest.raises(ModelError, match="must be a positive integer"):
+        centres_within_budget(budget, n)
 
 
 @pytest.mark.slow

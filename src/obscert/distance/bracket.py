@@ -66,9 +66,11 @@ pair, the steps stop as soon as the verdict is decided:
 4. the global covering (:func:`~obscert.distance.covering.covering_lower_bound`), whose best
    centres also restart the witness search, where the level sets did not reach their
    target (and always in discrete time): with the budget ``covering_evaluations`` when
-   nothing decided, and, after a decided verdict whose bracket is loose
-   (``lower < REFINE_RATIO upper``), with the small ``refine_evaluations`` that only sharpens
-   the bracket.
+   nothing decided (converted to the centres of the same work at the pair's size by
+   :func:`~obscert.distance.covering.centres_within_budget`, never fewer than
+   ``refine_evaluations`` nor more than ``covering_evaluations``), and, after a decided
+   verdict whose bracket is loose (``lower < REFINE_RATIO upper``), with the small
+   ``refine_evaluations`` that only sharpens the bracket.
 
 The rounding of the shift is subtracted from ``lower`` and added to ``upper``
 (:func:`~obscert.distance.pair.shift_error_bound`), so the bracket is one of the
@@ -99,7 +101,7 @@ from ..tolerances import DEFAULT_TOLERANCES, ROUNDING_LEVEL, Tolerances, fmt_low
 from ..verify.floating import down, up
 from ..verify.norms import norm2_upper, spectral_norm
 from .bounded_real import RobustCertificate, bounded_real_candidate, robust_certificate
-from .covering import CoveringBound, covering_lower_bound
+from .covering import CoveringBound, centres_within_budget, covering_lower_bound
 from .evidence import (
     CoveringRun,
     EvidenceKind,
@@ -665,8 +667,11 @@ class BracketBudget:
     Attributes
     ----------
     covering_evaluations, refine_evaluations : int
-        Evaluated centres of the covering when the certificate does not decide, and when
-        it decides but the bracket is loose.
+        Evaluated centres of the covering when the certificate does not decide (centres of
+        a pair with up to 256 states; a larger pair gets the centres of the same work,
+        :func:`~obscert.distance.covering.centres_within_budget`, never fewer than
+        ``refine_evaluations`` nor more than ``covering_evaluations``), and when it decides
+        but the bracket is loose.
     level_set_evaluations, level_set_refine_evaluations : int
         Eigenvalue solves plus SVDs of the continuous-time level sets, likewise.
     """
@@ -765,8 +770,12 @@ def measure_bracket(sys: LinearSystem, rate: float, data_rtol: float,
     if not level_done and (not decided or best_lower < REFINE_RATIO * pert.size):
         target = (COVERING_TARGET if decided else
                   min(DECIDE_TARGET_MAX, max(COVERING_TARGET, DECIDE_MARGIN * data_rtol / pert.size)))
-        run = CoveringRun(float(witness.upper_abs), float(target),
-                          refine_evaluations if decided else covering_evaluations)
+        # undecided: the covering's budget bounds its work (centres cost O(n^3) each), and is
+        # never below the refining one (nor above the budget itself)
+        centres = refine_evaluations if decided else max(
+            centres_within_budget(covering_evaluations, sys.n),
+            min(covering_evaluations, refine_evaluations))
+        run = CoveringRun(float(witness.upper_abs), float(target), centres)
         announce_phase(f"covering (lower end), budget {run.max_evaluations} centres, target "
                        f"lower >= {run.target_ratio:.2g} upper")
         covering = covering_lower_bound(pair, run.upper_abs, target_ratio=run.target_ratio,

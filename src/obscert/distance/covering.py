@@ -110,7 +110,7 @@ from .singular import normal_form, threshold_resolvable, threshold_test
 
 __all__ = [
     "in_region", "initial_cells", "keep_cells", "SVD_ERROR_FACTOR", "CoveringBound",
-    "covering_lower_bound", "svd_error_bound",
+    "covering_lower_bound", "svd_error_bound", "COVERING_FULL_STATES", "centres_within_budget",
 ]
 
 
@@ -268,6 +268,50 @@ def svd_error_bound(n: int, p: int, frob_up: float, diag_max: float,
     form = U * math.sqrt(n) * 1.0000001 * (diag_max + mod)
     return up(up(svd + form) * (1.0 + BOUND_SLACK))
 
+
+
+COVERING_FULL_STATES = 256
+"""A budget of covering centres buys that many centres of a pair with up to 256 states;
+a larger pair's centres count ``(n / 256)^3`` each (:func:`centres_within_budget`)."""
+
+
+def centres_within_budget(budget: int, n: int) -> int:
+    r"""The centres a covering of an ``n``-state pair may evaluate within ``budget``.
+
+    Each centre costs a complex Cholesky factorisation (or an SVD) of an ``n x n`` matrix,
+    ``O(n^3)`` flops, so a budget counted in centres of a pair with up to
+    :data:`COVERING_FULL_STATES` states is converted to
+
+    .. math:: \max\Bigl(1,\ \Bigl\lfloor \text{budget}\,
+              \min\Bigl(1, \bigl(\tfrac{256}{n}\bigr)^3\Bigr)\Bigr\rfloor\Bigr)
+
+    centres: the work, not the count, is bounded (the default 200,000 centres of 256
+    states is about two minutes on one core whatever ``n``).  The conversion reads the
+    sizes only, never the clock: the same pair gets the same budget on every machine.
+
+    Parameters
+    ----------
+    budget : int
+        Centres of a pair with up to 256 states (positive).
+    n : int
+        States of the pair (positive).
+
+    Returns
+    -------
+    int
+        At least 1.
+
+    Raises
+    ------
+    ModelError
+        For a budget or ``n`` that is not a positive integer.
+    """
+    for name, value in (("budget", budget), ("n", n)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+            raise ModelError(f"{name} must be a positive integer, found {value!r}")
+    if n <= COVERING_FULL_STATES:
+        return int(budget)
+    return max(1, (int(budget) * COVERING_FULL_STATES**3) // int(n) ** 3)
 
 
 def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: float = 0.9,
