@@ -108,7 +108,7 @@ from .evidence import (
     Perturbation,
     RobustEvidence,
     check_perturbation,
-    check_robust_evidence,
+    check_robust_evidence_with_pair,
     claimed_lower,
 )
 from .level_set import LevelSetBound, LevelSetStop, level_set_lower_bound, lines_lower_bound
@@ -608,7 +608,8 @@ def _perturbation(sys: LinearSystem, rate: float, w: WitnessBound, pair: ScaledP
     lam = complex(w.eigenvalue.real / tau, w.eigenvalue.imag / tau)  # exact: tau = 2^k
     p = Perturbation(lam, frozen(np.asarray(w.vector, dtype=complex)), pair.state_scale,
                      pair.output_scale, tau, math.inf)
-    ok, why, size = check_perturbation(p, sys, rate)
+    # ``p`` has the pair's scales: the check uses the pair instead of rebuilding it
+    ok, why, size = check_perturbation(p, sys, rate, pair)
     if not ok:  # a flaw in the witness construction, never a verdict
         raise RuntimeError(f"internal error: the witness perturbation does not verify: {why}")
     return replace(p, size=size)
@@ -633,7 +634,7 @@ def _storable(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: Sca
             continue
         ev = RobustEvidence(EvidenceKind.BOUNDED_REAL, cert.Y, cert.L, pair.state_scale,
                             pair.output_scale, pair.time_scale, float(delta), 0.0)
-        ok, _, lower = check_robust_evidence(ev, sys, rate)
+        ok, _, lower = check_robust_evidence_with_pair(ev, sys, rate, pair)
         if ok and lower > 0:
             return replace(ev, lower=claimed_lower(lower))
     return None

@@ -49,8 +49,8 @@ from .witness_bound import in_region, witness_residual_upper
 
 __all__ = [
     "EvidenceKind","Perturbation", "RobustEvidence", "CoveringRun", "check_perturbation",
-           "check_robust_evidence", "stored_pair", "claimed_lower", "CLAIM_DIGITS",
-           "STORED_COVERING_EVALUATIONS"]
+           "check_robust_evidence", "check_robust_evidence_with_pair", "stored_pair",
+           "claimed_lower", "CLAIM_DIGITS", "STORED_COVERING_EVALUATIONS"]
 
 Array = NDArray[np.float64]
 
@@ -303,6 +303,20 @@ def stored_pair(sys: LinearSystem, rate: float, state_scale: Array, output_scale
     return pair, shift_error_bound(sys.A, shifted, rate, pair)
 
 
+def _pair_for_scales(sys: LinearSystem, rate: float, state_scale: Array, output_scale: Array,
+                     time_scale: float, pair: ScaledPair | None) -> tuple[ScaledPair, float]:
+    """:func:`stored_pair` for these scales, or ``pair`` with the shift's rounding bound when
+    it is the scaled shifted pair of ``sys`` at ``rate`` with exactly these scales
+    (:func:`~obscert.distance.pair.scaled_pair` gives the same exact rescaling and norm
+    bounds as :func:`stored_pair`)."""
+    if (pair is not None and pair.time_scale == time_scale
+            and np.array_equal(pair.state_scale, state_scale)
+            and np.array_equal(pair.output_scale, output_scale)):
+        return pair, shift_error_bound(sys.A, shifted_matrix(sys.A, rate, sys.discrete), rate,
+                                       pair)
+    return stored_pair(sys, rate, state_scale, output_scale, time_scale)
+
+
 def check_perturbation(p: Perturbation, sys: LinearSystem, rate: float,
                        pair: ScaledPair | None = None) -> tuple[bool, str, float]:
     """Re-prove a witness perturbation: ``(ok, reason, size)`` with ``size`` the recomputed
@@ -313,13 +327,7 @@ def check_perturbation(p: Perturbation, sys: LinearSystem, rate: float,
     gives the same exact rescaling and norm bounds as :func:`stored_pair`); it is used only
     if its scales are those of ``p``, otherwise the pair is rebuilt.
     """
-    same = (pair is not None and pair.time_scale == p.time_scale
-            and np.array_equal(pair.state_scale, p.state_scale)
-            and np.array_equal(pair.output_scale, p.output_scale))
-    if same and pair is not None:
-        err = shift_error_bound(sys.A, shifted_matrix(sys.A, rate, sys.discrete), rate, pair)
-    else:
-        pair, err = stored_pair(sys, rate, p.state_scale, p.output_scale, p.time_scale)
+    pair, err = _pair_for_scales(sys, rate, p.state_scale, p.output_scale, p.time_scale, pair)
     if p.vector.shape != (sys.n,):
         raise ModelError(f"robust evidence: witness vector must have shape ({sys.n},), found "
                          f"{p.vector.shape}")
@@ -343,7 +351,17 @@ def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float
                           ) -> tuple[bool, str, float]:
     """Re-prove a lower bound: ``(ok, reason, lower)`` with ``lower`` the recomputed proven
     relative bound (0 when not proven)."""
-    pair, err = stored_pair(sys, rate, ev.state_scale, ev.output_scale, ev.time_scale)
+    return check_robust_evidence_with_pair(ev, sys, rate, None)
+
+
+def check_robust_evidence_with_pair(ev: RobustEvidence, sys: LinearSystem, rate: float,
+                                    pair: ScaledPair | None) -> tuple[bool, str, float]:
+    """:func:`check_robust_evidence` with the scaled shifted pair of ``sys`` at ``rate`` that
+    the caller has built (``None``: none); as in :func:`check_perturbation` it is used only
+    if its scales are those of ``ev``, otherwise the pair is rebuilt, so the result is the
+    same either way."""
+    pair, err = _pair_for_scales(sys, rate, ev.state_scale, ev.output_scale, ev.time_scale,
+                                 pair)
     nu_up = float(up(pair.time_scale * pair.norm_upper))
     err_rel = float(up(err / nu_up)) if err else 0.0
     if ev.kind is EvidenceKind.BOUNDED_REAL:
@@ -365,7 +383,7 @@ def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float
                              "lines and levels")
         if sys.discrete:
             raise ModelError("robust evidence: a level-set bound is for continuous time")
-        ok, why, size = check_perturbation(ev.upper_witness, sys, rate)
+        ok, why, size = check_perturbation(ev.upper_witness, sys, rate, pair)
         if not ok:
             return False, f"level-set region: {why}", 0.0
         lower_s = check_level_set(pair, float(up(size * nu_up)), ev.lines.tolist(),
@@ -376,7 +394,7 @@ def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float
     else:
         if ev.upper_witness is None:
             raise ModelError("robust evidence: a covering bound needs its upper witness")
-        ok, why, size = check_perturbation(ev.upper_witness, sys, rate)
+        ok, why, size = check_perturbation(ev.upper_witness, sys, rate, pair)
         if not ok:
             return False, f"covering region: {why}", 0.0
         run = ev.covering_run
