@@ -566,6 +566,13 @@ def lines_lower_bound(pair: ScaledPair, upper_abs: float, xs: Sequence[float],
     ``R*``; so the bound holds whichever proven ``upper_abs`` is given.
     """
     radius, a_up = _region(pair, upper_abs)
+    return _lower_in_region(radius, a_up, xs, levels)
+
+
+def _lower_in_region(radius: float, a_up: float, xs: Sequence[float],
+                     levels: Sequence[float]) -> float:
+    """:func:`lines_lower_bound` from its region: ``R`` and the bound ``a_up`` of
+    ``||A||_2`` of :func:`_region`."""
     if xs and xs[-1] >= radius:
         radius = float(up(xs[-1]))
     return lipschitz_lower(xs, levels, radius, max(0.0, float(down(radius - a_up))))
@@ -630,7 +637,7 @@ def level_set_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: f
     lines: dict[float, LevelSetLine] = {}
     if upper_s < _FLOOR * float(pair.norm_lower):  # rounding level: only the line x = 0
         lines[0.0] = ev.line(0.0, hints)
-        return _result(pair, upper_abs, ev, lines, radius, LevelSetStop.RESOLUTION)
+        return _result(pair, ev, lines, radius, a_up, LevelSetStop.RESOLUTION)
     for k in range(_INITIAL_LINES):
         x = radius * k / _INITIAL_LINES
         if x < radius and x not in lines:
@@ -663,14 +670,16 @@ def level_set_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: f
             break
         ys = hints + [lines[a].y] + ([lines[b].y] if b in lines else [])
         lines[x] = ev.line(x, ys)
-    return _result(pair, upper_abs, ev, lines, radius, stopped)
+    return _result(pair, ev, lines, radius, a_up, stopped)
 
 
-def _result(pair: ScaledPair, upper_abs: float, ev: _Lines, lines: dict[float, LevelSetLine],
-            radius: float, stopped: LevelSetStop) -> LevelSetBound:
+def _result(pair: ScaledPair, ev: _Lines, lines: dict[float, LevelSetLine], radius: float,
+            a_up: float, stopped: LevelSetStop) -> LevelSetBound:
+    """The bound over the lines; ``radius`` and ``a_up`` are the search's :func:`_region`
+    (the region of :func:`lines_lower_bound` for the same ``upper_abs``)."""
     ordered = tuple(lines[x] for x in sorted(lines))
-    lower_s = lines_lower_bound(pair, upper_abs, [ln.x for ln in ordered],
-                                [ln.level for ln in ordered])
+    lower_s = _lower_in_region(radius, a_up, [ln.x for ln in ordered],
+                               [ln.level for ln in ordered])
     norm_up, tau = float(pair.norm_upper), pair.time_scale
     lower = float(down(lower_s / norm_up)) if lower_s > 0 and norm_up > 0 else 0.0
     lower_abs = float(down(lower_s * tau)) if lower_s > 0 else 0.0
