@@ -1,4 +1,5 @@
-"""Small array helpers shared by the result types: read-only copies, lossless JSON."""
+"""Small array helpers shared by the result types and the solvers: read-only copies,
+lossless JSON, a two-by-two block matrix."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ from numpy.typing import ArrayLike, NDArray
 from .errors import ModelError
 
 __all__ = ["frozen", "frozen_or_none", "matrix_to_json", "matrix_from_json", "json_safe",
-           "parse_json_text"]
+           "parse_json_text", "two_by_two"]
 
 
 def frozen(a: ArrayLike, dtype: Any = None) -> NDArray[Any]:
@@ -29,6 +30,21 @@ def frozen(a: ArrayLike, dtype: Any = None) -> NDArray[Any]:
 def frozen_or_none(a: ArrayLike | None, dtype: Any = None) -> NDArray[Any] | None:
     """:func:`frozen`, passing ``None`` through."""
     return None if a is None else frozen(a, dtype)
+
+
+def two_by_two(top_left: NDArray[Any], top_right: NDArray[Any], bottom_left: NDArray[Any],
+               bottom_right: NDArray[Any]) -> NDArray[Any]:
+    """``numpy.block([[top_left, top_right], [bottom_left, bottom_right]])`` of 2-D arrays
+    whose shapes fit: the same entries (copies), the same dtype, without ``numpy.block``'s
+    generic nesting checks (which cost more than the copies for small matrices)."""
+    rows, cols = top_left.shape
+    out = np.empty((rows + bottom_left.shape[0], cols + top_right.shape[1]),
+                   dtype=np.result_type(top_left, top_right, bottom_left, bottom_right))
+    out[:rows, :cols] = top_left
+    out[:rows, cols:] = top_right
+    out[rows:, :cols] = bottom_left
+    out[rows:, cols:] = bottom_right
+    return out
 
 
 def _hex(x: complex | float) -> Any:

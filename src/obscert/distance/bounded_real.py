@@ -176,7 +176,7 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 from scipy.linalg import lapack
 
-from ..arrays import frozen, frozen_or_none
+from ..arrays import frozen, frozen_or_none, two_by_two
 from ..entry import announce_phase
 from ..errors import ModelError
 from ..filters.care_schur import schur_care
@@ -338,8 +338,8 @@ def discrete_brl_residual(A: Array, C: Array, Y: Array, L: Array, g: float
     N22[idx, idx] = g - Y[idx, idx]
     E22 = np.zeros_like(Y)
     E22[idx, idx] = rounding_error(N22[idx, idx])
-    R = np.block([[Z, -W], [-W.T, N22]])
-    E = np.block([[EZ, EW], [EW.T, E22]])
+    R = two_by_two(Z, -W, -W.T, N22)
+    E = two_by_two(EZ, EW, EW.T, E22)
     return symmetrised(R, E)
 
 
@@ -517,7 +517,8 @@ def stable_basis(H: Array, n: int) -> tuple[Array, Array] | None:
     if not np.all(np.isfinite(H)):
         return None
     try:
-        _, Z, sdim = sla.schur(H, output="real", sort="lhp")
+        # finite, checked above: SciPy need not scan H again
+        _, Z, sdim = sla.schur(H, output="real", sort="lhp", check_finite=False)
     except (np.linalg.LinAlgError, ValueError):
         return None
     if sdim != n:
@@ -530,7 +531,7 @@ def _care_hinf(A: Array, C: Array, gamma: float) -> tuple[Array, Array] | None:
     Riccati equation, and ``L = X C'``."""
     n = A.shape[0]
     R = np.eye(n) / (gamma * gamma) - C.T @ C
-    H = np.block([[A.T, R], [-np.eye(n), -A]])
+    H = two_by_two(A.T, R, -np.eye(n), -A)
     basis = stable_basis(H, n)
     if basis is None:
         return None
@@ -574,8 +575,8 @@ def _dare_cayley(A: Array, C: Array, gamma: float) -> tuple[bool, Array | None]:
     n = A.shape[0]
     G = C.T @ C - np.eye(n) / (gamma * gamma)
     eye = np.eye(n)
-    plus = np.block([[A.T + eye, G], [-eye, eye + A]])
-    minus = np.block([[A.T - eye, -G], [-eye, eye - A]])
+    plus = two_by_two(A.T + eye, G, -eye, eye + A)
+    minus = two_by_two(A.T - eye, -G, -eye, eye - A)
     if not (np.all(np.isfinite(plus)) and np.all(np.isfinite(minus))):
         return False, None
     lu, piv, info = lapack.dgetrf(plus)
@@ -689,7 +690,7 @@ def consistent_riccati(A: Array, C: Array, gamma: float, discrete: bool) -> tupl
 def brl_riccati(F: Array, BB: Array, q: float) -> Array | None:
     """Stabilising ``P`` of ``F'P + P F + P BB P + q I = 0`` (``None`` if not found)."""
     n = F.shape[0]
-    H = np.block([[F, BB], [-q * np.eye(n), -F.T]])
+    H = two_by_two(F, BB, -q * np.eye(n), -F.T)
     basis = stable_basis(H, n)
     if basis is None:
         return None
