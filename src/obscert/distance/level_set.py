@@ -303,7 +303,7 @@ def exclude_imaginary_axis(H: Array, h_error: float) -> AxisExclusion:
         If ``H`` is not a finite square matrix or ``h_error`` is negative or not finite.
     """
     H = np.asarray(H, dtype=float)
-    if H.ndim != 2 or H.shape[0] != H.shape[1] or H.shape[0] == 0 or not np.all(np.isfinite(H)):
+    if H.ndim != 2 or H.shape[0] != H.shape[1] or H.shape[0] == 0 or not np.isfinite(H).all():
         raise ModelError(f"matrix H must be finite, square and nonempty, found shape {H.shape}")
     if not (math.isfinite(h_error) and h_error >= 0):
         raise ModelError(f"h_error must be a finite nonnegative bound, found {h_error!r}")

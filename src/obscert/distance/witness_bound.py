@@ -158,7 +158,8 @@ class Sigma:
         self.A, self.C = A, C
         self.stacked = np.vstack([A, C]).astype(complex)
         self.n = A.shape[0]
-        self.idx = np.arange(self.n)
+        # entry (i, i) of the C-ordered (n + p) x n matrix is its flat entry i (n + 1)
+        self.diagonal = slice(0, self.n * (self.n + 1), self.n + 1)
         self.discrete = discrete
         self.best, self.best_lam, self.count = math.inf, 0j, 0
         self.block: NDArray[np.complex128] | None = None
@@ -175,7 +176,7 @@ class Sigma:
 
     def matrix(self, lam: complex) -> NDArray[np.complex128]:
         M = self.stacked.copy()
-        M[self.idx, self.idx] -= lam
+        M.reshape(-1)[self.diagonal] -= lam
         return M
 
     def value(self, lam: complex) -> float:

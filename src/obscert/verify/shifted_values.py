@@ -31,11 +31,13 @@ def shifted_smallest_values(stacked: NDArray[np.complex128],
     c = np.asarray(points, dtype=complex).ravel()
     m, n = stacked.shape
     out = np.empty(c.size)
-    idx = np.arange(n)
+    # entry (i, i) of a C-ordered m x n matrix is its flat entry i (n + 1)
+    diagonal = slice(0, n * (n + 1), n + 1)
     chunk = max(1, int(STACK_BYTES // max(16 * m * n, 1)))
     for start in range(0, c.size, chunk):
         part = c[start:start + chunk]
-        M = np.broadcast_to(stacked, (part.size,) + stacked.shape).copy()
-        M[:, idx, idx] -= part[:, None]
+        M = np.empty((part.size, m, n), dtype=complex)
+        M[...] = stacked
+        M.reshape(part.size, m * n)[:, diagonal] -= part[:, None]
         out[start:start + part.size] = np.linalg.svd(M, compute_uv=False)[:, -1]
     return out
