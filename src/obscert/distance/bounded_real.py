@@ -192,7 +192,8 @@ __all__ = [
     "CAYLEY_RCOND", "GRAPH_RCOND",
     "bounded_real_candidate",
     "BoundedRealCheck", "verify_bounded_real", "continuous_brl_residual", "discrete_brl_residual",
-    "best_delta_estimate", "hinf_riccati", "consistent_riccati", "brl_riccati", "stable_basis",
+    "best_delta_estimate", "hinf_riccati", "consistent_riccati",
+    "consistent_riccati_estimate", "brl_riccati", "stable_basis",
     "FALLBACK_KAPPAS", "PROBE_FREQUENCIES", "kalman_gain", "radius_probe", "fixed_gain_candidates",
     "append_fixed_gain_candidates", "RobustCertificate", "robust_certificate", "hinf_riccati",
 ]
@@ -679,12 +680,24 @@ bounded-real inequality in floating point for ``delta >= 0.9 / gamma`` (theory: 
 
 
 def consistent_riccati(A: Array, C: Array, gamma: float, discrete: bool) -> tuple[Array, Array] | None:
+    """The Riccati solution ``(Y, L)`` at ``gamma`` when it is consistent (its candidate
+    satisfies the bounded-real inequality in floating point for ``delta >= 0.9 / gamma``),
+    else ``None``."""
+    found = consistent_riccati_estimate(A, C, gamma, discrete)
+    return None if found is None else found[0]
+
+
+def consistent_riccati_estimate(A: Array, C: Array, gamma: float, discrete: bool
+                                ) -> tuple[tuple[Array, Array], float] | None:
+    """:func:`consistent_riccati` with the radius estimate that admitted the solution:
+    ``((Y, L), best_delta_estimate(A, C, Y, L, discrete))``, or ``None``."""
     sol = (_dare_hinf if discrete else _care_hinf)(A, C, gamma)
     if sol is None:
         return None
-    if not best_delta_estimate(A, C, sol[0], sol[1], discrete) * gamma >= _CONSISTENCY:
+    estimate = best_delta_estimate(A, C, sol[0], sol[1], discrete)
+    if not estimate * gamma >= _CONSISTENCY:
         return None
-    return sol
+    return sol, estimate
 
 
 def brl_riccati(F: Array, BB: Array, q: float) -> Array | None:
@@ -876,19 +889,25 @@ def _sigma_min_at(A: Array, C: Array, lam: float) -> float:
 
 
 class _Solver:
-    """Counts and caches Riccati solves at given ``gamma``."""
+    """Counts and caches Riccati solves at given ``gamma`` (within one gamma search), with
+    the radius estimate of each consistent solution."""
 
     def __init__(self, A: Array, C: Array, discrete: bool) -> None:
         self.A, self.C, self.discrete = A, C, discrete
         self.solves = 0
-        self.cache: dict[float, tuple[Array, Array] | None] = {}
+        self.cache: dict[float, tuple[tuple[Array, Array], float] | None] = {}
 
-    def __call__(self, gamma: float) -> tuple[Array, Array] | None:
+    def solution(self, gamma: float) -> tuple[tuple[Array, Array], float] | None:
+        """The consistent solution at ``gamma`` and its ``best_delta_estimate``, or ``None``."""
         if gamma not in self.cache:
             self.solves += 1
             announce_phase(f"robust certificate: Riccati solve {self.solves} (gamma {gamma:.3g})")
-            self.cache[gamma] = consistent_riccati(self.A, self.C, gamma, self.discrete)
+            self.cache[gamma] = consistent_riccati_estimate(self.A, self.C, gamma, self.discrete)
         return self.cache[gamma]
+
+    def __call__(self, gamma: float) -> tuple[Array, Array] | None:
+        found = self.solution(gamma)
+        return None if found is None else found[0]
 
 
 def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
@@ -1044,11 +1063,11 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
                          min_radius * nu)
     cands = []
     for kappa in BACKOFFS:
-        sol = solve(kappa * best_gamma)
-        if sol is None:
+        found = solve.solution(kappa * best_gamma)
+        if found is None:
             continue
-        X, L = sol
-        cands.append((best_delta_estimate(As, Cs, X, L, discrete), kappa * best_gamma, X, L))
+        (X, L), estimate = found  # best_delta_estimate(As, Cs, X, L, discrete)
+        cands.append((estimate, kappa * best_gamma, X, L))
     cands.sort(key=lambda t: -t[0])
     chosen: tuple[float, Array, Array, BoundedRealCheck] | None = None
     last: BoundedRealCheck | None = None
