@@ -49,7 +49,9 @@ Decision procedure (docs/guide/verdicts.md, the rules before data precision):
    closed-loop Lyapunov matrix, the Kalman gain of the scaled pair, a bounded-real
    certificate's gain), each verified on the original data
    (:func:`obscert.verify.verify_lyapunov`); only if every one fails, the LMI on balanced,
-   time-scaled data (:mod:`obscert.lmi.detectability`), verified the same way.
+   time-scaled data (:mod:`obscert.lmi.detectability`), verified the same way, when its
+   size-based cost is below that of a large SDP (:func:`large_lmi_fallback`; beyond,
+   ``method="lmi"`` runs it).
 4. Anything unverified is "inconclusive", with every attempt and its outcome in the reason.
 
 A rank decided within ``Tolerances.gap_warn`` of its threshold (``rank_evidence.fragile``)
@@ -74,17 +76,27 @@ from ..arrays import frozen
 from ..distance.bracket import BracketBudget, measure_bracket, plain_bracket
 from ..entry import announce_phase, entry_point
 from ..errors import ModelError
+from ..lmi.detectability import detectability_lmi_cost
+from ..lmi.sdp_cost import LARGE_SDP_FLOPS
 from ..structure.observability import observability
 from ..structure.pbh import stability_of
 from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from ..verify.inputs import Verification
-from .certificate import Attempt, DetectabilityCertificate, Route, SolverRecord, Step, Verdict
+from .certificate import (
+    Attempt,
+    CandidateRoute,
+    DetectabilityCertificate,
+    Route,
+    SolverRecord,
+    Step,
+    Verdict,
+)
 from .decision import Facts, Outcome, Request, robust_verdict
 from .lyapunov_pair import ROUTES, certificate_margins, find_verified_pair
 from .witnesses import exact_witness, float_witness, shift_eig
 
-__all__ = ["certify_detectability", "requested_rate", "EXACT_AUTO_MAX_N"]
+__all__ = ["certify_detectability", "requested_rate", "large_lmi_fallback", "EXACT_AUTO_MAX_N"]
 
 #: Largest n for which the exact procedure runs automatically (near the boundary).
 EXACT_AUTO_MAX_N = 100
@@ -271,8 +283,13 @@ def fast_verdict(request: Request, facts: Facts, lmi_settings: Any = None) -> Ou
     # ---- certificate (P, L): the closed-form and Riccati candidates, the SDP last
     announce_phase("certificate (P, L) and its verification")
     routes = {"auto": ROUTES, "lyapunov": ROUTES[:-1], "lmi": ROUTES[-1:]}[request.method]
+    skipped = large_lmi_fallback(sys) if request.method == "auto" else None
+    if skipped is not None:
+        routes = ROUTES[:-1]
     got = find_verified_pair(sys, rep, rate, request.mode, routes, lmi_settings=lmi_settings)
     attempts.extend(got.attempts)
+    if skipped is not None and got.pair is None:
+        attempts.append(skipped)
     found = got.pair
     if found is None:
         hint = ("the structure puts an unobservable mode within the stability margin; "
@@ -286,6 +303,26 @@ def fast_verdict(request: Request, facts: Facts, lmi_settings: Any = None) -> Ou
                    P=frozen(found.P), L=frozen(found.L), decay_rate=got.rate,
                    margins=certificate_margins(sys, found, got.rate),
                    verification=found.check.mode, raw_status=got.raw_status)
+
+
+def large_lmi_fallback(sys: LinearSystem) -> Attempt | None:
+    """The record of the fast route's LMI fallback when it is too large to start unasked:
+    ``None`` when the detectability LMI's size-based estimate
+    (:func:`~obscert.lmi.detectability.detectability_lmi_cost`) is below
+    :data:`~obscert.lmi.sdp_cost.LARGE_SDP_FLOPS`, else the attempt that says it was not run.
+
+    An interior-point solve of the LMI costs about ``n^6`` flops against ``n^3`` for each
+    candidate before it (:mod:`obscert.lmi.sdp_cost`); from the size at which obscert warns
+    of a large SDP (about 64 states, seconds) it grows to years and terabytes at 1,000
+    states, so ``method="auto"`` does not start it on its own: ``method="lmi"`` does.  The
+    decision reads the sizes only, never a clock.
+    """
+    estimate = detectability_lmi_cost(sys.n, sys.p, discrete=sys.discrete)
+    if estimate.flops < LARGE_SDP_FLOPS:
+        return None
+    return Attempt(Route(Step.CANDIDATE, CandidateRoute.LMI),
+                   f"not run: a large SDP ({estimate.describe()}; obscert starts an SDP of "
+                   f"{LARGE_SDP_FLOPS:.0e} flops or more only when asked, method='lmi')")
 
 
 ROBUST_FALSE_NOTE = ("robust=False: the verdict is about the binary64 numbers as given, not "
