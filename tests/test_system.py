@@ -14,7 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from obscert.errors import ModelError
-from obscert.system import MAX_ENTRY_MAGNITUDE, LinearSystem, as_real_matrix
+from obscert.system import MAX_ENTRY_MAGNITUDE, LinearSystem, as_real_matrix, as_square_matrix
 
 A2 = [[0.0, 1.0], [-2.0, -3.0]]
 C2 = [[1.0, 0.0]]
@@ -544,3 +544,24 @@ def test_to_toml_writes_only_nonzero_entries_by_name():
     text = s.to_toml("dbl")
     assert "pos.vel = 1.0" in text and "gps.pos = 1.0" in text and "vel.pos" not in text
     assert "input_names" not in text and "[system.B]" not in text
+
+
+def test_as_square_matrix_names_the_matrix_and_its_shape():
+    out = as_square_matrix("F", [[1, 2], [3, 4]])
+    assert out.dtype == np.float64 and out.shape == (2, 2)
+    with pytest.raises(ModelError, match=r"matrix F must be square, found shape \(2, 3\)"):
+        as_square_matrix("F", np.ones((2, 3)))
+    with pytest.raises(ModelError, match="matrix F"):   # what as_real_matrix refuses
+        as_square_matrix("F", [[1.0, np.nan], [0.0, 1.0]])
+
+
+def test_functions_taking_a_state_matrix_refuse_a_rectangular_one():
+    from obscert.distance.pair import scaled_pair
+    from obscert.lmi.detectability import detectability_lmi
+    from obscert.verify.inputs import state_space
+
+    A, C = np.ones((3, 2)), np.ones((1, 3))
+    for call in (lambda: scaled_pair(A, C, discrete=False), lambda: detectability_lmi(A, C),
+                 lambda: state_space(A, C)):
+        with pytest.raises(ModelError, match=r"matrix A must be square, found shape \(3, 2\)"):
+            call()

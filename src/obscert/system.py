@@ -23,7 +23,7 @@ from numpy.typing import ArrayLike, NDArray
 from .arrays import frozen, matrix_from_json, matrix_to_json
 from .errors import ModelError
 
-__all__ = ["MAX_ENTRY_MAGNITUDE", "LinearSystem", "as_real_matrix"]
+__all__ = ["MAX_ENTRY_MAGNITUDE", "LinearSystem", "as_real_matrix", "as_square_matrix"]
 
 
 def _shape_text(shape: tuple[int | str, ...]) -> str:
@@ -119,6 +119,21 @@ def as_real_matrix(
             "squares and norms stay finite: rescale the units of time, states or outputs"
         )
     return out
+
+
+def as_square_matrix(name: str, value: ArrayLike) -> NDArray[np.float64]:
+    """:func:`as_real_matrix` of a square matrix named ``name``.
+
+    Raises
+    ------
+    ModelError
+        As :func:`as_real_matrix`, and for a matrix that is not square (the message names
+        the matrix and its shape).
+    """
+    m = as_real_matrix(name, value)
+    if m.shape[0] != m.shape[1]:
+        raise ModelError(f"matrix {name} must be square, found shape {m.shape}")
+    return m
 
 
 def _names(kind: str, given: Sequence[str] | None, count: int, default_prefix: str) -> tuple[str, ...]:

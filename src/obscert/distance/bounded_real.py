@@ -181,7 +181,7 @@ from ..entry import announce_phase
 from ..errors import ModelError
 from ..filters.care_schur import schur_care
 from ..filters.hinf import hinf_norm
-from ..system import as_real_matrix
+from ..system import as_real_matrix, as_square_matrix
 from ..verify.definiteness import DefinitenessCheck, certify_positive_definite
 from ..verify.floating import abs_matmul_upper, add_up, down, matmul_error, rounding_error, symmetrised, up
 from ..verify.norms import norm2_upper
@@ -435,9 +435,7 @@ def verify_bounded_real(
         For malformed matrices, a non-symmetric ``Y``, an inexact scaling, a bad ``dt``,
         ``time_scale`` or ``delta``.
     """
-    a = as_real_matrix("A", A)
-    if a.shape[0] != a.shape[1]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
     p = c.shape[0]
@@ -664,9 +662,7 @@ def hinf_riccati(A: ArrayLike, C: ArrayLike, gamma: float, *, discrete: bool
     A solution counts only if its candidate satisfies the bounded-real inequality in
     floating point for ``delta >= 0.9 / gamma`` (theory: for every ``delta < 1/gamma``).
     """
-    a = as_real_matrix("A", A)
-    if a.shape[0] != a.shape[1]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     c = as_real_matrix("C", C, (None, a.shape[0]))
     if not (isinstance(gamma, (int, float)) and math.isfinite(gamma) and gamma > 0):
         raise ModelError(f"gamma must be a finite positive number, found {gamma!r}")
@@ -1016,9 +1012,7 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
         proven (``"no stabilising Riccati solution ..."`` when the pair is numerically not
         detectable).
     """
-    a = as_real_matrix("A", A)
-    if a.shape[0] != a.shape[1]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     c = as_real_matrix("C", C, (None, a.shape[0]))
     discrete = dt is not None
     if pair is None:

@@ -42,7 +42,7 @@ from numpy.typing import ArrayLike, NDArray
 from ..arrays import frozen
 from ..errors import ModelError
 from ..structure.balance import Balancing, balance_pair, nearest_power_of_two
-from ..system import as_real_matrix
+from ..system import as_real_matrix, as_square_matrix
 from ..verify.floating import ETA, U, up
 from ..verify.norms import norm2_lower, norm2_upper, spectral_norm
 
@@ -124,9 +124,7 @@ def rescale(A: ArrayLike, C: ArrayLike, state_scale: ArrayLike, output_scale: Ar
         (an entry underflows or overflows), which the round trip back to ``A`` and ``C``
         detects: for power-of-two factors rounding can only occur there.
     """
-    a = as_real_matrix("A", A)
-    if a.shape[0] != a.shape[1]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
     d = np.asarray(state_scale, dtype=float).ravel()
@@ -228,9 +226,7 @@ def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = T
         ``False`` skips the proven upper bound of ``||[A_s; C_s]||_2`` for a caller that
         does not use it: ``norm_upper`` is then ``inf`` (still an upper bound).
     """
-    a = as_real_matrix("A", A)
-    if a.shape[0] != a.shape[1]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     c = as_real_matrix("C", C, (None, a.shape[0]))
     bal = balancing if balance and balancing is not None else balance_pair(a, c, enabled=balance)
     nu_b = spectral_norm(np.vstack([bal.A, bal.C])) if a.size else 0.0

@@ -40,10 +40,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..arrays import frozen
 from ..errors import ModelError
-from ..system import as_real_matrix
+from ..system import as_real_matrix, as_square_matrix
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
 from .discretization import COVARIANCE_RTOL, as_covariance
-from .norm_data import balance_exactly, checked_time_step, square_matrix, stable_by_margin
+from .norm_data import balance_exactly, checked_time_step, stable_by_margin
 
 __all__ = ["ObserverCovariance", "h2_norm_observer", "error_system"]
 
@@ -138,7 +138,7 @@ def h2_norm_observer(
     """
     discrete = checked_time_step(dt)
     tol_ = DEFAULT_TOLERANCES if tol is None else tol
-    a = square_matrix("A", A)
+    a = as_square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
     p = c.shape[0]
@@ -202,7 +202,7 @@ def error_system_data(A: ArrayLike, C: ArrayLike, L: ArrayLike, B_w: ArrayLike,
     ModelError
         Naming the first matrix whose shape or entries do not fit.
     """
-    a = square_matrix("A", A)
+    a = as_square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
     l_ = as_real_matrix("L", L, (n, c.shape[0]))

@@ -16,7 +16,7 @@ import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
-from ..system import as_real_matrix
+from ..system import as_real_matrix, as_square_matrix
 from ..tolerances import Tolerances
 
 Array = NDArray[np.float64]
@@ -33,18 +33,10 @@ def checked_time_step(dt: float | None) -> bool:
     return True
 
 
-def square_matrix(name: str, value: ArrayLike) -> Array:
-    """A real square matrix named ``name``; :class:`ModelError` otherwise."""
-    m = as_real_matrix(name, value)
-    if m.shape[0] != m.shape[1]:
-        raise ModelError(f"matrix {name} must be square, found shape {m.shape}")
-    return m
-
-
 def state_space_matrices(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None
                          ) -> tuple[Array, Array, Array, Array]:
     """``(A, B, C, D)`` checked for shape (``D`` zero when ``None``)."""
-    a = square_matrix("A", A)
+    a = as_square_matrix("A", A)
     n = a.shape[0]
     b = as_real_matrix("B", B, (n, None))
     c = as_real_matrix("C", C, (None, n))

@@ -45,7 +45,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..arrays import frozen_or_none
 from ..errors import ModelError
-from ..system import as_real_matrix
+from ..system import as_real_matrix, as_square_matrix
 from .sdp_cost import SdpCostEstimate, sdp_cost_estimate
 from .solver import ClarabelSettings, SolveOutcome, solve
 
@@ -149,9 +149,7 @@ class MaxDecayRate:
 
 
 def _pair(A: ArrayLike, C: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    a = as_real_matrix("A", A)
-    if a.shape[0] != a.shape[1]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     return a, as_real_matrix("C", C, (None, a.shape[0]))
 
 

@@ -56,7 +56,7 @@ from ..arrays import frozen, frozen_or_none
 from ..errors import ModelError
 from ..filters.discretization import COVARIANCE_RTOL, as_covariance
 from ..filters.h2_norm import h2_norm_observer
-from ..system import as_real_matrix
+from ..system import as_real_matrix, as_square_matrix
 from .h2_polish import polish_gain, unit_lyapunov_solution
 from .h2_scaling import ObserverScaling, observer_scaling
 from .h2_solve import H2Pass, covariance_scale, seed_covariance, solve_pass
@@ -131,9 +131,7 @@ class H2Result:
 def _validate(A: ArrayLike, C: ArrayLike, G: ArrayLike, Q: ArrayLike, R: ArrayLike,
               N: ArrayLike | None, weight: ArrayLike | None
               ) -> tuple[Array, Array, Array, Array, Array, Array | None, Array | None]:
-    a = as_real_matrix("A", A)
-    if a.shape[0] != a.shape[1]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
     p = c.shape[0]

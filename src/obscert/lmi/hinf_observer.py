@@ -59,7 +59,7 @@ from ..errors import ModelError
 from ..filters.h2_norm import error_system
 from ..filters.hinf import HinfNorm, hinf_norm
 from ..structure.balance import nearest_power_of_two
-from ..system import as_real_matrix
+from ..system import as_real_matrix, as_square_matrix
 from .h2_scaling import observer_scaling
 from .solver import ClarabelSettings, SolveOutcome, solve
 
@@ -250,9 +250,7 @@ def hinf_observer_lmi(
     ModelError
         For malformed matrices (shapes, non-finite entries) or a bad ``backoff``.
     """
-    a = as_real_matrix("A", A)
-    if a.shape[0] != a.shape[1]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     n = a.shape[0]
     c = as_real_matrix("C", C, (None, n))
     bw = as_real_matrix("B_w", B_w, (n, None))

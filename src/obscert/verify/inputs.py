@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
-from ..system import as_real_matrix
+from ..system import as_real_matrix, as_square_matrix
 
 __all__ = ["SYMMETRY_RTOL", "Verification", "verification_mode", "symmetric_matrix", "time_domain",
            "state_space", "certificate_data"]
@@ -107,9 +107,7 @@ def time_domain(dt: float | None, decay_rate: float | None) -> tuple[bool, float
 
 def state_space(A: ArrayLike, C: ArrayLike) -> tuple[Array, Array]:
     """Validated ``A`` (square ``n x n``) and ``C`` (``p x n``)."""
-    a = as_real_matrix("A", A)
-    if a.shape[1] != a.shape[0]:
-        raise ModelError(f"matrix A must be square, found shape {a.shape}")
+    a = as_square_matrix("A", A)
     return a, as_real_matrix("C", C, (None, a.shape[0]))
 
 
