@@ -155,14 +155,51 @@ def test_auto_route_falls_back_to_the_lmi_and_survives(failing_backend: list[int
 
     # no structural, Kalman or bounded-real candidate: the fast route must reach the LMI,
     # whose backend fails
-    monkeypatch.setattr(finder, "lyapunov_candidate", lambda rep, rate: None)
-    monkeypatch.setattr(finder, "kalman_candidate", lambda pair, rate: (None, None))
-    monkeypatch.setattr(finder, "bounded_real_candidate", lambda cert, rate, discrete: (None, None))
+    _without_candidates(monkeypatch)
     cert = oc.certify_detectability(_pair(), robust=False)
     assert failing_backend[0] == 1
     assert [a.split(":")[0] for a in cert.solver.attempts] == list(finder.ROUTES)
     assert cert.verdict == "inconclusive" and "SolverError" in cert.reason
 
+
+
+def _without_candidates(monkeypatch: pytest.MonkeyPatch) -> None:
+    import obscert.certify.lyapunov_pair as finder
+
+    monkeypatch.setattr(finder, "lyapunov_candidate", lambda rep, rate: None)
+    monkeypatch.setattr(finder, "kalman_candidate", lambda pair, rate: (None, None))
+    monkeypatch.setattr(finder, "bounded_real_candidate", lambda cert, rate, discrete: (None, None))
+
+
+def test_auto_route_does_not_start_a_large_lmi_and_says_so(failing_backend: list[int],
+                                                           monkeypatch: pytest.MonkeyPatch) -> None:
+    import obscert.certify.pipeline as pipeline
+
+    _without_candidates(monkeypatch)
+    monkeypatch.setattr(pipeline, "LARGE_SDP_FLOPS", 1.0)   # every LMI counts as large
+    cert = oc.certify_detectability(_pair(), robust=False)
+    assert failing_backend[0] == 0                          # the SDP never started
+    assert cert.verdict == "inconclusive"
+    assert cert.solver.attempts[-1].startswith("lmi: not run: a large SDP")
+    assert "lmi: not run: a large SDP" in cert.reason and "try method='lmi'" in cert.reason
+    # asked for, it runs whatever its size
+    asked = oc.certify_detectability(_pair(), robust=False, method="lmi")
+    assert failing_backend[0] == 1 and asked.verdict == "inconclusive"
+    assert "SolverError" in asked.reason
+    # below the size of a large SDP the fallback runs as before
+    monkeypatch.setattr(pipeline, "LARGE_SDP_FLOPS", 1e11)
+    oc.certify_detectability(_pair(), robust=False)
+    assert failing_backend[0] == 2
+
+
+def test_a_large_lmi_changes_nothing_when_a_candidate_verifies(monkeypatch: pytest.MonkeyPatch
+                                                               ) -> None:
+    import obscert.certify.pipeline as pipeline
+
+    monkeypatch.setattr(pipeline, "LARGE_SDP_FLOPS", 1.0)
+    cert = oc.certify_detectability(_pair(), robust=False)
+    assert cert.verdict == "detectable"
+    assert not any(a.startswith("lmi") for a in cert.solver.attempts)
 
 def _no_sdp(monkeypatch):
     def refuse(*args, **kwargs):

@@ -364,32 +364,6 @@ def test_fast_route_matches_its_slow_reference_on_the_benchmark_grid(same_bits) 
 
 # ---- the fast route does not start a large SDP on its own
 
-def _without_candidates(monkeypatch: pytest.MonkeyPatch) -> list[int]:
-    """No structural, Kalman or bounded-real candidate; the LMI backend counts its calls
-    and fails."""
-    import obscert.certify.lyapunov_pair as finder
-    import obscert.lmi.detectability as lmi_detectability
-    from obscert.errors import SolverError
-
-    monkeypatch.setattr(finder, "lyapunov_candidate", lambda rep, rate: None)
-    monkeypatch.setattr(finder, "kalman_candidate", lambda pair, rate: (None, None))
-    monkeypatch.setattr(finder, "bounded_real_candidate", lambda cert, rate, discrete: (None, None))
-    calls = [0]
-
-    def boom(*args: object, **kwargs: object) -> None:
-        calls[0] += 1
-        raise SolverError("injected fault: the LMI backend failed")
-
-    monkeypatch.setattr(lmi_detectability, "detectability_lmi", boom)
-    return calls
-
-
-def _detectable_pair() -> oc.LinearSystem:
-    A = np.array([[1.0, 0.0, 0.0], [0.0, -2.0, 0.0], [1.0, 0.0, -1.0]])
-    C = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    return oc.LinearSystem(A, C)
-
-
 def test_large_lmi_fallback_is_decided_by_size():
     from obscert.certify.pipeline import large_lmi_fallback
     from obscert.lmi.detectability import detectability_lmi_cost
@@ -405,31 +379,3 @@ def test_large_lmi_fallback_is_decided_by_size():
         got = large_lmi_fallback(sized(n, p))
         assert got is not None and str(got).startswith("lmi: not run: a large SDP (")
         assert detectability_lmi_cost(n, p).describe() in str(got) and "method='lmi'" in str(got)
-
-
-def test_fast_route_skips_a_large_lmi_and_says_so(monkeypatch):
-    import obscert.certify.pipeline as pipeline
-
-    calls = _without_candidates(monkeypatch)
-    monkeypatch.setattr(pipeline, "LARGE_SDP_FLOPS", 1.0)   # every LMI counts as large
-    cert = oc.certify_detectability(_detectable_pair(), robust=False)
-    assert calls[0] == 0                                    # the SDP never started
-    assert cert.verdict == "inconclusive"
-    assert cert.solver.attempts[-1].startswith("lmi: not run: a large SDP")
-    assert "lmi: not run: a large SDP" in cert.reason and "try method='lmi'" in cert.reason
-    # asked for, it runs whatever its size
-    asked = oc.certify_detectability(_detectable_pair(), robust=False, method="lmi")
-    assert calls[0] == 1 and asked.verdict == "inconclusive" and "SolverError" in asked.reason
-    # below the size of a large SDP the fallback runs as before
-    monkeypatch.setattr(pipeline, "LARGE_SDP_FLOPS", 1e11)
-    oc.certify_detectability(_detectable_pair(), robust=False)
-    assert calls[0] == 2
-
-
-def test_fast_route_keeps_its_verdict_when_a_candidate_verifies(monkeypatch):
-    import obscert.certify.pipeline as pipeline
-
-    monkeypatch.setattr(pipeline, "LARGE_SDP_FLOPS", 1.0)
-    cert = oc.certify_detectability(_detectable_pair(), robust=False)
-    assert cert.verdict == "detectable"
-    assert not any(a.startswith("lmi") for a in cert.solver.attempts)
