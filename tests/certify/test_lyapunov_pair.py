@@ -185,7 +185,7 @@ def test_auto_route_does_not_start_a_large_lmi_and_says_so(failing_backend: list
     # asked for, it runs whatever its size
     asked = oc.certify_detectability(_pair(), robust=False, method="lmi")
     assert failing_backend[0] == 1 and asked.verdict == "inconclusive"
-    assert "SolverError" in asked.reason
+    assert "SolverError" in asked.reason and "method='lmi'" not in asked.reason
     # below the size of a large SDP the fallback runs as before
     monkeypatch.setattr(pipeline, "LARGE_SDP_FLOPS", 1e11)
     oc.certify_detectability(_pair(), robust=False)

@@ -299,3 +299,38 @@ def test_sdp_above_the_memory_limit_is_not_started(monkeypatch):
     assert len(out.attempts) == 1 and X.value is None
     monkeypatch.setattr(solver_module, "SDP_MEMORY_LIMIT", 10**6)
     assert solve(prob).status is SolveStatus.SOLVED
+
+
+def test_sdp_above_the_memory_limit_is_not_even_compiled(monkeypatch):
+    """The limit is applied from the PSD constraints' sizes before cvxpy compiles the
+    problem (compiling a 1,000-state LMI exhausts the memory by itself)."""
+    import obscert.lmi.solver as solver_module
+
+    prob, X = small_sdp()
+
+    def no_compile(*args, **kwargs):
+        raise AssertionError("the problem was compiled")
+
+    monkeypatch.setattr(solver_module, "SDP_MEMORY_LIMIT", 100)
+    monkeypatch.setattr(cp.Problem, "get_problem_data", no_compile)
+    out = solve(prob)
+    assert out.status is SolveStatus.SOLVER_ERROR and out.raw_status == "memory_limit"
+    assert out.message.startswith("the SDP was too large to run (not compiled: PSD cones of "
+                                  "sizes [2]")
+    assert out.attempts[0].compile_time == 0.0 and X.value is None
+
+
+def test_psd_sizes_are_read_from_the_constraints_as_compiled():
+    from obscert.lmi.solver import psd_sizes_before_compiling
+
+    rng = np.random.default_rng(4)
+    A, Cm = rng.standard_normal((5, 5)), rng.standard_normal((2, 5))
+    P, Y = cp.Variable((5, 5), symmetric=True), cp.Variable((5, 2))
+    lyap = P @ A - Y @ Cm
+    stein = cp.bmat([[P, (P @ A - Y @ Cm).T], [P @ A - Y @ Cm, P]])
+    for cons, sizes in (([P >> np.eye(5), -(lyap + lyap.T) >> np.eye(5)], [5, 5]),
+                        ([P >> np.eye(5), stein >> 0], [5, 10]),
+                        ([cp.trace(P) == 1, P >> 0], [5])):
+        prob = cp.Problem(cp.Minimize(0), cons)
+        data, _, _ = prob.get_problem_data(cp.CLARABEL)
+        assert psd_sizes_before_compiling(prob) == sizes == [int(k) for k in data["dims"].psd]

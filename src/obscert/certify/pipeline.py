@@ -297,7 +297,9 @@ def fast_verdict(request: Request, facts: Facts, lmi_settings: Any = None) -> Ou
         return Outcome(Verdict.INCONCLUSIVE, None, tuple(attempts),
                        hint + "no candidate passed verification ("
                        + "; ".join(map(str, facts.attempts + tuple(attempts)))
-                       + "); try method='lmi', exact=True, or check the model's scaling",
+                       + ("); try exact=True, or check the model's scaling"
+                          if request.method == "lmi" else
+                          "); try method='lmi', exact=True, or check the model's scaling"),
                        raw_status=got.raw_status)
     return Outcome(Verdict.DETECTABLE, Route(Step.CANDIDATE, found.route), tuple(attempts),
                    P=frozen(found.P), L=frozen(found.L), decay_rate=got.rate,

@@ -4,7 +4,9 @@ Every solve in obscert goes through :func:`solve`: Clarabel (Goulart & Chen, "Cl
 interior-point solver for conic programs with quadratic objectives", arXiv:2405.12762) runs
 with explicit :class:`ClarabelSettings`; its own status string is kept and translated into a
 :class:`~obscert.lmi.status.SolveStatus`; no solver outcome raises, and an SDP whose
-estimated memory exceeds :data:`SDP_MEMORY_LIMIT` is not started; one whose size-based
+estimated memory exceeds :data:`SDP_MEMORY_LIMIT` is not started (nor compiled: the sizes of
+its PSD constraints are read first, since compiling a large LMI exhausts the memory on its
+own); one whose size-based
 flop estimate is large is announced first (:func:`obscert.lmi.sdp_cost.announce_sdp_cost`,
 a :class:`~obscert.lmi.sdp_cost.LargeSdpWarning`).  A status is a hint, never a verdict.
 
@@ -36,7 +38,7 @@ from .sdp_cost import announce_sdp_cost, sdp_cost_estimate
 from .status import SolveStatus, status_from_raw
 
 __all__ = ["SolveStatus", "ClarabelSettings", "SolveAttempt", "SolveOutcome", "solve",
-           "status_from_raw"]
+           "status_from_raw", "psd_sizes_before_compiling"]
 
 
 _DIRECT_METHODS = ("auto", "qdldl", "faer", "mkl", "panua")
@@ -220,6 +222,19 @@ def kkt_memory_estimate(psd_sizes: list[int] | tuple[int, ...]) -> int:
     return KKT_BYTES_PER_ENTRY * sum((k * (k + 1) // 2) ** 2 for k in psd_sizes)
 
 
+def psd_sizes_before_compiling(problem: cp.Problem) -> list[int]:
+    """Matrix sizes of the PSD constraints of ``problem`` as written (``X >> 0`` on a
+    ``k x k`` expression), read from the constraints without compiling them."""
+    return [int(c.args[0].shape[0]) for c in problem.constraints
+            if isinstance(c, cp.constraints.PSD) and c.args[0].ndim == 2]
+
+
+def _memory_refusal(psd: list[int], need: int, what: str) -> str:
+    return (f"{what}: PSD cones of sizes {psd} would need about {need / 2**30:.3g} GiB in "
+            f"Clarabel's dense KKT blocks, above the limit of {SDP_MEMORY_LIMIT / 2**30:.3g} "
+            "GiB (obscert.lmi.solver.SDP_MEMORY_LIMIT)")
+
+
 def _clear_values(problem: cp.Problem) -> None:
     """Forget primal and dual values so no stale candidate survives a failed solve."""
     for var in problem.variables() + [d for c in problem.constraints for d in c.dual_variables]:
@@ -243,6 +258,15 @@ def _run_once(problem: cp.Problem, settings: ClarabelSettings) -> SolveAttempt:
         return SolveAttempt(settings=settings, status=status, raw_status=raw_status,
                             wall_time=time.perf_counter() - start, **kw)
 
+    # the cones' sizes are known before compiling, which for a large LMI (n^2 unknowns, n^3
+    # nonzeros of A P) would itself exhaust the memory: the same limit, applied first
+    early = kkt_memory_estimate(psd_sizes_before_compiling(problem))
+    if early > SDP_MEMORY_LIMIT:
+        _clear_values(problem)
+        return attempt(SolveStatus.SOLVER_ERROR, "memory_limit", cvxpy_status=None,
+                       compile_time=0.0, solve_time=None, iterations=None,
+                       error=_memory_refusal(psd_sizes_before_compiling(problem), early,
+                                             "not compiled"))
     try:
         data, chain, inverse = problem.get_problem_data(cp.CLARABEL, solver_opts=options)
     except cp.error.SolverError as exc:
@@ -259,10 +283,7 @@ def _run_once(problem: cp.Problem, settings: ClarabelSettings) -> SolveAttempt:
         _clear_values(problem)
         return attempt(SolveStatus.SOLVER_ERROR, "memory_limit", cvxpy_status=None,
                        compile_time=compile_time, solve_time=None, iterations=None,
-                       error=(f"not started: PSD cones of sizes {psd} would need about "
-                              f"{need / 2**30:.3g} GiB in Clarabel's dense KKT blocks, above "
-                              f"the limit of {SDP_MEMORY_LIMIT / 2**30:.3g} GiB "
-                              "(obscert.lmi.solver.SDP_MEMORY_LIMIT)"))
+                       error=_memory_refusal(psd, need, "not started"))
     try:
         raw = chain.solve_via_data(problem, data, False, False, options)
     except (KeyboardInterrupt, SystemExit):
@@ -305,6 +326,8 @@ def _retry_settings(settings: ClarabelSettings) -> list[ClarabelSettings]:
 def _message(last: SolveAttempt, count: int) -> str:
     if last.status is SolveStatus.SOLVED:
         return ""
+    if last.raw_status == "memory_limit":  # obscert's own refusal: the solver never ran
+        return f"the SDP was too large to run ({last.error})"
     detail = f"Clarabel status {last.raw_status!r}"
     detail += f" after {last.iterations} iterations" if last.iterations is not None else ""
     detail += f"; {last.error}" if last.error else ""
