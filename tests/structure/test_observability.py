@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import obscert as oc
@@ -94,6 +94,8 @@ def _check_decomposition(sys: oc.LinearSystem, rep) -> None:
     stable=st.booleans(),
     discrete=st.booleans(),
 )
+# a weakly observable random block: the rank (right) is decided within gap_warn of its threshold
+@example(n=18, k_frac=0.3125, log_spread=0.0, seed=191, stable=False, discrete=True)
 def test_planted_rank_subspace_and_verdict(n, k_frac, log_spread, seed, stable, discrete):
     rng = np.random.default_rng(seed)
     k = int(round(k_frac * n))
@@ -111,7 +113,12 @@ def test_planted_rank_subspace_and_verdict(n, k_frac, log_spread, seed, stable, 
         assert np.sort(rep.unobservable_eigenvalues.real) == pytest.approx(np.sort(eigs), abs=1e-6)
     _check_decomposition(pl.system, rep)
     expected = "detectable" if (stable or k == 0) else "not_detectable"
-    assert rep.verdict == expected
+    if rep.rank_evidence.fragile and rep.rank_evidence.alternative_verdict != expected:
+        # the random observable block can be weakly observable itself: a rank decided within
+        # gap_warn of its threshold whose neighbour disagrees makes the verdict inconclusive
+        assert rep.verdict == "inconclusive" and rep.reason.startswith("fragile rank")
+    else:
+        assert rep.verdict == expected
     assert sum(not m.observable for m in rep.modes) == k and len(rep.modes) == n
 
 
