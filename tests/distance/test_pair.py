@@ -8,7 +8,15 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from obscert.distance.pair import pair_from_scales, plain_rate, scaled_pair, shift_error_bound, shifted_matrix
+from obscert.distance.pair import (
+    check_bound_pair,
+    check_search_budget,
+    pair_from_scales,
+    plain_rate,
+    scaled_pair,
+    shift_error_bound,
+    shifted_matrix,
+)
 from obscert.errors import ModelError
 from obscert.testing.planted import planted_system
 
@@ -57,3 +65,22 @@ def test_the_shift_and_its_rounding_bound() -> None:
                 for i in range(sys.n))
     assert err >= float(exact) and err < 1e-12 * (1.0 + float(np.max(np.abs(sys.A))))
     assert shift_error_bound(sys.A, sys.A, 0.0, scaled_pair(sys.A, sys.C, discrete=False)) == 0.0
+
+
+def test_global_bound_arguments_are_checked_in_one_place():
+    sys = _system()
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    check_bound_pair(pair, 0.5, "a covering bound")          # accepted
+    check_search_budget(0.25, 10)
+    with pytest.raises(ModelError, match="pair must be a ScaledPair, found tuple"):
+        check_bound_pair((sys.A, sys.C), 0.5, "a covering bound")  # type: ignore[arg-type]
+    for bad in (-1.0, math.inf, math.nan, True, "1"):
+        with pytest.raises(ModelError, match="upper_abs must be a finite nonnegative"):
+            check_bound_pair(pair, bad, "a covering bound")  # type: ignore[arg-type]
+    for bad in (0.0, 1.0, True, "0.5"):
+        with pytest.raises(ModelError, match=r"target_ratio must be a number in \(0, 1\)"):
+            check_search_budget(bad, 10)  # type: ignore[arg-type]
+    for bad in (0, -5, True, 2.0):
+        with pytest.raises(ModelError, match="max_evaluations must be a positive integer"):
+            check_search_budget(0.5, bad)  # type: ignore[arg-type]
+

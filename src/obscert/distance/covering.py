@@ -105,7 +105,7 @@ from ..errors import ModelError
 from ..verify.floating import U, add_up, up
 from ..verify.norms import norm2_upper
 from ..verify.shifted_values import shifted_smallest_values
-from .pair import ScaledPair
+from .pair import ScaledPair, check_bound_pair, check_search_budget
 from .singular import normal_form, threshold_resolvable, threshold_test
 
 __all__ = [
@@ -348,20 +348,10 @@ def covering_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: fl
         For a pair without state, a non-positive or non-finite ``upper_abs``, or a
         parameter out of range.
     """
-    if not isinstance(pair, ScaledPair):
-        raise ModelError(f"pair must be a ScaledPair, found {type(pair).__name__}")
+    check_bound_pair(pair, upper_abs, "a covering bound")
+    check_search_budget(target_ratio, max_evaluations)
     A, C, discrete = np.asarray(pair.A), np.asarray(pair.C), pair.discrete
     n, p = A.shape[0], C.shape[0]
-    if n == 0:
-        raise ModelError("matrix A must have at least one state for a covering bound")
-    if isinstance(target_ratio, bool) or not isinstance(target_ratio, (int, float)) \
-            or not 0.0 < target_ratio < 1.0:
-        raise ModelError(f"target_ratio must be a number in (0, 1), found {target_ratio!r}")
-    if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, (int, np.integer)) \
-            or max_evaluations < 1:
-        raise ModelError(f"max_evaluations must be a positive integer, found {max_evaluations!r}")
-    if not (isinstance(upper_abs, (int, float)) and math.isfinite(upper_abs) and upper_abs >= 0):
-        raise ModelError(f"upper_abs must be a finite nonnegative upper bound, found {upper_abs!r}")
     start = time.perf_counter()
     tau = pair.time_scale
     upper_s = float(up(upper_abs / tau))

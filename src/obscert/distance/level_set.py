@@ -124,7 +124,7 @@ from ..verify.floating import (
 )
 from ..verify.norms import norm2_upper
 from ..verify.shifted_values import shifted_smallest_values
-from .pair import ScaledPair
+from .pair import ScaledPair, check_bound_pair, check_search_budget
 
 __all__ = [
     "AxisExclusion", "GramEnclosure", "HamiltonianTemplate", "gram_enclosure", "hamiltonian",
@@ -579,16 +579,10 @@ def _lower_in_region(radius: float, a_up: float, xs: Sequence[float],
 
 
 def _validate(pair: ScaledPair, upper_abs: float) -> None:
-    if not isinstance(pair, ScaledPair):
-        raise ModelError(f"pair must be a ScaledPair, found {type(pair).__name__}")
-    if pair.discrete:
+    if isinstance(pair, ScaledPair) and pair.discrete:
         raise ModelError("the level-set bound is for continuous-time pairs; found a "
                          "discrete-time pair")
-    if np.asarray(pair.A).shape[0] == 0:
-        raise ModelError("matrix A must have at least one state for a level-set bound")
-    if isinstance(upper_abs, bool) or not isinstance(upper_abs, (int, float)) \
-            or not (math.isfinite(upper_abs) and upper_abs >= 0):
-        raise ModelError(f"upper_abs must be a finite nonnegative upper bound, found {upper_abs!r}")
+    check_bound_pair(pair, upper_abs, "a level-set bound")
 
 
 def level_set_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: float = 0.9,
@@ -622,12 +616,7 @@ def level_set_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: f
         ``upper_abs`` or a parameter out of range.
     """
     _validate(pair, upper_abs)
-    if isinstance(target_ratio, bool) or not isinstance(target_ratio, (int, float)) \
-            or not 0.0 < target_ratio < 1.0:
-        raise ModelError(f"target_ratio must be a number in (0, 1), found {target_ratio!r}")
-    if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, (int, np.integer)) \
-            or max_evaluations < 1:
-        raise ModelError(f"max_evaluations must be a positive integer, found {max_evaluations!r}")
+    check_search_budget(target_ratio, max_evaluations)
     A, C = np.asarray(pair.A, dtype=float), np.asarray(pair.C, dtype=float)
     ev = _Lines(A, C)
     radius, a_up = _region(pair, upper_abs)

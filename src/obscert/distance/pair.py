@@ -48,7 +48,7 @@ from ..verify.norms import norm2_lower, norm2_upper, spectral_norm
 
 __all__ = [
     "ScaledPair", "rescale", "scaled_pair", "pair_from_scales", "plain_rate", "shifted_matrix",
-    "shift_error_bound",
+    "shift_error_bound", "check_bound_pair", "check_search_budget",
 ]
 
 
@@ -236,3 +236,39 @@ def scaled_pair(A: ArrayLike, C: ArrayLike, *, discrete: bool, balance: bool = T
     return ScaledPair(frozen(a_s), frozen(c_s), frozen(bal.state_scale),
                       frozen(bal.output_scale), tau, bool(discrete), norm2_lower(stacked),
                       norm2_upper(stacked) if upper else math.inf)
+
+
+def check_bound_pair(pair: ScaledPair, upper_abs: float, bound: str) -> None:
+    """The pair and upper bound a global lower bound of the distance starts from (the
+    covering, the level sets): a :class:`ScaledPair` with at least one state and a finite
+    nonnegative ``upper_abs``; ``bound`` names the bound in the message.
+
+    Raises
+    ------
+    ModelError
+        Naming the argument and what was expected.
+    """
+    if not isinstance(pair, ScaledPair):
+        raise ModelError(f"pair must be a ScaledPair, found {type(pair).__name__}")
+    if np.asarray(pair.A).shape[0] == 0:
+        raise ModelError(f"matrix A must have at least one state for {bound}")
+    if isinstance(upper_abs, bool) or not isinstance(upper_abs, (int, float)) \
+            or not (math.isfinite(upper_abs) and upper_abs >= 0):
+        raise ModelError(f"upper_abs must be a finite nonnegative upper bound, found {upper_abs!r}")
+
+
+def check_search_budget(target_ratio: float, max_evaluations: int) -> None:
+    """The target and budget of a global lower bound's search: ``0 < target_ratio < 1`` and
+    a positive integer ``max_evaluations``.
+
+    Raises
+    ------
+    ModelError
+        Naming the argument and what was expected.
+    """
+    if isinstance(target_ratio, bool) or not isinstance(target_ratio, (int, float)) \
+            or not 0.0 < target_ratio < 1.0:
+        raise ModelError(f"target_ratio must be a number in (0, 1), found {target_ratio!r}")
+    if isinstance(max_evaluations, bool) or not isinstance(max_evaluations, (int, np.integer)) \
+            or max_evaluations < 1:
+        raise ModelError(f"max_evaluations must be a positive integer, found {max_evaluations!r}")
