@@ -22,6 +22,7 @@ from obscert.distance.evidence import (
     claimed_lower,
     stored_pair,
 )
+from obscert.distance.pair import scaled_pair
 from obscert.errors import ModelError
 
 
@@ -57,6 +58,19 @@ def test_covering_evidence_stores_its_arguments_and_re_runs_to_the_same_bound(co
     two = covering_lower_bound(pair, run.upper_abs, target_ratio=run.target_ratio,
                                max_evaluations=run.max_evaluations)
     assert (one.lower, one.evaluations, one.stopped) == (two.lower, two.evaluations, two.stopped)
+
+
+def test_the_caller_s_pair_gives_the_same_re_check(covered):
+    sys, out = covered
+    ev = out.evidence
+    alone = check_robust_evidence(ev, sys, 0.0)
+    assert alone[0]
+    # the pair of the evidence's own scales is used as it is; one of other scales is rebuilt
+    pair, _ = stored_pair(sys, 0.0, ev.state_scale, ev.output_scale, ev.time_scale)
+    assert check_robust_evidence(ev, sys, 0.0, pair) == alone
+    other = scaled_pair(sys.A, sys.C, discrete=False, balance=False)
+    assert not np.array_equal(other.state_scale, ev.state_scale)
+    assert check_robust_evidence(ev, sys, 0.0, other) == alone
 
 
 def test_a_stored_bound_above_what_the_covering_proves_fails(covered):

@@ -108,7 +108,7 @@ from .evidence import (
     Perturbation,
     RobustEvidence,
     check_perturbation,
-    check_robust_evidence_with_pair,
+    check_robust_evidence,
     claimed_lower,
 )
 from .level_set import LevelSetBound, LevelSetStop, level_set_lower_bound, lines_lower_bound
@@ -634,7 +634,7 @@ def _storable(sys: LinearSystem, rate: float, cert: RobustCertificate, pair: Sca
             continue
         ev = RobustEvidence(EvidenceKind.BOUNDED_REAL, cert.Y, cert.L, pair.state_scale,
                             pair.output_scale, pair.time_scale, float(delta), 0.0)
-        ok, _, lower = check_robust_evidence_with_pair(ev, sys, rate, pair)
+        ok, _, lower = check_robust_evidence(ev, sys, rate, pair)
         if ok and lower > 0:
             return replace(ev, lower=claimed_lower(lower))
     return None

@@ -48,9 +48,10 @@ from .pair import ScaledPair, pair_from_scales, shift_error_bound, shifted_matri
 from .witness_bound import in_region, witness_residual_upper
 
 __all__ = [
-    "EvidenceKind","Perturbation", "RobustEvidence", "CoveringRun", "check_perturbation",
-           "check_robust_evidence", "check_robust_evidence_with_pair", "stored_pair",
-           "claimed_lower", "CLAIM_DIGITS", "STORED_COVERING_EVALUATIONS"]
+    "EvidenceKind", "Perturbation", "RobustEvidence", "CoveringRun", "check_perturbation",
+    "check_robust_evidence", "stored_pair", "claimed_lower", "CLAIM_DIGITS",
+    "STORED_COVERING_EVALUATIONS",
+]
 
 Array = NDArray[np.float64]
 
@@ -347,19 +348,15 @@ def check_perturbation(p: Perturbation, sys: LinearSystem, rate: float,
     return True, "", size
 
 
-def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float
-                          ) -> tuple[bool, str, float]:
+def check_robust_evidence(ev: RobustEvidence, sys: LinearSystem, rate: float,
+                          pair: ScaledPair | None = None) -> tuple[bool, str, float]:
     """Re-prove a lower bound: ``(ok, reason, lower)`` with ``lower`` the recomputed proven
-    relative bound (0 when not proven)."""
-    return check_robust_evidence_with_pair(ev, sys, rate, None)
+    relative bound (0 when not proven).
 
-
-def check_robust_evidence_with_pair(ev: RobustEvidence, sys: LinearSystem, rate: float,
-                                    pair: ScaledPair | None) -> tuple[bool, str, float]:
-    """:func:`check_robust_evidence` with the scaled shifted pair of ``sys`` at ``rate`` that
-    the caller has built (``None``: none); as in :func:`check_perturbation` it is used only
-    if its scales are those of ``ev``, otherwise the pair is rebuilt, so the result is the
-    same either way."""
+    ``pair``, optional, is the scaled shifted pair of ``sys`` at ``rate`` that the caller has
+    built; as in :func:`check_perturbation` it is used only if its scales are those of
+    ``ev``, otherwise the pair is rebuilt, so the result is the same either way.
+    """
     pair, err = _pair_for_scales(sys, rate, ev.state_scale, ev.output_scale, ev.time_scale,
                                  pair)
     nu_up = float(up(pair.time_scale * pair.norm_upper))
