@@ -93,8 +93,8 @@ class Tolerances:
         centres cost ``O(n^3)`` each and count ``(n / 256)^3`` (never fewer than
         ``refine_evaluations`` centres, nor more than the budget:
         :func:`~obscert.distance.covering.centres_within_budget`).  Default ``200_000``
-        (seconds at ``n = 100`` on one core, about two minutes of work at any larger size; a
-        decided bracket is usually reached after a few thousand).  A positive integer.
+        (seconds at ``n = 100`` on one core; 3,355 centres at ``n = 1000``; a decided
+        bracket is usually reached after a few thousand).  A positive integer.
     refine_evaluations
         Budget of the covering that sharpens an already decided bracket whose lower end is
         below a tenth of the upper (``REFINE_RATIO`` of :mod:`obscert.distance.bracket`).

@@ -315,7 +315,7 @@ def large_lmi_fallback(sys: LinearSystem) -> Attempt | None:
 
     An interior-point solve of the LMI costs about ``n^6`` flops against ``n^3`` for each
     candidate before it (:mod:`obscert.lmi.sdp_cost`); from the size at which obscert warns
-    of a large SDP (about 64 states, seconds) it grows to years and terabytes at 1,000
+    of a large SDP (about 60 states, seconds) it grows to years and terabytes at 1,000
     states, so ``method="auto"`` does not start it on its own: ``method="lmi"`` does.  The
     decision reads the sizes only, never a clock.
     """

@@ -285,9 +285,10 @@ def centres_within_budget(budget: int, n: int) -> int:
     .. math:: \max\Bigl(1,\ \Bigl\lfloor \text{budget}\,
               \min\Bigl(1, \bigl(\tfrac{256}{n}\bigr)^3\Bigr)\Bigr\rfloor\Bigr)
 
-    centres: the work, not the count, is bounded (the default 200,000 centres of 256
-    states is about two minutes on one core whatever ``n``).  The conversion reads the
-    sizes only, never the clock: the same pair gets the same budget on every machine.
+    centres: the work, not the count, is bounded (at 1,000 states the default budget gives
+    3,355 centres, which took 109 s on one core of the benchmark machine).  The conversion
+    reads the sizes only, never the clock: the same pair gets the same budget on every
+    machine.
 
     Parameters
     ----------

@@ -260,13 +260,13 @@ def _run_once(problem: cp.Problem, settings: ClarabelSettings) -> SolveAttempt:
 
     # the cones' sizes are known before compiling, which for a large LMI (n^2 unknowns, n^3
     # nonzeros of A P) would itself exhaust the memory: the same limit, applied first
-    early = kkt_memory_estimate(psd_sizes_before_compiling(problem))
+    written = psd_sizes_before_compiling(problem)
+    early = kkt_memory_estimate(written)
     if early > SDP_MEMORY_LIMIT:
         _clear_values(problem)
         return attempt(SolveStatus.SOLVER_ERROR, "memory_limit", cvxpy_status=None,
                        compile_time=0.0, solve_time=None, iterations=None,
-                       error=_memory_refusal(psd_sizes_before_compiling(problem), early,
-                                             "not compiled"))
+                       error=_memory_refusal(written, early, "not compiled"))
     try:
         data, chain, inverse = problem.get_problem_data(cp.CLARABEL, solver_opts=options)
     except cp.error.SolverError as exc:
