@@ -276,3 +276,34 @@ def test_level_set_bad_input_is_named():
         level_set_lower_bound(discrete, 0.1)
     with pytest.raises(ModelError, match="target_ratio"):
         level_set_lower_bound(pair, 0.1, target_ratio=1.0)
+
+
+def _uniform_start(ev, lines, radius, upper_s, target_ratio, hints, max_evaluations):
+    """The lines x = k R / 8 as first lines (the start the walk replaced), for comparison."""
+    for k in range(8):
+        x = radius * k / 8
+        prev = lines[max(lines)].y if lines else 0.0
+        lines[x] = ev.line(x, hints + [prev])
+    return False
+
+
+def test_the_walk_reaches_the_target_with_fewer_solves_than_a_uniform_start(monkeypatch):
+    import obscert.distance.level_set as level_set
+
+    cases = [(1, 6, 2, 1.0), (2, 9, 3, 1e3), (3, 12, 1, 1e5), (7, 16, 4, 1.0)]
+    walked = uniform = 0
+    for case in cases:
+        pair = _planted_pair(*case)
+        w = witness_upper_bound(pair)
+        ls = level_set_lower_bound(pair, w.upper_abs, target_ratio=0.9)
+        assert ls.stopped is LevelSetStop.TARGET
+        walked += ls.eigen_solves
+        with monkeypatch.context() as m:
+            m.setattr(level_set, "_walk", _uniform_start)
+            ref = level_set_lower_bound(pair, w.upper_abs, target_ratio=0.9)
+        assert ref.stopped is LevelSetStop.TARGET
+        uniform += ref.eigen_solves
+        # both proven bounds reach the target of the same upper estimate
+        est = min(w.upper_abs / pair.time_scale, min(ln.estimate for ln in ls.lines))
+        assert ls.lower_scaled >= 0.9 * est
+    assert walked < uniform

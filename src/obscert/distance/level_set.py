@@ -80,7 +80,9 @@ the axis keep the Bauer-Fike proof from resolving the level.
 so the lines cover ``[0, R]``, with ``R`` itself and the half-line beyond it at the level
 ``R - ||A||_2``; any ``R`` is valid, and ``R = ||A||_2 + upper`` (``upper`` a proven upper
 bound of ``d``) makes that level at least ``d``.  The proven lower bound is the smallest
-bound over the intervals and the half-line.  The search refines the interval with the
+bound over the intervals and the half-line.  The first lines walk from ``x = 0`` to ``R``,
+each step as long as the target would allow if ``m`` kept the slope of the last two lines
+(:func:`_walk`); then the search refines the interval with the
 smallest bound until that reaches ``target_ratio`` times the best upper estimate (the
 smallest value seen on any line, or the witness's bound), or a budget of evaluations
 (eigenvalue solves and SVDs) is spent, or the levels are at rounding level (``2^-36
@@ -390,8 +392,15 @@ _DELTA_GROWTH = 16.0
 _DELTA_MAX = 0.25
 _LINE_STEPS = 12
 """Exclusion attempts per line at most."""
-_INITIAL_LINES = 8
-"""Lines ``x = k R / 8``, ``k = 0..7``, before the refinement."""
+_WALK_FILL = 0.9
+"""The walk's step is this fraction of the step its predicted level would allow."""
+_WALK_MAX_SLOPE = 0.9
+"""The predicted slope of ``m`` is clipped to ``[-1, 0.9]`` (``m`` is 1-Lipschitz; a slope
+near 1 would predict an unbounded step)."""
+_WALK_MIN_STEP = 2.0**-12
+"""The walk never steps less than this fraction of ``R``."""
+_WALK_BLIND_STEP = 0.125
+"""After a line below the target (or without a proof) the walk steps ``R / 8``."""
 _RESOLUTION = 2.0**-40
 """Intervals are not split below this fraction of ``R``."""
 _KEEP_CANDIDATES = 4
@@ -627,12 +636,9 @@ def level_set_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: f
     if upper_s < _FLOOR * float(pair.norm_lower):  # rounding level: only the line x = 0
         lines[0.0] = ev.line(0.0, hints)
         return _result(pair, ev, lines, radius, a_up, LevelSetStop.RESOLUTION)
-    for k in range(_INITIAL_LINES):
-        x = radius * k / _INITIAL_LINES
-        if x < radius and x not in lines:
-            prev = lines[max(lines)].y if lines else 0.0
-            lines[x] = ev.line(x, hints + [prev])
     stopped = LevelSetStop.TARGET
+    if _walk(ev, lines, radius, upper_s, target_ratio, hints, max_evaluations):
+        return _result(pair, ev, lines, radius, a_up, LevelSetStop.EVALUATIONS)
     floor = _FLOOR * float(pair.norm_lower)
     while True:
         xs = sorted(lines)
@@ -660,6 +666,40 @@ def level_set_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: f
         ys = hints + [lines[a].y] + ([lines[b].y] if b in lines else [])
         lines[x] = ev.line(x, ys)
     return _result(pair, ev, lines, radius, a_up, stopped)
+
+
+def _walk(ev: _Lines, lines: dict[float, LevelSetLine], radius: float, upper_s: float,
+          target_ratio: float, hints: list[float], max_evaluations: int) -> bool:
+    """The first lines, from ``x = 0`` to ``R``, each step as long as the target allows.
+
+    With the target level ``T = target_ratio est`` (``est`` the best upper estimate so far)
+    and the level ``s_a`` proven at the last line ``a``, the interval to the next line ``b``
+    meets the target when ``s_a + s_b - (b - a) >= 2 T`` (:func:`lipschitz_lower`).  With
+    ``s_b`` predicted as ``s_a + sigma (b - a)``, ``sigma`` the slope between the last two
+    lines, that is ``b - a <= 2 (s_a - T) / (1 - sigma)``; the step is ``0.9`` of it, at
+    least ``2^-12 R`` (``R / 8`` after a line without a proof or below ``T``).  A prediction
+    that fails costs a refinement later, never a proof.
+    Returns whether the budget ran out before the walk reached ``R``.
+    """
+    x, prev_x, prev_level = 0.0, math.nan, math.nan
+    est = upper_s
+    while x < radius:
+        if lines and ev.svds + ev.eigs >= max_evaluations:
+            return True
+        prev_y = lines[max(lines)].y if lines else 0.0
+        line = lines[x] = ev.line(x, hints + [prev_y])
+        est = min(est, line.estimate)
+        slope = 0.0
+        if math.isfinite(prev_x):
+            slope = min(max((line.level - prev_level) / (x - prev_x), -1.0), _WALK_MAX_SLOPE)
+        gap = line.level - target_ratio * est
+        # a line without a proof (or below the target) predicts nothing: the refinement
+        # decides there, from lines R / 8 apart
+        step = (max(_WALK_FILL * 2.0 * gap / (1.0 - slope), _WALK_MIN_STEP * radius)
+                if gap > 0 else _WALK_BLIND_STEP * radius)
+        prev_x, prev_level = x, line.level
+        x = x + step
+    return False
 
 
 def _result(pair: ScaledPair, ev: _Lines, lines: dict[float, LevelSetLine], radius: float,
