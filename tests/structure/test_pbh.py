@@ -8,8 +8,9 @@ import scipy.linalg as sla
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from obscert.structure import pbh as pbh_module
 from obscert.structure.observability import pbh_modes
-from obscert.structure.pbh import Mode, pbh_sigma_min, stability_of
+from obscert.structure.pbh import SCHUR_MIN_STATES, Mode, pbh_sigma_min, pbh_smallest, stability_of
 from obscert.tolerances import Tolerances
 
 EPS = np.finfo(float).eps
@@ -112,3 +113,52 @@ def test_pbh_modes_classification_and_margins():
     wide = {round(m.value.real, 12): m.stable
             for m in pbh_modes(A, C, dt=1.0, tol=Tolerances(stability_atol=0.6))}
     assert wide[0.5] is None
+
+
+def _system_with_an_unobservable_mode(n: int, p: int, seed: int):
+    """A random (A, C) with the eigenvalue -0.5 unobservable (planted by a similarity)."""
+    rng = np.random.default_rng(seed)
+    A0 = rng.standard_normal((n, n)) / np.sqrt(n)
+    A0[:, 0] = 0.0
+    A0[0, 0] = -0.5                         # e_1 an eigenvector of A0 ...
+    C0 = rng.standard_normal((p, n))
+    C0[:, 0] = 0.0                          # ... in ker C0
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return Q @ A0 @ Q.T, C0 @ Q.T
+
+
+def test_schur_route_agrees_with_one_svd_per_eigenvalue():
+    n, p = SCHUR_MIN_STATES + 10, 3
+    A, C = _system_with_an_unobservable_mode(n, p, 7)
+    eig = np.linalg.eigvals(A)
+    lams = [complex(z) for z in eig[:: n // 12]] + [-0.5 + 0j, 0.3 + 1.0j]
+    fast = pbh_smallest(A, C, lams)
+    scale = float(np.linalg.norm(np.vstack([A, C]), 2))
+    for lam, (s, v) in zip(lams, fast):
+        s_ref, v_ref = pbh_sigma_min(A, C, lam)
+        assert abs(s - s_ref) <= 1e-12 * scale
+        assert np.linalg.norm(v) == pytest.approx(1.0, abs=1e-12)
+        M = np.vstack([A - lam * np.eye(n), C])
+        # v is a minimising vector: its residual is the smallest singular value
+        assert np.linalg.norm(M @ v) <= s_ref + 1e-12 * scale
+    # the planted unobservable mode is found at rounding level
+    assert fast[-2][0] <= 1e-13 * scale
+
+
+def test_below_the_threshold_and_on_failure_the_svd_is_used(monkeypatch):
+    rng = np.random.default_rng(3)
+    A, C = rng.standard_normal((6, 6)), rng.standard_normal((2, 6))
+    lams = [0.1 + 0.2j, -1.0 + 0j]
+    for (s, v), lam in zip(pbh_smallest(A, C, lams), lams):
+        s_ref, v_ref = pbh_sigma_min(A, C, lam)
+        assert s == s_ref and np.array_equal(v, v_ref)
+    # above it, a factor with a zero diagonal (no output, an exact eigenvalue) takes the SVD
+    monkeypatch.setattr(pbh_module, "SCHUR_MIN_STATES", 4)
+    D = np.diag([-1.0, -2.0, -3.0, -4.0, -5.0])
+    none = np.zeros((0, 5))
+    (s, v), (s_half, v_half) = pbh_smallest(D, none, [-2.0 + 0j, 0.5 + 0j])
+    s_ref, v_ref = pbh_sigma_min(D, none, -2.0 + 0j)
+    assert s == s_ref == 0.0 and np.array_equal(v, v_ref)
+    # a nonsingular factor stays on the Schur route: sigma_min(D - 0.5 I) = 1.5 at e_1
+    assert s_half == pytest.approx(1.5, rel=1e-14)
+    assert abs(abs(v_half[0]) - 1.0) <= 1e-12

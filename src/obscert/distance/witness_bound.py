@@ -83,6 +83,7 @@ from .singular import NormalForm, normal_form, smallest_triple, smallest_values
 
 __all__ = [
     "Sigma", "in_region", "into_region", "search_starts", "descend", "search_bounds", "WitnessBound",
+    "projected_gradient_norm",
     "witness_upper_bound", "witness_from_starts", "witness_residual_upper",
 ]
 
@@ -292,6 +293,9 @@ def descend(f: Sigma, starts: list[complex], bounds: list[tuple[float, float]], 
 
     From 48 states on a run stops at an iterate within ``_JOIN radius`` of an earlier run's
     end, or of a ``known`` point (the end of an earlier search: a minimum already found).
+    Below, where an evaluation is a function of its point alone, a start already run is not
+    run again, and a start where the projected gradient already meets the tolerance ends
+    there without SciPy's setup (L-BFGS-B's first test, made here).
     ``value_first``: evaluate each start before the floor test (starts handed in from
     outside have no value yet).
     """
@@ -304,17 +308,55 @@ def descend(f: Sigma, starts: list[complex], bounds: list[tuple[float, float]], 
         if any(abs(lam - e) <= join for e in ends):
             raise StopIteration
 
+    lo = np.array([b[0] for b in bounds], dtype=float)
+    hi = np.array([b[1] for b in bounds], dtype=float)
+    pure = f.n < _TRIPLE_MIN_STATES  # an evaluation depends on its point alone (an SVD)
+    tried: set[tuple[float, ...]] = set()
     for z in starts:
         if value_first:
             f.value(z)
         if f.best <= floor:
             break
-        run = minimize(f.value_grad, f.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
-                       callback=joins if ends and f.n >= _TRIPLE_MIN_STATES else None,
+        t0 = f.coords(z)
+        fun: Any = f.value_grad
+        if pure:
+            # what L-BFGS-B does first, without its setup: the start clipped into the box,
+            # its value and gradient, the projected-gradient test; a start already run
+            # would repeat that run
+            t0 = np.clip(t0, lo, hi)
+            key = tuple(float(v) for v in t0)
+            if key in tried:
+                continue
+            tried.add(key)
+            value, grad = f.value_grad(t0)
+            if projected_gradient_norm(t0, grad, lo, hi) <= LBFGS_OPTIONS["gtol"]:
+                ends.append(f.lam(t0)[0])
+                continue
+            fun = _first_call_known(f.value_grad, t0, value, grad)
+        run = minimize(fun, t0, jac=True, method="L-BFGS-B", bounds=bounds,
+                       callback=joins if ends and not pure else None,
                        options=dict(LBFGS_OPTIONS))
         ends.append(f.lam(run.x)[0])
         announce_phase(f"witness search: local run {len(ends) - first} of at most {len(starts)} "
                        f"done, {f.count} evaluations")
+
+
+def projected_gradient_norm(t: Array, grad: Array, lo: Array, hi: Array) -> float:
+    """``max_i |P(g)_i|`` of L-BFGS-B's first stop (the norm of the projected gradient:
+    ``g_i`` clipped to ``[t_i - h_i, t_i - l_i]``, so 0 where the bound holds the step)."""
+    pg = np.where(grad < 0, np.maximum(t - hi, grad), np.minimum(t - lo, grad))
+    return float(np.max(np.abs(pg)))
+
+
+def _first_call_known(fun: Any, t0: Array, value: float, grad: Array) -> Any:
+    """``fun`` with its value and gradient at ``t0`` already known (not evaluated again)."""
+
+    def known_at_start(t: Array) -> tuple[float, Array]:
+        if np.array_equal(t, t0):
+            return value, grad.copy()
+        return fun(t)
+
+    return known_at_start
 
 
 def search_bounds(A: Array, norm_upper: float, discrete: bool

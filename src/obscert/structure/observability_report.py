@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..arrays import frozen, json_safe
+from ..entry import blas_thread_limit
 from ..system import LinearSystem
 from ..tolerances import Tolerances
 from .balance import Balancing
@@ -27,7 +28,7 @@ from .decomposition import (
     kalman_decomposition,
 )
 from .named import Combination, reduced_directions
-from .pbh import Mode, coincides, pbh_sigma_min, stability_of
+from .pbh import Mode, coincides, pbh_smallest, stability_of
 from .staircase import StaircaseStep, controllability_staircase
 
 __all__ = ["RankEvidence", "ObservabilityReport"]
@@ -171,9 +172,13 @@ class ObservabilityReport:
     def modes(self) -> tuple[Mode, ...]:
         """Every eigenvalue of A with its PBH evidence (observable ones first).
 
-        Computed on first access (one SVD per eigenvalue) and then kept.
+        Computed on first access (:func:`~obscert.structure.pbh.pbh_smallest`: one SVD per
+        eigenvalue, from 200 states on one Schur form and a QR update each) and then kept;
+        under the library's BLAS thread limit (:func:`obscert.entry.blas_thread_limit`), as
+        inside a public call, since the first access may come after it returned.
         """
-        return self._deferred.modes()
+        with blas_thread_limit():
+            return self._deferred.modes()
 
     @cached_property
     def decomposition(self) -> KalmanDecomposition:
@@ -181,8 +186,9 @@ class ObservabilityReport:
 
         Computed on first access (an orthonormal completion and the transformed blocks).
         """
-        return kalman_decomposition(self._deferred.sys.A, self._deferred.sys.C,
-                                    self._deferred.V_orig)
+        with blas_thread_limit():
+            return kalman_decomposition(self._deferred.sys.A, self._deferred.sys.C,
+                                        self._deferred.V_orig)
 
     @cached_property
     def four_part(self) -> FourPartDecomposition | None:
@@ -190,7 +196,8 @@ class ObservabilityReport:
 
         Computed on first access (a controllability staircase of ``(A, B)``).
         """
-        return self._deferred.four_part()
+        with blas_thread_limit():
+            return self._deferred.four_part()
 
     def to_dict(self) -> dict:
         """JSON-ready summary (strict JSON: non-finite numbers as "inf"/"nan" strings)."""
@@ -243,15 +250,15 @@ class DeferredEvidence:
         limit = self.tol.rank_rtol  # the staircase's threshold, relative to self.ref
         out: list[Mode] = []
         eig_obs = np.linalg.eigvals(self.K_obs) if self.K_obs.size else np.zeros(0, complex)
-        for lam in eig_obs:
-            s, v = pbh_sigma_min(As, Cs, complex(lam))
+        pbh = pbh_smallest(As, Cs, [complex(z) for z in eig_obs]
+                           + [complex(z) for z in self.eig_unobs])
+        for lam, (s, v) in zip(eig_obs, pbh):
             x = bal.states_to_original(v)
             pbh_zero = s / self.ref <= limit and not coincides(lam, self.eig_unobs, self.ref)
             out.append(Mode(complex(lam), s / self.ref, not pbh_zero,
                             stability_of(complex(lam), self.margin, dt_discrete),
                             frozen(x / np.linalg.norm(x)), True, limit))
-        for j, lam in enumerate(self.eig_unobs):
-            s, _ = pbh_sigma_min(As, Cs, complex(lam))
+        for j, (lam, (s, _)) in enumerate(zip(self.eig_unobs, pbh[len(eig_obs):])):
             x = bal.states_to_original(self.Z2 @ self.w_unobs[:, j])
             out.append(Mode(complex(lam), s / self.ref, False,
                             stability_of(complex(lam), self.margin, dt_discrete),

@@ -25,17 +25,39 @@ the staircase (:mod:`obscert.tolerances`: ``rank_rtol`` relative to
 
 ``Mode.structural_observable`` keeps the staircase's answer, so that a disagreement of the
 two (a rank decided on a hair) can be reported.
+
+**Many eigenvalues at once** (:func:`pbh_smallest`).  One SVD of the ``(n + p) x n`` matrix
+per eigenvalue costs ``O(n^4)`` for the whole spectrum (22 s at 400 states, hours at 2,000).
+From :data:`SCHUR_MIN_STATES` states on, the complex Schur form ``A = Z T Z^H`` is computed
+once; ``[A - lambda I; C]`` has the singular values of ``[T - lambda I; C Z]``, whose QR
+factor ``R`` (LAPACK ``ztpqrt``: a triangular block on a rectangular one, ``O(p n^2)``) has
+them too.  ``sigma_min(R)^-2`` is the largest eigenvalue of ``(R^H R)^-1``, found by
+Lanczos (ARPACK, a fixed start vector, relative accuracy :data:`LANCZOS_RTOL`) from
+triangular solves, ``O(n^2)`` each; the value reported is ``||R x||`` at the Ritz vector
+``x`` and the vector is ``Z x``.  Every step is backward stable, as the SVD is, so the
+values agree with it to rounding (about ``1e-14`` relative on the benchmark models); where
+a factor is not finite or Lanczos does not converge, that eigenvalue takes the SVD.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg as sla
 from numpy.typing import NDArray
+from scipy.linalg.lapack import ztpqrt, ztrtrs
+from scipy.sparse.linalg import ArpackError, ArpackNoConvergence, LinearOperator, eigsh
 
-__all__ = ["Mode", "pbh_sigma_min", "coincides", "stability_of"]
+__all__ = ["Mode", "pbh_sigma_min", "pbh_smallest", "coincides", "stability_of",
+           "SCHUR_MIN_STATES", "LANCZOS_RTOL"]
+
+SCHUR_MIN_STATES = 200
+"""From 200 states on :func:`pbh_smallest` works on one Schur form of ``A`` (module
+docstring); below, one SVD per eigenvalue costs less than the Schur form."""
+LANCZOS_RTOL = 1e-13
+"""Relative accuracy asked of the Lanczos iteration for ``1 / sigma_min^2``."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -100,6 +122,57 @@ def pbh_sigma_min(A: NDArray, C: NDArray, lam: complex) -> tuple[float, NDArray]
     M = np.vstack([A - lam * np.eye(n), C.astype(complex)])
     _, s, vh = np.linalg.svd(M)
     return float(s[-1]), vh[-1].conj()
+
+
+def pbh_smallest(A: NDArray, C: NDArray, lams: Sequence[complex]
+                 ) -> list[tuple[float, NDArray[np.complex128]]]:
+    """:func:`pbh_sigma_min` at every ``lams[k]``: from :data:`SCHUR_MIN_STATES` states on
+    through one Schur form of ``A`` (module docstring), below by one SVD each."""
+    A = np.asarray(A)
+    n = A.shape[0]
+    if n < SCHUR_MIN_STATES or not lams:
+        return [pbh_sigma_min(A, C, complex(lam)) for lam in lams]
+    T, Z = sla.schur(A.astype(complex), output="complex")
+    B = np.asarray(C, dtype=complex) @ Z
+    start = np.full(n, 1.0 / np.sqrt(n), dtype=complex)  # fixed: the same bits every run
+    out = []
+    for lam in lams:
+        found = _schur_pbh(T, Z, B, complex(lam), start)
+        out.append(found if found is not None else pbh_sigma_min(A, C, complex(lam)))
+    return out
+
+
+def _schur_pbh(T: NDArray, Z: NDArray, B: NDArray, lam: complex, start: NDArray
+               ) -> tuple[float, NDArray[np.complex128]] | None:
+    """``(sigma_min, v)`` of ``[T - lam I; B]`` mapped by ``Z``, or ``None`` (not finite, no
+    convergence)."""
+    n = T.shape[0]
+    shifted = T.copy()
+    shifted.reshape(-1)[:: n + 1] -= lam
+    if B.shape[0]:
+        R = ztpqrt(0, min(32, n), shifted, B.copy())[0]
+    else:
+        R = shifted
+    R = np.triu(R)
+    if not (np.isfinite(R).all() and np.all(np.diagonal(R) != 0)):
+        return None
+
+    def inverse_gram(x: NDArray) -> NDArray:
+        y = ztrtrs(R, x, lower=0, trans=2)[0]
+        return ztrtrs(R, y, lower=0)[0]
+
+    op = LinearOperator((n, n), matvec=inverse_gram, dtype=complex)
+    try:
+        with np.errstate(all="ignore"):
+            _, vecs = eigsh(op, k=1, which="LM", v0=start, tol=LANCZOS_RTOL, maxiter=20 * n)
+    except (ArpackNoConvergence, ArpackError, np.linalg.LinAlgError):
+        return None
+    x = vecs[:, 0]
+    norm_x = float(np.linalg.norm(x))
+    if not (np.isfinite(x).all() and norm_x > 0):
+        return None
+    x = x / norm_x
+    return float(np.linalg.norm(R @ x)), Z @ x
 
 
 def coincides(lam: complex, others: Iterable[complex], scale: float) -> bool:
