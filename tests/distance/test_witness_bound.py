@@ -197,3 +197,33 @@ def test_runs_into_a_known_minimum_stop_there():
     joined = witness_from_starts(pair, starts, method="m", known=[lam])
     assert joined.evaluations < free.evaluations  # stopped on reaching the known minimum
     assert free.upper <= 1.001 * w.upper  # the same minimum, found again without it
+
+
+def test_projected_gradient_norm_is_that_of_l_bfgs_b():
+    lo, hi = np.array([0.0, 0.0]), np.array([2.0, 2.0])
+    # at the lower corner a gradient pointing out of the box is held by the bound
+    assert wb.projected_gradient_norm(np.array([0.0, 0.0]), np.array([0.3, 0.1]), lo, hi) == 0.0
+    # inside, the gradient itself; a step to the bound caps it
+    assert wb.projected_gradient_norm(np.array([1.0, 1.0]), np.array([0.3, -0.5]), lo, hi) == 0.5
+    assert wb.projected_gradient_norm(np.array([0.1, 1.0]), np.array([0.3, 0.0]), lo, hi) == 0.1
+
+
+def test_repeated_and_stationary_starts_give_the_runs_scipy_gives(monkeypatch):
+    """Below 48 states a start already run, or one where the projected gradient already
+    meets the tolerance, is not handed to SciPy: the best point is the one every start run
+    by L-BFGS-B gives, with fewer evaluations."""
+    from scipy.optimize import minimize
+
+    sys = planted_system(9, [-0.7, -1.1], p=2, rng=np.random.default_rng(11)).system
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    A, C = np.asarray(pair.A), np.asarray(pair.C)
+    radius, bounds, floor = wb.search_bounds(A, pair.norm_upper, False)
+    starts = [0j, 0j, 0.2 + 0.1j, 0.2 + 0.1j, 0.05j]
+    ours = wb.Sigma(A, C, False)
+    wb.descend(ours, starts, bounds, floor, radius)
+    ref = wb.Sigma(A, C, False)
+    for z in starts:
+        minimize(ref.value_grad, ref.coords(z), jac=True, method="L-BFGS-B", bounds=bounds,
+                 options={"maxiter": 60, "ftol": 1e-15, "gtol": 1e-13})
+    assert ours.best == ref.best and ours.best_lam == ref.best_lam
+    assert ours.count < ref.count
