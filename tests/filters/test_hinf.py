@@ -142,3 +142,47 @@ def test_hinf_rejects_bad_input(bad):
 def test_verify_gamma_rejects_bad_level(gamma):
     with pytest.raises(ModelError, match="gamma"):
         verify_gamma(-np.eye(2), np.ones((2, 1)), np.ones((1, 2)), None, gamma)
+
+
+def _lightly_damped_system(n: int, seed: int):
+    """A stable random system with one pair of poles close to the axis among many."""
+    rng = np.random.default_rng(seed)
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    blocks = np.zeros((n, n))
+    for k in range(0, n - 1, 2):
+        sigma = -0.01 if k == 2 * (n // 4) else -rng.uniform(0.5, 3.0)
+        omega = rng.uniform(0.1, 20.0)
+        blocks[k:k + 2, k:k + 2] = [[sigma, omega], [-omega, sigma]]
+    if n % 2:
+        blocks[-1, -1] = -1.0
+    A = Q @ blocks @ Q.T
+    return A, rng.standard_normal((n, 3)), rng.standard_normal((2, n))
+
+
+def test_large_systems_start_from_the_lightly_damped_poles_and_find_the_same_norm(monkeypatch):
+    import obscert.filters.hinf as hinf
+
+    n = hinf.START_MIN_STATES + 6
+    A, B, C = _lightly_damped_system(n, 4)
+    poles = np.linalg.eigvals(A)
+    start = hinf.start_frequencies(poles)
+    assert start.size <= hinf.START_FREQUENCIES and start[0] == 0.0
+    light = poles[np.argmin(np.abs(poles.real) / np.abs(poles))]
+    assert np.any(start == abs(light.imag))
+    capped = hinf_norm(A, B, C)
+    with monkeypatch.context() as m:
+        m.setattr(hinf, "START_MIN_STATES", 10**6)   # every pole's frequencies
+        assert hinf.start_frequencies(poles).size > 2 * hinf.START_FREQUENCIES
+        full = hinf_norm(A, B, C)
+    assert capped.lower <= full.upper and full.lower <= capped.upper
+    # an independent dense sweep never exceeds the norm
+    sweep = hinf_lower_bound_sweep(A, B, C, points=400)
+    assert sweep.value <= capped.upper
+
+
+def test_start_frequencies_below_the_threshold_are_those_of_every_pole():
+    import obscert.filters.hinf as hinf
+
+    poles = np.array([-1.0 + 2.0j, -1.0 - 2.0j, -3.0 + 0j])
+    assert np.array_equal(hinf.start_frequencies(poles),
+                          np.unique([0.0, abs(poles[0]), 2.0, 3.0]))

@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import ModelError
 from ..tolerances import DEFAULT_TOLERANCES, Tolerances
+from ..verify.shifted_values import STACK_BYTES
 from .norm_data import balance_exactly, checked_time_step, stable_by_margin, state_space_matrices
 
 __all__ = [
@@ -51,7 +52,16 @@ __all__ = [
     "hinf_norm",
     "hinf_lower_bound_sweep",
     "verify_gamma",
+    "start_frequencies",
+    "START_MIN_STATES",
+    "START_FREQUENCIES",
 ]
+
+START_MIN_STATES = 200
+"""From this many states on :func:`hinf_norm` starts from the frequencies of the most lightly
+damped poles only (:func:`start_frequencies`); below, from those of every pole."""
+START_FREQUENCIES = 64
+"""At most this many start frequencies from :data:`START_MIN_STATES` states on."""
 
 GRID_WIDENING = (1e-3, 1e3)
 """Factors on the smallest and largest pole magnitude that give the ends of the frequency grid."""
@@ -126,14 +136,52 @@ def _continuous_equivalent(a: Array, b: Array, c: Array, d: Array
 
 def _sigma_max(a: Array, b: Array, c: Array, d: Array, w: Array) -> Array:
     """``sigma_max(C (j w I - A)^-1 B + D)`` for every frequency in ``w`` (batched)."""
+    return _response_peaks(a, b, c, d, 1j * np.asarray(w, dtype=float))
+
+
+def _response_peaks(a: Array, b: Array, c: Array, d: Array, points: NDArray[np.complex128]
+                    ) -> Array:
+    """``sigma_max(C (z I - A)^-1 B + D)`` at every point ``z``, by stacked solves and SVDs
+    of at most :data:`~obscert.verify.shifted_values.STACK_BYTES` per stack (LAPACK treats
+    each matrix of a stack on its own: the same values whatever the chunking)."""
     n = a.shape[0]
+    z = np.asarray(points, dtype=complex).ravel()
     if n == 0 or b.shape[1] == 0 or c.shape[0] == 0:
         s = np.linalg.norm(d, 2) if d.size else 0.0
-        return np.full(w.shape, float(s))
-    Mw = 1j * w[:, None, None] * np.eye(n)[None] - a[None]
-    X = np.linalg.solve(Mw, np.broadcast_to(b.astype(complex), (w.size,) + b.shape))
-    Gw = c[None] @ X + d[None]
-    return np.asarray(np.linalg.svd(Gw, compute_uv=False)[:, 0], dtype=np.float64)
+        return np.full(z.shape, float(s))
+    out = np.empty(z.size)
+    per_point = 16 * n * (n + b.shape[1] + c.shape[0])
+    chunk = max(1, int(STACK_BYTES // max(per_point, 1)))
+    eye = np.eye(n)[None]
+    bc = b.astype(complex)
+    for start in range(0, z.size, chunk):
+        part = z[start:start + chunk]
+        Mw = part[:, None, None] * eye - a[None]
+        X = np.linalg.solve(Mw, np.broadcast_to(bc, (part.size,) + b.shape))
+        Gw = c[None] @ X + d[None]
+        out[start:start + part.size] = np.linalg.svd(Gw, compute_uv=False)[:, 0]
+    return out
+
+
+def start_frequencies(poles: ArrayLike) -> Array:
+    """The frequencies that start :func:`hinf_norm`: ``0`` and the moduli and imaginary
+    parts of the poles; from :data:`START_MIN_STATES` poles on, of the
+    ``(START_FREQUENCIES - 1) // 2`` most lightly damped ones only (smallest
+    ``|Re lambda| / |lambda|``, where the response peaks).
+
+    The start only gives the first lower bound: each step finds every frequency where the
+    current level is crossed, so the iteration reaches the norm from any start.  Each
+    start frequency costs an ``O(n^3)`` solve and SVD, so the ``2 n`` of every pole would
+    cost more than the Hamiltonian steps themselves (at 500 states 160 s of a 162 s norm).
+    """
+    eig = np.asarray(poles, dtype=complex).ravel()
+    every = np.unique(np.concatenate([[0.0], np.abs(eig), np.abs(eig.imag)]))
+    if eig.size < START_MIN_STATES or every.size <= START_FREQUENCIES:
+        return every
+    size = np.abs(eig)
+    damping = np.abs(eig.real) / np.where(size > 0, size, 1.0)
+    light = eig[np.argsort(damping, kind="stable")[: (START_FREQUENCIES - 1) // 2]]
+    return np.unique(np.concatenate([[0.0], np.abs(light), np.abs(light.imag)]))
 
 
 def _hamiltonian(a: Array, b: Array, c: Array, d: Array, gamma: float) -> Array:
@@ -215,9 +263,10 @@ def hinf_norm(
 
     Notes
     -----
-    Start: ``lower = max sigma_max(G(j w))`` over ``w = 0``, ``w = inf`` (``D``) and the
-    moduli and imaginary parts of the poles.  Step: at ``gamma = (1 + 2 rtol) lower`` the
-    candidate crossing frequencies ``w_1 < ... < w_k`` (Hamiltonian eigenvalues near the
+    Start: ``lower = max sigma_max(G(j w))`` over ``w = inf`` (``D``) and the frequencies of
+    :func:`start_frequencies` (``w = 0`` and the moduli and imaginary parts of the poles,
+    from 200 states on of the 31 most lightly damped ones).  Step: at ``gamma = (1 + 2
+    rtol) lower`` the candidate crossing frequencies ``w_1 < ... < w_k`` (Hamiltonian eigenvalues near the
     axis, see :data:`CANDIDATE_RTOL`) are found; ``sigma_max`` at every midpoint
     ``(w_i + w_(i+1)) / 2`` (and at each ``w_i``) gives the next lower bound.  When no
     candidate exists, or no evaluation exceeds ``gamma`` (all candidates spurious), the
@@ -231,7 +280,7 @@ def hinf_norm(
         return HinfNorm(math.inf, math.inf, math.inf, math.nan, 0, False)
     sd = float(np.linalg.norm(d, 2)) if d.size else 0.0
     eig = np.linalg.eigvals(a) if a.size else np.zeros(0, dtype=complex)
-    start = np.unique(np.concatenate([[0.0], np.abs(eig), np.abs(eig.imag)]))
+    start = start_frequencies(eig)
     values = _sigma_max(a, b, c, d, start)
     k = int(np.argmax(values))
     lower, w_peak = float(values[k]), float(start[k])
@@ -316,12 +365,7 @@ def hinf_lower_bound_sweep(
 
 def _sigma_max_discrete(a: Array, b: Array, c: Array, d: Array, theta: Array) -> Array:
     """``sigma_max(C (e^(j theta) I - A)^-1 B + D)`` for every angle (batched)."""
-    n = a.shape[0]
-    if n == 0 or b.shape[1] == 0 or c.shape[0] == 0:
-        return np.full(theta.shape, float(np.linalg.norm(d, 2)) if d.size else 0.0)
-    Mz = np.exp(1j * theta)[:, None, None] * np.eye(n)[None] - a[None]
-    X = np.linalg.solve(Mz, np.broadcast_to(b.astype(complex), (theta.size,) + b.shape))
-    return np.asarray(np.linalg.svd(c[None] @ X + d[None], compute_uv=False)[:, 0], dtype=np.float64)
+    return _response_peaks(a, b, c, d, np.exp(1j * np.asarray(theta, dtype=float)))
 
 
 def verify_gamma(
