@@ -7,6 +7,7 @@ import pytest
 from obscert.bench.cases import (
     CASES,
     DESIGN_CASES,
+    FEW_MODES_CASES,
     SINS16_CASES,
     BenchmarkError,
     planted_bench_system,
@@ -39,7 +40,10 @@ def test_cross_check_case_runs_against_the_default_certificate() -> None:
     assert targets[("cross_check", "cdplayer")] == ("ratio_baseline", 10.0)
     assert targets[("certify_fast", "fewmodes-n200-p20")] == ("ratio_care", 5.0)
     assert targets[("certify_fast", "fewmodes-n300-p30")] == ("ratio_care", 5.0)
+    assert targets[("cross_check", "fewmodes-n300-p30")] == ("ratio_baseline", 10.0)
     assert targets[("certify_auto", "planted-*")] == ("ratio_sdp", 1.0)
+    # the few-modes models run the same cross_check case as the CD player
+    assert case in FEW_MODES_CASES and any(c.name == "certify_auto" for c in FEW_MODES_CASES)
 
 
 def test_cross_check_case_refuses_an_inconsistent_or_undetectable_result() -> None:

@@ -52,7 +52,8 @@ __all__ = ["BenchmarkError", "Unavailable", "BenchSystem", "Case", "SINS16_PARAM
            "sins16_printed_bench_system", "exact_block_bench_system", "flight_bench_system",
            "integer_bench_system", "cd_player_bench_system", "few_modes_bench_system",
            "pbh_test", "CASES", "SINS16_CASES", "EXACT_BLOCK_CASES", "INTEGER_CASES",
-           "FEW_MODES_CASES", "FLIGHT_CASES", "DESIGN_CASES", "PARAMETRIC_CASES",
+           "FEW_MODES_CASES", "CROSS_CHECK_CASE", "FLIGHT_CASES", "DESIGN_CASES",
+           "PARAMETRIC_CASES",
            "parametric_bench_system",
            "warm_up", "bare_care", "machine_info", "library_blas_note"]
 
@@ -431,10 +432,15 @@ INTEGER_CASES: tuple[Case, ...] = tuple(c for c in CASES if c.name in ("scipy_ca
 """Cases run on the integer block model (the robust route against a bare CARE; the fast
 route and the SDPs fall back to an LMI of 100 states there)."""
 
+CROSS_CHECK_CASE = Case("cross_check", "cross_check(sys): every test side by side, the LMI item "
+                        "run or skipped by its size-based cost estimate", _cross_check,
+                        baseline="certify_auto")
+"""``cross_check`` against the default certificate (the CD player and the few-modes models)."""
+
 FEW_MODES_CASES: tuple[Case, ...] = tuple(c for c in CASES if c.name in (
-    "scipy_care", "certify_auto", "certify_fast"))
+    "scipy_care", "certify_auto", "certify_fast")) + (CROSS_CHECK_CASE,)
 """Cases run on the few-modes model (:func:`~obscert.bench.systems.few_modes_bench_system`):
-both routes against a bare CARE."""
+both routes against a bare CARE, and ``cross_check`` against the default certificate."""
 
 
 def _parametric(bs: BenchSystem) -> Timed:
@@ -461,8 +467,7 @@ DESIGN_CASES: tuple[Case, ...] = (
     Case("scipy_care", "bare SciPy CARE, dual pair, identity weights", _care),
     Case("certify_auto", "certify_detectability(method='auto'): the default, robust "
          "certificate with its distance bracket", _certify("auto")),
-    Case("cross_check", "cross_check(sys): every test side by side, the LMI item run or "
-         "skipped by its size-based cost estimate", _cross_check, baseline="certify_auto"),
+    CROSS_CHECK_CASE,
     Case("observer_decay", f"synthesize_observer(sys, 'decay', decay_rate={OBSERVER_DECAY_RATE})",
          _observer("decay")),
     Case("observer_h2", "synthesize_observer(sys, 'h2', Q = I, R = I)", _observer("h2")),

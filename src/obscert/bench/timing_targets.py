@@ -66,6 +66,9 @@ TARGETS = (
     ("cross_check", "cdplayer", "ratio_baseline", 10.0,
      "CD player (n = 120): cross_check (the LMI item skipped by its size-based estimate) in "
      "<= 10x certify_detectability"),
+    ("cross_check", "fewmodes-n300-p30", "ratio_baseline", 10.0,
+     "n = 300, 30 outputs: cross_check (modes, filters, designs with their radii; the LMI "
+     "item skipped by its size-based estimate) in <= 10x certify_detectability"),
     ("flight", "ned15-flight600", "median_seconds", 2.0,
      "600 s flight of ned15 (interval observability and degree of observability) "
      "analysed in < 2 s"),
