@@ -186,3 +186,39 @@ def test_start_frequencies_below_the_threshold_are_those_of_every_pole():
     poles = np.array([-1.0 + 2.0j, -1.0 - 2.0j, -3.0 + 0j])
     assert np.array_equal(hinf.start_frequencies(poles),
                           np.unique([0.0, abs(poles[0]), 2.0, 3.0]))
+
+
+def test_crossings_are_evaluated_in_rounds_nearest_the_axis_first(monkeypatch):
+    import obscert.filters.hinf as hinf
+
+    rng = np.random.default_rng(8)
+    n = 10
+    a = -np.eye(n) + 0.3 * rng.standard_normal((n, n))
+    b, c, d = rng.standard_normal((n, 2)), rng.standard_normal((2, n)), np.zeros((2, 2))
+    cand = np.linspace(0.1, 8.0, 40)
+    closeness = rng.uniform(0.0, 1e-7, cand.size)
+    mids = np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])])
+    every = hinf._sigma_max(a, b, c, d, mids)
+    calls: list[int] = []
+    real = hinf._sigma_max
+
+    def counting(a_, b_, c_, d_, w):
+        calls.append(np.size(w))
+        return real(a_, b_, c_, d_, w)
+
+    monkeypatch.setattr(hinf, "_sigma_max", counting)
+    # below the size threshold: every point at once, the largest value
+    value, where = hinf._level_crossed(a, b, c, d, cand, closeness, 0.0)
+    assert calls == [mids.size] and value == every.max() and where == mids[every.argmax()]
+    monkeypatch.setattr(hinf, "START_MIN_STATES", n)
+    calls.clear()
+    # a level below every value: the first round (the points nearest the axis) decides
+    value, where = hinf._level_crossed(a, b, c, d, cand, closeness, 0.0)
+    assert calls == [hinf.CROSSING_ROUND] and value > 0.0
+    near = np.concatenate([closeness, np.maximum(closeness[:-1], closeness[1:])])
+    first = mids[np.argsort(near, kind="stable")[: hinf.CROSSING_ROUND]]
+    assert where in first
+    calls.clear()
+    # a level above every value: every point is evaluated, the largest value comes back
+    value, where = hinf._level_crossed(a, b, c, d, cand, closeness, 10.0 * every.max())
+    assert sum(calls) == mids.size and value == every.max() and where == mids[every.argmax()]

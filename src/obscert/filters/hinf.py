@@ -55,6 +55,7 @@ __all__ = [
     "start_frequencies",
     "START_MIN_STATES",
     "START_FREQUENCIES",
+    "CROSSING_ROUND",
 ]
 
 START_MIN_STATES = 200
@@ -62,6 +63,9 @@ START_MIN_STATES = 200
 damped poles only (:func:`start_frequencies`); below, from those of every pole."""
 START_FREQUENCIES = 64
 """At most this many start frequencies from :data:`START_MIN_STATES` states on."""
+CROSSING_ROUND = 16
+"""From :data:`START_MIN_STATES` states on the candidate crossings are evaluated in rounds of
+this many points (:func:`_level_crossed`)."""
 
 GRID_WIDENING = (1e-3, 1e3)
 """Factors on the smallest and largest pole magnitude that give the ends of the frequency grid."""
@@ -200,10 +204,49 @@ def _hamiltonian(a: Array, b: Array, c: Array, d: Array, gamma: float) -> Array:
 
 def _axis_frequencies(H: Array, rtol: float) -> Array:
     """Nonnegative imaginary parts of the eigenvalues of ``H`` within ``rtol ||H||`` of the axis."""
+    return _axis_candidates(H, rtol)[0]
+
+
+def _axis_candidates(H: Array, rtol: float) -> tuple[Array, Array]:
+    """:func:`_axis_frequencies` and, for each, the smallest ``|Re mu|`` of an eigenvalue
+    ``mu`` there (how near the axis the candidate is)."""
     eig = np.linalg.eigvals(H)
     scale = max(float(np.linalg.norm(H, 2)), np.finfo(float).tiny)
-    on_axis = np.abs(eig.real) <= rtol * scale
-    return np.unique(np.abs(eig[on_axis].imag))
+    near = eig[np.abs(eig.real) <= rtol * scale]
+    freq, inverse = np.unique(np.abs(near.imag), return_inverse=True)
+    closeness = np.full(freq.size, np.inf)
+    np.minimum.at(closeness, inverse.ravel(), np.abs(near.real))
+    return freq, closeness
+
+
+def _level_crossed(a: Array, b: Array, c: Array, d: Array, cand: Array, closeness: Array,
+                   gamma: float) -> tuple[float, float]:
+    """The largest ``sigma_max`` found at the candidates and their midpoints, and where.
+
+    Below :data:`START_MIN_STATES` states every point is evaluated.  From there on each
+    evaluation is an ``O(n^3)`` solve and SVD and the candidates can number hundreds
+    (lightly damped poles put eigenvalues of ``H`` within the candidate threshold of the
+    axis): the points are evaluated in rounds of :data:`CROSSING_ROUND`, those whose
+    candidates lie nearest the axis first, until a round finds a value above ``gamma``.
+    Any value above ``gamma`` is a larger lower bound; the iteration goes on from it.
+    """
+    mids = np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])])
+    if a.shape[0] < START_MIN_STATES or mids.size <= CROSSING_ROUND:
+        vals = _sigma_max(a, b, c, d, mids)
+        j = int(np.argmax(vals))
+        return float(vals[j]), float(mids[j])
+    near = np.concatenate([closeness, np.maximum(closeness[:-1], closeness[1:])])
+    order = np.argsort(near, kind="stable")
+    best, where = -math.inf, math.nan
+    for start in range(0, order.size, CROSSING_ROUND):
+        pts = mids[order[start:start + CROSSING_ROUND]]
+        vals = _sigma_max(a, b, c, d, pts)
+        j = int(np.argmax(vals))
+        if vals[j] > best:
+            best, where = float(vals[j]), float(pts[j])
+        if best > gamma:
+            break
+    return best, where
 
 
 def _prepare(A: ArrayLike, B: ArrayLike, C: ArrayLike, D: ArrayLike | None,
@@ -268,7 +311,9 @@ def hinf_norm(
     from 200 states on of the 31 most lightly damped ones).  Step: at ``gamma = (1 + 2
     rtol) lower`` the candidate crossing frequencies ``w_1 < ... < w_k`` (Hamiltonian eigenvalues near the
     axis, see :data:`CANDIDATE_RTOL`) are found; ``sigma_max`` at every midpoint
-    ``(w_i + w_(i+1)) / 2`` (and at each ``w_i``) gives the next lower bound.  When no
+    ``(w_i + w_(i+1)) / 2`` (and at each ``w_i``) gives the next lower bound (from 200
+    states on in rounds, nearest the axis first, until one exceeds ``gamma``:
+    :func:`_level_crossed`).  When no
     candidate exists, or no evaluation exceeds ``gamma`` (all candidates spurious), the
     norm lies in ``[lower, gamma]``.
     """
@@ -293,17 +338,15 @@ def hinf_norm(
     while iterations < max_iter:
         gamma = (1.0 + 2.0 * rtol) * lower
         iterations += 1
-        cand = _axis_frequencies(_hamiltonian(a, b, c, d, gamma), CANDIDATE_RTOL)
+        cand, closeness = _axis_candidates(_hamiltonian(a, b, c, d, gamma), CANDIDATE_RTOL)
         if cand.size == 0:
             upper = gamma
             break
-        mids = np.concatenate([cand, 0.5 * (cand[:-1] + cand[1:])])
-        vals = _sigma_max(a, b, c, d, mids)
-        j = int(np.argmax(vals))
-        if vals[j] <= gamma:
+        value, where = _level_crossed(a, b, c, d, cand, closeness, gamma)
+        if value <= gamma:
             upper = gamma
             break
-        lower, w_peak = float(vals[j]), float(mids[j])
+        lower, w_peak = value, where
     return HinfNorm(upper, lower, upper, _to_frequency(w_peak, dt), iterations, True)
 
 
