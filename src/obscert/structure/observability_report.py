@@ -226,8 +226,9 @@ class DeferredEvidence:
     """What the PBH modes and the four-part decomposition need, kept for lazy evaluation.
 
     They, and the Kalman decomposition, are evidence beside the structural answer, not
-    inputs to it, and cost more than the staircase itself (one SVD per eigenvalue; a
-    second staircase): certification does not need them, reports do.  The eigenvalues and
+    inputs to it, and cost more than the staircase itself (one SVD per eigenvalue, from 200
+    states on a QR update each; a second staircase): certification does not need them,
+    reports do.  The eigenvalues and
     eigenvectors are real or complex arrays (numpy returns a real array when every
     eigenvalue is real).  The observable block's eigenvalues are computed with the modes,
     from ``K_obs = Z1' A_s Z1`` (balanced data).
