@@ -372,3 +372,20 @@ def test_the_keyword_runs_an_sdp_item_the_size_would_skip(monkeypatch):
 def test_an_unknown_sdp_policy_is_refused():
     with pytest.raises(oc.ModelError, match="sdp must be one of"):
         cross_check(single_channel_augmented(-0.01, -0.01), sdp="maybe")
+
+
+def test_each_item_announces_its_phase_in_the_order_it_runs():
+    from obscert.entry import phase_listener
+
+    seen: list[str] = []
+    with phase_listener(seen.append):
+        chk = cross_check(sins16())
+    assert chk.consistent
+    assert [p for p in seen if p.startswith("cross-check")] == [
+        "cross-check: the default certificate", "cross-check: lmi item",
+        "cross-check: Lyapunov certificate", "cross-check: Riccati filter",
+        "cross-check: Kalman decomposition", "cross-check: PBH test at 16 eigenvalues",
+        "cross-check: exact structure", "cross-check: H2 observer against the Kalman filter"]
+    # the default certificate's own phases come after its announcement
+    first = seen.index("cross-check: the default certificate")
+    assert any(p.startswith("distance bracket") for p in seen[first:])

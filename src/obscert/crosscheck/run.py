@@ -72,7 +72,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..certify.pipeline import EXACT_AUTO_MAX_N, certify_detectability
-from ..entry import entry_point
+from ..entry import announce_phase, entry_point
 from ..errors import ModelError
 from ..filters.riccati import KalmanFilter
 from ..structure.observability import observability
@@ -308,14 +308,22 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
 
     plan = plan_sdp_item(sys, sdp)
     rep = observability(sys, tol)
+    announce_phase("cross-check: the default certificate")
     default = _default_item(sys, tol)
+    announce_phase("cross-check: lmi item" + ("" if plan.run else " (skipped by its estimate)"))
     lmi, lmi_cert = _sdp_item(sys, plan, tol)
+    announce_phase("cross-check: Lyapunov certificate")
     lyap, lyap_cert = _certificate_item("lyapunov", sys, "lyapunov", tol)
+    announce_phase("cross-check: Riccati filter")
     ric, kf, ric_err = riccati_item(sys, rep, Q_, R_, G_, N, tol)
-    items = [lmi, lyap, decomposition_item(rep), pbh_item(rep), ric]
+    announce_phase("cross-check: Kalman decomposition")
+    decomposition = decomposition_item(rep)
+    announce_phase(f"cross-check: PBH test at {sys.n} eigenvalues")
+    items = [lmi, lyap, decomposition, pbh_item(rep), ric]
     notes: list[str] = []
     ex = None
     if sys.n <= EXACT_MAX_N:
+        announce_phase("cross-check: exact structure")
         ex_item, ex = _exact_item(sys)
         items.append(ex_item)
     else:
@@ -383,6 +391,7 @@ def cross_check(sys: LinearSystem, *, Q: ArrayLike | None = None, R: ArrayLike |
         if kf is None:
             notes.append("H2 comparison skipped: the Riccati test found no Kalman filter")
         else:
+            announce_phase("cross-check: H2 observer against the Kalman filter")
             h2_items, h2_dis = _h2_items(sys, kf, Q_, R_, G_, N, tol)
             items += [replace(it, question=Question.COMPARISON) for it in h2_items]
             disagreements += h2_dis
