@@ -33,3 +33,19 @@ def test_progress_bar_only_on_a_terminal_for_several_files(capsys, monkeypatch) 
     capsys.readouterr()
     assert run(["check", str(VALID)]) == 0  # captured stderr is not a terminal
     assert "\r[" not in capsys.readouterr().err
+
+
+def test_phase_printer_prints_phases_of_large_models_only(capsys) -> None:
+    from obscert.cli.console import PROGRESS_MIN_STATES, Console, phase_printer
+    from obscert.entry import announce_phase
+
+    loud, quiet = Console(quiet=False, verbose=False), Console(quiet=True, verbose=False)
+    with phase_printer(loud, "certify", PROGRESS_MIN_STATES):
+        announce_phase("witness search")
+    err = capsys.readouterr().err
+    assert err.startswith(f"obscert: certify: witness search ({PROGRESS_MIN_STATES} states, ")
+    assert "s so far)" in err
+    for console, n in ((loud, PROGRESS_MIN_STATES - 1), (quiet, PROGRESS_MIN_STATES)):
+        with phase_printer(console, "certify", n):
+            announce_phase("witness search")
+        assert capsys.readouterr().err == ""

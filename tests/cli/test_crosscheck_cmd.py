@@ -49,3 +49,17 @@ def test_a_not_detectable_problem_is_consistent_too(cli) -> None:
 def test_a_bad_sdp_value_is_a_usage_error(cli) -> None:
     code, _, err = cli("cross-check", C1, "--sdp", "sometimes")
     assert code == 2 and "--sdp" in err
+
+
+def test_large_models_name_each_phase_on_standard_error(cli, monkeypatch) -> None:
+    from obscert.cli import console
+
+    code, _, err = cli("cross-check", C1)
+    assert code == 0 and "cross-check: PBH test" not in err   # a small model: silent
+    monkeypatch.setattr(console, "PROGRESS_MIN_STATES", 1)
+    code, _, err = cli("cross-check", C1)
+    assert code == 0
+    assert "obscert: cross-check: cross-check: the default certificate" in err
+    assert "cross-check: PBH test at" in err and "s so far)" in err
+    code, _, err = cli("--quiet", "cross-check", C1)
+    assert code == 0 and "cross-check: PBH test" not in err

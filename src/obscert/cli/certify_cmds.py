@@ -29,9 +29,11 @@ from .console import (
     EXIT_OK,
     EXIT_REFUTED,
     EXIT_USAGE,
+    PROGRESS_MIN_STATES,
     VERDICT_EXIT,
     Console,
     emit_json,
+    phase_printer,
 )
 from .summary import distance_record, distance_text, format_complex, format_summary
 
@@ -44,8 +46,6 @@ def with_data_rtol(problem: Problem, data_rtol: float | None) -> Problem:
 
 
 
-PROGRESS_MIN_STATES = 200
-"""States from which ``obscert certify`` shows its phases on standard error."""
 WARN_SECONDS = 60.0
 """Estimated seconds from which ``obscert certify`` warns before starting."""
 ROBUST_SECONDS_AT_100, ROBUST_EXPONENT = 0.23, 3.16
@@ -67,27 +67,15 @@ def estimated_seconds(n: int, robust: bool) -> float:
 
 def _large_model_notes(problem: Problem, console: Console) -> Any:
     """Warn before a long run; a listener that prints each phase (a large model only)."""
-    import contextlib
-    import time
-
-    from ..entry import phase_listener
-
     n = problem.system.n
-    if console.quiet or n < PROGRESS_MIN_STATES:
-        return contextlib.nullcontext()
-    robust = problem.certify.robust
-    guess = estimated_seconds(n, robust)
-    if guess >= WARN_SECONDS:
-        hint = "; robust = false in [certify] is much faster" if robust else ""
-        print(f"obscert: warning: {n} states: this certificate is estimated (by size) to take "
-              f"{_duration(guess)}{hint}", file=sys.stderr)
-    start = time.perf_counter()
-
-    def phase(name: str) -> None:  # elapsed time is reported, never used
-        print(f"obscert: certify: {name} ({n} states, {time.perf_counter() - start:.0f} s so far)",
-              file=sys.stderr, flush=True)
-
-    return phase_listener(phase)
+    if not (console.quiet or n < PROGRESS_MIN_STATES):
+        robust = problem.certify.robust
+        guess = estimated_seconds(n, robust)
+        if guess >= WARN_SECONDS:
+            hint = "; robust = false in [certify] is much faster" if robust else ""
+            print(f"obscert: warning: {n} states: this certificate is estimated (by size) to "
+                  f"take {_duration(guess)}{hint}", file=sys.stderr)
+    return phase_printer(console, "certify", n)
 
 
 def _duration(seconds: float) -> str:

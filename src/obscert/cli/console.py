@@ -103,3 +103,30 @@ def progress_callback(progress: Progress) -> Callable[[int, int, str], None]:
         progress.total = max(total, 1)
         progress.show(done, label)
     return step
+
+
+PROGRESS_MIN_STATES = 200
+"""States from which ``obscert certify`` and ``obscert cross-check`` show their phases on
+standard error."""
+
+
+def phase_printer(console: Console, command: str, n: int) -> Any:
+    """A context in which each announced phase (:func:`obscert.entry.announce_phase`) is
+    printed on standard error with the seconds since it began: from
+    :data:`PROGRESS_MIN_STATES` states on and unless ``--quiet`` (else a null context).
+    The elapsed time is reported, never used."""
+    import contextlib
+    import time
+
+    from ..entry import phase_listener
+
+    if console.quiet or n < PROGRESS_MIN_STATES:
+        return contextlib.nullcontext()
+    start = time.perf_counter()
+
+    def phase(name: str) -> None:
+        print(f"obscert: {command}: {name} ({n} states, {time.perf_counter() - start:.0f} s so "
+              "far)", file=sys.stderr, flush=True)
+
+    return phase_listener(phase)
+

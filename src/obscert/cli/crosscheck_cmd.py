@@ -5,8 +5,10 @@ table (or, with ``--json``, one document whose ``cross_check`` is
 :meth:`obscert.crosscheck.CrossCheck.to_dict`).  ``--sdp`` says when the LMI item (an SDP)
 runs: ``auto`` (default) unless its size-based cost estimate is far above that of the other
 tests (:mod:`obscert.crosscheck.sdp_plan`), ``always``, or ``never``; a skipped item states
-both estimates.  Exit codes: 0 consistent; 1 the tests disagree; 2 usage error (also a
-``[flight]`` problem, which has no cross-check); 4 invalid input.
+both estimates.  From :data:`~obscert.cli.console.PROGRESS_MIN_STATES` states on each phase
+is named on standard error as it starts (``--quiet`` silences it).  Exit codes: 0
+consistent; 1 the tests disagree; 2 usage error (also a ``[flight]`` problem, which has no
+cross-check); 4 invalid input.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import dataclasses
 
 from ..crosscheck import SdpPolicy, cross_check
 from ..problems import load_problem
-from .console import EXIT_OK, EXIT_REFUTED, EXIT_USAGE, Console, emit_json
+from .console import EXIT_OK, EXIT_REFUTED, EXIT_USAGE, Console, emit_json, phase_printer
 
 __all__ = ["SDP_CHOICES", "cross_check_command"]
 
@@ -34,7 +36,8 @@ def cross_check_command(args: argparse.Namespace, console: Console) -> int:
         console.error(f"{args.file}: a [flight] problem is time-varying; cross-check applies to "
                       "time-invariant problems")
         return EXIT_USAGE
-    chk = cross_check(problem.system, tol=problem.tolerances, sdp=args.sdp)
+    with phase_printer(console, "cross-check", problem.system.n):
+        chk = cross_check(problem.system, tol=problem.tolerances, sdp=args.sdp)
     code = EXIT_OK if chk.consistent else EXIT_REFUTED
     skipped = [it.name for it in chk.items if it.skipped]
     if args.json:
