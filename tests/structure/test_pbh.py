@@ -162,3 +162,23 @@ def test_below_the_threshold_and_on_failure_the_svd_is_used(monkeypatch):
     # a nonsingular factor stays on the Schur route: sigma_min(D - 0.5 I) = 1.5 at e_1
     assert s_half == pytest.approx(1.5, rel=1e-14)
     assert abs(abs(v_half[0]) - 1.0) <= 1e-12
+
+
+def test_an_eigenvalue_whose_lanczos_does_not_converge_takes_the_svd(monkeypatch):
+    n = SCHUR_MIN_STATES + 2
+    A, C = _system_with_an_unobservable_mode(n, 2, 9)
+    lam = complex(np.linalg.eigvals(A)[3])
+    monkeypatch.setattr(pbh_module, "LANCZOS_RESTARTS", 1)
+    monkeypatch.setattr(pbh_module, "LANCZOS_RTOL", 1e-300)
+    calls: list[complex] = []
+    real = pbh_module.pbh_sigma_min
+
+    def counting(A_, C_, z):
+        calls.append(z)
+        return real(A_, C_, z)
+
+    monkeypatch.setattr(pbh_module, "pbh_sigma_min", counting)
+    (s, v), = pbh_smallest(A, C, [lam])
+    assert calls == [lam]
+    s_ref, v_ref = real(A, C, lam)
+    assert s == s_ref and np.array_equal(v, v_ref)

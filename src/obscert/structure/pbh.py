@@ -51,13 +51,16 @@ from scipy.linalg.lapack import ztpqrt, ztrtrs
 from scipy.sparse.linalg import ArpackError, ArpackNoConvergence, LinearOperator, eigsh
 
 __all__ = ["Mode", "pbh_sigma_min", "pbh_smallest", "coincides", "stability_of",
-           "SCHUR_MIN_STATES", "LANCZOS_RTOL"]
+           "SCHUR_MIN_STATES", "LANCZOS_RTOL", "LANCZOS_RESTARTS"]
 
 SCHUR_MIN_STATES = 200
 """From 200 states on :func:`pbh_smallest` works on one Schur form of ``A`` (module
 docstring); below, one SVD per eigenvalue costs less than the Schur form."""
 LANCZOS_RTOL = 1e-13
 """Relative accuracy asked of the Lanczos iteration for ``1 / sigma_min^2``."""
+LANCZOS_RESTARTS = 50
+"""Restarts of the Lanczos iteration (ARPACK's ``maxiter``; about 20 products each) before
+the eigenvalue takes the SVD instead (the benchmark models converge in 20-30 products)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -164,7 +167,8 @@ def _schur_pbh(T: NDArray, Z: NDArray, B: NDArray, lam: complex, start: NDArray
     op = LinearOperator((n, n), matvec=inverse_gram, dtype=complex)
     try:
         with np.errstate(all="ignore"):
-            _, vecs = eigsh(op, k=1, which="LM", v0=start, tol=LANCZOS_RTOL, maxiter=20 * n)
+            _, vecs = eigsh(op, k=1, which="LM", v0=start, tol=LANCZOS_RTOL,
+                            maxiter=LANCZOS_RESTARTS)
     except (ArpackNoConvergence, ArpackError, np.linalg.LinAlgError):
         return None
     x = vecs[:, 0]
