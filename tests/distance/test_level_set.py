@@ -307,3 +307,20 @@ def test_the_walk_reaches_the_target_with_fewer_solves_than_a_uniform_start(monk
         est = min(w.upper_abs / pair.time_scale, min(ln.estimate for ln in ls.lines))
         assert ls.lower_scaled >= 0.9 * est
     assert walked < uniform
+
+
+def test_a_walk_near_the_end_of_its_budget_still_covers_the_whole_region(monkeypatch):
+    import obscert.distance.level_set as level_set
+
+    pair = _planted_pair(2, 9, 3, 1e3)
+    w = witness_upper_bound(pair)
+    short = level_set_lower_bound(pair, w.upper_abs, target_ratio=0.999, max_evaluations=20)
+    assert short.stopped is LevelSetStop.EVALUATIONS
+    assert max(ln.x for ln in short.lines) >= 0.875 * short.radius
+    assert short.lower_scaled > 0
+    assert check_level_set(pair, w.upper_abs, [ln.x for ln in short.lines],
+                           [ln.q for ln in short.lines]) == short.lower_scaled
+    # without the reserve the walk stops where the budget ends and proves nothing beyond
+    monkeypatch.setattr(level_set, "_WALK_RESERVE", 0)
+    cut = level_set_lower_bound(pair, w.upper_abs, target_ratio=0.999, max_evaluations=20)
+    assert max(ln.x for ln in cut.lines) < 0.5 * cut.radius and cut.lower_scaled == 0.0

@@ -401,6 +401,10 @@ _WALK_MIN_STEP = 2.0**-12
 """The walk never steps less than this fraction of ``R``."""
 _WALK_BLIND_STEP = 0.125
 """After a line below the target (or without a proof) the walk steps ``R / 8``."""
+_WALK_BLIND_LINES = 8
+"""A walk near the end of its budget ends with the lines ``x = k R / 8`` ahead of it."""
+_WALK_RESERVE = 3 * _WALK_BLIND_LINES
+"""Evaluations kept for those lines (one eigenvalue solve and about two SVDs each)."""
 _RESOLUTION = 2.0**-40
 """Intervals are not split below this fraction of ``R``."""
 _KEEP_CANDIDATES = 4
@@ -679,13 +683,23 @@ def _walk(ev: _Lines, lines: dict[float, LevelSetLine], radius: float, upper_s: 
     lines, that is ``b - a <= 2 (s_a - T) / (1 - sigma)``; the step is ``0.9`` of it, at
     least ``2^-12 R`` (``R / 8`` after a line without a proof or below ``T``).  A prediction
     that fails costs a refinement later, never a proof.
-    Returns whether the budget ran out before the walk reached ``R``.
+
+    A walk whose budget is down to :data:`_WALK_RESERVE` evaluations before it reached ``R``
+    ends with the lines ``x = k R / 8`` still ahead of it, so that the bound covers all of
+    ``[0, R]`` (a walk cut short would prove nothing beyond its last line).  Returns
+    whether the budget ran out first.
     """
     x, prev_x, prev_level = 0.0, math.nan, math.nan
     est = upper_s
     while x < radius:
         if lines and ev.svds + ev.eigs >= max_evaluations:
             return True
+        if lines and ev.svds + ev.eigs + _WALK_RESERVE >= max_evaluations:
+            for k in range(_WALK_BLIND_LINES):
+                ahead = radius * k / _WALK_BLIND_LINES
+                if ahead >= x and ahead not in lines:
+                    lines[ahead] = ev.line(ahead, hints + [lines[max(lines)].y])
+            return False
         prev_y = lines[max(lines)].y if lines else 0.0
         line = lines[x] = ev.line(x, hints + [prev_y])
         est = min(est, line.estimate)
