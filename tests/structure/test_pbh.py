@@ -164,12 +164,12 @@ def test_below_the_threshold_and_on_failure_the_svd_is_used(monkeypatch):
     assert abs(abs(v_half[0]) - 1.0) <= 1e-12
 
 
-def test_an_eigenvalue_whose_lanczos_does_not_converge_takes_the_svd(monkeypatch):
+def test_an_eigenvalue_whose_iteration_does_not_converge_takes_the_svd(monkeypatch):
     n = SCHUR_MIN_STATES + 2
     A, C = _system_with_an_unobservable_mode(n, 2, 9)
     lam = complex(np.linalg.eigvals(A)[3])
-    monkeypatch.setattr(pbh_module, "LANCZOS_RESTARTS", 1)
-    monkeypatch.setattr(pbh_module, "LANCZOS_RTOL", 1e-300)
+    monkeypatch.setattr(pbh_module, "ARNOLDI_RESTARTS", 1)
+    monkeypatch.setattr(pbh_module, "ARNOLDI_RTOL", 1e-300)
     calls: list[complex] = []
     real = pbh_module.pbh_sigma_min
 

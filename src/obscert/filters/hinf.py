@@ -309,13 +309,12 @@ def hinf_norm(
     Start: ``lower = max sigma_max(G(j w))`` over ``w = inf`` (``D``) and the frequencies of
     :func:`start_frequencies` (``w = 0`` and the moduli and imaginary parts of the poles,
     from 200 states on of the 31 most lightly damped ones).  Step: at ``gamma = (1 + 2
-    rtol) lower`` the candidate crossing frequencies ``w_1 < ... < w_k`` (Hamiltonian eigenvalues near the
-    axis, see :data:`CANDIDATE_RTOL`) are found; ``sigma_max`` at every midpoint
-    ``(w_i + w_(i+1)) / 2`` (and at each ``w_i``) gives the next lower bound (from 200
-    states on in rounds, nearest the axis first, until one exceeds ``gamma``:
-    :func:`_level_crossed`).  When no
-    candidate exists, or no evaluation exceeds ``gamma`` (all candidates spurious), the
-    norm lies in ``[lower, gamma]``.
+    rtol) lower`` the candidate crossing frequencies ``w_1 < ... < w_k`` (Hamiltonian
+    eigenvalues near the axis, see :data:`CANDIDATE_RTOL`) are found; ``sigma_max`` at
+    every midpoint ``(w_i + w_(i+1)) / 2`` (and at each ``w_i``) gives the next lower bound
+    (from 200 states on in rounds, nearest the axis first, until one exceeds ``gamma``:
+    :func:`_level_crossed`).  When no candidate exists, or no evaluation exceeds ``gamma``
+    (all candidates spurious), the norm lies in ``[lower, gamma]``.
     """
     tol_ = DEFAULT_TOLERANCES if tol is None else tol
     if isinstance(rtol, bool) or not isinstance(rtol, (int, float)) or not (0.0 < rtol < 0.1):

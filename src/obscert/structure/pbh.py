@@ -27,16 +27,19 @@ the staircase (:mod:`obscert.tolerances`: ``rank_rtol`` relative to
 two (a rank decided on a hair) can be reported.
 
 **Many eigenvalues at once** (:func:`pbh_smallest`).  One SVD of the ``(n + p) x n`` matrix
-per eigenvalue costs ``O(n^4)`` for the whole spectrum (22 s at 400 states, hours at 2,000).
+per eigenvalue costs ``O(n^4)`` for the whole spectrum (22 s at 400 states; by ``n^4``
+about 15 minutes at 1,000 and 4 hours at 2,000).
 From :data:`SCHUR_MIN_STATES` states on, the complex Schur form ``A = Z T Z^H`` is computed
 once; ``[A - lambda I; C]`` has the singular values of ``[T - lambda I; C Z]``, whose QR
 factor ``R`` (LAPACK ``ztpqrt``: a triangular block on a rectangular one, ``O(p n^2)``) has
 them too.  ``sigma_min(R)^-2`` is the largest eigenvalue of ``(R^H R)^-1``, found by
-Lanczos (ARPACK, a fixed start vector, relative accuracy :data:`LANCZOS_RTOL`) from
-triangular solves, ``O(n^2)`` each; the value reported is ``||R x||`` at the Ritz vector
-``x`` and the vector is ``Z x``.  Every step is backward stable, as the SVD is, so the
-values agree with it to rounding (about ``1e-14`` relative on the benchmark models); where
-a factor is not finite or Lanczos does not converge, that eigenvalue takes the SVD.
+ARPACK's implicitly restarted Arnoldi method (SciPy's ``eigsh`` takes the general complex
+driver for a complex operator; on a Hermitian one it is Lanczos in exact arithmetic; a fixed start
+vector, relative accuracy :data:`ARNOLDI_RTOL`) from triangular solves, ``O(n^2)`` each;
+the value reported is ``||R x||`` at the Ritz vector ``x`` and the vector is ``Z x``.
+Every step is backward stable, as the SVD is, so the values agree with it to rounding
+(within ``3e-15`` of the norm on the benchmark models at 200 and 400 states); where a
+factor is not finite or the iteration does not converge, that eigenvalue takes the SVD.
 """
 
 from __future__ import annotations
@@ -51,15 +54,15 @@ from scipy.linalg.lapack import ztpqrt, ztrtrs
 from scipy.sparse.linalg import ArpackError, ArpackNoConvergence, LinearOperator, eigsh
 
 __all__ = ["Mode", "pbh_sigma_min", "pbh_smallest", "coincides", "stability_of",
-           "SCHUR_MIN_STATES", "LANCZOS_RTOL", "LANCZOS_RESTARTS"]
+           "SCHUR_MIN_STATES", "ARNOLDI_RTOL", "ARNOLDI_RESTARTS"]
 
 SCHUR_MIN_STATES = 200
 """From 200 states on :func:`pbh_smallest` works on one Schur form of ``A`` (module
 docstring); below, one SVD per eigenvalue costs less than the Schur form."""
-LANCZOS_RTOL = 1e-13
-"""Relative accuracy asked of the Lanczos iteration for ``1 / sigma_min^2``."""
-LANCZOS_RESTARTS = 50
-"""Restarts of the Lanczos iteration (ARPACK's ``maxiter``; about 20 products each) before
+ARNOLDI_RTOL = 1e-13
+"""Relative accuracy asked of the Arnoldi iteration for ``1 / sigma_min^2``."""
+ARNOLDI_RESTARTS = 50
+"""Restarts of the Arnoldi iteration (ARPACK's ``maxiter``; about 20 products each) before
 the eigenvalue takes the SVD instead (the benchmark models converge in 20-30 products)."""
 
 
@@ -167,8 +170,8 @@ def _schur_pbh(T: NDArray, Z: NDArray, B: NDArray, lam: complex, start: NDArray
     op = LinearOperator((n, n), matvec=inverse_gram, dtype=complex)
     try:
         with np.errstate(all="ignore"):
-            _, vecs = eigsh(op, k=1, which="LM", v0=start, tol=LANCZOS_RTOL,
-                            maxiter=LANCZOS_RESTARTS)
+            _, vecs = eigsh(op, k=1, which="LM", v0=start, tol=ARNOLDI_RTOL,
+                            maxiter=ARNOLDI_RESTARTS)
     except (ArpackNoConvergence, ArpackError, np.linalg.LinAlgError):
         return None
     x = vecs[:, 0]
