@@ -755,7 +755,7 @@ def measure_bracket(sys: LinearSystem, rate: float, data_rtol: float,
         # the claim is what a re-check computes: the proven lines over the stored witness's region
         lower_s = lines_lower_bound(pair, float(up(pert.size * nu_up)),
                                     [ln.x for ln in level_set.lines],
-                                    [ln.level for ln in level_set.lines])
+                                    [ln.q for ln in level_set.lines])
         ls_lower = max(float(down(float(down(lower_s / nu_s)) - err_rel)), 0.0) \
             if lower_s > 0 and nu_s > 0 else 0.0
         # the claim does not move with the search's path (data at rounding level)

@@ -19,7 +19,8 @@ lower bound and added to an upper bound.
   (:mod:`obscert.distance.level_set`): its lines ``x`` and squared levels ``q`` are stored, and
   re-checking re-proves each line (one eigenvalue solve and the rigorous Bauer-Fike
   exclusion of :mod:`obscert.distance.level_set`, no search and no solver) and
-  recomputes the Lipschitz bound between them over the region of the re-verified witness.
+  recomputes the bound between them (Lipschitz or chord) over the region of the re-verified
+  witness.
 
 Malformed evidence (wrong shapes, scale factors that are not powers of two, a non-symmetric
 ``Y``) raises :class:`~obscert.errors.ModelError` from the checks, which the certificate

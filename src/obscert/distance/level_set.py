@@ -75,28 +75,46 @@ the axis keep the Bauer-Fike proof from resolving the level.
 .. math:: m(x) \ge \max(s_a - (x - a),\ s_b - (b - x)) \ge \tfrac12 (s_a + s_b - (b - a))
           \quad (a \le x \le b)
 
-(the bound of S. A. Piyavskii, USSR Comput. Math. Math. Phys. 12 (1972) 57-67).  For
+(the bound of S. A. Piyavskii, USSR Comput. Math. Math. Phys. 12 (1972) 57-67).
+
+A sharper bound comes from the form of ``f^2``.  With ``lambda = x + i y``,
+
+.. math:: f(\lambda)^2 = \lambda_{\min}\bigl(M^H M\bigr),\qquad
+          M^H M = A^T A + C^T C - x (A + A^T) - i y (A^T - A) + (x^2 + y^2) I,
+
+so ``f(lambda)^2 - |lambda|^2`` is the smallest eigenvalue of a Hermitian matrix affine in
+``(x, y)``: by the Rayleigh quotient, ``lambda_min(K) = min_{||v|| = 1} v^H K v``, a
+minimum of affine functions, hence concave.  A minimum over ``y`` of concave
+functions of ``x`` is concave, so ``g(x) = m(x)^2 - x^2`` is concave, and with ``q_a <=
+m(a)^2``, ``q_b <= m(b)^2`` it lies above its chord: for ``x = a + theta h``, ``h = b - a``,
+
+.. math:: m(x)^2 \ge (1 - \theta) q_a + \theta q_b - \theta (1 - \theta) h^2,
+
+whose smallest value over ``[0, 1]`` is ``(q_a + q_b) / 2 - h^2 / 4 - (q_a - q_b)^2 / (4
+h^2)`` when ``|q_a - q_b| < h^2`` and ``min(q_a, q_b)`` otherwise
+(:func:`chord_intervals`).  Where ``m`` is flat at a level ``s`` the chord loses ``h^2 /
+(8 s)`` where the Lipschitz bound loses ``h / 2``: lines ``sqrt(8 (1 - target_ratio)) s``
+apart meet the target there, instead of ``2 (1 - target_ratio) s``.  Each interval takes
+the larger of the two bounds (:func:`interval_bounds`).  For
 ``x >= R``, ``f(lambda) >= sigma_min(A - lambda I) >= |lambda| - ||A||_2 >= R - ||A||_2``,
 so the lines cover ``[0, R]``, with ``R`` itself and the half-line beyond it at the level
 ``R - ||A||_2``; any ``R`` is valid, and ``R = ||A||_2 + upper`` (``upper`` a proven upper
 bound of ``d``) makes that level at least ``d``.  The proven lower bound is the smallest
 bound over the intervals and the half-line.  The first lines walk from ``x = 0`` to ``R``,
-each step as long as the target would allow if ``m`` kept the slope of the last two lines
+each step as long as the target would allow if ``m^2`` kept the slope of the last two lines
 (:func:`_walk`); then the search refines the interval with the
 smallest bound until that reaches ``target_ratio`` times the best upper estimate (the
 smallest value seen on any line, or the witness's bound), or a budget of evaluations
 (eigenvalue solves and SVDs) is spent, or the levels are at rounding level (``2^-36
 ||[A; C]||_2``, where the exclusion cannot resolve them) or eight lines went unproven.
-Near an interior minimiser ``x*`` of ``m`` the lines needed grow like ``(1 -
-target_ratio)^(-1/2)``; near a minimiser on the axis (``x* = 0``, ``m'(0) > 0``) like a
-logarithm.  The bound converges to ``d`` as the target goes to 1.
+The bound converges to ``d`` as the target goes to 1.
 
 Related global methods for the whole plane, without proof: M. Gu, SIAM J. Matrix Anal.
 Appl. 21 (2000) 989-1003; M. Gu, E. Mengi, M. L. Overton, J. Xia and J. Zhu, SIAM J.
 Matrix Anal. Appl. 28 (2006) 477-502; for the closed right half-plane (the stabilizability
 radius) the trisection of D. C. Khanh, H. T. Quyen and D. D. X. Thanh, Electron. Trans.
-Numer. Anal. 40 (2013) 407-413.  Here every "no crossing" decision is proven (Bauer-Fike with a rigorous
-residual) and every value between lines by the Lipschitz bound.
+Numer. Anal. 40 (2013) 407-413.  Here every "no crossing" decision is proven (Bauer-Fike with a
+rigorous residual) and every value between lines by the Lipschitz or the chord bound.
 
 The smallest computed values on the lines (``x + i y``) are upper-bound candidates: a
 verified witness is built there (:func:`obscert.distance.witness_bound.witness_from_starts`).
@@ -132,7 +150,8 @@ __all__ = [
     "AxisExclusion", "GramEnclosure", "HamiltonianTemplate", "gram_enclosure", "hamiltonian",
     "hamiltonian_template", "exclude_imaginary_axis", "frobenius_upper", "frobenius_from_squares",
     "LevelSetStop", "LevelSetLine", "LevelSetBound", "level_set_lower_bound",
-    "check_level_set", "lipschitz_lower", "lines_lower_bound", "line_level",
+    "check_level_set", "lipschitz_lower", "chord_intervals", "interval_bounds", "lines_lower",
+    "chord_step", "lines_lower_bound", "line_level",
 ]
 
 
@@ -492,7 +511,8 @@ class LevelSetBound:
 
 def lipschitz_lower(xs: Sequence[float], levels: Sequence[float], radius: float,
                     end_level: float) -> float:
-    """Proven lower bound of ``min_{0 <= x <= R} m(x)`` from proven line levels.
+    """Proven lower bound of ``min_{0 <= x <= R} m(x)`` from proven line levels, by the
+    1-Lipschitz bound alone.
 
     ``xs`` sorted, ``xs[0] == 0``, all ``< radius``; ``levels[k] <= m(xs[k])``;
     ``end_level <= m(x)`` for every ``x >= radius`` (``radius - ||A||_2``).  Each interval
@@ -501,12 +521,70 @@ def lipschitz_lower(xs: Sequence[float], levels: Sequence[float], radius: float,
     """
     x = np.array([*xs, radius], dtype=float)
     s = np.array([*levels, end_level], dtype=float)
-    # per interval, elementwise: down(down(down(s_a + s_b) - up(b - a)) * 0.5)
+    return _least(_lipschitz_intervals(x, s), end_level)
+
+
+def _lipschitz_intervals(x: Array, s: Array) -> Array:
+    """Per interval ``[x_k, x_k+1]``: ``down(down(down(s_a + s_b) - up(b - a)) * 0.5)``."""
     width = up(x[1:] - x[:-1])
-    vals = down(down(down(s[:-1] + s[1:]) - width) * 0.5)
+    return down(down(down(s[:-1] + s[1:]) - width) * 0.5)
+
+
+def _least(vals: Array, end_level: float) -> float:
+    """The smallest of the intervals' bounds and ``end_level``, at least 0 (NaN ignored)."""
     vals = vals[~np.isnan(vals)]
     best = min(float(vals.min()) if vals.size else math.inf, end_level)
     return max(best, 0.0) if math.isfinite(best) else 0.0
+
+
+def chord_intervals(x: Array, q: Array) -> Array:
+    """Per interval ``[a, b] = [x_k, x_k+1]``: a proven lower bound of ``min m`` over it from
+    the concavity of ``g(x) = m(x)^2 - x^2`` (module docstring), given ``q_k <= m(x_k)^2``.
+
+    On the interval ``m(x)^2 >= F(theta) = (1 - theta) q_a + theta q_b - theta (1 - theta)
+    h^2`` with ``x = a + theta h``, ``h = b - a``.  ``F`` is a convex quadratic whose
+    smallest value on the real line is ``(q_a + q_b) / 2 - h^2 / 4 - (q_a - q_b)^2 / (4 h^2)``,
+    a bound everywhere; when ``|q_a - q_b| >= h^2`` its vertex lies outside ``(0, 1)`` and
+    the smallest value on ``[0, 1]`` is ``min(q_a, q_b)``.  Every operation is rounded in the
+    safe direction (``h`` enters through its own lower and upper bounds), and the square
+    root of the bound, rounded down, bounds ``m``.
+    """
+    a, b = x[:-1], x[1:]
+    qa, qb = q[:-1], q[1:]
+    diff = b - a
+    h_hi, h_lo = up(diff), down(diff)
+    hh_hi, hh_lo = up(h_hi * h_hi), down(h_lo * h_lo)
+    dq = np.abs(qa - qb)
+    d_hi, d_lo = up(dq), down(dq)
+    mean_lo = down(down(qa + qb) * 0.5)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        spread_hi = np.where(hh_lo > 0, up(up(d_hi * d_hi) / down(4.0 * hh_lo)), np.inf)
+    vertex_lo = down(down(mean_lo - up(hh_hi * 0.25)) - spread_hi)
+    squared = np.where(d_lo >= hh_hi, np.minimum(qa, qb), vertex_lo)
+    return np.where(squared > 0, down(np.sqrt(np.maximum(squared, 0.0))), 0.0)
+
+
+def interval_bounds(xs: Sequence[float], qs: Sequence[float], radius: float,
+                    end_level: float) -> Array:
+    """Proven lower bounds of ``m`` over each interval between the lines and ``R``.
+
+    ``xs`` sorted, ``xs[0] == 0``, all ``< radius``; ``qs[k] <= m(xs[k])^2`` (0 for a line
+    without a proof); ``end_level <= m(x)`` for ``x >= radius``.  Per interval the larger
+    of the 1-Lipschitz bound (:func:`lipschitz_lower`, on the levels ``sqrt(q)`` rounded
+    down) and the chord bound of the concave ``m^2 - x^2`` (:func:`chord_intervals`).
+    """
+    x = np.array([*xs, radius], dtype=float)
+    end_q = float(down(end_level * end_level)) if end_level > 0 else 0.0
+    q = np.array([*qs, max(end_q, 0.0)], dtype=float)
+    levels = np.array([line_level(v) for v in qs] + [end_level], dtype=float)
+    return np.maximum(_lipschitz_intervals(x, levels), chord_intervals(x, q))
+
+
+def lines_lower(xs: Sequence[float], qs: Sequence[float], radius: float,
+                end_level: float) -> float:
+    """Proven lower bound of ``min_{x >= 0} m(x)``: the smallest of :func:`interval_bounds`
+    and ``end_level`` (the half-line beyond ``radius``), at least 0."""
+    return _least(interval_bounds(xs, qs, radius, end_level), end_level)
 
 
 class _Lines:
@@ -570,25 +648,25 @@ def _region(pair: ScaledPair, upper_abs: float) -> tuple[float, float]:
 
 
 def lines_lower_bound(pair: ScaledPair, upper_abs: float, xs: Sequence[float],
-                      levels: Sequence[float]) -> float:
-    """Proven lower bound of ``d`` (scaled pair) from lines with proven levels.
+                      qs: Sequence[float]) -> float:
+    """Proven lower bound of ``d`` (scaled pair) from lines with proven squared levels.
 
-    ``xs`` sorted from 0, ``levels[k] <= m(xs[k])``.  The right end is ``R* = max(R,
+    ``xs`` sorted from 0, ``qs[k] <= m(xs[k])^2`` (:func:`lines_lower`).  The right end is ``R* = max(R,
     next float above xs[-1])`` with ``R`` of the module docstring: for ``x >= R*``,
     ``m(x) >= x - ||A||_2 >= upper``, and ``R* - ||A||_2`` (rounded down) is proven at
     ``R*``; so the bound holds whichever proven ``upper_abs`` is given.
     """
     radius, a_up = _region(pair, upper_abs)
-    return _lower_in_region(radius, a_up, xs, levels)
+    return _lower_in_region(radius, a_up, xs, qs)
 
 
 def _lower_in_region(radius: float, a_up: float, xs: Sequence[float],
-                     levels: Sequence[float]) -> float:
+                     qs: Sequence[float]) -> float:
     """:func:`lines_lower_bound` from its region: ``R`` and the bound ``a_up`` of
     ``||A||_2`` of :func:`_region`."""
     if xs and xs[-1] >= radius:
         radius = float(up(xs[-1]))
-    return lipschitz_lower(xs, levels, radius, max(0.0, float(down(radius - a_up))))
+    return lines_lower(xs, qs, radius, max(0.0, float(down(radius - a_up))))
 
 
 def _validate(pair: ScaledPair, upper_abs: float) -> None:
@@ -646,8 +724,8 @@ def level_set_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: f
     floor = _FLOOR * float(pair.norm_lower)
     while True:
         xs = sorted(lines)
-        levels = [lines[x].level for x in xs]
-        lower = lipschitz_lower(xs, levels, radius, end_level)
+        bounds = interval_bounds(xs, [lines[x].q for x in xs], radius, end_level)
+        lower = _least(bounds, end_level)
         est = min(upper_s, min(line.estimate for line in lines.values()))
         if lower >= target_ratio * est:
             stopped = LevelSetStop.TARGET
@@ -659,9 +737,7 @@ def level_set_lower_bound(pair: ScaledPair, upper_abs: float, *, target_ratio: f
             stopped = LevelSetStop.RESOLUTION
             break
         pts = xs + [radius]
-        lv = levels + [end_level]
-        k = int(np.argmin([lv[i] + lv[i + 1] - (pts[i + 1] - pts[i])
-                           for i in range(len(xs))]))
+        k = int(np.argmin(np.where(np.isnan(bounds), -np.inf, bounds)))
         a, b = pts[k], pts[k + 1]
         x = 0.5 * (a + b)
         if not a < x < b or b - a <= _RESOLUTION * radius:
@@ -678,18 +754,20 @@ def _walk(ev: _Lines, lines: dict[float, LevelSetLine], radius: float, upper_s: 
 
     With the target level ``T = target_ratio est`` (``est`` the best upper estimate so far)
     and the level ``s_a`` proven at the last line ``a``, the interval to the next line ``b``
-    meets the target when ``s_a + s_b - (b - a) >= 2 T`` (:func:`lipschitz_lower`).  With
-    ``s_b`` predicted as ``s_a + sigma (b - a)``, ``sigma`` the slope between the last two
-    lines, that is ``b - a <= 2 (s_a - T) / (1 - sigma)``; the step is ``0.9`` of it, at
-    least ``2^-12 R`` (``R / 8`` after a line without a proof or below ``T``).  A prediction
-    that fails costs a refinement later, never a proof.
+    meets the target by the Lipschitz bound when ``s_a + s_b - (b - a) >= 2 T``
+    (:func:`lipschitz_lower`): with ``s_b`` predicted as ``s_a + sigma (b - a)``, ``sigma``
+    the slope of ``m`` between the last two lines, when ``b - a <= 2 (s_a - T) / (1 -
+    sigma)``; by the chord bound when ``b - a`` is at most :func:`chord_step` of the slope
+    of ``m^2``.  The step is ``0.9`` of the longer of the two, at least ``2^-12 R`` (``R /
+    8`` after a line without a proof or below ``T``).  A prediction that fails costs a
+    refinement later, never a proof.
 
     A walk whose budget is down to :data:`_WALK_RESERVE` evaluations before it reached ``R``
     ends with the lines ``x = k R / 8`` still ahead of it, so that the bound covers all of
     ``[0, R]`` (a walk cut short would prove nothing beyond its last line).  Returns
     whether the budget ran out first.
     """
-    x, prev_x, prev_level = 0.0, math.nan, math.nan
+    x, prev_x, prev_level, prev_q = 0.0, math.nan, math.nan, math.nan
     est = upper_s
     while x < radius:
         if lines and ev.svds + ev.eigs >= max_evaluations:
@@ -709,11 +787,32 @@ def _walk(ev: _Lines, lines: dict[float, LevelSetLine], radius: float, upper_s: 
         gap = line.level - target_ratio * est
         # a line without a proof (or below the target) predicts nothing: the refinement
         # decides there, from lines R / 8 apart
-        step = (max(_WALK_FILL * 2.0 * gap / (1.0 - slope), _WALK_MIN_STEP * radius)
-                if gap > 0 else _WALK_BLIND_STEP * radius)
-        prev_x, prev_level = x, line.level
+        if gap > 0:
+            q_slope = (line.q - prev_q) / (x - prev_x) if math.isfinite(prev_x) else 0.0
+            chord = chord_step(line.q - (target_ratio * est) ** 2, q_slope)
+            step = max(_WALK_FILL * max(2.0 * gap / (1.0 - slope), chord),
+                       _WALK_MIN_STEP * radius)
+        else:
+            step = _WALK_BLIND_STEP * radius
+        prev_x, prev_level, prev_q = x, line.level, line.q
         x = x + step
     return False
+
+
+def chord_step(room: float, slope: float) -> float:
+    """The longest step ``h`` after a line with ``q_a - T^2 = room > 0`` whose chord bound
+    (:func:`chord_intervals`) meets ``T`` if ``m^2`` changes by ``slope h`` over it.
+
+    With ``q_b = q_a + slope h`` the bound is ``q_a + slope h / 2 - h^2 / 4 - slope^2 / 4``
+    while ``|slope| <= h`` (the vertex inside), else ``min(q_a, q_b)``: so ``h = slope + 2
+    sqrt(room)`` for a rising ``m``, ``h = 2 sqrt(room) - |slope|`` for a falling one while
+    that is at least ``|slope|``, else ``h = room / |slope|`` (``q_b = T^2``).
+    """
+    root = math.sqrt(room)
+    if slope >= 0:
+        return slope + 2.0 * root
+    c = -slope
+    return 2.0 * root - c if root >= c else room / c
 
 
 def _result(pair: ScaledPair, ev: _Lines, lines: dict[float, LevelSetLine], radius: float,
@@ -722,7 +821,7 @@ def _result(pair: ScaledPair, ev: _Lines, lines: dict[float, LevelSetLine], radi
     (the region of :func:`lines_lower_bound` for the same ``upper_abs``)."""
     ordered = tuple(lines[x] for x in sorted(lines))
     lower_s = _lower_in_region(radius, a_up, [ln.x for ln in ordered],
-                               [ln.level for ln in ordered])
+                               [ln.q for ln in ordered])
     norm_up, tau = float(pair.norm_upper), pair.time_scale
     lower = float(down(lower_s / norm_up)) if lower_s > 0 and norm_up > 0 else 0.0
     lower_abs = float(down(lower_s * tau)) if lower_s > 0 else 0.0
@@ -732,7 +831,8 @@ def _result(pair: ScaledPair, ev: _Lines, lines: dict[float, LevelSetLine], radi
     method = (f"level sets on {len(ordered)} lines Re lambda = x, 0 <= x < {radius:.3g} "
               f"(scaled pair), {proven} proven: no imaginary eigenvalue of the Hamiltonian "
               f"H(x, s^2) (Bauer-Fike enclosure with a rigorous residual), so min_y "
-              f"sigma_min(M(x + iy)) > s; between lines the 1-Lipschitz bound in x; "
+              f"sigma_min(M(x + iy)) > s; between lines the 1-Lipschitz bound in x or the "
+              f"chord of the concave m(x)^2 - x^2; "
               f"{ev.eigs} eigenvalue solves, {ev.svds} SVDs; stopped by {stopped.value}")
     return LevelSetBound(lower, lower_abs, lower_s, stopped, ev.eigs + ev.svds, ev.eigs,
                          ev.svds, ordered, radius,
@@ -764,6 +864,6 @@ def check_level_set(pair: ScaledPair, upper_abs: float, xs: Sequence[float],
     if xs_a[0] != 0.0 or np.any(np.diff(xs_a) <= 0):
         raise ModelError("level-set lines: x must be strictly increasing from 0")
     ev = _Lines(np.asarray(pair.A, dtype=float), np.asarray(pair.C, dtype=float))
-    levels = [line_level(q) if q > 0 and ev.excluded(x, q)[0] else 0.0
+    proven = [q if q > 0 and ev.excluded(x, q)[0] else 0.0
               for x, q in zip(xs_a.tolist(), qs_a.tolist())]
-    return lines_lower_bound(pair, upper_abs, xs_a.tolist(), levels)
+    return lines_lower_bound(pair, upper_abs, xs_a.tolist(), proven)
