@@ -27,8 +27,8 @@ from obscert.distance.level_set import (
     hamiltonian,
     interval_bounds,
     level_set_lower_bound,
-    lipschitz_lower,
     lines_lower,
+    lipschitz_lower,
 )
 from obscert.distance.pair import scaled_pair
 from obscert.distance.witness_bound import witness_upper_bound
