@@ -523,8 +523,9 @@ DECIDE_MARGIN = 1.25
 """When the bracket is undecided, the global bounds aim at a lower end 25 % above
 ``data_rtol`` (a bound that reaches its target then decides with room to spare)."""
 
-LEVEL_SET_TARGET = 0.9
-"""Continuous time: the level sets run while ``lower < 0.9 upper``."""
+LEVEL_SET_TARGET = 0.95
+"""Continuous time: the level sets run while ``lower < 0.95 upper``, and their lower end is
+claimed at 0.95 of the verified upper one (:func:`steady_level_set_lower`)."""
 LEVEL_SET_TARGET_MAX = 0.99
 """The level sets' target is never raised above ``0.99 upper`` (they converge to ``d``; a
 target at ``upper`` itself could not be met)."""
