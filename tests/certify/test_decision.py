@@ -223,7 +223,7 @@ def test_level_set_evidence_re_checks_without_any_solver(robust_pair, monkeypatc
     import scipy.linalg
     import scipy.optimize
 
-    import obscert.distance.bounded_real as robust_mod
+    import obscert.distance.gamma_iteration as robust_mod
     import obscert.lmi.detectability as lmi_mod
 
     det, _ = robust_pair

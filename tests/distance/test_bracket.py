@@ -19,7 +19,6 @@ import pytest
 
 from obscert.bench.reliability_cases import make_case
 from obscert.distance import bracket as robust_route
-from obscert.distance.bounded_real import hinf_riccati
 from obscert.distance.bracket import (
     CERT_FLOOR,
     LEVEL_SET_TARGET,
@@ -31,6 +30,7 @@ from obscert.distance.bracket import (
     witness_after_covering,
 )
 from obscert.distance.evidence import check_robust_evidence
+from obscert.distance.hinf_riccati import hinf_riccati
 from obscert.distance.pair import scaled_pair
 from obscert.errors import ModelError
 from obscert.models import ned15, sins16

@@ -16,7 +16,6 @@ import re
 import numpy as np
 import pytest
 
-from obscert.distance.bounded_real import robust_certificate
 from obscert.distance.bracket import distance_to_non_detectability
 from obscert.distance.covering import (
     COVERING_FULL_STATES,
@@ -26,6 +25,7 @@ from obscert.distance.covering import (
     initial_cells,
     keep_cells,
 )
+from obscert.distance.gamma_iteration import robust_certificate
 from obscert.distance.pair import scaled_pair
 from obscert.distance.witness_bound import witness_upper_bound
 from obscert.errors import ModelError

@@ -90,7 +90,7 @@ def test_a_singular_basis_is_named_and_no_other_solver_is_worth_trying():
 def test_the_kalman_candidate_skips_scipy_only_for_a_singular_basis(monkeypatch):
     import scipy.linalg as sla
 
-    import obscert.distance.bounded_real as bounded_real
+    import obscert.distance.gamma_iteration as gamma_iteration
 
     calls = []
     real = sla.solve_continuous_are
@@ -99,15 +99,15 @@ def test_the_kalman_candidate_skips_scipy_only_for_a_singular_basis(monkeypatch)
         calls.append(1)
         return real(*args, **kw)
 
-    monkeypatch.setattr(bounded_real.sla, "solve_continuous_are", counted)
+    monkeypatch.setattr(gamma_iteration.sla, "solve_continuous_are", counted)
     # cond(U1) about 1.5e10: the Schur result is declined, SciPy's QZ gives the gain
     ill = _weakly_observable(1e-5, mixed=True)
     assert schur_care(*ill).refusal is SchurRefusal.ILL_CONDITIONED
-    assert bounded_real.kalman_gain(*ill, False) is not None and calls == [1]
+    assert gamma_iteration.kalman_gain(*ill, False) is not None and calls == [1]
     # cond(U1) about 1.5e12: no other solver is tried, no candidate
     singular = _weakly_observable(1e-6, mixed=True)
     assert schur_care(*singular).refusal is SchurRefusal.SINGULAR_BASIS
-    assert bounded_real.kalman_gain(*singular, False) is None and calls == [1]
+    assert gamma_iteration.kalman_gain(*singular, False) is None and calls == [1]
 
 
 def test_the_structural_candidate_names_a_singular_basis():

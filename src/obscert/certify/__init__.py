@@ -9,9 +9,9 @@ May import: the core, verify, structure, models, filters, lmi, distance.
 from __future__ import annotations
 
 from ..distance import bracket  # noqa: F401  (obscert.certify.bracket, where the bracket lived)
-from ..distance.bounded_real import RobustCertificate, robust_certificate
 from ..distance.bracket import DistanceBracket, distance_to_non_detectability
 from ..distance.evidence import Perturbation, RobustEvidence
+from ..distance.gamma_iteration import RobustCertificate, robust_certificate
 from ..distance.pair import scaled_pair
 from .certificate import (
     CertificateCheck,

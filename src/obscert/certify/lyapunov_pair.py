@@ -59,7 +59,7 @@ stopping at the first that passes:
 * ``"kalman"``: the Kalman gain of the balanced, time-scaled pair and its closed-loop
   Lyapunov matrix (:func:`kalman_candidate`);
 * ``"robust"``: the gain and matrix of a bounded-real certificate
-  (:func:`~obscert.distance.bounded_real.bounded_real_candidate`, Riccati gamma-iteration);
+  (:func:`~obscert.distance.gamma_iteration.bounded_real_candidate`, Riccati gamma-iteration);
 * ``"lmi"``: the detectability LMI on balanced, time-scaled data (an SDP solver).
 
 The fast route (``robust=False``) tries all five in this order, so the SDP runs only when
@@ -80,7 +80,7 @@ import scipy.linalg as sla
 from numpy.typing import NDArray
 
 from ..arrays import frozen
-from ..distance.bounded_real import bounded_real_candidate, kalman_gain, robust_certificate
+from ..distance.gamma_iteration import bounded_real_candidate, kalman_gain, robust_certificate
 from ..distance.pair import ScaledPair, scaled_pair, shifted_matrix
 from ..entry import announce_phase
 from ..errors import ModelError, SolverError

@@ -8,10 +8,11 @@ Perturbation, RobustEvidence.  May import: the core, verify, structure, models, 
 
 from __future__ import annotations
 
-from .bounded_real import BoundedRealCheck, RobustCertificate, robust_certificate, verify_bounded_real
+from .bounded_real import BoundedRealCheck, verify_bounded_real
 from .bracket import DistanceBracket, LowerBoundMethod, distance_to_non_detectability
 from .covering import CoveringBound, covering_lower_bound
 from .evidence import Perturbation, RobustEvidence
+from .gamma_iteration import RobustCertificate, robust_certificate
 from .level_set import LevelSetBound, level_set_lower_bound
 from .pair import ScaledPair, rescale, scaled_pair
 from .witness_bound import WitnessBound, witness_from_starts, witness_upper_bound

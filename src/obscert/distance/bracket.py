@@ -27,7 +27,7 @@ floating point with rigorous rounding-error bounds:
   below;
 * ``lower``: the largest of the radius of a verified robust certificate (bounded-real
   inequality, :mod:`obscert.distance.bounded_real`, candidate from
-  :func:`~obscert.distance.bounded_real.robust_certificate`) and, unless ``refine=False``, the
+  :func:`~obscert.distance.gamma_iteration.robust_certificate`) and, unless ``refine=False``, the
   global bounds: in continuous time the level-set bound of :mod:`obscert.distance.level_set`
   (Hamiltonian level sets on vertical lines, converging to ``d``), and, where that does not
   reach its target, the covering bound of :mod:`obscert.distance.covering` (Lipschitz branch
@@ -55,7 +55,7 @@ pair, the steps stop as soon as the verdict is decided:
 1. the witness search (:func:`~obscert.distance.witness_bound.witness_upper_bound`): when
    ``upper <= data_rtol`` the pair is not detectable within the data's precision (a marginal
    mode, ``lambda = 0`` or ``1`` up to rounding, lands here);
-2. the robust certificate (:func:`~obscert.distance.bounded_real.robust_certificate`: Riccati
+2. the robust certificate (:func:`~obscert.distance.gamma_iteration.robust_certificate`: Riccati
    gamma-iteration, bounded-real inequality verified rigorously): when its proven radius
    exceeds ``data_rtol`` the pair is detectable, and every pair within that radius too;
 3. continuous time: the level-set bound (:func:`~obscert.distance.level_set.level_set_lower_bound`,
@@ -100,7 +100,6 @@ from ..system import LinearSystem
 from ..tolerances import DEFAULT_TOLERANCES, ROUNDING_LEVEL, Tolerances, fmt_lower, fmt_small, fmt_upper
 from ..verify.floating import down, up
 from ..verify.norms import norm2_upper, spectral_norm
-from .bounded_real import RobustCertificate, bounded_real_candidate, robust_certificate
 from .covering import CoveringBound, centres_within_budget, covering_lower_bound
 from .evidence import (
     CoveringRun,
@@ -111,6 +110,7 @@ from .evidence import (
     check_robust_evidence,
     claimed_lower,
 )
+from .gamma_iteration import RobustCertificate, bounded_real_candidate, robust_certificate
 from .level_set import LevelSetBound, LevelSetStop, level_set_lower_bound, lines_lower_bound
 from .pair import ScaledPair, plain_rate, scaled_pair, shift_error_bound, shifted_matrix
 from .witness_bound import WitnessBound, witness_from_starts, witness_upper_bound

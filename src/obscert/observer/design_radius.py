@@ -23,7 +23,7 @@ given; the certificate matrix is a candidate tried in this order, until one prov
   fixed gain at ``gamma = kappa h`` for ``kappa`` slightly above 1, continuous and discrete
   time (:mod:`obscert.observer.gain_riccati`): the proven radius is then close to
   ``1 / (kappa h)``;
-* the fallbacks of :mod:`obscert.distance.bounded_real` (the unrefined Riccati solution and
+* the fallbacks of :mod:`obscert.distance.gamma_iteration` (the unrefined Riccati solution and
   the scaled Lyapunov solution, continuous time; the Stein solution
   ``Y = F Y F' + B B' + I``, discrete time);
 * in continuous time, the design's own Lyapunov matrix in the scaled coordinates
@@ -50,14 +50,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..arrays import frozen
-from ..distance.bounded_real import (
-    BoundedRealCheck,
-    append_fixed_gain_candidates,
-    best_delta_estimate,
-    verify_bounded_real,
-)
+from ..distance.bounded_real import BoundedRealCheck, best_delta_estimate, verify_bounded_real
 from ..distance.bracket import DistanceBracket, pair_scales
 from ..distance.evidence import EvidenceKind, RobustEvidence, check_robust_evidence
+from ..distance.gamma_iteration import append_fixed_gain_candidates
 from ..distance.pair import ScaledPair, scaled_pair
 from ..errors import ModelError
 from ..system import LinearSystem, as_real_matrix

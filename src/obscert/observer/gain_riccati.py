@@ -47,7 +47,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from ..distance.bounded_real import brl_riccati
+from ..distance.hinf_riccati import brl_riccati
 from ..filters.hinf import hinf_norm
 
 __all__ = ["KAPPAS", "DISCRETE_SLACK", "NEWTON_STEPS", "radius_norm", "riccati_candidates"]

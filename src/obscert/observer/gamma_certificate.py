@@ -39,7 +39,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
-from ..distance.bounded_real import stable_basis
+from ..distance.hinf_riccati import stable_basis
 from ..filters.h2_norm import error_system_data
 from ..filters.hinf import hinf_norm
 from ..system import as_real_matrix
