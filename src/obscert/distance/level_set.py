@@ -651,10 +651,10 @@ def lines_lower_bound(pair: ScaledPair, upper_abs: float, xs: Sequence[float],
                       qs: Sequence[float]) -> float:
     """Proven lower bound of ``d`` (scaled pair) from lines with proven squared levels.
 
-    ``xs`` sorted from 0, ``qs[k] <= m(xs[k])^2`` (:func:`lines_lower`).  The right end is ``R* = max(R,
-    next float above xs[-1])`` with ``R`` of the module docstring: for ``x >= R*``,
-    ``m(x) >= x - ||A||_2 >= upper``, and ``R* - ||A||_2`` (rounded down) is proven at
-    ``R*``; so the bound holds whichever proven ``upper_abs`` is given.
+    ``xs`` sorted from 0, ``qs[k] <= m(xs[k])^2`` (:func:`lines_lower`).  The right end is
+    ``R* = max(R, next float above xs[-1])`` with ``R`` of the module docstring: for ``x >=
+    R*``, ``m(x) >= x - ||A||_2 >= upper``, and ``R* - ||A||_2`` (rounded down) is proven
+    at ``R*``; so the bound holds whichever proven ``upper_abs`` is given.
     """
     radius, a_up = _region(pair, upper_abs)
     return _lower_in_region(radius, a_up, xs, qs)
