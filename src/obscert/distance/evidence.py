@@ -18,7 +18,7 @@ lower bound and added to an upper bound.
   a re-verified witness, or the continuous-time level-set bound
   (:mod:`obscert.distance.level_set`): its lines ``x`` and squared levels ``q`` are stored, and
   re-checking re-proves each line (one eigenvalue solve and the rigorous Bauer-Fike
-  exclusion of :mod:`obscert.distance.level_set`, no search and no solver) and
+  exclusion of :mod:`obscert.distance.axis_exclusion`, no search and no solver) and
   recomputes the bound between them (Lipschitz or chord) over the region of the re-verified
   witness.
 
