@@ -46,7 +46,9 @@ from __future__ import annotations
 
 import math
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import scipy.linalg as sla
@@ -291,6 +293,37 @@ def _locate(solve: _Solver, gamma0: float, limit: float) -> float | None:
     return hi / BACKOFFS[0]
 
 
+@dataclass(frozen=True, eq=False)
+class _Proven:
+    """The candidate of largest proven radius among those verified, and what the last check
+    said (its ``reason`` when none verified)."""
+
+    best: tuple[Any, Array, Array, BoundedRealCheck] | None
+    last: BoundedRealCheck | None
+    runs: int
+
+
+def _largest_proven(a: Array, c: Array, pair: ScaledPair, dt: float | None,
+                    cands: Sequence[tuple[Any, Array, Array, float]]) -> _Proven:
+    """Verify the candidates ``(key, Y, L, estimate)`` in order and keep the one with the
+    largest proven radius.  A candidate is skipped when its estimate is not positive or not
+    above the radius already proven (``inf``: always verified)."""
+    best: tuple[Any, Array, Array, BoundedRealCheck] | None = None
+    last: BoundedRealCheck | None = None
+    runs = 0
+    for key, Y, L, est in cands:
+        if est <= 0.0 or (best is not None and est <= best[3].delta_scaled):
+            continue
+        runs += 1
+        chk = verify_bounded_real(a, c, Y, L, state_scale=pair.state_scale,
+                                  output_scale=pair.output_scale, time_scale=pair.time_scale,
+                                  dt=dt)
+        last = chk
+        if chk.ok and (best is None or chk.delta_scaled > best[3].delta_scaled):
+            best = (key, Y, L, chk)
+    return _Proven(best, last, runs)
+
+
 def _fallback(a: Array, c: Array, pair: ScaledPair, dt: float | None, solves: int,
               method: str, why: str, useless_below: float = 0.0) -> RobustCertificate:
     """Certificate of the Kalman gain's own radius (module docstring), or the failure.
@@ -300,9 +333,6 @@ def _fallback(a: Array, c: Array, pair: ScaledPair, dt: float | None, solves: in
     """
     As, Cs = np.asarray(pair.A), np.asarray(pair.C)
     discrete = dt is not None
-    best: tuple[str, Array, Array, BoundedRealCheck] | None = None
-    last: BoundedRealCheck | None = None
-    runs = 0
     kal = kalman_gain(As, Cs, discrete)
     skipped = ""
     cands: list[tuple[str, Array, Array]] = []
@@ -314,20 +344,14 @@ def _fallback(a: Array, c: Array, pair: ScaledPair, dt: float | None, solves: in
                        f"{probe / float(pair.norm_lower):.1e} relative, too small to decide")
         else:
             cands = fixed_gain_candidates(As, Cs, discrete, kalman=kal)
-    for label, Y, L in cands:
-        runs += 1
-        chk = verify_bounded_real(a, c, Y, L, state_scale=pair.state_scale,
-                                  output_scale=pair.output_scale, time_scale=pair.time_scale,
-                                  dt=dt)
-        last = chk
-        if chk.ok and (best is None or chk.delta_scaled > best[3].delta_scaled):
-            best = (label, Y, L, chk)
-    if best is None:
+    proven = _largest_proven(a, c, pair, dt, [(label, Y, L, math.inf) for label, Y, L in cands])
+    last, runs = proven.last, proven.runs
+    if proven.best is None:
         detail = skipped or (last.reason if last is not None else "no stabilising Kalman gain")
         return RobustCertificate(False, None, None, None, math.nan, last, pair, solves, runs,
                                  method, f"{why}; fallback (Kalman gain, fixed-gain "
                                  f"certificate) not proven either: {detail}")
-    label, Y, L, chk = best
+    label, Y, L, chk = proven.best
     L_orig = (pair.state_scale[:, None] * L) / pair.output_scale[None, :]
     fmethod = (f"fallback: Kalman gain (Q = I, R = I) of the scaled pair certified for its own "
                f"stability radius ({label} candidate), after the gamma-iteration failed ({why})")
@@ -420,19 +444,8 @@ def robust_certificate(A: ArrayLike, C: ArrayLike, *, dt: float | None = None,
         (X, L), estimate = found  # best_delta_estimate(As, Cs, X, L, discrete)
         cands.append((estimate, kappa * best_gamma, X, L))
     cands.sort(key=lambda t: -t[0])
-    chosen: tuple[float, Array, Array, BoundedRealCheck] | None = None
-    last: BoundedRealCheck | None = None
-    runs = 0
-    for est, gamma, X, L in cands:
-        if est <= 0.0 or (chosen is not None and est <= chosen[3].delta_scaled):
-            continue
-        runs += 1
-        chk = verify_bounded_real(a, c, X, L, state_scale=pair.state_scale,
-                                  output_scale=pair.output_scale, time_scale=pair.time_scale,
-                                  dt=dt)
-        last = chk
-        if chk.ok and (chosen is None or chk.delta_scaled > chosen[3].delta_scaled):
-            chosen = (gamma, X, L, chk)
+    proven = _largest_proven(a, c, pair, dt, [(gamma, X, L, est) for est, gamma, X, L in cands])
+    chosen, last, runs = proven.best, proven.last, proven.runs
     if chosen is None:
         why = last.reason if last is not None else "no candidate with a positive radius estimate"
         if not fallback:
