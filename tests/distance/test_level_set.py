@@ -274,3 +274,21 @@ def test_a_walk_near_the_end_of_its_budget_still_covers_the_whole_region(monkeyp
     monkeypatch.setattr(level_set, "_WALK_RESERVE", 0)
     cut = level_set_lower_bound(pair, w.upper_abs, target_ratio=0.9999, max_evaluations=6)
     assert max(ln.x for ln in cut.lines) < 0.5 * cut.radius and cut.lower_scaled == 0.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", range(40))
+def test_a_sharp_target_stays_below_an_independent_grid_minimum(seed):
+    # the chord bound at a demanding target, on ill-scaled planted pairs of 3-15 states: the
+    # proven lower end never exceeds a dense-grid minimum of sigma_min over the half disc
+    rng = np.random.default_rng(1000 + seed)
+    n = int(rng.integers(3, 16))
+    modes = int(rng.integers(1, min(4, n)))
+    sys = planted_system(n, -rng.uniform(0.05, 1.0, modes), p=int(rng.integers(1, 3)),
+                         spread=float(10 ** rng.uniform(0, 4)), rng=rng).system
+    pair = scaled_pair(sys.A, sys.C, discrete=False)
+    w = witness_upper_bound(pair)
+    ls = level_set_lower_bound(pair, w.upper_abs, target_ratio=0.99)
+    reference = min(_grid_min(pair, ls.radius, k=61), w.upper_abs / pair.time_scale)
+    assert ls.lower_scaled <= reference
+    assert ls.stopped is not LevelSetStop.TARGET or ls.lower_scaled >= 0.95 * reference
